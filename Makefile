@@ -1,0 +1,141 @@
+# probed -- one non-recursive Makefile; everything it builds goes under build/.
+#
+#   make            build the daemon, the simulator and the tools
+#   make run        install missing Debian packages, build, run the default
+#                   campaign on the built-in simulator, print the tables
+#   make test       install, build, run the unit and integration tests
+#   make calibrate  fit the model's parameters to the paper's tables
+#   make clean
+#
+# V=1 shows every command.
+
+CC		?= cc
+PKG_CONFIG	?= pkg-config
+IDLC		?= idlc
+BUILD		?= build
+PREFIX		?= /usr/local
+
+PKGS		:= CycloneDDS sqlite3 libmicrohttpd jansson
+TEST_PKGS	:= cmocka
+
+WARN	:= -Wall -Wextra -Wshadow -Wstrict-prototypes -Wmissing-prototypes \
+	   -Wmissing-declarations -Wpointer-arith -Wcast-qual -Wsign-compare
+CFLAGS	?= -O2 -g
+ALL_CFLAGS = -std=c11 -D_POSIX_C_SOURCE=200809L -D_DEFAULT_SOURCE $(WARN) \
+	     $(CFLAGS) -MMD -MP -I$(BUILD)/gen -Iprotocol-defs -Imodel \
+	     -Istorage -Idaemon \
+	     $(shell $(PKG_CONFIG) --cflags $(PKGS) 2>/dev/null)
+LDLIBS_ALL = $(shell $(PKG_CONFIG) --libs $(PKGS) 2>/dev/null || \
+	     echo -lddsc -lsqlite3 -lmicrohttpd -ljansson) -lpthread -lm
+TEST_LIBS = $(shell $(PKG_CONFIG) --libs $(TEST_PKGS) 2>/dev/null || echo -lcmocka)
+
+ifeq ($(V),1)
+Q :=
+say :=
+else
+Q := @
+say = @printf '  %-8s %s\n' $(1) $(2);
+endif
+
+# --- sources ----------------------------------------------------------------
+IDL		:= $(wildcard protocol-defs/*.idl)
+GEN_C		:= $(patsubst protocol-defs/%.idl,$(BUILD)/gen/%.c,$(IDL))
+GEN_H		:= $(GEN_C:.c=.h)
+
+MODEL_SRC	:= $(filter-out model/calibrate.c,$(wildcard model/*.c))
+STORE_SRC	:= $(wildcard storage/*.c)
+PROTO_SRC	:= $(wildcard protocol-defs/*.c)
+DAEMON_MAINS	:= daemon/probed.c daemon/probesim.c daemon/probectl.c
+DAEMON_SRC	:= $(filter-out $(DAEMON_MAINS),$(wildcard daemon/*.c))
+TEST_SRC	:= $(wildcard tests/test_*.c)
+
+obj = $(patsubst %.c,$(BUILD)/obj/%.o,$(1))
+
+MODEL_LIB	:= $(BUILD)/libmodel.a
+STORE_LIB	:= $(BUILD)/libstore.a
+DAEMON_LIB	:= $(BUILD)/libprobed.a
+LIBS		:= $(DAEMON_LIB) $(STORE_LIB) $(MODEL_LIB)
+
+PROGS		:= $(BUILD)/probed $(BUILD)/probesim
+TESTS		:= $(patsubst tests/%.c,$(BUILD)/tests/%,$(TEST_SRC))
+
+.PHONY: all run test calibrate bench deps clean valgrind
+all: $(PROGS)
+
+# A flags stamp: changing CFLAGS rebuilds everything.
+FLAGS_STAMP := $(BUILD)/.flags
+$(shell mkdir -p $(BUILD) && echo '$(CC) $(ALL_CFLAGS)' | cmp -s - $(FLAGS_STAMP) || \
+	echo '$(CC) $(ALL_CFLAGS)' > $(FLAGS_STAMP))
+
+# --- IDL ----------------------------------------------------------------------
+$(BUILD)/gen/%.c $(BUILD)/gen/%.h: protocol-defs/%.idl
+	$(call say,IDLC,$<)
+	$(Q)mkdir -p $(BUILD)/gen && $(IDLC) -o $(BUILD)/gen $<
+
+# The shipped Cyclone DDS configuration, embedded as a C string.
+$(BUILD)/gen/ddsconf.h: protocol-defs/cyclonedds.xml
+	$(call say,GEN,$@)
+	$(Q)mkdir -p $(BUILD)/gen && { printf 'static const char ddsconf_xml[] =\n'; \
+	    sed -e 's/\\/\\\\/g' -e 's/"/\\"/g' -e 's/^/"/' -e 's/$$/\\n"/' $<; \
+	    printf ';\n'; } > $@
+
+# --- objects ------------------------------------------------------------------
+$(BUILD)/obj/%.o: %.c $(FLAGS_STAMP) | $(GEN_H) $(BUILD)/gen/ddsconf.h
+	$(call say,CC,$<)
+	$(Q)mkdir -p $(dir $@) && $(CC) $(ALL_CFLAGS) -c -o $@ $<
+
+$(BUILD)/obj/gen/%.o: $(BUILD)/gen/%.c $(FLAGS_STAMP)
+	$(call say,CC,$<)
+	$(Q)mkdir -p $(dir $@) && $(CC) $(ALL_CFLAGS) -c -o $@ $<
+
+$(MODEL_LIB): $(call obj,$(MODEL_SRC))
+	$(call say,AR,$@)
+	$(Q)rm -f $@ && ar rcs $@ $^
+
+$(STORE_LIB): $(call obj,$(STORE_SRC))
+	$(call say,AR,$@)
+	$(Q)rm -f $@ && ar rcs $@ $^
+
+$(DAEMON_LIB): $(call obj,$(DAEMON_SRC) $(PROTO_SRC)) $(patsubst $(BUILD)/gen/%.c,$(BUILD)/obj/gen/%.o,$(GEN_C))
+	$(call say,AR,$@)
+	$(Q)rm -f $@ && ar rcs $@ $^
+
+$(BUILD)/probed: $(call obj,daemon/probed.c) $(LIBS)
+	$(call say,LD,$@)
+	$(Q)$(CC) $(CFLAGS) -o $@ $^ $(LDLIBS_ALL)
+
+$(BUILD)/probesim: $(call obj,daemon/probesim.c) $(LIBS)
+	$(call say,LD,$@)
+	$(Q)$(CC) $(CFLAGS) -o $@ $^ $(LDLIBS_ALL)
+
+$(BUILD)/calibrate: $(call obj,model/calibrate.c) $(LIBS)
+	$(call say,LD,$@)
+	$(Q)$(CC) $(CFLAGS) -o $@ $^ $(LDLIBS_ALL)
+
+$(BUILD)/tests/%: $(call obj,tests/%.c) $(LIBS)
+	$(call say,LD,$@)
+	$(Q)mkdir -p $(dir $@) && $(CC) $(CFLAGS) -o $@ $^ $(LDLIBS_ALL) $(TEST_LIBS)
+
+# --- the user's commands ----------------------------------------------------------
+deps:
+	$(Q).ci/install-deps
+
+RUN_DB ?= $(BUILD)/run/probed.db
+run: deps
+	$(Q)$(MAKE) --no-print-directory all
+	$(Q)mkdir -p $(dir $(RUN_DB))
+	$(Q)echo "database: $(RUN_DB)"
+	$(Q)$(BUILD)/probed --sim --once --db $(RUN_DB)
+
+test: deps
+	$(Q)$(MAKE) --no-print-directory all $(TESTS)
+	$(Q)tests/run-tests $(BUILD)
+
+calibrate: deps
+	$(Q)$(MAKE) --no-print-directory $(BUILD)/calibrate
+	$(Q)$(BUILD)/calibrate
+
+clean:
+	rm -rf $(BUILD)
+
+-include $(shell find $(BUILD)/obj -name '*.d' 2>/dev/null)
