@@ -1,0 +1,30 @@
+<?xml version="1.0" encoding="UTF-8" ?>
+<!--
+  cyclonedds.xml - the Cyclone DDS configuration every probed participant uses
+  (the daemon, the built-in simulator, probesim, the tests).  It pins DDS to
+  the loopback interface: no multicast, unicast discovery with 127.0.0.1 as
+  the only peer.  The binaries embed this file; CYCLONEDDS_URI overrides it.
+  A hardware bridge on another host needs its own configuration: see
+  protocol-defs/README.md.
+-->
+<CycloneDDS xmlns="https://cdds.io/config">
+  <Domain Id="any">
+    <General>
+      <Interfaces>
+        <NetworkInterface address="127.0.0.1"/>
+      </Interfaces>
+      <AllowMulticast>false</AllowMulticast>
+      <MaxMessageSize>65500B</MaxMessageSize>
+    </General>
+    <Discovery>
+      <ParticipantIndex>auto</ParticipantIndex>
+      <MaxAutoParticipantIndex>60</MaxAutoParticipantIndex>
+      <Peers>
+        <Peer address="127.0.0.1"/>
+      </Peers>
+    </Discovery>
+    <Internal>
+      <SocketReceiveBufferSize min="1MB"/>
+    </Internal>
+  </Domain>
+</CycloneDDS>

@@ -1,0 +1,89 @@
+/*
+ * topics.h -- the topic contract in code: one table row per topic between
+ * the daemon and a rig (name, type, direction, QoS), and the one function
+ * both sides use to join the domain and create their readers and writers
+ * from it.  protocol-defs/README.md is the same contract in prose.
+ */
+#ifndef TOPICS_H
+#define TOPICS_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#include <dds/dds.h>
+
+#include "probe.h"
+
+enum topics_id {
+	TOPIC_COMMAND = 0,	/* probe_SegmentCommand, daemon -> rig */
+	TOPIC_HEARTBEAT,	/* probe_Heartbeat, daemon -> rig */
+	TOPIC_STATE,		/* probe_SegmentState, rig -> daemon */
+	TOPIC_FORCE,		/* probe_ForceBatch, rig -> daemon */
+	TOPIC_DISP,		/* probe_DisplacementField, rig -> daemon */
+	TOPIC_STATUS,		/* probe_RigStatus, rig -> daemon */
+	TOPIC_N
+};
+
+enum topics_dir {
+	TOPICS_TO_RIG = 0,
+	TOPICS_TO_DAEMON = 1
+};
+
+/* Which end of the contract a participant is. */
+enum topics_side {
+	TOPICS_SIDE_DAEMON = 0,	/* writes TO_RIG topics, reads TO_DAEMON ones */
+	TOPICS_SIDE_RIG = 1	/* the reverse */
+};
+
+struct topics_ent {
+	const char			*te_name;
+	const dds_topic_descriptor_t	*te_desc;
+	enum topics_dir			 te_dir;
+	int				 te_keep_all;	/* else keep-last te_depth */
+	int				 te_depth;
+	int				 te_transient_local; /* else volatile */
+	int				 te_liveliness_ms; /* automatic lease; 0: infinite */
+};
+
+/* The contract: indexed by enum topics_id.  Read-only. */
+extern const struct topics_ent topics_tbl[TOPIC_N];
+
+/* One side's entities.  Entities a side does not use are 0. */
+struct topics_set {
+	dds_entity_t	ts_participant;
+	dds_entity_t	ts_topic[TOPIC_N];
+	dds_entity_t	ts_reader[TOPIC_N];
+	dds_entity_t	ts_writer[TOPIC_N];
+};
+
+/*
+ * Join DDS domain `domain` with the shipped configuration (protocol-defs/
+ * cyclonedds.xml, embedded; CYCLONEDDS_URI, if set, replaces it), create a
+ * participant and, from topics_tbl, every topic with this side's readers
+ * and writers.
+ *
+ * @param[out] ts      the entities; zeroed first
+ * @param[in]  domain  DDS domain id
+ * @param[in]  side    daemon or rig
+ * @param[out] err     a one-line reason on failure
+ * @param[in]  errlen  size of err
+ * @retval 0 done
+ * @retval -1 failed; nothing is left created
+ */
+int	topics_open(struct topics_set *ts, uint32_t domain,
+	    enum topics_side side, char *err, size_t errlen);
+
+/*
+ * Wait until every writer of this side has matched a reader (the other
+ * side is up).
+ *
+ * @param[in] timeout  how long to wait (ns, DDS duration)
+ * @retval 0 all matched
+ * @retval -1 timed out
+ */
+int	topics_wait_matched(const struct topics_set *ts, dds_duration_t timeout);
+
+/* Delete the participant and everything under it.  Safe on a zeroed set. */
+void	topics_close(struct topics_set *ts);
+
+#endif /* TOPICS_H */
