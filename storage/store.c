@@ -1,0 +1,773 @@
+/*
+ * store.c -- the SQLite layer: open and migrate the database, prepare every
+ * statement once, and write and read the experiment's record.
+ *
+ * Owns struct store (one connection, one thread).  Design notes:
+ * (1) Every statement is a row of store_sql[], prepared at open, reset
+ *     before each use, finalized at close.
+ * (2) Writes happen inside BEGIN IMMEDIATE ... COMMIT that the caller
+ *     batches (the daemon commits once per rig time window), so a sample
+ *     acknowledged as committed survives a crash of the daemon (WAL).
+ * (3) synchronous=NORMAL in WAL mode: a commit is durable against a crash of
+ *     the process; only a power loss can take back the last commits.
+ */
+#include <errno.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include <sqlite3.h>
+
+#include "schema.sql.h"
+#include "store.h"
+
+enum store_stmt {
+	SQL_BEGIN,
+	SQL_COMMIT,
+	SQL_CAMPAIGN_INSERT,
+	SQL_CAMPAIGN_STATUS,
+	SQL_CAMPAIGN_STARTED,
+	SQL_CAMPAIGN_NEXT,
+	SQL_SAMPLE_INSERT,
+	SQL_TRIAL_INSERT,
+	SQL_TRIAL_NEXT_PENDING,
+	SQL_TRIAL_COUNTS,
+	SQL_TRIAL_COMPLETED_OF,
+	SQL_TRIAL_INTERRUPT,
+	SQL_TRIAL_START,
+	SQL_TRIAL_PHASE,
+	SQL_TRIAL_TARE,
+	SQL_TRIAL_FINISH,
+	SQL_FORCE,
+	SQL_DISP,
+	SQL_STATE,
+	SQL_EVENT,
+	SQL_SERIES_TIMES,
+	SQL_SERIES_FORCE,
+	SQL_SERIES_PROBE,
+	SQL_SERIES_X53,
+	SQL_TRIAL_RESULTS,
+	SQL_N
+};
+
+#define GRID_NAMES(p) \
+	p "_1_1," p "_1_2," p "_1_3," p "_1_4," p "_1_5," p "_1_6," \
+	p "_2_1," p "_2_2," p "_2_3," p "_2_4," p "_2_5," p "_2_6," \
+	p "_3_1," p "_3_2," p "_3_3," p "_3_4," p "_3_5," p "_3_6," \
+	p "_4_1," p "_4_2," p "_4_3," p "_4_4," p "_4_5," p "_4_6," \
+	p "_5_1," p "_5_2," p "_5_3," p "_5_4," p "_5_5," p "_5_6"
+#define Q10 "?,?,?,?,?,?,?,?,?,?"
+
+static const char *const store_sql[SQL_N] = {
+	[SQL_BEGIN] = "BEGIN IMMEDIATE",
+	[SQL_COMMIT] = "COMMIT",
+	[SQL_CAMPAIGN_INSERT] =
+	    "INSERT INTO campaigns (name, operator, spec) VALUES (?1, ?2, ?3)",
+	[SQL_CAMPAIGN_STATUS] =
+	    "UPDATE campaigns SET status = ?2, reason = coalesce(?3, reason),"
+	    " ended_at = CASE WHEN ?2 IN ('completed','failed','stopped',"
+	    "'aborted') THEN " NOW " ELSE ended_at END WHERE id = ?1",
+	[SQL_CAMPAIGN_STARTED] =
+	    "UPDATE campaigns SET started_at = coalesce(started_at, " NOW ")"
+	    " WHERE id = ?1",
+	[SQL_CAMPAIGN_NEXT] =
+	    "SELECT id, spec, status FROM campaigns WHERE status IN"
+	    " ('running','paused','queued') ORDER BY status = 'queued', id"
+	    " LIMIT 1",
+	[SQL_SAMPLE_INSERT] =
+	    "INSERT INTO samples (id, rig_id, source, properties, loaded_t_ns)"
+	    " VALUES (?1, ?2, ?3, ?4, ?5) ON CONFLICT (id) DO NOTHING",
+	[SQL_TRIAL_INSERT] =
+	    "INSERT INTO trials (campaign_id, seq, method_idx, method,"
+	    " speed_mm_s, stroke_mm, depth_mm, hold_s)"
+	    " VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8)",
+	[SQL_TRIAL_NEXT_PENDING] =
+	    "SELECT id, seq, method_idx, method, speed_mm_s,"
+	    " coalesce(stroke_mm, 0), depth_mm, hold_s, status FROM trials"
+	    " WHERE campaign_id = ?1 AND status = 'pending' ORDER BY seq"
+	    " LIMIT 1",
+	[SQL_TRIAL_COUNTS] =
+	    "SELECT count(*), coalesce(sum(status = 'completed'), 0)"
+	    " FROM trials WHERE campaign_id = ?1",
+	[SQL_TRIAL_COMPLETED_OF] =
+	    "SELECT count(*) FROM trials WHERE campaign_id = ?1 AND"
+	    " method_idx = ?2 AND status IN ('completed','pending','running')",
+	[SQL_TRIAL_INTERRUPT] =
+	    "UPDATE trials SET status = 'interrupted', ended_at = " NOW ","
+	    " reason = 'the daemon stopped during the trial' WHERE"
+	    " campaign_id = ?1 AND status = 'running'",
+	[SQL_TRIAL_START] =
+	    "UPDATE trials SET status = 'running', rig_id = ?2, sample_id = ?3,"
+	    " t_start_ns = ?4, phase = 'tare', started_at = " NOW
+	    " WHERE id = ?1",
+	[SQL_TRIAL_PHASE] =
+	    "UPDATE trials SET phase = ?2,"
+	    " t_insert_ns = CASE ?2 WHEN 'insert' THEN ?3 ELSE t_insert_ns END,"
+	    " t_hold_ns = CASE ?2 WHEN 'hold' THEN ?3 ELSE t_hold_ns END,"
+	    " t_retract_ns = CASE ?2 WHEN 'retract' THEN ?3 ELSE t_retract_ns"
+	    " END WHERE id = ?1",
+	[SQL_TRIAL_TARE] = "UPDATE trials SET tare_n = ?2 WHERE id = ?1",
+	[SQL_TRIAL_FINISH] =
+	    "UPDATE trials SET status = ?2, reason = ?3, t_end_ns = ?4,"
+	    " phase = 'done', ended_at = " NOW ", n_force = ?5,"
+	    " peak_force_n = ?6, work_mj = ?7, x53_peak_mm = ?8,"
+	    " x53_relax_mm = ?9, x53_plateau_mm = ?10, t_cut_ns = ?11,"
+	    " t_relax_ns = ?12 WHERE id = ?1",
+	[SQL_FORCE] =
+	    "INSERT INTO force_samples (trial_id, seq, t_ns, force_n)"
+	    " VALUES (?1, ?2, ?3, ?4)",
+	[SQL_DISP] =
+	    "INSERT INTO displacement_fields (trial_id, seq, t_ns, "
+	    GRID_NAMES("x") "," GRID_NAMES("y") ") VALUES (?,?,?,"
+	    Q10 "," Q10 "," Q10 "," Q10 "," Q10 "," Q10 ")",
+	[SQL_STATE] =
+	    "INSERT INTO segment_states VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7,"
+	    " ?8, ?9, ?10)",
+	[SQL_EVENT] =
+	    "INSERT INTO events (t_ns, campaign_id, trial_id, kind, detail)"
+	    " VALUES (?1, nullif(?2, 0), nullif(?3, 0), ?4, ?5)",
+	[SQL_SERIES_TIMES] =
+	    "SELECT coalesce(t_insert_ns, -1), coalesce(t_hold_ns, -1),"
+	    " coalesce(t_retract_ns, -1), coalesce(tare_n, 0),"
+	    " (SELECT count(*) FROM force_samples WHERE trial_id = ?1),"
+	    " (SELECT count(*) FROM segment_states WHERE trial_id = ?1),"
+	    " (SELECT count(*) FROM displacement_fields WHERE trial_id = ?1)"
+	    " FROM trials WHERE id = ?1",
+	[SQL_SERIES_FORCE] =
+	    "SELECT t_ns, force_n FROM force_samples WHERE trial_id = ?1"
+	    " ORDER BY seq",
+	[SQL_SERIES_PROBE] =
+	    "SELECT t_ns, (pos_0_mm + pos_1_mm + pos_2_mm + pos_3_mm) / 4"
+	    " FROM segment_states WHERE trial_id = ?1 ORDER BY t_ns, rowid",
+	[SQL_SERIES_X53] =
+	    "SELECT t_ns, x_5_3 FROM displacement_fields WHERE trial_id = ?1"
+	    " ORDER BY seq",
+	[SQL_TRIAL_RESULTS] =
+	    "SELECT id, method_idx, method, speed_mm_s, coalesce(stroke_mm, 0),"
+	    " peak_force_n, work_mj, x53_peak_mm, x53_relax_mm, x53_plateau_mm"
+	    " FROM trials WHERE campaign_id = ?1 AND status = 'completed'"
+	    " ORDER BY seq",
+};
+
+struct store {
+	sqlite3		*db;
+	sqlite3_stmt	*stmt[SQL_N];
+	int		 in_tx;
+	int		 readonly;
+	char		 path[256];
+};
+
+static int
+store_fail(struct store *st, char *err, const char *what)
+{
+	if (err != NULL)
+		snprintf(err, STORE_ERR_LEN, "store: %s: %s: %s", st->path, what,
+		    st->db != NULL ? sqlite3_errmsg(st->db) : "out of memory");
+	return -1;
+}
+
+/* Reset a statement for reuse and clear its bindings. */
+static sqlite3_stmt *
+store_stmt(struct store *st, enum store_stmt id)
+{
+	sqlite3_stmt	*s = st->stmt[id];
+
+	sqlite3_reset(s);
+	sqlite3_clear_bindings(s);
+	return s;
+}
+
+/* Step a statement that returns no rows. */
+static int
+store_exec_stmt(sqlite3_stmt *s)
+{
+	int	rc = sqlite3_step(s);
+
+	sqlite3_reset(s);
+	return rc == SQLITE_DONE ? 0 : -1;
+}
+
+static void
+store_bind_text(sqlite3_stmt *s, int i, const char *v)
+{
+	if (v == NULL)
+		sqlite3_bind_null(s, i);
+	else
+		sqlite3_bind_text(s, i, v, -1, SQLITE_TRANSIENT);
+}
+
+static void
+store_bind_real(sqlite3_stmt *s, int i, double v)
+{
+	if (isnan(v))
+		sqlite3_bind_null(s, i);
+	else
+		sqlite3_bind_double(s, i, v);
+}
+
+static int
+store_migrate(struct store *st, char *err)
+{
+	sqlite3_stmt	*s = NULL;
+	int		 version, n, i;
+	char		 sql[64];
+
+	n = (int)(sizeof(schema_migrations) / sizeof(schema_migrations[0]));
+	if (sqlite3_prepare_v2(st->db, "PRAGMA user_version", -1, &s,
+	    NULL) != SQLITE_OK || sqlite3_step(s) != SQLITE_ROW) {
+		sqlite3_finalize(s);
+		return store_fail(st, err, "read schema version");
+	}
+	version = sqlite3_column_int(s, 0);
+	sqlite3_finalize(s);
+	if (version > n) {
+		snprintf(err, STORE_ERR_LEN, "store: %s: schema version %d is "
+		    "newer than this probed (%d)", st->path, version, n);
+		return -1;
+	}
+	if (version == n)
+		return 0;
+	if (st->readonly) {
+		snprintf(err, STORE_ERR_LEN, "store: %s: schema version %d, "
+		    "expected %d", st->path, version, n);
+		return -1;
+	}
+	if (sqlite3_exec(st->db, "BEGIN IMMEDIATE", NULL, NULL, NULL) !=
+	    SQLITE_OK)
+		return store_fail(st, err, "begin migration");
+	for (i = version; i < n; i++) {
+		if (sqlite3_exec(st->db, schema_migrations[i], NULL, NULL,
+		    NULL) != SQLITE_OK) {
+			store_fail(st, err, "migrate schema");
+			sqlite3_exec(st->db, "ROLLBACK", NULL, NULL, NULL);
+			return -1;
+		}
+	}
+	snprintf(sql, sizeof(sql), "PRAGMA user_version = %d", n);
+	if (sqlite3_exec(st->db, sql, NULL, NULL, NULL) != SQLITE_OK ||
+	    sqlite3_exec(st->db, "COMMIT", NULL, NULL, NULL) != SQLITE_OK) {
+		store_fail(st, err, "commit migration");
+		sqlite3_exec(st->db, "ROLLBACK", NULL, NULL, NULL);
+		return -1;
+	}
+	return 0;
+}
+
+static int
+store_open_flags(struct store **out, const char *path, int readonly,
+    char err[STORE_ERR_LEN])
+{
+	struct store	*st = NULL;
+	int		 i, rc, flags;
+
+	*out = NULL;
+	if ((st = calloc(1, sizeof(*st))) == NULL) {
+		snprintf(err, STORE_ERR_LEN, "store: %s: out of memory", path);
+		return -1;
+	}
+	snprintf(st->path, sizeof(st->path), "%s", path);
+	st->readonly = readonly;
+	flags = readonly ? SQLITE_OPEN_READONLY :
+	    SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE;
+	rc = sqlite3_open_v2(path, &st->db, flags | SQLITE_OPEN_NOMUTEX, NULL);
+	if (rc != SQLITE_OK) {
+		store_fail(st, err, "open");
+		goto fail;
+	}
+	sqlite3_busy_timeout(st->db, 2000);
+	sqlite3_extended_result_codes(st->db, 1);
+	if (!readonly && sqlite3_exec(st->db, "PRAGMA journal_mode = WAL;"
+	    "PRAGMA synchronous = NORMAL;", NULL, NULL, NULL) != SQLITE_OK) {
+		store_fail(st, err, "set WAL mode");
+		goto fail;
+	}
+	if (sqlite3_exec(st->db, "PRAGMA foreign_keys = ON;", NULL, NULL,
+	    NULL) != SQLITE_OK) {
+		store_fail(st, err, "enable foreign keys");
+		goto fail;
+	}
+	if (store_migrate(st, err) == -1)
+		goto fail;
+	for (i = 0; i < SQL_N; i++) {
+		if (sqlite3_prepare_v3(st->db, store_sql[i], -1,
+		    SQLITE_PREPARE_PERSISTENT, &st->stmt[i], NULL) != SQLITE_OK) {
+			store_fail(st, err, store_sql[i]);
+			goto fail;
+		}
+	}
+	*out = st;
+	return 0;
+fail:
+	store_close(st);
+	return -1;
+}
+
+int
+store_open(struct store **out, const char *path, char err[STORE_ERR_LEN])
+{
+	return store_open_flags(out, path, 0, err);
+}
+
+int
+store_open_readonly(struct store **out, const char *path,
+    char err[STORE_ERR_LEN])
+{
+	return store_open_flags(out, path, 1, err);
+}
+
+void
+store_close(struct store *st)
+{
+	int	i;
+
+	if (st == NULL)
+		return;
+	if (st->in_tx)
+		(void)store_commit(st);
+	for (i = 0; i < SQL_N; i++)
+		sqlite3_finalize(st->stmt[i]);
+	if (st->db != NULL)
+		sqlite3_close(st->db);
+	free(st);
+}
+
+const char *
+store_errmsg(const struct store *st)
+{
+	return st != NULL && st->db != NULL ? sqlite3_errmsg(st->db) :
+	    "no database";
+}
+
+int
+store_begin(struct store *st)
+{
+	if (st->in_tx)
+		return 0;
+	if (store_exec_stmt(store_stmt(st, SQL_BEGIN)) == -1)
+		return -1;
+	st->in_tx = 1;
+	return 0;
+}
+
+int
+store_commit(struct store *st)
+{
+	if (!st->in_tx)
+		return 0;
+	if (store_exec_stmt(store_stmt(st, SQL_COMMIT)) == -1) {
+		/* A failed COMMIT leaves the transaction open: roll it back. */
+		sqlite3_exec(st->db, "ROLLBACK", NULL, NULL, NULL);
+		st->in_tx = 0;
+		return -1;
+	}
+	st->in_tx = 0;
+	return 0;
+}
+
+/* --- campaigns ------------------------------------------------------------ */
+
+int64_t
+store_campaign_insert(struct store *st, const char *name, const char *oper,
+    const char *spec_json)
+{
+	sqlite3_stmt	*s = store_stmt(st, SQL_CAMPAIGN_INSERT);
+
+	store_bind_text(s, 1, name);
+	store_bind_text(s, 2, oper);
+	store_bind_text(s, 3, spec_json);
+	if (store_exec_stmt(s) == -1)
+		return -1;
+	return sqlite3_last_insert_rowid(st->db);
+}
+
+int
+store_campaign_status(struct store *st, int64_t id, const char *status,
+    const char *reason)
+{
+	sqlite3_stmt	*s = store_stmt(st, SQL_CAMPAIGN_STATUS);
+
+	sqlite3_bind_int64(s, 1, id);
+	store_bind_text(s, 2, status);
+	store_bind_text(s, 3, reason);
+	if (store_exec_stmt(s) == -1)
+		return -1;
+	if (strcmp(status, "running") == 0) {
+		s = store_stmt(st, SQL_CAMPAIGN_STARTED);
+		sqlite3_bind_int64(s, 1, id);
+		return store_exec_stmt(s);
+	}
+	return 0;
+}
+
+int
+store_campaign_next(struct store *st, int64_t *id, char **spec_json,
+    char status[16])
+{
+	sqlite3_stmt	*s = store_stmt(st, SQL_CAMPAIGN_NEXT);
+	const char	*t;
+	int		 rc;
+
+	*spec_json = NULL;
+	rc = sqlite3_step(s);
+	if (rc == SQLITE_DONE) {
+		sqlite3_reset(s);
+		return 0;
+	}
+	if (rc != SQLITE_ROW) {
+		sqlite3_reset(s);
+		return -1;
+	}
+	*id = sqlite3_column_int64(s, 0);
+	t = (const char *)sqlite3_column_text(s, 1);
+	*spec_json = strdup(t != NULL ? t : "{}");
+	t = (const char *)sqlite3_column_text(s, 2);
+	snprintf(status, 16, "%s", t != NULL ? t : "");
+	sqlite3_reset(s);
+	return *spec_json != NULL ? 1 : -1;
+}
+
+/* --- samples ---------------------------------------------------------------- */
+
+int
+store_sample_insert(struct store *st, const char *sample_id,
+    const char *rig_id, const char *source, const char *properties,
+    int64_t loaded_t_ns)
+{
+	sqlite3_stmt	*s = store_stmt(st, SQL_SAMPLE_INSERT);
+
+	store_bind_text(s, 1, sample_id);
+	store_bind_text(s, 2, rig_id);
+	store_bind_text(s, 3, source);
+	store_bind_text(s, 4, properties);
+	sqlite3_bind_int64(s, 5, loaded_t_ns);
+	if (store_exec_stmt(s) == -1)
+		return -1;
+	return sqlite3_changes(st->db) == 1 ? 0 : 1;
+}
+
+/* --- trials ----------------------------------------------------------------- */
+
+int
+store_trial_insert(struct store *st, struct store_trial *tr)
+{
+	sqlite3_stmt	*s = store_stmt(st, SQL_TRIAL_INSERT);
+
+	sqlite3_bind_int64(s, 1, tr->st_campaign_id);
+	sqlite3_bind_int(s, 2, tr->st_seq);
+	sqlite3_bind_int(s, 3, tr->st_method_idx);
+	store_bind_text(s, 4, tr->st_method);
+	sqlite3_bind_double(s, 5, tr->st_speed_mm_s);
+	if (strcmp(tr->st_method, "reciprocal") == 0)
+		sqlite3_bind_double(s, 6, tr->st_stroke_mm);
+	sqlite3_bind_double(s, 7, tr->st_depth_mm);
+	sqlite3_bind_double(s, 8, tr->st_hold_s);
+	if (store_exec_stmt(s) == -1)
+		return -1;
+	tr->st_id = sqlite3_last_insert_rowid(st->db);
+	snprintf(tr->st_status, sizeof(tr->st_status), "pending");
+	return 0;
+}
+
+int
+store_trial_next_pending(struct store *st, int64_t campaign_id,
+    struct store_trial *tr)
+{
+	sqlite3_stmt	*s = store_stmt(st, SQL_TRIAL_NEXT_PENDING);
+	int		 rc;
+
+	sqlite3_bind_int64(s, 1, campaign_id);
+	rc = sqlite3_step(s);
+	if (rc != SQLITE_ROW) {
+		sqlite3_reset(s);
+		return rc == SQLITE_DONE ? 0 : -1;
+	}
+	memset(tr, 0, sizeof(*tr));
+	tr->st_id = sqlite3_column_int64(s, 0);
+	tr->st_campaign_id = campaign_id;
+	tr->st_seq = sqlite3_column_int(s, 1);
+	tr->st_method_idx = sqlite3_column_int(s, 2);
+	snprintf(tr->st_method, sizeof(tr->st_method), "%s",
+	    (const char *)sqlite3_column_text(s, 3));
+	tr->st_speed_mm_s = sqlite3_column_double(s, 4);
+	tr->st_stroke_mm = sqlite3_column_double(s, 5);
+	tr->st_depth_mm = sqlite3_column_double(s, 6);
+	tr->st_hold_s = sqlite3_column_double(s, 7);
+	snprintf(tr->st_status, sizeof(tr->st_status), "%s",
+	    (const char *)sqlite3_column_text(s, 8));
+	sqlite3_reset(s);
+	return 1;
+}
+
+int
+store_trial_counts(struct store *st, int64_t campaign_id, int *total,
+    int *completed)
+{
+	sqlite3_stmt	*s = store_stmt(st, SQL_TRIAL_COUNTS);
+
+	sqlite3_bind_int64(s, 1, campaign_id);
+	if (sqlite3_step(s) != SQLITE_ROW) {
+		sqlite3_reset(s);
+		return -1;
+	}
+	*total = sqlite3_column_int(s, 0);
+	*completed = sqlite3_column_int(s, 1);
+	sqlite3_reset(s);
+	return 0;
+}
+
+int
+store_trial_completed_of(struct store *st, int64_t campaign_id,
+    int method_idx)
+{
+	sqlite3_stmt	*s = store_stmt(st, SQL_TRIAL_COMPLETED_OF);
+	int		 n;
+
+	sqlite3_bind_int64(s, 1, campaign_id);
+	sqlite3_bind_int(s, 2, method_idx);
+	if (sqlite3_step(s) != SQLITE_ROW) {
+		sqlite3_reset(s);
+		return -1;
+	}
+	n = sqlite3_column_int(s, 0);
+	sqlite3_reset(s);
+	return n;
+}
+
+int
+store_trial_mark_interrupted(struct store *st, int64_t campaign_id)
+{
+	sqlite3_stmt	*s = store_stmt(st, SQL_TRIAL_INTERRUPT);
+
+	sqlite3_bind_int64(s, 1, campaign_id);
+	if (store_exec_stmt(s) == -1)
+		return -1;
+	return sqlite3_changes(st->db);
+}
+
+int
+store_trial_start(struct store *st, int64_t trial_id, const char *rig_id,
+    const char *sample_id, int64_t t_ns)
+{
+	sqlite3_stmt	*s = store_stmt(st, SQL_TRIAL_START);
+
+	sqlite3_bind_int64(s, 1, trial_id);
+	store_bind_text(s, 2, rig_id);
+	store_bind_text(s, 3, sample_id);
+	sqlite3_bind_int64(s, 4, t_ns);
+	return store_exec_stmt(s);
+}
+
+int
+store_trial_phase(struct store *st, int64_t trial_id, const char *phase,
+    int64_t t_ns)
+{
+	sqlite3_stmt	*s = store_stmt(st, SQL_TRIAL_PHASE);
+
+	sqlite3_bind_int64(s, 1, trial_id);
+	store_bind_text(s, 2, phase);
+	sqlite3_bind_int64(s, 3, t_ns);
+	return store_exec_stmt(s);
+}
+
+int
+store_trial_tare(struct store *st, int64_t trial_id, double tare_n)
+{
+	sqlite3_stmt	*s = store_stmt(st, SQL_TRIAL_TARE);
+
+	sqlite3_bind_int64(s, 1, trial_id);
+	store_bind_real(s, 2, tare_n);
+	return store_exec_stmt(s);
+}
+
+int
+store_trial_finish(struct store *st, int64_t trial_id, const char *status,
+    const char *reason, int64_t t_end_ns, const struct store_trial_result *r)
+{
+	sqlite3_stmt	*s = store_stmt(st, SQL_TRIAL_FINISH);
+
+	sqlite3_bind_int64(s, 1, trial_id);
+	store_bind_text(s, 2, status);
+	store_bind_text(s, 3, reason);
+	sqlite3_bind_int64(s, 4, t_end_ns);
+	if (r != NULL) {
+		sqlite3_bind_int64(s, 5, r->tr_n_force);
+		store_bind_real(s, 6, r->tr_peak_force_n);
+		store_bind_real(s, 7, r->tr_work_mj);
+		store_bind_real(s, 8, r->tr_x53_peak_mm);
+		store_bind_real(s, 9, r->tr_x53_relax_mm);
+		store_bind_real(s, 10, r->tr_x53_plateau_mm);
+		if (r->tr_cut_start_ns >= 0)
+			sqlite3_bind_int64(s, 11, r->tr_cut_start_ns);
+		if (r->tr_relax_start_ns >= 0)
+			sqlite3_bind_int64(s, 12, r->tr_relax_start_ns);
+	}
+	return store_exec_stmt(s);
+}
+
+/* --- the recorded series ------------------------------------------------------ */
+
+int
+store_force(struct store *st, int64_t trial_id, uint64_t seq, int64_t t_ns,
+    double force_n)
+{
+	sqlite3_stmt	*s = st->stmt[SQL_FORCE];
+	int		 rc;
+
+	/* The hot path: every parameter is rebound, so no clear_bindings. */
+	sqlite3_bind_int64(s, 1, trial_id);
+	sqlite3_bind_int64(s, 2, (sqlite3_int64)seq);
+	sqlite3_bind_int64(s, 3, t_ns);
+	sqlite3_bind_double(s, 4, force_n);
+	rc = sqlite3_step(s);
+	sqlite3_reset(s);
+	return rc == SQLITE_DONE ? 0 : -1;
+}
+
+int
+store_displacement(struct store *st, int64_t trial_id, uint64_t seq,
+    int64_t t_ns, const double x_mm[STORE_NGRID],
+    const double y_mm[STORE_NGRID])
+{
+	sqlite3_stmt	*s = store_stmt(st, SQL_DISP);
+	int		 i;
+
+	sqlite3_bind_int64(s, 1, trial_id);
+	sqlite3_bind_int64(s, 2, (sqlite3_int64)seq);
+	sqlite3_bind_int64(s, 3, t_ns);
+	for (i = 0; i < STORE_NGRID; i++) {
+		store_bind_real(s, 4 + i, x_mm[i]);
+		store_bind_real(s, 4 + STORE_NGRID + i, y_mm[i]);
+	}
+	return store_exec_stmt(s);
+}
+
+int
+store_segment_state(struct store *st, int64_t trial_id, int64_t t_ns,
+    const double pos_mm[4], const double vel_mm_s[4])
+{
+	sqlite3_stmt	*s = store_stmt(st, SQL_STATE);
+	int		 i;
+
+	sqlite3_bind_int64(s, 1, trial_id);
+	sqlite3_bind_int64(s, 2, t_ns);
+	for (i = 0; i < 4; i++) {
+		store_bind_real(s, 3 + i, pos_mm[i]);
+		store_bind_real(s, 7 + i, vel_mm_s[i]);
+	}
+	return store_exec_stmt(s);
+}
+
+int
+store_event(struct store *st, int64_t campaign_id, int64_t trial_id,
+    int64_t t_ns, const char *kind, const char *detail)
+{
+	sqlite3_stmt	*s = store_stmt(st, SQL_EVENT);
+
+	if (t_ns >= 0)
+		sqlite3_bind_int64(s, 1, t_ns);
+	sqlite3_bind_int64(s, 2, campaign_id);
+	sqlite3_bind_int64(s, 3, trial_id);
+	store_bind_text(s, 4, kind);
+	store_bind_text(s, 5, detail);
+	return store_exec_stmt(s);
+}
+
+/* --- reading back -------------------------------------------------------------- */
+
+void
+store_series_free(struct store_series *ss)
+{
+	free(ss->ss_force_t_ns);
+	free(ss->ss_force_n);
+	free(ss->ss_probe_t_ns);
+	free(ss->ss_probe_mm);
+	free(ss->ss_disp_t_ns);
+	free(ss->ss_x53_mm);
+	memset(ss, 0, sizeof(*ss));
+}
+
+/* Read a (t_ns, value) query into two arrays of at most max rows. */
+static int
+store_read_pairs(struct store *st, enum store_stmt id, int64_t trial_id,
+    size_t max, int64_t **t, double **v, size_t *n, double offset)
+{
+	sqlite3_stmt	*s = store_stmt(st, id);
+	int		 rc;
+
+	*n = 0;
+	*t = malloc((max ? max : 1) * sizeof(**t));
+	*v = malloc((max ? max : 1) * sizeof(**v));
+	if (*t == NULL || *v == NULL)
+		return -1;
+	sqlite3_bind_int64(s, 1, trial_id);
+	while ((rc = sqlite3_step(s)) == SQLITE_ROW && *n < max) {
+		(*t)[*n] = sqlite3_column_int64(s, 0);
+		(*v)[*n] = sqlite3_column_double(s, 1) - offset;
+		(*n)++;
+	}
+	sqlite3_reset(s);
+	return rc == SQLITE_DONE || rc == SQLITE_ROW ? 0 : -1;
+}
+
+int
+store_series_load(struct store *st, int64_t trial_id, struct store_series *ss)
+{
+	sqlite3_stmt	*s = store_stmt(st, SQL_SERIES_TIMES);
+	size_t		 nf, np, nd;
+	double		 tare;
+
+	memset(ss, 0, sizeof(*ss));
+	sqlite3_bind_int64(s, 1, trial_id);
+	if (sqlite3_step(s) != SQLITE_ROW) {
+		sqlite3_reset(s);
+		return -1;
+	}
+	ss->ss_insert_ns = sqlite3_column_int64(s, 0);
+	ss->ss_hold_ns = sqlite3_column_int64(s, 1);
+	ss->ss_retract_ns = sqlite3_column_int64(s, 2);
+	tare = sqlite3_column_double(s, 3);
+	nf = (size_t)sqlite3_column_int64(s, 4);
+	np = (size_t)sqlite3_column_int64(s, 5);
+	nd = (size_t)sqlite3_column_int64(s, 6);
+	sqlite3_reset(s);
+	if (store_read_pairs(st, SQL_SERIES_FORCE, trial_id, nf,
+	    &ss->ss_force_t_ns, &ss->ss_force_n, &ss->ss_nforce, tare) == -1 ||
+	    store_read_pairs(st, SQL_SERIES_PROBE, trial_id, np,
+	    &ss->ss_probe_t_ns, &ss->ss_probe_mm, &ss->ss_nprobe, 0) == -1 ||
+	    store_read_pairs(st, SQL_SERIES_X53, trial_id, nd,
+	    &ss->ss_disp_t_ns, &ss->ss_x53_mm, &ss->ss_ndisp, 0) == -1) {
+		store_series_free(ss);
+		return -1;
+	}
+	return 0;
+}
+
+int
+store_trial_results(struct store *st, int64_t campaign_id,
+    void (*fn)(const struct store_trial_row *, void *), void *arg)
+{
+	sqlite3_stmt		*s = store_stmt(st, SQL_TRIAL_RESULTS);
+	struct store_trial_row	 r;
+	int			 rc;
+
+	sqlite3_bind_int64(s, 1, campaign_id);
+	while ((rc = sqlite3_step(s)) == SQLITE_ROW) {
+		r.id = sqlite3_column_int64(s, 0);
+		r.method_idx = sqlite3_column_int(s, 1);
+		r.method = (const char *)sqlite3_column_text(s, 2);
+		r.speed_mm_s = sqlite3_column_double(s, 3);
+		r.stroke_mm = sqlite3_column_double(s, 4);
+#define COLD(i) (sqlite3_column_type(s, (i)) == SQLITE_NULL ? NAN : \
+		    sqlite3_column_double(s, (i)))
+		r.peak_force_n = COLD(5);
+		r.work_mj = COLD(6);
+		r.x53_peak_mm = COLD(7);
+		r.x53_relax_mm = COLD(8);
+		r.x53_plateau_mm = COLD(9);
+#undef COLD
+		fn(&r, arg);
+	}
+	sqlite3_reset(s);
+	return rc == SQLITE_DONE ? 0 : -1;
+}

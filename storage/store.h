@@ -1,0 +1,256 @@
+/*
+ * store.h -- the daemon's record: campaigns, samples, trials, the force and
+ * displacement series, segment states and events, in one SQLite file (WAL).
+ * The schema is part of the user interface; storage/README.md documents it.
+ *
+ * All SQL of the project lives in storage/.  One struct store is one
+ * connection and is used by one thread; readers (HTTP) open their own with
+ * store_open_readonly().  Units: ns, mm, mm/s, N, mJ, s.
+ */
+#ifndef STORE_H
+#define STORE_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#define STORE_SCHEMA_VERSION	1
+#define STORE_ERR_LEN		1024
+#define STORE_NGRID		30	/* PIV points, [axial 1..5] x [row 1..6] */
+
+struct store;
+
+/* What a finished trial's analysis found (NAN where none). */
+struct store_trial_result {
+	int64_t	tr_n_force;		/* force samples recorded */
+	double	tr_peak_force_n;
+	double	tr_work_mj;
+	double	tr_x53_peak_mm;
+	double	tr_x53_relax_mm;
+	double	tr_x53_plateau_mm;
+	int64_t	tr_cut_start_ns;	/* deformation -> cutting */
+	int64_t	tr_relax_start_ns;	/* cutting -> relaxation */
+};
+
+/* A trial as scheduled in a campaign. */
+struct store_trial {
+	int64_t	st_id;
+	int64_t	st_campaign_id;
+	int	st_seq;			/* position in the campaign, from 0 */
+	int	st_method_idx;		/* index into the campaign's methods */
+	char	st_method[16];		/* "direct" | "reciprocal" */
+	double	st_speed_mm_s;
+	double	st_stroke_mm;		/* 0 for direct */
+	double	st_depth_mm;
+	double	st_hold_s;
+	char	st_status[16];
+};
+
+/*
+ * Open (creating if need be) the database at path for writing: WAL mode,
+ * foreign keys on, the schema created or migrated to STORE_SCHEMA_VERSION,
+ * every statement prepared.
+ *
+ * @param[out] out   the store; NULL on failure
+ * @param[in]  path  the file
+ * @param[out] err   a one-line reason naming the file, on failure
+ * @retval 0 open
+ * @retval -1 failed
+ */
+int	store_open(struct store **out, const char *path,
+	    char err[STORE_ERR_LEN]);
+
+/*
+ * Open an existing database read-only (for HTTP reads beside the writer).
+ * @retval 0 / -1 as store_open()
+ */
+int	store_open_readonly(struct store **out, const char *path,
+	    char err[STORE_ERR_LEN]);
+
+/* Commit what is pending, finalize every statement, close.  NULL is fine. */
+void	store_close(struct store *st);
+
+/* The last SQLite error message of this connection. */
+const char *store_errmsg(const struct store *st);
+
+/*
+ * Transactions: store_begin() opens a BEGIN IMMEDIATE unless one is open;
+ * store_commit() commits it.  Every write below must be inside one.
+ * @retval 0 / -1 (logged in store_errmsg())
+ */
+int	store_begin(struct store *st);
+int	store_commit(struct store *st);
+
+/* --- campaigns ---------------------------------------------------------- */
+
+/*
+ * Queue a campaign.
+ * @param[in] name      campaign name
+ * @param[in] oper      operator (may be NULL)
+ * @param[in] spec_json the campaign document, normalised (every default filled)
+ * @retval the new campaign id, or -1
+ */
+int64_t	store_campaign_insert(struct store *st, const char *name,
+	    const char *oper, const char *spec_json);
+
+/*
+ * Set a campaign's status (queued, running, paused, completed, failed,
+ * stopped, aborted) and, for an ending status, its reason and end time.
+ * @retval 0 / -1
+ */
+int	store_campaign_status(struct store *st, int64_t id, const char *status,
+	    const char *reason);
+
+/*
+ * The campaign to run next: the oldest one running or paused, else the
+ * oldest queued.
+ *
+ * @param[out] id         its id
+ * @param[out] spec_json  its document, malloc'ed: the caller frees it
+ * @param[out] status     its status, in a buffer of 16
+ * @retval 1 found
+ * @retval 0 none unfinished
+ * @retval -1 error
+ */
+int	store_campaign_next(struct store *st, int64_t *id, char **spec_json,
+	    char status[16]);
+
+/* --- samples ------------------------------------------------------------- */
+
+/*
+ * Record a newly loaded sample.  A sample id is never reused: inserting
+ * one that exists fails.
+ * @param[in] source      "simulator" | "operator"
+ * @param[in] properties  JSON text of what the rig reported (may be NULL)
+ * @retval 0 recorded
+ * @retval 1 the id exists already (the sample was seen before)
+ * @retval -1 error
+ */
+int	store_sample_insert(struct store *st, const char *sample_id,
+	    const char *rig_id, const char *source, const char *properties,
+	    int64_t loaded_t_ns);
+
+/* --- trials -------------------------------------------------------------- */
+
+/*
+ * Schedule a trial (status pending) in a campaign.
+ * @param[in,out] tr  st_campaign_id, st_seq, method fields in; st_id out
+ * @retval 0 / -1
+ */
+int	store_trial_insert(struct store *st, struct store_trial *tr);
+
+/*
+ * The campaign's next pending trial (lowest seq).
+ * @retval 1 found (*tr filled)
+ * @retval 0 none pending
+ * @retval -1 error
+ */
+int	store_trial_next_pending(struct store *st, int64_t campaign_id,
+	    struct store_trial *tr);
+
+/*
+ * Counts in a campaign: trials in total, completed, and with status
+ * `status` (may be NULL).
+ * @retval 0 / -1
+ */
+int	store_trial_counts(struct store *st, int64_t campaign_id,
+	    int *total, int *completed);
+
+/* Count the campaign's completed trials of method index midx. */
+int	store_trial_completed_of(struct store *st, int64_t campaign_id,
+	    int method_idx);
+
+/*
+ * Mark every trial of the campaign left 'running' (the daemon died in it)
+ * as 'interrupted', its sample consumed.
+ * @retval the number marked, or -1
+ */
+int	store_trial_mark_interrupted(struct store *st, int64_t campaign_id);
+
+/* The trial begins on a sample: status running, rig, sample, start time. */
+int	store_trial_start(struct store *st, int64_t trial_id,
+	    const char *rig_id, const char *sample_id, int64_t t_ns);
+
+/*
+ * A phase begins at rig time t_ns: "tare", "insert", "hold", "retract".
+ * Also records the phase's time column.
+ */
+int	store_trial_phase(struct store *st, int64_t trial_id,
+	    const char *phase, int64_t t_ns);
+
+/* The tare baseline (N), measured before contact. */
+int	store_trial_tare(struct store *st, int64_t trial_id, double tare_n);
+
+/*
+ * The trial ends: status (completed, faulted, aborted, interrupted), the
+ * reason (may be NULL), the end time, and the analysis (may be NULL).
+ */
+int	store_trial_finish(struct store *st, int64_t trial_id,
+	    const char *status, const char *reason, int64_t t_end_ns,
+	    const struct store_trial_result *res);
+
+/* --- the recorded series ------------------------------------------------- */
+
+/* One force sample (raw sensor reading, N). */
+int	store_force(struct store *st, int64_t trial_id, uint64_t seq,
+	    int64_t t_ns, double force_n);
+
+/* One displacement field: x_mm and y_mm [axial 0..4][row 0..5], row-major. */
+int	store_displacement(struct store *st, int64_t trial_id, uint64_t seq,
+	    int64_t t_ns, const double x_mm[STORE_NGRID],
+	    const double y_mm[STORE_NGRID]);
+
+/* One segment state: positions (mm) and velocities (mm/s) of segments 0..3. */
+int	store_segment_state(struct store *st, int64_t trial_id, int64_t t_ns,
+	    const double pos_mm[4], const double vel_mm_s[4]);
+
+/*
+ * An event: a state change, a fault, an operator action.
+ * @param[in] campaign_id  0 for none
+ * @param[in] trial_id     0 for none
+ * @param[in] t_ns         rig time, or -1 if none applies
+ * @param[in] kind         short word ("trial_start", "phase", "fault", ...)
+ * @param[in] detail       free text or JSON (may be NULL)
+ */
+int	store_event(struct store *st, int64_t campaign_id, int64_t trial_id,
+	    int64_t t_ns, const char *kind, const char *detail);
+
+/* --- reading back -------------------------------------------------------- */
+
+/*
+ * A trial's recorded series, for analysis: force (tare subtracted), probe
+ * advance (the mean segment position) and X at [5,3].  Arrays are malloc'ed
+ * and owned by the caller (store_series_free()).
+ */
+struct store_series {
+	int64_t	*ss_force_t_ns;
+	double	*ss_force_n;
+	size_t	 ss_nforce;
+	int64_t	*ss_probe_t_ns;
+	double	*ss_probe_mm;
+	size_t	 ss_nprobe;
+	int64_t	*ss_disp_t_ns;
+	double	*ss_x53_mm;
+	size_t	 ss_ndisp;
+	int64_t	 ss_insert_ns, ss_hold_ns, ss_retract_ns;
+};
+int	store_series_load(struct store *st, int64_t trial_id,
+	    struct store_series *ss);
+void	store_series_free(struct store_series *ss);
+
+/*
+ * Per-method results of a campaign's completed trials, for the summary:
+ * calls fn once per completed trial, in seq order.
+ */
+struct store_trial_row {
+	int64_t		 id;
+	int		 method_idx;
+	const char	*method;
+	double		 speed_mm_s;
+	double		 stroke_mm;
+	double		 peak_force_n, work_mj;
+	double		 x53_peak_mm, x53_relax_mm, x53_plateau_mm;
+};
+int	store_trial_results(struct store *st, int64_t campaign_id,
+	    void (*fn)(const struct store_trial_row *, void *), void *arg);
+
+#endif /* STORE_H */
