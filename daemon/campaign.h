@@ -1,0 +1,84 @@
+/*
+ * campaign.h -- a campaign: methods x repeats on fresh samples, and the
+ * JSON document that describes it.  Every field defaults to the paper's
+ * protocol (section II.F), so "{}" is the paper's campaign.
+ */
+#ifndef CAMPAIGN_H
+#define CAMPAIGN_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#include "plan.h"
+
+#define CAMPAIGN_MAX_METHODS	8
+#define CAMPAIGN_ERR_LEN	256
+
+/* Limits a campaign is validated against (mm, mm/s, s). */
+#define CAMPAIGN_SPEED_MAX_MM_S	20.0	/* the actuators' top speed */
+#define CAMPAIGN_BOX_MM		86.2	/* sample box length */
+#define CAMPAIGN_PROBE_MM	130.0	/* probe length */
+#define CAMPAIGN_REPEATS_MAX	100
+#define CAMPAIGN_HOLD_MAX_S	3600.0
+
+enum campaign_order {
+	CAMPAIGN_ORDER_BLOCKED = 0,	/* all repeats of a method, then the next */
+	CAMPAIGN_ORDER_INTERLEAVED,	/* one of each method in turn */
+	CAMPAIGN_ORDER_RANDOMIZED	/* a seeded shuffle */
+};
+
+struct campaign_method {
+	enum plan_method cm_method;
+	double		 cm_speed_mm_s;	/* probe (direct) or segment (reciprocal) speed */
+	double		 cm_stroke_mm;	/* reciprocal only */
+};
+
+struct campaign_spec {
+	char			cs_name[128];
+	char			cs_operator[64];
+	struct campaign_method	cs_methods[CAMPAIGN_MAX_METHODS];
+	int			cs_nmethods;
+	double			cs_depth_mm;
+	int			cs_repeats;	/* per method */
+	double			cs_hold_s;
+	enum campaign_order	cs_order;
+	uint64_t		cs_order_seed;
+	int			cs_retry_limit;	/* replacement trials, in total */
+	char			cs_notes[1024];
+};
+
+/* The paper's campaign. */
+void	campaign_spec_default(struct campaign_spec *cs);
+
+/*
+ * Parse and validate a campaign document; absent fields take the defaults.
+ *
+ * @param[in]  json    the document (need not be NUL-terminated)
+ * @param[in]  len     its length
+ * @param[out] cs      the campaign, on success
+ * @param[out] err     a one-line reason, on failure
+ * @retval 0 valid
+ * @retval 400 malformed JSON or a field of the wrong type or unknown
+ * @retval 422 a value out of range
+ */
+int	campaign_spec_parse(const char *json, size_t len,
+	    struct campaign_spec *cs, char err[CAMPAIGN_ERR_LEN]);
+
+/* The normalised document (every field explicit), malloc'ed, or NULL. */
+char	*campaign_spec_dump(const struct campaign_spec *cs);
+
+/* The method's name as stored: "direct" | "reciprocal". */
+const char *campaign_method_name(enum plan_method m);
+
+/* A method's plan spec at the campaign's depth. */
+void	campaign_plan(const struct campaign_spec *cs, int method_idx,
+	    struct plan_spec *ps);
+
+/*
+ * The trial order: method index of each of the nmethods x repeats trials.
+ * @param[out] out  at least cs_nmethods * cs_repeats entries
+ * @retval the number of trials
+ */
+int	campaign_order(const struct campaign_spec *cs, int *out);
+
+#endif /* CAMPAIGN_H */
