@@ -1,0 +1,116 @@
+/*
+ * probesim.c -- main() of the simulator as its own process: the same node
+ * that probed --sim runs in a thread, as a separate DDS participant in a
+ * separate process, exactly where a hardware bridge would be.
+ */
+#include <errno.h>
+#include <getopt.h>
+#include <inttypes.h>
+#include <math.h>
+#include <signal.h>
+#include <stdarg.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "args.h"
+#include "log.h"
+#include "simnode.h"
+
+/* The node, for the signal handler's simnode_stop() (a guard condition). */
+static struct simnode *probesim_node;
+
+static void
+probesim_on_signal(int sig)
+{
+	(void)sig;
+	simnode_stop(probesim_node);
+}
+
+static void
+probesim_usage(FILE *out)
+{
+	fprintf(out, "usage: probesim [options]\n"
+	    "The built-in friction/viscoelastic simulator as a rig on the "
+	    "probed DDS topics.\n\n"
+	    "  --seed N        the model's seed (default 1)\n"
+	    "  --pace X        run at X times real time (default: as fast as "
+	    "the daemon grants)\n"
+	    "  --realtime      the same as --pace 1\n"
+	    "  --domain N      DDS domain id (default 0)\n"
+	    "  --rig ID        this rig's id (default sim0)\n"
+	    "  --verbose       log more\n"
+	    "  --help          print this help and exit\n");
+}
+
+int
+main(int argc, char **argv)
+{
+	static const struct option lo[] = {
+		{ "seed", required_argument, NULL, 's' },
+		{ "pace", required_argument, NULL, 'p' },
+		{ "realtime", no_argument, NULL, 'r' },
+		{ "domain", required_argument, NULL, 'd' },
+		{ "rig", required_argument, NULL, 'i' },
+		{ "verbose", no_argument, NULL, 'v' },
+		{ "help", no_argument, NULL, 'h' },
+		{ NULL, 0, NULL, 0 }
+	};
+	struct simnode_config	 sc;
+	struct sigaction	 sa;
+	char			 err[256];
+	int			 c, rc;
+
+	memset(&sc, 0, sizeof(sc));
+	sc.sc_seed = 1;
+	snprintf(sc.sc_rig_id, sizeof(sc.sc_rig_id), "sim0");
+	opterr = 0;
+	while ((c = getopt_long(argc, argv, "hv", lo, NULL)) != -1) {
+		switch (c) {
+		case 's':
+			sc.sc_seed = args_u64("probesim", "seed", optarg, UINT64_MAX);
+			break;
+		case 'p':
+			sc.sc_pace = args_pos("probesim", "pace", optarg);
+			break;
+		case 'r':
+			sc.sc_pace = 1;
+			break;
+		case 'd':
+			sc.sc_domain = (uint32_t)args_u64("probesim", "domain", optarg,
+			    230);
+			break;
+		case 'i':
+			if (strlen(optarg) >= sizeof(sc.sc_rig_id) || !*optarg)
+				args_die("probesim", "--rig: bad id");
+			snprintf(sc.sc_rig_id, sizeof(sc.sc_rig_id), "%s", optarg);
+			break;
+		case 'v':
+			sc.sc_verbose = 1;
+			break;
+		case 'h':
+			probesim_usage(stdout);
+			return 0;
+		default:
+			args_die("probesim", "unknown option or missing value: %s",
+			    argv[optind - 1]);
+		}
+	}
+	if (optind < argc)
+		args_die("probesim", "unexpected argument \"%s\"", argv[optind]);
+	log_init(sc.sc_verbose ? LOG_L_DEBUG : LOG_L_INFO, "probesim");
+	if (simnode_open(&probesim_node, &sc, err, sizeof(err)) == -1) {
+		log_warnx("%s", err);
+		return 1;
+	}
+	memset(&sa, 0, sizeof(sa));
+	sa.sa_handler = probesim_on_signal;
+	sigemptyset(&sa.sa_mask);
+	sigaction(SIGINT, &sa, NULL);
+	sigaction(SIGTERM, &sa, NULL);
+	log_info("rig \"%s\" on DDS domain %u, seed %" PRIu64, sc.sc_rig_id,
+	    sc.sc_domain, sc.sc_seed);
+	rc = simnode_run(probesim_node) == 0 ? 0 : 1;
+	simnode_close(probesim_node);
+	return rc;
+}

@@ -1,0 +1,289 @@
+/*
+ * rig.c -- the daemon side of the topic contract: a participant, readers
+ * with read conditions on one waitset, writers for commands and heartbeats.
+ *
+ * Owns struct rig.  Used by the main loop's thread only, except rig_wake().
+ * Samples are taken from the read conditions as loans and returned before
+ * rig_wait() returns; callbacks must copy what they keep.
+ */
+#include <inttypes.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include <dds/dds.h>
+
+#include "log.h"
+#include "rig.h"
+#include "topics.h"
+
+#define RIG_TAKE_MAX	64
+
+struct rig {
+	struct topics_set	rg_ts;
+	dds_entity_t		rg_ws;
+	dds_entity_t		rg_rc[TOPIC_N];
+	dds_entity_t		rg_gc;
+	uint64_t		rg_cmd_id;	/* last sent */
+	uint64_t		rg_hb_seq;
+	int			rg_fixed_id;	/* rig id given, not learnt */
+	char			rg_id[33];
+};
+
+int
+rig_open(struct rig **out, uint32_t domain, const char *id, char *err,
+    size_t errlen)
+{
+	static const enum topics_id rd[] = {
+		TOPIC_FORCE, TOPIC_DISP, TOPIC_STATE, TOPIC_STATUS
+	};
+	struct rig	*rg;
+	dds_return_t	 rc;
+	size_t		 i;
+
+	*out = NULL;
+	if ((rg = calloc(1, sizeof(*rg))) == NULL) {
+		snprintf(err, errlen, "rig: out of memory");
+		return -1;
+	}
+	snprintf(rg->rg_id, sizeof(rg->rg_id), "%s", id != NULL ? id : "");
+	rg->rg_fixed_id = rg->rg_id[0] != '\0';
+	if (topics_open(&rg->rg_ts, domain, TOPICS_SIDE_DAEMON, err,
+	    errlen) == -1)
+		goto fail;
+	if ((rg->rg_ws = dds_create_waitset(rg->rg_ts.ts_participant)) < 0 ||
+	    (rg->rg_gc = dds_create_guardcondition(
+	    rg->rg_ts.ts_participant)) < 0) {
+		snprintf(err, errlen, "rig: create waitset: %s",
+		    dds_strretcode(rg->rg_ws < 0 ? rg->rg_ws : rg->rg_gc));
+		goto fail;
+	}
+	if ((rc = dds_waitset_attach(rg->rg_ws, rg->rg_gc, -1)) < 0) {
+		snprintf(err, errlen, "rig: attach: %s", dds_strretcode(rc));
+		goto fail;
+	}
+	for (i = 0; i < sizeof(rd) / sizeof(rd[0]); i++) {
+		rg->rg_rc[rd[i]] = dds_create_readcondition(
+		    rg->rg_ts.ts_reader[rd[i]], DDS_ANY_STATE);
+		if (rg->rg_rc[rd[i]] < 0 || (rc = dds_waitset_attach(rg->rg_ws,
+		    rg->rg_rc[rd[i]], (dds_attach_t)rd[i])) < 0) {
+			snprintf(err, errlen, "rig: read condition for %s: %s",
+			    topics_tbl[rd[i]].te_name,
+			    dds_strretcode(rg->rg_rc[rd[i]]));
+			goto fail;
+		}
+	}
+	*out = rg;
+	return 0;
+fail:
+	rig_close(rg);
+	return -1;
+}
+
+void
+rig_close(struct rig *rg)
+{
+	if (rg == NULL)
+		return;
+	topics_close(&rg->rg_ts);
+	free(rg);
+}
+
+const char *
+rig_id(const struct rig *rg)
+{
+	return rg->rg_id;
+}
+
+void
+rig_wake(struct rig *rg)
+{
+	(void)dds_set_guardcondition(rg->rg_gc, true);
+}
+
+/* Is this sample from our rig?  Learns the id from the first status. */
+static int
+rig_ours(struct rig *rg, const char *id, enum topics_id t)
+{
+	if (rg->rg_id[0] == '\0' && !rg->rg_fixed_id &&
+	    t == TOPIC_STATUS) {
+		snprintf(rg->rg_id, sizeof(rg->rg_id), "%s", id);
+		log_info("rig: talking to rig \"%s\"", rg->rg_id);
+	}
+	return strcmp(id, rg->rg_id) == 0;
+}
+
+/* Take and dispatch everything on one topic. */
+static int
+rig_take_topic(struct rig *rg, enum topics_id t, const struct rig_cb *cb,
+    void *arg)
+{
+	void			*ptrs[RIG_TAKE_MAX];
+	dds_sample_info_t	 info[RIG_TAKE_MAX];
+	int			 n, i, total = 0;
+
+	do {
+		ptrs[0] = NULL;
+		n = dds_take(rg->rg_rc[t], ptrs, info, RIG_TAKE_MAX,
+		    RIG_TAKE_MAX);
+		if (n < 0) {
+			log_warnx("rig: take %s: %s", topics_tbl[t].te_name,
+			    dds_strretcode(n));
+			return -1;
+		}
+		for (i = 0; i < n; i++) {
+			if (!info[i].valid_data)
+				continue;
+			switch (t) {
+			case TOPIC_FORCE: {
+				const probe_ForceBatch *fb = ptrs[i];
+
+				if (rig_ours(rg, fb->rig_id, t) &&
+				    cb->rc_force != NULL)
+					cb->rc_force(arg, fb->samples._buffer,
+					    fb->samples._length);
+				break;
+			}
+			case TOPIC_DISP: {
+				const probe_DisplacementField *df = ptrs[i];
+
+				if (rig_ours(rg, df->rig_id, t) &&
+				    cb->rc_disp != NULL)
+					cb->rc_disp(arg, df);
+				break;
+			}
+			case TOPIC_STATE: {
+				const probe_SegmentState *ss = ptrs[i];
+
+				if (rig_ours(rg, ss->rig_id, t) &&
+				    cb->rc_state != NULL)
+					cb->rc_state(arg, ss);
+				break;
+			}
+			case TOPIC_STATUS: {
+				const probe_RigStatus *rs = ptrs[i];
+
+				if (rig_ours(rg, rs->rig_id, t) &&
+				    cb->rc_status != NULL)
+					cb->rc_status(arg, rs);
+				break;
+			}
+			default:
+				break;
+			}
+			total++;
+		}
+		if (n > 0)
+			dds_return_loan(rg->rg_rc[t], ptrs, n);
+	} while (n == RIG_TAKE_MAX);
+	return total;
+}
+
+int
+rig_wait(struct rig *rg, dds_duration_t timeout, const struct rig_cb *cb,
+    void *arg)
+{
+	static const enum topics_id order[] = {
+		TOPIC_STATUS, TOPIC_FORCE, TOPIC_DISP, TOPIC_STATE
+	};
+	dds_attach_t	trig[TOPIC_N + 1];
+	bool		woken;
+	size_t		i;
+	int		n, total = 0;
+
+	n = dds_waitset_wait(rg->rg_ws, trig, TOPIC_N + 1, timeout);
+	if (n < 0) {
+		log_warnx("rig: wait: %s", dds_strretcode(n));
+		return -1;
+	}
+	(void)dds_take_guardcondition(rg->rg_gc, &woken);
+	for (i = 0; i < sizeof(order) / sizeof(order[0]); i++) {
+		if ((n = rig_take_topic(rg, order[i], cb, arg)) == -1)
+			return -1;
+		total += n;
+	}
+	return total;
+}
+
+static uint64_t
+rig_send(struct rig *rg, probe_SegmentCommand *c)
+{
+	dds_return_t	rc;
+
+	snprintf(c->rig_id, sizeof(c->rig_id), "%s", rg->rg_id);
+	c->cmd_id = rg->rg_cmd_id + 1;
+	if ((rc = dds_write(rg->rg_ts.ts_writer[TOPIC_COMMAND], c)) < 0) {
+		log_warnx("rig: write command: %s", dds_strretcode(rc));
+		return 0;
+	}
+	rg->rg_cmd_id = c->cmd_id;
+	return c->cmd_id;
+}
+
+uint64_t
+rig_move(struct rig *rg, int seg, double target_mm, double speed_mm_s,
+    uint64_t after_cmd_id)
+{
+	probe_SegmentCommand	c;
+
+	memset(&c, 0, sizeof(c));
+	c.kind = probe_CMD_MOVE;
+	c.segment = (int16_t)seg;
+	c.target_mm = target_mm;
+	c.speed_mm_s = speed_mm_s;
+	c.after_cmd_id = after_cmd_id;
+	return rig_send(rg, &c);
+}
+
+uint64_t
+rig_stop_all(struct rig *rg)
+{
+	probe_SegmentCommand	c;
+
+	memset(&c, 0, sizeof(c));
+	c.kind = probe_CMD_STOP_ALL;
+	c.segment = probe_SEG_ALL;
+	return rig_send(rg, &c);
+}
+
+uint64_t
+rig_new_sample(struct rig *rg)
+{
+	probe_SegmentCommand	c;
+
+	memset(&c, 0, sizeof(c));
+	c.kind = probe_CMD_NEW_SAMPLE;
+	c.segment = probe_SEG_ALL;
+	return rig_send(rg, &c);
+}
+
+int
+rig_heartbeat(struct rig *rg, int64_t grant_until_ns)
+{
+	probe_Heartbeat	hb;
+	dds_return_t	rc;
+
+	memset(&hb, 0, sizeof(hb));
+	snprintf(hb.rig_id, sizeof(hb.rig_id), "%s", rg->rg_id);
+	hb.seq = ++rg->rg_hb_seq;
+	hb.last_cmd_id = rg->rg_cmd_id;
+	hb.grant_until_ns = grant_until_ns;
+	hb.watchdog_ms = 1000;
+	if ((rc = dds_write(rg->rg_ts.ts_writer[TOPIC_HEARTBEAT], &hb)) < 0) {
+		log_warnx("rig: write heartbeat: %s", dds_strretcode(rc));
+		return -1;
+	}
+	return 0;
+}
+
+uint64_t
+rig_last_cmd_id(const struct rig *rg)
+{
+	return rg->rg_cmd_id;
+}
+
+int
+rig_wait_matched(const struct rig *rg, dds_duration_t timeout)
+{
+	return topics_wait_matched(&rg->rg_ts, timeout);
+}

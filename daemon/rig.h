@@ -1,0 +1,85 @@
+/*
+ * rig.h -- the daemon's link to a rig over DDS: send segment commands and
+ * heartbeats, wait for and dispatch what the rig publishes.  The rig may
+ * be the built-in simulator or a hardware bridge; this module cannot tell
+ * and does not care.
+ */
+#ifndef RIG_H
+#define RIG_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#include <dds/dds.h>
+
+#include "probe.h"
+
+/* What the experiment wants to hear of; every callback may be NULL. */
+struct rig_cb {
+	void	(*rc_force)(void *arg, const probe_ForceSample *s, size_t n);
+	void	(*rc_disp)(void *arg, const probe_DisplacementField *f);
+	void	(*rc_state)(void *arg, const probe_SegmentState *s);
+	void	(*rc_status)(void *arg, const probe_RigStatus *s);
+};
+
+struct rig;
+
+/*
+ * Join domain `domain` as the daemon side of the contract.
+ * @param[in] rig_id  the rig to command; "" to take the first that reports
+ * @retval 0 / -1 (err says why)
+ */
+int	rig_open(struct rig **out, uint32_t domain, const char *rig_id,
+	    char *err, size_t errlen);
+
+/* Leave the domain.  NULL is fine. */
+void	rig_close(struct rig *rg);
+
+/* The rig id in use ("" until a rig has reported). */
+const char *rig_id(const struct rig *rg);
+
+/*
+ * Wait up to timeout for the rig's data or a wake-up, then take everything
+ * that is there and dispatch it, in topic order force, displacement,
+ * state, status (see simnode.c (3) for why that order).
+ * @retval the number of samples dispatched (0: timeout or wake-up)
+ * @retval -1 DDS failure
+ */
+int	rig_wait(struct rig *rg, dds_duration_t timeout,
+	    const struct rig_cb *cb, void *arg);
+
+/* Wake rig_wait() from another thread (a guard condition). */
+void	rig_wake(struct rig *rg);
+
+/*
+ * Command segment seg (0..3 or probe_SEG_ALL) to target_mm at speed_mm_s,
+ * starting when command after_cmd_id has completed (0: at once).
+ * @retval the command's id (> 0)
+ * @retval 0 not sent (DDS failure, logged)
+ */
+uint64_t rig_move(struct rig *rg, int seg, double target_mm,
+	    double speed_mm_s, uint64_t after_cmd_id);
+
+/* Stop every segment now.  @retval the command id, 0 on failure. */
+uint64_t rig_stop_all(struct rig *rg);
+
+/* Ask the simulator for a fresh sample.  @retval the command id, or 0. */
+uint64_t rig_new_sample(struct rig *rg);
+
+/*
+ * Send a heartbeat granting the rig time up to grant_until_ns (-1: free
+ * running) and naming the last command sent.  @retval 0 / -1
+ */
+int	rig_heartbeat(struct rig *rg, int64_t grant_until_ns);
+
+/*
+ * Wait until the rig side has matched our command and heartbeat writers.
+ * @retval 0 matched
+ * @retval -1 timed out
+ */
+int	rig_wait_matched(const struct rig *rg, dds_duration_t timeout);
+
+/* The last command id sent. */
+uint64_t rig_last_cmd_id(const struct rig *rg);
+
+#endif /* RIG_H */

@@ -1,0 +1,50 @@
+/*
+ * status.h -- the snapshot of the daemon's state that the main loop
+ * publishes and HTTP handlers read: the only state shared between threads
+ * besides the command queue.  Copy in, copy out, under one mutex.
+ */
+#ifndef STATUS_H
+#define STATUS_H
+
+#include <pthread.h>
+#include <stdint.h>
+
+struct status_snap {
+	uint64_t	ss_version;		/* +1 on every change */
+	char		ss_state[16];		/* daemon: starting, waiting_rig, idle, running, paused, stopping */
+	char		ss_rig_id[33];
+	char		ss_rig_kind[16];	/* simulated | hardware | "" */
+	int64_t		ss_campaign_id;		/* 0: none */
+	char		ss_campaign_name[128];
+	char		ss_campaign_status[16];
+	int64_t		ss_trial_id;		/* 0: none */
+	int		ss_trial_seq;
+	char		ss_method[16];
+	double		ss_speed_mm_s;
+	double		ss_stroke_mm;
+	char		ss_phase[16];		/* loading, tare, insert, hold, retract, done */
+	char		ss_sample_id[65];
+	int		ss_trials_done;		/* completed trials of the campaign */
+	int		ss_trials_total;	/* trials the campaign needs */
+	double		ss_last_force_n;	/* last force sample, tare subtracted */
+	int64_t		ss_sensor_t_ns;		/* rig time of the last sample */
+	double		ss_probe_mm;		/* mean segment position */
+	int64_t		ss_force_samples;	/* recorded since start-up */
+	int		ss_campaigns_queued;
+};
+
+struct status {
+	pthread_mutex_t		st_mtx;
+	struct status_snap	st_snap;
+};
+
+int	status_init(struct status *s);
+void	status_destroy(struct status *s);
+
+/* Publish a new snapshot (the main loop); bumps ss_version if it differs. */
+void	status_publish(struct status *s, const struct status_snap *snap);
+
+/* Copy the current snapshot out (any thread). */
+void	status_read(struct status *s, struct status_snap *out);
+
+#endif /* STATUS_H */
