@@ -1,0 +1,349 @@
+/*
+ * probed.c -- main(): parse the command line, open the store, the rig link,
+ * the built-in simulator (--sim) and the HTTP server, queue what was asked,
+ * run the main loop, and tear everything down in reverse order.
+ *
+ * The only place allowed to exit; the only file-scope state is the signal
+ * flag, which the handler sets and the main loop reads.
+ */
+#include <errno.h>
+#include <getopt.h>
+#include <inttypes.h>
+#include <limits.h>
+#include <math.h>
+#include <signal.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <unistd.h>
+
+#include "args.h"
+#include "campaign.h"
+#include "http.h"
+#include "log.h"
+#include "loop.h"
+#include "probed.h"
+#include "report.h"
+#include "rig.h"
+#include "runner.h"
+#include "simnode.h"
+#include "store.h"
+
+/* Set by the signal handler; read by the main loop (see loop.c). */
+static volatile sig_atomic_t probed_stop;
+
+enum probed_opt_id {
+	OPT_SIM = 1, OPT_DB, OPT_HTTP, OPT_SEED, OPT_PACE, OPT_REALTIME,
+	OPT_CAMPAIGN, OPT_ONCE, OPT_DOMAIN, OPT_RIG, OPT_RIG_TIMEOUT,
+	OPT_VERBOSE, OPT_HELP, OPT_VERSION
+};
+
+static const struct probed_opt {
+	const char	*po_name;
+	int		 po_has_arg;
+	int		 po_id;
+	const char	*po_arg;
+	const char	*po_help;
+} probed_opts[] = {
+	{ "sim",	 0, OPT_SIM,	     NULL,	"run the built-in simulator as the rig (in this process)" },
+	{ "db",		 1, OPT_DB,	     "PATH",	"the SQLite database (default probed.db)" },
+	{ "http",	 1, OPT_HTTP,	     "ADDR:PORT", "serve HTTP there (default 127.0.0.1:8080; port 0: any)" },
+	{ "seed",	 1, OPT_SEED,	     "N",	"the simulator's seed (default 1)" },
+	{ "pace",	 1, OPT_PACE,	     "X",	"run the simulator at X times real time (default: as fast as it can)" },
+	{ "realtime",	 0, OPT_REALTIME,    NULL,	"the same as --pace 1" },
+	{ "campaign",	 1, OPT_CAMPAIGN,    "FILE",	"queue the campaign in this JSON file" },
+	{ "once",	 0, OPT_ONCE,	     NULL,	"queue the paper's campaign if nothing is unfinished, run the queue dry, print the tables, exit" },
+	{ "domain",	 1, OPT_DOMAIN,	     "N",	"DDS domain id (default 0)" },
+	{ "rig",	 1, OPT_RIG,	     "ID",	"command the rig with this id (default: the first that reports)" },
+	{ "rig-timeout", 1, OPT_RIG_TIMEOUT, "S",	"give up when no rig reports within S seconds (default 30)" },
+	{ "verbose",	 0, OPT_VERBOSE,     NULL,	"log every transition" },
+	{ "help",	 0, OPT_HELP,	     NULL,	"print this help and exit" },
+	{ "version",	 0, OPT_VERSION,     NULL,	"print the version and exit" },
+	{ NULL,		 0, 0,		     NULL,	NULL }
+};
+
+static void
+probed_on_signal(int sig)
+{
+	(void)sig;
+	probed_stop = 1;
+}
+
+static void
+probed_usage(FILE *out)
+{
+	const struct probed_opt	*o;
+	char			 lhs[48];
+
+	fprintf(out, "usage: probed [options]\n"
+	    "Run probe-insertion campaigns on a rig over Cyclone DDS, record "
+	    "them in SQLite,\nserve them over HTTP.\n\n");
+	for (o = probed_opts; o->po_name != NULL; o++) {
+		snprintf(lhs, sizeof(lhs), "--%s%s%s", o->po_name,
+		    o->po_arg ? " " : "", o->po_arg ? o->po_arg : "");
+		fprintf(out, "  %-22s %s\n", lhs, o->po_help);
+	}
+	fprintf(out, "\nCYCLONEDDS_URI, if set, replaces the shipped DDS "
+	    "configuration (loopback only).\n");
+}
+
+static void
+probed_parse_http(struct probed_config *pc, const char *s)
+{
+	const char	*colon = strrchr(s, ':');
+	size_t		 n;
+
+	if (colon == NULL || colon == s)
+		args_die("probed", "--http: \"%s\" is not ADDR:PORT", s);
+	n = (size_t)(colon - s);
+	if (n >= sizeof(pc->pc_http_addr))
+		args_die("probed", "--http: address too long");
+	memcpy(pc->pc_http_addr, s, n);
+	pc->pc_http_addr[n] = '\0';
+	pc->pc_http_port = (int)args_u64("probed", "http", colon + 1, 65535);
+}
+
+static void
+probed_parse_args(struct probed_config *pc, int argc, char **argv)
+{
+	struct option	 lo[sizeof(probed_opts) / sizeof(probed_opts[0])];
+	size_t		 i;
+	int		 c;
+
+	for (i = 0; probed_opts[i].po_name != NULL; i++) {
+		lo[i].name = probed_opts[i].po_name;
+		lo[i].has_arg = probed_opts[i].po_has_arg ? required_argument :
+		    no_argument;
+		lo[i].flag = NULL;
+		lo[i].val = probed_opts[i].po_id;
+	}
+	memset(&lo[i], 0, sizeof(lo[i]));
+	opterr = 0;
+	while ((c = getopt_long(argc, argv, "hv", lo, NULL)) != -1) {
+		switch (c) {
+		case OPT_SIM:
+			pc->pc_sim = 1;
+			break;
+		case OPT_DB:
+			if (strlen(optarg) >= sizeof(pc->pc_db) || !*optarg)
+				args_die("probed", "--db: bad path");
+			snprintf(pc->pc_db, sizeof(pc->pc_db), "%s", optarg);
+			break;
+		case OPT_HTTP:
+			probed_parse_http(pc, optarg);
+			break;
+		case OPT_SEED:
+			pc->pc_seed = args_u64("probed", "seed", optarg,
+			    UINT64_MAX);
+			break;
+		case OPT_PACE:
+			pc->pc_pace = args_pos("probed", "pace", optarg);
+			break;
+		case OPT_REALTIME:
+			pc->pc_pace = 1.0;
+			break;
+		case OPT_CAMPAIGN:
+			if (strlen(optarg) >= sizeof(pc->pc_campaign_file))
+				args_die("probed", "--campaign: path too long");
+			snprintf(pc->pc_campaign_file,
+			    sizeof(pc->pc_campaign_file), "%s", optarg);
+			break;
+		case OPT_ONCE:
+			pc->pc_once = 1;
+			break;
+		case OPT_DOMAIN:
+			pc->pc_domain = (uint32_t)args_u64("probed", "domain",
+			    optarg, 230);
+			break;
+		case OPT_RIG:
+			if (strlen(optarg) >= sizeof(pc->pc_rig_id))
+				args_die("probed", "--rig: id longer than %zu",
+				    sizeof(pc->pc_rig_id) - 1);
+			snprintf(pc->pc_rig_id, sizeof(pc->pc_rig_id), "%s",
+			    optarg);
+			break;
+		case OPT_RIG_TIMEOUT:
+			pc->pc_rig_timeout_s = args_pos("probed", "rig-timeout",
+			    optarg);
+			break;
+		case 'v':
+		case OPT_VERBOSE:
+			pc->pc_verbose = 1;
+			break;
+		case 'h':
+		case OPT_HELP:
+			probed_usage(stdout);
+			exit(0);
+		case OPT_VERSION:
+			printf("probed %s\n", PROBED_VERSION);
+			exit(0);
+		case ':':
+			args_die("probed", "%s needs a value", argv[optind - 1]);
+		default:
+			args_die("probed", "unknown option %s", argv[optind - 1]);
+		}
+	}
+	if (optind < argc)
+		args_die("probed", "unexpected argument \"%s\"", argv[optind]);
+}
+
+/* Read a campaign file and queue it.  @retval 0 / -1 (logged) */
+static int
+probed_queue_file(struct probed *pd, const char *path)
+{
+	struct campaign_spec	 cs;
+	char			 err[CAMPAIGN_ERR_LEN], *buf = NULL;
+	size_t			 n = 0, cap = 0;
+	FILE			*f;
+	int			 rc = -1;
+
+	if ((f = fopen(path, "r")) == NULL) {
+		log_warnx("campaign %s: %s", path, strerror(errno));
+		return -1;
+	}
+	for (;;) {
+		if (n == cap) {
+			char *nb;
+
+			cap = cap ? cap * 2 : 4096;
+			if (cap > 1 << 20 || (nb = realloc(buf, cap)) == NULL) {
+				log_warnx("campaign %s: too large", path);
+				goto done;
+			}
+			buf = nb;
+		}
+		n += fread(buf + n, 1, cap - n, f);
+		if (ferror(f)) {
+			log_warnx("campaign %s: %s", path, strerror(errno));
+			goto done;
+		}
+		if (feof(f))
+			break;
+	}
+	if (campaign_spec_parse(buf, n, &cs, err) != 0) {
+		log_warnx("campaign %s: %s", path, err);
+		goto done;
+	}
+	rc = runner_queue(pd, &cs) == -1 ? -1 : 0;
+done:
+	free(buf);
+	fclose(f);
+	return rc;
+}
+
+/* --once: queue the paper's campaign unless something is unfinished. */
+static int
+probed_queue_default(struct probed *pd)
+{
+	struct campaign_spec	 cs;
+	char			*spec = NULL, status[16];
+	int64_t			 id;
+	int			 rc;
+
+	if ((rc = store_campaign_next(pd->pd_store, &id, &spec, status)) == -1)
+		return -1;
+	free(spec);
+	if (rc == 1)
+		return 0;
+	campaign_spec_default(&cs);
+	return runner_queue(pd, &cs) == -1 ? -1 : 0;
+}
+
+int
+main(int argc, char **argv)
+{
+	struct probed		*pd;
+	struct simnode_config	 sc;
+	struct sigaction	 sa;
+	char			 err[STORE_ERR_LEN];
+	int			 i, rc = 1;
+
+	if ((pd = calloc(1, sizeof(*pd))) == NULL) {
+		fprintf(stderr, "probed: out of memory\n");
+		return 1;
+	}
+	snprintf(pd->pd_cfg.pc_db, sizeof(pd->pd_cfg.pc_db), "probed.db");
+	snprintf(pd->pd_cfg.pc_http_addr, sizeof(pd->pd_cfg.pc_http_addr),
+	    "127.0.0.1");
+	pd->pd_cfg.pc_http_port = 8080;
+	pd->pd_cfg.pc_seed = 1;
+	pd->pd_cfg.pc_rig_timeout_s = 30;
+	probed_parse_args(&pd->pd_cfg, argc, argv);
+	log_init(pd->pd_cfg.pc_verbose ? LOG_L_DEBUG : LOG_L_INFO, "probed");
+	pd->pd_stop = &probed_stop;
+	pd->pd_pend_t_ns = -1;
+
+	memset(&sa, 0, sizeof(sa));
+	sa.sa_handler = probed_on_signal;
+	sigemptyset(&sa.sa_mask);
+	sigaction(SIGINT, &sa, NULL);
+	sigaction(SIGTERM, &sa, NULL);
+	signal(SIGPIPE, SIG_IGN);
+
+	if (status_init(&pd->pd_status) == -1 ||
+	    pthread_mutex_init(&pd->pd_cmdq.cq_mtx, NULL) != 0) {
+		log_warnx("cannot initialise mutexes");
+		goto out;
+	}
+	if (store_open(&pd->pd_store, pd->pd_cfg.pc_db, err) == -1) {
+		log_warnx("%s", err);
+		goto out;
+	}
+	if (rig_open(&pd->pd_rig, pd->pd_cfg.pc_domain, pd->pd_cfg.pc_rig_id,
+	    err, sizeof(err)) == -1) {
+		log_warnx("%s", err);
+		goto out;
+	}
+	if (pd->pd_cfg.pc_sim) {
+		memset(&sc, 0, sizeof(sc));
+		sc.sc_domain = pd->pd_cfg.pc_domain;
+		sc.sc_seed = pd->pd_cfg.pc_seed;
+		sc.sc_pace = pd->pd_cfg.pc_pace;
+		snprintf(sc.sc_rig_id, sizeof(sc.sc_rig_id), "%s",
+		    pd->pd_cfg.pc_rig_id[0] ? pd->pd_cfg.pc_rig_id : "sim0");
+		if (simnode_open(&pd->pd_sim, &sc, err, sizeof(err)) == -1 ||
+		    simnode_start_thread(pd->pd_sim) == -1) {
+			log_warnx("%s", err);
+			goto out;
+		}
+	}
+	if (http_open(&pd->pd_http, pd, pd->pd_cfg.pc_http_addr,
+	    pd->pd_cfg.pc_http_port, err, sizeof(err)) == -1) {
+		log_warnx("%s", err);
+		goto out;
+	}
+	log_info("serving HTTP on http://%s:%d/", pd->pd_cfg.pc_http_addr,
+	    http_port(pd->pd_http));
+	if (store_begin(pd->pd_store) == -1)
+		goto out;
+	if (pd->pd_cfg.pc_campaign_file[0] != '\0' &&
+	    probed_queue_file(pd, pd->pd_cfg.pc_campaign_file) == -1)
+		goto out;
+	if (pd->pd_cfg.pc_once && pd->pd_cfg.pc_campaign_file[0] == '\0' &&
+	    probed_queue_default(pd) == -1)
+		goto out;
+	if (store_commit(pd->pd_store) == -1)
+		goto out;
+
+	if (loop_run(pd) == -1)
+		goto out;
+	rc = pd->pd_failed ? 1 : 0;
+	if (pd->pd_cfg.pc_once) {
+		for (i = 0; i < pd->pd_nran; i++)
+			(void)report_campaign(pd->pd_store, pd->pd_ran[i],
+			    stdout);
+		printf("\ndatabase: %s\n", pd->pd_cfg.pc_db);
+		if (probed_stop)
+			rc = 1;
+	}
+out:
+	http_close(pd->pd_http);
+	simnode_close(pd->pd_sim);
+	rig_close(pd->pd_rig);
+	store_close(pd->pd_store);
+	trial_reset(&pd->pd_trial);
+	status_destroy(&pd->pd_status);
+	pthread_mutex_destroy(&pd->pd_cmdq.cq_mtx);
+	free(pd);
+	return rc;
+}

@@ -1,0 +1,27 @@
+/*
+ * runner.h -- run the campaign queue: take the next unfinished campaign,
+ * schedule its trials, start them one at a time, replace the ones that did
+ * not complete, and end the campaign with a status and a reason.
+ */
+#ifndef RUNNER_H
+#define RUNNER_H
+
+#include <stdint.h>
+
+struct probed;
+struct campaign_spec;
+
+/*
+ * Advance the queue as far as it can go now: called by the main loop after
+ * rig time advanced and on wake-ups.  Never blocks.
+ * @retval 0 / -1 (a store failure, logged)
+ */
+int	runner_step(struct probed *pd);
+
+/*
+ * Queue a campaign (the store assigns its id).
+ * @retval the id, or -1
+ */
+int64_t	runner_queue(struct probed *pd, const struct campaign_spec *cs);
+
+#endif /* RUNNER_H */

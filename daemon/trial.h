@@ -1,0 +1,143 @@
+/*
+ * trial.h -- one trial of the testing protocol as a table-driven state
+ * machine: a fresh sample, the tare, the insertion, the hold (relaxation),
+ * the retraction.
+ *
+ *      START            SAMPLE_READY          TARE_DONE
+ *  IDLE -----> LOADING -------------> TARE -----------> INSERT
+ *               |  ^ SAMPLE_USED                          | MOVE_DONE (stay,
+ *               +--+ (ask again)                          |  queue next move)
+ *                                                         | INSERT_DONE
+ *                     RETRACT_DONE             HOLD_DONE  v
+ *  DONE <------------------------- RETRACT <---------- HOLD
+ *
+ *  ABORT in LOADING..HOLD: stop all, retract, end "aborted".
+ *  FAULT in any state but IDLE/DONE: stop all, end "faulted".
+ *  Any other (state, event) pair is unexpected: logged, and a FAULT.
+ *
+ * Transition -> function: START -> trial_act_load, SAMPLE_USED ->
+ * trial_act_load, SAMPLE_READY -> trial_act_tare, TARE_DONE ->
+ * trial_act_insert, MOVE_DONE -> trial_act_next_move, INSERT_DONE ->
+ * trial_act_hold, HOLD_DONE -> trial_act_retract, RETRACT_DONE ->
+ * trial_act_finish, ABORT -> trial_act_abort, FAULT -> trial_act_fault.
+ */
+#ifndef TRIAL_H
+#define TRIAL_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#include "plan.h"
+#include "store.h"
+
+#define TRIAL_TARE_NS		INT64_C(200000000)	/* baseline before contact */
+#define TRIAL_RETRACT_MM_S	10.0			/* retraction speed */
+
+enum trial_state {
+	TRIAL_S_IDLE = 0,
+	TRIAL_S_LOADING,	/* waiting for a fresh sample */
+	TRIAL_S_TARE,		/* measuring the baseline, probe at rest */
+	TRIAL_S_INSERT,
+	TRIAL_S_HOLD,
+	TRIAL_S_RETRACT,
+	TRIAL_S_DONE,
+	TRIAL_S_N
+};
+
+enum trial_event {
+	TRIAL_EV_START = 0,
+	TRIAL_EV_SAMPLE_READY,
+	TRIAL_EV_SAMPLE_USED,
+	TRIAL_EV_TARE_DONE,
+	TRIAL_EV_MOVE_DONE,
+	TRIAL_EV_INSERT_DONE,
+	TRIAL_EV_HOLD_DONE,
+	TRIAL_EV_RETRACT_DONE,
+	TRIAL_EV_ABORT,
+	TRIAL_EV_FAULT,
+	TRIAL_EV_N
+};
+
+extern const char *const trial_state_names[TRIAL_S_N];
+extern const char *const trial_event_names[TRIAL_EV_N];
+
+/* A growable series of (t_ns, value). */
+struct trial_series {
+	int64_t	*ts_t_ns;
+	double	*ts_v;
+	size_t	 ts_n, ts_cap;
+};
+
+struct probed;
+
+struct trial {
+	enum trial_state	 tr_state;
+	struct store_trial	 tr_row;	/* as scheduled */
+	struct plan_spec	 tr_plan;
+	int			 tr_nmoves;
+	int			 tr_sent;	/* moves sent */
+	int			 tr_done;	/* moves completed */
+	uint64_t		*tr_cmd;	/* cmd id of each move */
+	uint64_t		 tr_sample_cmd;	/* the NEW_SAMPLE command */
+	uint64_t		 tr_retract_cmd;
+	char			 tr_sample_id[65];
+	char			 tr_prev_sample[65];	/* the sample before ours */
+	int64_t			 tr_t_start_ns;	/* tare starts */
+	int64_t			 tr_t_insert_ns;
+	int64_t			 tr_t_hold_ns;
+	int64_t			 tr_t_retract_ns;
+	int64_t			 tr_t_end_ns;
+	double			 tr_tare_sum;
+	int64_t			 tr_tare_n;
+	double			 tr_tare_n_value;	/* the baseline (N) */
+	int			 tr_recording;
+	uint64_t		 tr_force_first_seq;
+	int64_t			 tr_nforce;
+	struct trial_series	 tr_force;	/* tare subtracted, insert..hold end */
+	struct trial_series	 tr_probe;	/* mean segment position */
+	struct trial_series	 tr_x53;
+	char			 tr_end_status[16];
+	char			 tr_reason[160];
+	unsigned int		 tr_transitions;
+};
+
+/* Reset t to IDLE, freeing its series.  Safe on a zeroed struct. */
+void	trial_reset(struct trial *t);
+
+/*
+ * Feed an event to the state machine: look up (state, event) in the table,
+ * run the action, move to the next state.  An unexpected pair is logged
+ * and turned into TRIAL_EV_FAULT.
+ * @param[in] t_ns  rig time of the event
+ * @retval 0 handled
+ * @retval -1 the action failed (the trial is then faulted)
+ */
+int	trial_fsm(struct probed *pd, struct trial *t, enum trial_event ev,
+	    int64_t t_ns);
+
+/* Start the scheduled trial row (START). */
+int	trial_start(struct probed *pd, struct trial *t,
+	    const struct store_trial *row);
+
+/* What the rig sent, for this trial: record it, raise events. */
+void	trial_on_force(struct probed *pd, struct trial *t, uint64_t seq,
+	    int64_t t_ns, double force_n);
+void	trial_on_disp(struct probed *pd, struct trial *t, uint64_t seq,
+	    int64_t t_ns, const double *x_mm, const double *y_mm); /* 30 each */
+void	trial_on_state(struct probed *pd, struct trial *t, int64_t t_ns,
+	    const double pos_mm[4], const double vel_mm_s[4],
+	    const uint64_t completed[4]);
+void	trial_on_sample(struct probed *pd, struct trial *t,
+	    const char *sample_id, uint64_t last_cmd_id, int64_t t_ns);
+
+/* Rig time has advanced to t_ns with every sample up to it in: timers. */
+void	trial_tick(struct probed *pd, struct trial *t, int64_t t_ns);
+
+/*
+ * The next rig time at which this trial must decide something (tare end,
+ * hold end), so that a time grant can stop exactly there; INT64_MAX if
+ * none.
+ */
+int64_t	trial_next_deadline(const struct trial *t);
+
+#endif /* TRIAL_H */
