@@ -1,0 +1,768 @@
+/*
+ * calibrate.c -- fit the simulator's parameters to the paper's Tables I
+ * and II, or evaluate a parameter set against them.
+ *
+ *   calibrate          fit (weighted least squares over the table cells),
+ *                      print the fitted set, the table and the residuals
+ *   calibrate -e       evaluate the defaults: the campaign's table vs the
+ *                      paper (quick)
+ *   calibrate -t       time one direct trial (speed figure)
+ *
+ * Drives the model exactly as the daemon's simulator node does (see
+ * calib_trial()) and analyses each trial with daemon/analysis.c, so the
+ * figures are the ones the daemon will report.  Owns its buffers; exits
+ * only from main().
+ */
+#include <sys/types.h>
+#include <sys/wait.h>
+
+#include <errno.h>
+#include <math.h>
+#include <stddef.h>
+#include <stdint.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+#include <unistd.h>
+
+#include "analysis.h"
+#include "model.h"
+#include "model_params.h"
+#include "plan.h"
+
+#define CALIB_NMETH	3
+#define CALIB_NREP	6
+#define CALIB_SEED	20240611ULL
+#define CALIB_HOLD_MS	30000
+#define CALIB_TARE_MS	200
+#define CALIB_MAXMS	400000
+
+/* The paper's numbers: Table I and Table II (SD 0: not reported). */
+static const struct calib_target {
+	const char	*ct_name;
+	struct plan_spec ct_spec;
+	double		 ct_peak, ct_peak_sd, ct_work, ct_work_sd;
+	double		 ct_xpk, ct_xpk_sd, ct_xrel, ct_xrel_sd;
+	double		 ct_xpl, ct_xpl_sd;
+} calib_targets[CALIB_NMETH] = {
+	{ "direct 1 mm/s", { PLAN_DIRECT, 1.0, 5.0, 70.0 },
+	    0.69, 0.04, 25.23, 0.73, 3.68, 0.28, 1.78, 0.13, 3.63, 0.25 },
+	{ "recip Vs 4 mm/s", { PLAN_RECIPROCAL, 4.0, 5.0, 70.0 },
+	    0.56, 0.08, 19.69, 0.97, 3.53, 0.19, 1.65, 0.09, 2.92, 0.14 },
+	{ "recip Vs 1 mm/s", { PLAN_RECIPROCAL, 1.0, 5.0, 70.0 },
+	    0.37, 0, 12.92, 0, 2.96, 0.21, 2.29, 0.18, 2.24, 0.17 },
+};
+
+/* One trial's recording. */
+struct calib_rec {
+	int64_t	*cr_ft;
+	double	*cr_f;
+	size_t	 cr_nf;
+	int64_t	*cr_pt;
+	double	*cr_p;
+	size_t	 cr_np;
+	int64_t	*cr_dt;
+	double	*cr_x;
+	size_t	 cr_nd;
+	int64_t	 cr_t0, cr_t1, cr_t2;
+	double	 cr_tare;
+};
+
+struct calib_fig {
+	double	cf_peak, cf_work, cf_xpk, cf_xrel, cf_xpl;
+	double	cf_onset_s;
+};
+
+static int
+calib_rec_alloc(struct calib_rec *r)
+{
+	memset(r, 0, sizeof(*r));
+	r->cr_ft = calloc(CALIB_MAXMS, sizeof(int64_t));
+	r->cr_f = calloc(CALIB_MAXMS, sizeof(double));
+	r->cr_pt = calloc(CALIB_MAXMS / 50, sizeof(int64_t));
+	r->cr_p = calloc(CALIB_MAXMS / 50, sizeof(double));
+	r->cr_dt = calloc(CALIB_MAXMS / 50, sizeof(int64_t));
+	r->cr_x = calloc(CALIB_MAXMS / 50, sizeof(double));
+	if (r->cr_ft == NULL || r->cr_f == NULL || r->cr_pt == NULL ||
+	    r->cr_p == NULL || r->cr_dt == NULL || r->cr_x == NULL)
+		return -1;
+	return 0;
+}
+
+static void
+calib_rec_free(struct calib_rec *r)
+{
+	free(r->cr_ft);
+	free(r->cr_f);
+	free(r->cr_pt);
+	free(r->cr_p);
+	free(r->cr_dt);
+	free(r->cr_x);
+}
+
+static void
+calib_probe_sample(struct model *m, struct calib_rec *r)
+{
+	double	pos, sum = 0;
+	int	s;
+
+	if (r->cr_np >= CALIB_MAXMS / 50)
+		return;
+	for (s = 0; s < MODEL_NSEG; s++) {
+		(void)model_segment(m, s, &pos, NULL);
+		sum += pos;
+	}
+	r->cr_pt[r->cr_np] = model_time_ns(m);
+	r->cr_p[r->cr_np++] = sum / MODEL_NSEG * 1e3;
+}
+
+/*
+ * Run n ms, recording force (if rec_force), and the probe and PIV at every
+ * 100 ms of model time.
+ */
+static int
+calib_run(struct model *m, struct calib_rec *r, unsigned int n, int rec_force)
+{
+	double		 f[100], x[MODEL_PIV_AXIAL][MODEL_PIV_ROWS];
+	double		 y[MODEL_PIV_AXIAL][MODEL_PIV_ROWS];
+	unsigned int	 k, chunk, j;
+	int64_t		 t;
+
+	for (k = 0; k < n; k += chunk) {
+		t = model_time_ns(m) / 1000000;
+		chunk = 100 - (unsigned int)(t % 100);
+		if (chunk > n - k)
+			chunk = n - k;
+		if (model_run(m, chunk, f) == -1)
+			return -1;
+		t = model_time_ns(m);
+		for (j = 0; j < chunk && rec_force; j++) {
+			if (r->cr_nf >= CALIB_MAXMS)
+				break;
+			r->cr_ft[r->cr_nf] = t - (int64_t)(chunk - 1 - j) * 1000000;
+			r->cr_f[r->cr_nf++] = f[j] - r->cr_tare;
+		}
+		if ((t / 1000000) % 100 == 0 && rec_force) {
+			calib_probe_sample(m, r);
+			model_piv(m, x, y);
+			if (r->cr_nd < CALIB_MAXMS / 50) {
+				r->cr_dt[r->cr_nd] = t;
+				r->cr_x[r->cr_nd++] = x[4][2] * 1e3;
+			}
+		}
+	}
+	return 0;
+}
+
+/* One trial on sample index, driven as the simulator node drives it. */
+static int
+calib_trial(struct model *m, const struct plan_spec *ps, uint32_t index,
+    struct calib_rec *r, struct calib_fig *fig)
+{
+	struct analysis_input	in;
+	struct analysis_result	ar;
+	struct plan_move	mv;
+	double			tare[CALIB_TARE_MS], pos, dur, d;
+	int			i, n, s, s0, s1;
+	long			ms;
+
+	r->cr_nf = r->cr_np = r->cr_nd = 0;
+	r->cr_tare = 0;
+	(void)model_new_sample(m, index, NULL);
+	if (model_run(m, CALIB_TARE_MS, tare) == -1)
+		return -1;
+	for (i = 0; i < CALIB_TARE_MS; i++)
+		r->cr_tare += tare[i] / CALIB_TARE_MS;
+	r->cr_t0 = model_time_ns(m);
+	calib_probe_sample(m, r);
+	n = plan_count(ps);
+	for (i = 0; i < n; i++) {
+		if (plan_move(ps, i, &mv) == -1)
+			return -1;
+		s0 = mv.pm_seg == PLAN_ALL ? 0 : mv.pm_seg;
+		s1 = mv.pm_seg == PLAN_ALL ? MODEL_NSEG - 1 : mv.pm_seg;
+		dur = 0;
+		for (s = s0; s <= s1; s++) {
+			(void)model_segment(m, s, &pos, NULL);
+			d = fabs(mv.pm_target_mm * 1e-3 - pos) /
+			    (mv.pm_speed_mm_s * 1e-3);
+			if (d > dur)
+				dur = d;
+			if (model_move(m, s, mv.pm_target_mm * 1e-3,
+			    mv.pm_speed_mm_s * 1e-3) == -1)
+				return -1;
+		}
+		ms = lround(dur * 1e3);
+		if (calib_run(m, r, (unsigned int)ms, 1) == -1)
+			return -1;
+		for (s = 0; s < MODEL_NSEG; s++)
+			if (model_segment(m, s, NULL, NULL) != 0)
+				return -1;
+		calib_probe_sample(m, r);
+	}
+	r->cr_t1 = model_time_ns(m);
+	if (calib_run(m, r, CALIB_HOLD_MS, 1) == -1)
+		return -1;
+	r->cr_t2 = model_time_ns(m);
+	for (s = 0; s < MODEL_NSEG; s++)
+		(void)model_move(m, s, 0, 10e-3);
+	if (calib_run(m, r, 7000, 0) == -1)
+		return -1;
+
+	memset(&in, 0, sizeof(in));
+	in.ai_force_t_ns = r->cr_ft;
+	in.ai_force_n = r->cr_f;
+	in.ai_nforce = r->cr_nf;
+	in.ai_probe_t_ns = r->cr_pt;
+	in.ai_probe_mm = r->cr_p;
+	in.ai_nprobe = r->cr_np;
+	in.ai_disp_t_ns = r->cr_dt;
+	in.ai_x53_mm = r->cr_x;
+	in.ai_ndisp = r->cr_nd;
+	in.ai_insert_start_ns = r->cr_t0;
+	in.ai_insert_end_ns = r->cr_t1;
+	in.ai_hold_end_ns = r->cr_t2;
+	if (analysis_trial(&in, &ar) == -1)
+		return -1;
+	fig->cf_peak = ar.ar_peak_force_n;
+	fig->cf_work = ar.ar_work_mj;
+	fig->cf_xpk = ar.ar_x53_peak_mm;
+	fig->cf_xrel = ar.ar_x53_relax_mm;
+	fig->cf_xpl = ar.ar_x53_plateau_mm;
+	fig->cf_onset_s = ar.ar_deform_end_ns < 0 ? NAN :
+	    (double)(ar.ar_deform_end_ns - r->cr_t0) * 1e-9;
+	return 0;
+}
+
+/* Mean and SD over nrep trials of every method. */
+static int
+calib_campaign(const struct model_params *p, int nrep,
+    struct calib_fig mean[CALIB_NMETH], struct calib_fig sd[CALIB_NMETH])
+{
+	struct calib_rec	 r;
+	struct calib_fig	 fig[CALIB_NREP];
+	struct model		*m = NULL;
+	double			 v[CALIB_NREP];
+	int			 k, j, rc = -1;
+	size_t			 off[] = {
+		offsetof(struct calib_fig, cf_peak),
+		offsetof(struct calib_fig, cf_work),
+		offsetof(struct calib_fig, cf_xpk),
+		offsetof(struct calib_fig, cf_xrel),
+		offsetof(struct calib_fig, cf_xpl),
+		offsetof(struct calib_fig, cf_onset_s),
+	};
+	size_t			 o;
+
+	if (calib_rec_alloc(&r) == -1)
+		goto done;
+	if ((m = model_create(p, CALIB_SEED)) == NULL)
+		goto done;
+	for (k = 0; k < CALIB_NMETH; k++) {
+		for (j = 0; j < nrep; j++)
+			if (calib_trial(m, &calib_targets[k].ct_spec,
+			    (uint32_t)(k * CALIB_NREP + j), &r, &fig[j]) == -1)
+				goto done;
+		for (o = 0; o < sizeof(off) / sizeof(off[0]); o++) {
+			for (j = 0; j < nrep; j++)
+				v[j] = *(double *)(void *)((char *)&fig[j] +
+				    off[o]);
+			(void)analysis_mean_sd(v, (size_t)nrep,
+			    (double *)(void *)((char *)&mean[k] + off[o]),
+			    (double *)(void *)((char *)&sd[k] + off[o]));
+		}
+	}
+	rc = 0;
+done:
+	model_destroy(m);
+	calib_rec_free(&r);
+	return rc;
+}
+
+static void
+calib_print(const struct calib_fig mean[CALIB_NMETH],
+    const struct calib_fig sd[CALIB_NMETH])
+{
+	const struct calib_target	*t;
+	int				 k;
+
+	printf("%-16s %-15s %-15s %-13s %-13s %-13s %s\n", "method",
+	    "peak N", "work mJ", "X53 peak", "X53 relax", "X53 plat",
+	    "onset s");
+	for (k = 0; k < CALIB_NMETH; k++) {
+		t = &calib_targets[k];
+		printf("%-16s %.3f+-%.3f    %5.2f+-%4.2f    %.2f+-%.2f    "
+		    "%.2f+-%.2f    %.2f+-%.2f    %.1f\n", t->ct_name,
+		    mean[k].cf_peak, sd[k].cf_peak, mean[k].cf_work,
+		    sd[k].cf_work, mean[k].cf_xpk, sd[k].cf_xpk,
+		    mean[k].cf_xrel, sd[k].cf_xrel, mean[k].cf_xpl,
+		    sd[k].cf_xpl, mean[k].cf_onset_s);
+		printf("%-16s %.3f+-%.3f    %5.2f+-%4.2f    %.2f+-%.2f    "
+		    "%.2f+-%.2f    %.2f+-%.2f    ~7\n", "  paper",
+		    t->ct_peak, t->ct_peak_sd, t->ct_work, t->ct_work_sd,
+		    t->ct_xpk, t->ct_xpk_sd, t->ct_xrel, t->ct_xrel_sd,
+		    t->ct_xpl, t->ct_xpl_sd);
+	}
+}
+
+
+/*
+ * The fit.  Free parameters, each through a logistic transform of its
+ * logarithm that keeps it inside its physical bounds.
+ */
+static const struct calib_free {
+	const char	*cf_name;
+	double		 cf_lo, cf_hi;	/* physical bounds */
+} calib_free[] = {
+	{ "shear_mod_pa",	100,	5000 },
+	{ "coulomb_pa",		10,	5000 },
+	{ "breakaway_pa",	10,	5000 },
+	{ "viscous_pa_s_m",	1e3,	1e7 },
+	{ "g_inf",		0.05,	0.95 },
+	{ "relax_time_s",	1,	600 },
+	{ "grip_inf",		0.3,	1.0 },
+	{ "grip_time_s",	1,	300 },
+	{ "cut_force_n",	1e-3,	0.2 },
+	{ "bulk_area_m2",	1e-5,	1.76e-3 },	/* the box's section */
+	{ "wall_radius_m",	8e-3,	30e-3 },
+	{ "puncture_n",		1e-3,	0.2 },
+};
+#define CALIB_NFREE	(sizeof(calib_free) / sizeof(calib_free[0]))
+#define CALIB_NRES	(CALIB_NMETH * 5 + 1)
+#define CALIB_ONSET_S	7.0	/* the paper, III.B */
+#define CALIB_ONSET_SD	1.0	/* "approximately" */
+#define CALIB_R1_REL	0.05	/* r1 has no SD: 10% is two of these */
+
+static void
+calib_to_params(const double *u, struct model_params *p)
+{
+	size_t	i;
+	double	v, lo, hi;
+
+	for (i = 0; i < CALIB_NFREE; i++) {
+		lo = log(calib_free[i].cf_lo);
+		hi = log(calib_free[i].cf_hi);
+		v = exp(lo + (hi - lo) / (1.0 + exp(-u[i])));
+		(void)model_params_set(p, calib_free[i].cf_name, v);
+	}
+}
+
+static void
+calib_from_params(const struct model_params *p, double *u)
+{
+	size_t	i;
+	double	v, lo, hi, f;
+
+	for (i = 0; i < CALIB_NFREE; i++) {
+		(void)model_params_get(p, calib_free[i].cf_name, &v);
+		lo = log(calib_free[i].cf_lo);
+		hi = log(calib_free[i].cf_hi);
+		f = (log(v) - lo) / (hi - lo);
+		if (f < 1e-3)
+			f = 1e-3;
+		if (f > 1 - 1e-3)
+			f = 1 - 1e-3;
+		u[i] = log(f / (1.0 - f));
+	}
+}
+
+/* Weighted residuals of the mean figures: (model - paper) / SD. */
+static void
+calib_residuals(const struct calib_fig mean[CALIB_NMETH], double *r)
+{
+	const struct calib_target	*t;
+	int				 k, j = 0;
+
+#define RES(m, v, sd) r[j++] = ((m) - (v)) / ((sd) > 0 ? (sd) : \
+	    CALIB_R1_REL * (v))
+	for (k = 0; k < CALIB_NMETH; k++) {
+		t = &calib_targets[k];
+		RES(mean[k].cf_peak, t->ct_peak, t->ct_peak_sd);
+		RES(mean[k].cf_work, t->ct_work, t->ct_work_sd);
+		RES(mean[k].cf_xpk, t->ct_xpk, t->ct_xpk_sd);
+		RES(mean[k].cf_xrel, t->ct_xrel, t->ct_xrel_sd);
+		RES(mean[k].cf_xpl, t->ct_xpl, t->ct_xpl_sd);
+	}
+	RES(mean[0].cf_onset_s, CALIB_ONSET_S, CALIB_ONSET_SD);
+#undef RES
+}
+
+/* Residuals of a parameter vector on the nominal sample; NAN-safe. */
+static double
+calib_cost(const struct model_params *base, const double *u, double *r)
+{
+	struct model_params	p = *base;
+	struct calib_fig	mean[CALIB_NMETH], sd[CALIB_NMETH];
+	double			c = 0;
+	int			i;
+
+	calib_to_params(u, &p);
+	p.mp_cv_shear = p.mp_cv_relax = p.mp_cv_friction = p.mp_cv_cut = 0;
+	if (model_params_check(&p, NULL) == -1 ||
+	    calib_campaign(&p, 1, mean, sd) == -1) {
+		for (i = 0; i < (int)CALIB_NRES; i++)
+			r[i] = 1e3;
+		return 1e9;
+	}
+	calib_residuals(mean, r);
+	for (i = 0; i < (int)CALIB_NRES; i++) {
+		if (!isfinite(r[i]))
+			r[i] = 1e3;
+		c += r[i] * r[i];
+	}
+	return c;
+}
+
+/* Solve the n x n system a x = b in place (Gauss, partial pivoting). */
+static int
+calib_solve(double *a, double *b, int n)
+{
+	int	i, j, k, piv;
+	double	f, t;
+
+	for (k = 0; k < n; k++) {
+		piv = k;
+		for (i = k + 1; i < n; i++)
+			if (fabs(a[i * n + k]) > fabs(a[piv * n + k]))
+				piv = i;
+		if (fabs(a[piv * n + k]) < 1e-300)
+			return -1;
+		if (piv != k) {
+			for (j = 0; j < n; j++) {
+				t = a[k * n + j];
+				a[k * n + j] = a[piv * n + j];
+				a[piv * n + j] = t;
+			}
+			t = b[k];
+			b[k] = b[piv];
+			b[piv] = t;
+		}
+		for (i = k + 1; i < n; i++) {
+			f = a[i * n + k] / a[k * n + k];
+			for (j = k; j < n; j++)
+				a[i * n + j] -= f * a[k * n + j];
+			b[i] -= f * b[k];
+		}
+	}
+	for (k = n - 1; k >= 0; k--) {
+		for (j = k + 1; j < n; j++)
+			b[k] -= a[k * n + j] * b[j];
+		b[k] /= a[k * n + k];
+	}
+	return 0;
+}
+
+/*
+ * Levenberg-Marquardt over the transformed parameters, forward-difference
+ * Jacobian.  The Jacobian's columns are computed by two processes.
+ */
+static int
+calib_fit(struct model_params *p, int maxit)
+{
+	double	u[CALIB_NFREE], un[CALIB_NFREE], r[CALIB_NRES];
+	double	rn[CALIB_NRES], J[CALIB_NRES][CALIB_NFREE];
+	double	A[CALIB_NFREE * CALIB_NFREE], g[CALIB_NFREE];
+	double	c, cn, lambda = 1e-2, hstep = 0.05;
+	int	it, i, j, k, tries, n = (int)CALIB_NFREE;
+	int	fd[2];
+	pid_t	pid;
+
+	calib_from_params(p, u);
+	c = calib_cost(p, u, r);
+	printf("fit: start cost %.3f\n", c);
+	for (it = 0; it < maxit; it++) {
+		/* Columns n/2.. in a child, written back through a pipe. */
+		if (pipe(fd) == -1)
+			return -1;
+		fflush(stdout);
+		if ((pid = fork()) == -1)
+			return -1;
+		if (pid == 0) {
+			close(fd[0]);
+			for (j = n / 2; j < n; j++) {
+				memcpy(un, u, sizeof(u));
+				un[j] += hstep;
+				(void)calib_cost(p, un, rn);
+				if (write(fd[1], rn, sizeof(rn)) !=
+				    (ssize_t)sizeof(rn))
+					_exit(1);
+			}
+			_exit(0);
+		}
+		close(fd[1]);
+		for (j = 0; j < n / 2; j++) {
+			memcpy(un, u, sizeof(u));
+			un[j] += hstep;
+			(void)calib_cost(p, un, rn);
+			for (i = 0; i < (int)CALIB_NRES; i++)
+				J[i][j] = (rn[i] - r[i]) / hstep;
+		}
+		for (j = n / 2; j < n; j++) {
+			size_t	got = 0;
+			ssize_t	rr;
+
+			while (got < sizeof(rn)) {
+				rr = read(fd[0], (char *)rn + got,
+				    sizeof(rn) - got);
+				if (rr <= 0)
+					break;
+				got += (size_t)rr;
+			}
+			if (got < sizeof(rn)) {
+				close(fd[0]);
+				return -1;
+			}
+			for (i = 0; i < (int)CALIB_NRES; i++)
+				J[i][j] = (rn[i] - r[i]) / hstep;
+		}
+		close(fd[0]);
+		(void)waitpid(pid, NULL, 0);
+
+		cn = c;
+		for (tries = 0; tries < 6; tries++) {
+			for (i = 0; i < n; i++) {
+				g[i] = 0;
+				for (k = 0; k < (int)CALIB_NRES; k++)
+					g[i] -= J[k][i] * r[k];
+				for (j = 0; j < n; j++) {
+					A[i * n + j] = 0;
+					for (k = 0; k < (int)CALIB_NRES; k++)
+						A[i * n + j] += J[k][i] * J[k][j];
+				}
+				A[i * n + i] *= 1.0 + lambda;
+				A[i * n + i] += 1e-9;
+			}
+			if (calib_solve(A, g, n) == -1)
+				break;
+			for (i = 0; i < n; i++) {
+				if (g[i] > 1.0)
+					g[i] = 1.0;
+				if (g[i] < -1.0)
+					g[i] = -1.0;
+				un[i] = u[i] + g[i];
+			}
+			cn = calib_cost(p, un, rn);
+			if (cn < c) {
+				memcpy(u, un, sizeof(u));
+				memcpy(r, rn, sizeof(r));
+				lambda = lambda / 3 > 1e-6 ? lambda / 3 : 1e-6;
+				break;
+			}
+			lambda *= 4;
+			cn = c;
+		}
+		printf("fit: iteration %d cost %.3f (lambda %.2g)\n", it + 1,
+		    cn < c ? cn : c, lambda);
+		if (cn >= c && lambda > 1e4)
+			break;
+		if (cn < c && c - cn < 1e-3 * c) {
+			c = cn;
+			break;
+		}
+		if (cn < c)
+			c = cn;
+	}
+	calib_to_params(u, p);
+	return 0;
+}
+
+static void
+calib_print_params(const struct model_params *p)
+{
+	size_t	i;
+	double	v;
+
+	printf("fitted parameters (paste into model_params_default()):\n");
+	for (i = 0; i < CALIB_NFREE; i++) {
+		(void)model_params_get(p, calib_free[i].cf_name, &v);
+		printf("  %-16s %.5g\n", calib_free[i].cf_name, v);
+	}
+}
+
+static void
+calib_print_residuals(const struct calib_fig mean[CALIB_NMETH])
+{
+	static const char	*cell[] = { "peak", "work", "X53 peak",
+	    "X53 relax", "X53 plateau" };
+	double			 r[CALIB_NRES], ss = 0;
+	int			 k, j;
+
+	calib_residuals(mean, r);
+	printf("residuals (model - paper) / SD:\n");
+	for (k = 0; k < CALIB_NMETH; k++) {
+		printf("  %-16s", calib_targets[k].ct_name);
+		for (j = 0; j < 5; j++) {
+			printf(" %s %+.2f", cell[j], r[k * 5 + j]);
+			ss += r[k * 5 + j] * r[k * 5 + j];
+		}
+		printf("\n");
+	}
+	printf("  onset %+.2f; sum of squares %.2f\n", r[CALIB_NRES - 1],
+	    ss + r[CALIB_NRES - 1] * r[CALIB_NRES - 1]);
+}
+
+static double
+calib_now_s(void)
+{
+	struct timespec	ts;
+
+	clock_gettime(CLOCK_MONOTONIC, &ts);
+	return (double)ts.tv_sec + ts.tv_nsec * 1e-9;
+}
+
+static int
+calib_eval(const struct model_params *p, int nrep)
+{
+	struct calib_fig	mean[CALIB_NMETH], sd[CALIB_NMETH];
+	double			t0 = calib_now_s();
+
+	if (calib_campaign(p, nrep, mean, sd) == -1) {
+		fprintf(stderr, "calibrate: a trial failed\n");
+		return -1;
+	}
+	calib_print(mean, sd);
+	calib_print_residuals(mean);
+	printf("(%d trials per method, %.2f s)\n", nrep, calib_now_s() - t0);
+	return 0;
+}
+
+/* Time trials of each method: wall time per trial and real-time factor. */
+static int
+calib_time(void)
+{
+	struct calib_rec	 r;
+	struct calib_fig	 fig;
+	struct model		*m;
+	double			 t0, el, sim;
+	int			 k, j, reps = 5;
+
+	if (calib_rec_alloc(&r) == -1 || (m = model_create(NULL,
+	    CALIB_SEED)) == NULL) {
+		calib_rec_free(&r);
+		return -1;
+	}
+	for (k = 0; k < CALIB_NMETH; k++) {
+		t0 = calib_now_s();
+		sim = (double)model_time_ns(m);
+		for (j = 0; j < reps; j++)
+			if (calib_trial(m, &calib_targets[k].ct_spec,
+			    (uint32_t)j, &r, &fig) == -1)
+				break;
+		el = (calib_now_s() - t0) / reps;
+		sim = ((double)model_time_ns(m) - sim) * 1e-9 / reps;
+		printf("%-16s %.1f ms per trial (%.0f s simulated, %.0fx real "
+		    "time)\n", calib_targets[k].ct_name, el * 1e3, sim,
+		    sim / el);
+	}
+	model_destroy(m);
+	calib_rec_free(&r);
+	return 0;
+}
+
+/* Print one trial's series, one line per second: t, probe, force, X53. */
+static int
+calib_dump(const struct model_params *p, int k)
+{
+	struct calib_rec	 r;
+	struct calib_fig	 fig;
+	struct model		*m;
+	size_t			 i, j = 0, d = 0;
+	int			 rc = -1;
+
+	if (calib_rec_alloc(&r) == -1 || (m = model_create(p,
+	    CALIB_SEED)) == NULL) {
+		calib_rec_free(&r);
+		return -1;
+	}
+	if (calib_trial(m, &calib_targets[k].ct_spec, (uint32_t)(k *
+	    CALIB_NREP), &r, &fig) == -1)
+		goto done;
+	printf("# %s: t_s probe_mm force_n x53_mm\n", calib_targets[k].ct_name);
+	for (i = 0; i < r.cr_nf; i += 500) {
+		while (j + 1 < r.cr_np && r.cr_pt[j + 1] <= r.cr_ft[i])
+			j++;
+		while (d + 1 < r.cr_nd && r.cr_dt[d + 1] <= r.cr_ft[i])
+			d++;
+		printf("%7.2f %6.2f %6.3f %6.3f\n",
+		    (double)(r.cr_ft[i] - r.cr_t0) * 1e-9, r.cr_p[j], r.cr_f[i],
+		    r.cr_x[d]);
+	}
+	rc = 0;
+done:
+	model_destroy(m);
+	calib_rec_free(&r);
+	return rc;
+}
+
+int
+main(int argc, char *argv[])
+{
+	struct model_params	 p;
+	const char		*why;
+	char			*eq, *end;
+	double			 v;
+	int			 ch, mode = 'c', nrep = CALIB_NREP, dump = 0;
+
+	model_params_default(&p);
+	while ((ch = getopt(argc, argv, "d:en:p:t")) != -1) {
+		switch (ch) {
+		case 'd':
+			mode = ch;
+			dump = atoi(optarg);
+			if (dump < 0 || dump >= CALIB_NMETH) {
+				fprintf(stderr, "calibrate: -d 0..%d\n",
+				    CALIB_NMETH - 1);
+				return 2;
+			}
+			break;
+		case 'e':
+		case 't':
+			mode = ch;
+			break;
+		case 'n':
+			nrep = atoi(optarg);
+			if (nrep < 1 || nrep > CALIB_NREP) {
+				fprintf(stderr, "calibrate: -n 1..%d\n",
+				    CALIB_NREP);
+				return 2;
+			}
+			break;
+		case 'p':
+			if ((eq = strchr(optarg, '=')) == NULL) {
+				fprintf(stderr, "calibrate: -p name=value\n");
+				return 2;
+			}
+			*eq++ = '\0';
+			errno = 0;
+			v = strtod(eq, &end);
+			if (errno != 0 || end == eq || *end != '\0' ||
+			    model_params_set(&p, optarg, v) == -1) {
+				fprintf(stderr, "calibrate: bad -p %s\n",
+				    optarg);
+				return 2;
+			}
+			break;
+		default:
+			fprintf(stderr, "usage: calibrate [-e | -t | -d method] [-n reps] "
+			    "[-p name=value ...]\n");
+			return 2;
+		}
+	}
+	if (model_params_check(&p, &why) == -1) {
+		fprintf(stderr, "calibrate: parameter %s out of range\n", why);
+		return 2;
+	}
+	if (mode == 'd')
+		return calib_dump(&p, dump) == -1 ? 1 : 0;
+	if (mode == 'c') {
+		if (calib_fit(&p, 30) == -1) {
+			fprintf(stderr, "calibrate: the fit failed\n");
+			return 1;
+		}
+		calib_print_params(&p);
+	}
+	if (mode == 'e' || mode == 'c')
+		return calib_eval(&p, nrep) == -1 ? 1 : 0;
+	return calib_time() == -1 ? 1 : 0;
+}

@@ -1,0 +1,814 @@
+/*
+ * gel.c -- the gel chain and its implicit step: axial slices of gelatin,
+ * each a bulk node and four near-field nodes (one per probe quadrant),
+ * joined by standard linear solid springs, held by the box, and dragged by
+ * the probe segments through friction, cutting and, before puncture, the
+ * indentation of the surface.
+ *
+ * Owns struct gel_state (one instant) and struct gel_work (scratch).
+ * Borrows struct gel_const (per-sample constants, from model.c).
+ *
+ * Design notes.
+ * (1) Quasi-static: the gel's inertia is neglected (speeds of mm/s, a
+ *     gel of grams: inertial forces are ~1e-6 of the elastic ones).  Each
+ *     step solves equilibrium at the step's end (implicit Euler for the
+ *     friction velocity, exact exponential integration of every Maxwell
+ *     arm), so no explicit stability limit applies however stiff the stuck
+ *     contacts are.
+ * (2) Contacts are true stick/slip elements decided by an active set: a
+ *     stuck node moves with its segment (a constraint); a sliding node
+ *     feels the sliding force, linearised about the last iterate (Newton;
+ *     a falling Stribeck branch contributes no negative stiffness).  Stuck
+ *     nodes whose holding force exceeds the grip slip; sliding nodes whose
+ *     velocity falls into the stick band (or reverses) stick.  A node that
+ *     flips twice in one step is frozen in its last state for that step.
+ * (3) Only the bulk nodes couple axially, so the four near-field nodes of
+ *     a slice are condensed onto its bulk node (a 4x4 solve), leaving one
+ *     tridiagonal system along the axis: O(n) per iteration.
+ * (4) Slices ahead of every tip that have never carried a load keep their
+ *     near field equal to the bulk (gs_nact): their quadrant springs carry
+ *     nothing and are skipped.
+ * (5) The sensor force is the sum of the wall springs' forces: what the
+ *     gel puts on its box.  In equilibrium it equals the net force of the
+ *     segments on the gel.
+ */
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "model_int.h"
+
+#define NS		MODEL_NSEG
+#define GEL_MAXIT	16
+
+struct gel_work {
+	int	 gw_n;
+	double	*gw_diag;	/* tridiagonal system along the axis */
+	double	*gw_off;	/* [i] couples i and i + 1 */
+	double	*gw_rhs;
+	double	*gw_y;		/* [4n] q = y + z b */
+	double	*gw_z;
+	double	*gw_vhat;	/* [4n] slip velocity iterate */
+	int	*gw_flips;	/* [4n] state changes this step */
+	double	*gw_ext;	/* [4n] tip forces on the near field */
+	double	*gw_len;	/* [4n] contact length */
+	double	*gw_hs;		/* [4n] spring history forces on the node */
+	double	*gw_hr;		/* [4n] radial arm history */
+	double	*gw_qo;		/* [4n] near field at the step's start */
+	double	*gw_dg0;	/* [n] fixed part of the diagonal */
+	double	*gw_rh0_cut;	/* [n] cutting forces on the bulk */
+	double	*gw_rh0;	/* [n] fixed part of the right-hand side */
+	double	*gw_dgs;	/* [n] condensed near field: diagonal */
+	double	*gw_rhs_s;	/* [n] condensed near field: right-hand side */
+	int	*gw_dirty;	/* [n] slice must be condensed again */
+};
+
+struct gel_state *
+gel_state_new(int n)
+{
+	struct gel_state	*gs;
+	size_t			 nd = (size_t)n * (3 + 6 * NS), off = 0;
+	double			*d;
+
+	if ((gs = calloc(1, sizeof(*gs))) == NULL)
+		return NULL;
+	if ((d = calloc(nd, sizeof(double))) == NULL)
+		goto fail;
+	gs->gs_b = d + off;		off += (size_t)n;
+	gs->gs_m_wall = d + off;	off += (size_t)n;
+	gs->gs_m_axial = d + off;	off += (size_t)n;
+	gs->gs_q = d + off;		off += (size_t)n * NS;
+	gs->gs_m_rad = d + off;		off += (size_t)n * NS;
+	gs->gs_m_circ = d + off;	off += (size_t)n * NS;
+	gs->gs_cf = d + off;		off += (size_t)n * NS;
+	gs->gs_cv = d + off;		off += (size_t)n * NS;
+	gs->gs_age = d + off;
+	if ((gs->gs_cs = calloc((size_t)n * NS, sizeof(int))) == NULL)
+		goto fail;
+	return gs;
+fail:
+	gel_state_free(gs);
+	return NULL;
+}
+
+void
+gel_state_free(struct gel_state *gs)
+{
+	if (gs == NULL)
+		return;
+	free(gs->gs_b);		/* the base of the double block */
+	free(gs->gs_cs);
+	free(gs);
+}
+
+void
+gel_state_reset(struct gel_state *gs, int n)
+{
+	double	*d = gs->gs_b;
+	int	*cs = gs->gs_cs;
+
+	memset(d, 0, (size_t)n * (3 + 6 * NS) * sizeof(double));
+	memset(cs, 0, (size_t)n * NS * sizeof(int));
+	memset(gs->gs_p, 0, sizeof(gs->gs_p));
+	memset(gs->gs_tool_f, 0, sizeof(gs->gs_tool_f));
+	gs->gs_crack_m = 0;
+	gs->gs_punctured = 0;
+	gs->gs_nact = 0;
+	gs->gs_force_n = 0;
+	gs->gs_m_front = 0;
+	gs->gs_e_act_j = gs->gs_e_diss_j = gs->gs_e_ind_j = 0;
+}
+
+void
+gel_state_copy(struct gel_state *dst, const struct gel_state *src, int n)
+{
+	size_t	na = (size_t)src->gs_nact * NS;
+
+	memcpy(dst->gs_p, src->gs_p, sizeof(dst->gs_p));
+	memcpy(dst->gs_tool_f, src->gs_tool_f, sizeof(dst->gs_tool_f));
+	dst->gs_crack_m = src->gs_crack_m;
+	dst->gs_punctured = src->gs_punctured;
+	dst->gs_nact = src->gs_nact;
+	dst->gs_force_n = src->gs_force_n;
+	dst->gs_m_front = src->gs_m_front;
+	dst->gs_e_act_j = src->gs_e_act_j;
+	dst->gs_e_diss_j = src->gs_e_diss_j;
+	dst->gs_e_ind_j = src->gs_e_ind_j;
+	memcpy(dst->gs_b, src->gs_b, (size_t)n * sizeof(double));
+	memcpy(dst->gs_m_wall, src->gs_m_wall, (size_t)n * sizeof(double));
+	memcpy(dst->gs_m_axial, src->gs_m_axial, (size_t)n * sizeof(double));
+	/* Beyond gs_nact the quadrant arrays are untouched zeros / bulk. */
+	memcpy(dst->gs_q, src->gs_q, (size_t)n * NS * sizeof(double));
+	memcpy(dst->gs_m_rad, src->gs_m_rad, na * sizeof(double));
+	memcpy(dst->gs_m_circ, src->gs_m_circ, na * sizeof(double));
+	memcpy(dst->gs_cf, src->gs_cf, na * sizeof(double));
+	memcpy(dst->gs_cv, src->gs_cv, na * sizeof(double));
+	memcpy(dst->gs_age, src->gs_age, na * sizeof(double));
+	memcpy(dst->gs_cs, src->gs_cs, na * sizeof(int));
+}
+
+struct gel_work *
+gel_work_new(int n)
+{
+	struct gel_work	*w;
+	double		*d;
+
+	if ((w = calloc(1, sizeof(*w))) == NULL)
+		return NULL;
+	w->gw_n = n;
+	if ((d = calloc((size_t)n * (8 + 8 * NS), sizeof(double))) == NULL)
+		goto fail;
+	w->gw_diag = d;
+	w->gw_off = d + n;
+	w->gw_rhs = d + 2 * n;
+	w->gw_y = d + 3 * n;
+	w->gw_z = d + 3 * n + NS * n;
+	w->gw_vhat = d + 3 * n + 2 * NS * n;
+	w->gw_ext = d + 3 * n + 3 * NS * n;
+	w->gw_len = d + 3 * n + 4 * NS * n;
+	w->gw_hs = d + 3 * n + 5 * NS * n;
+	w->gw_hr = d + 3 * n + 6 * NS * n;
+	w->gw_qo = d + 3 * n + 7 * NS * n;
+	w->gw_dg0 = d + 3 * n + 8 * NS * n;
+	w->gw_rh0 = d + 4 * n + 8 * NS * n;
+	w->gw_dgs = d + 5 * n + 8 * NS * n;
+	w->gw_rhs_s = d + 6 * n + 8 * NS * n;
+	w->gw_rh0_cut = d + 7 * n + 8 * NS * n;
+	if ((w->gw_dirty = calloc((size_t)n, sizeof(int))) == NULL)
+		goto fail;
+	if ((w->gw_flips = calloc((size_t)n * NS, sizeof(int))) == NULL)
+		goto fail;
+	return w;
+fail:
+	gel_work_free(w);
+	return NULL;
+}
+
+void
+gel_work_free(struct gel_work *w)
+{
+	if (w == NULL)
+		return;
+	free(w->gw_diag);
+	free(w->gw_flips);
+	free(w->gw_dirty);
+	free(w);
+}
+
+/* Length of [a0, a1] inside [b0, b1]. */
+static double
+gel_overlap(double a0, double a1, double b0, double b1)
+{
+	double	lo = a0 > b0 ? a0 : b0, hi = a1 < b1 ? a1 : b1;
+
+	return hi > lo ? hi - lo : 0;
+}
+
+/* This contact's friction levels for its length. */
+static void
+gel_law(const struct gel_const *gc, double len, struct friction_law *fl)
+{
+	double	area = len * gc->gc_perim_m;
+
+	fl->fl_coulomb_n = gc->gc_coulomb_pa * area;
+	fl->fl_breakaway_n = gc->gc_breakaway_pa * area;
+	fl->fl_viscous_n_s_m = gc->gc_viscous_pa_s_m * area;
+	fl->fl_stribeck_m_s = gc->gc_stribeck_m_s;
+	fl->fl_stick_m_s = gc->gc_stick_m_s;
+}
+
+static double
+gel_grip(const struct gel_const *gc, double age_s)
+{
+	if (gc->gc_grip_time_s <= 0)
+		return 1.0;
+	return gc->gc_grip_inf + (1.0 - gc->gc_grip_inf) *
+	    exp(-age_s / gc->gc_grip_time_s);
+}
+
+/*
+ * Solve a 4x4 symmetric positive definite system for two right-hand sides
+ * in place (Cholesky without pivoting).
+ */
+static void
+gel_solve4(double a[NS][NS], double r1[NS], double r2[NS])
+{
+	double	l[NS][NS], inv[NS];
+	int	i, j, k;
+	double	s;
+
+	for (j = 0; j < NS; j++) {
+		s = a[j][j];
+		for (k = 0; k < j; k++)
+			s -= l[j][k] * l[j][k];
+		l[j][j] = sqrt(s);
+		inv[j] = 1.0 / l[j][j];
+		for (i = j + 1; i < NS; i++) {
+			s = a[i][j];
+			for (k = 0; k < j; k++)
+				s -= l[i][k] * l[j][k];
+			l[i][j] = s * inv[j];
+		}
+	}
+	for (i = 0; i < NS; i++) {
+		for (k = 0; k < i; k++) {
+			r1[i] -= l[i][k] * r1[k];
+			r2[i] -= l[i][k] * r2[k];
+		}
+		r1[i] *= inv[i];
+		r2[i] *= inv[i];
+	}
+	for (i = NS - 1; i >= 0; i--) {
+		for (k = i + 1; k < NS; k++) {
+			r1[i] -= l[k][i] * r1[k];
+			r2[i] -= l[k][i] * r2[k];
+		}
+		r1[i] *= inv[i];
+		r2[i] *= inv[i];
+	}
+}
+
+/*
+ * Contact force on the tissue of a sliding node, linearised about the
+ * iterate vh: F ~ c0 - c1 q, returned as (c0, c1).
+ */
+static void
+gel_slip_lin(const struct friction_law *fl, int cs, double vh, double dp,
+    double q_old, double dt, double *c0, double *c1)
+{
+	double	sg = cs == GEL_C_SLIP_POS ? 1.0 : -1.0, d, f;
+
+	if (sg * vh < fl->fl_stick_m_s)
+		vh = sg * fl->fl_stick_m_s;
+	f = friction_slip_force(fl, vh);
+	d = friction_slip_slope(fl, vh);
+	if (d < fl->fl_viscous_n_s_m)
+		d = fl->fl_viscous_n_s_m;	/* no negative stiffness */
+	/* v = (dp - (q - q_old)) / dt */
+	*c1 = d / dt;
+	*c0 = f - d * vh + d * (dp + q_old) / dt;
+}
+
+int
+gel_step(const struct gel_const *gc, struct gel_work *w,
+    const struct gel_state *a, struct gel_state *b,
+    const double p_new[NS], double dt)
+{
+	struct kelvin_step	 ks;
+	struct friction_law	 fl;
+	const int		 n = gc->gc_nslice;
+	const double		 h = gc->gc_h_m;
+	double			 kw, kf, ka, kr, kc, dp[NS], tool[NS];
+	double			 A[NS][NS], r1[NS], r2[NS], c0, c1, x, len;
+	double			 hr[NS], hc[NS], v, req, fsum, e_in, ed;
+	int			 i, s, j, it, nact, changed, cs, imax, nstuck;
+	int			 tslice[NS];
+	double			 twt[NS];
+	size_t			 ix;
+
+	gel_state_copy(b, a, n);
+	kelvin_step_init(&ks, gc->gc_g_inf, gc->gc_tau_s, dt);
+	kw = kelvin_k_eff(&ks, gc->gc_k_wall);
+	kf = kelvin_k_eff(&ks, gc->gc_k_front);
+	ka = kelvin_k_eff(&ks, gc->gc_k_axial);
+	kr = kelvin_k_eff(&ks, gc->gc_k_radial);
+	kc = kelvin_k_eff(&ks, gc->gc_k_circ);
+	for (s = 0; s < NS; s++) {
+		b->gs_p[s] = p_new[s];
+		dp[s] = p_new[s] - a->gs_p[s];
+	}
+
+	/*
+	 * Tip forces, fixed over the step.  Before puncture each quarter tip
+	 * indents the surface (F = k d^2 on slice 0's near field); the
+	 * surface breaks when the four together reach the puncture force.
+	 * After it, a tip advancing past the deepest cut pays the cutting
+	 * force on the tissue ahead of it, for the part of the step it cuts.
+	 */
+	memset(w->gw_ext, 0, (size_t)n * NS * sizeof(double));
+	memset(w->gw_rh0_cut, 0, (size_t)n * sizeof(double));
+	for (s = 0; s < NS; s++)
+		tslice[s] = -1;
+	nact = a->gs_nact;
+	if (!a->gs_punctured) {
+		fsum = 0;
+		for (s = 0; s < NS; s++) {
+			x = p_new[s] - a->gs_q[s];
+			tool[s] = x > 0 ? gc->gc_indent_k * x * x : 0;
+			fsum += tool[s];
+		}
+		if (fsum >= gc->gc_puncture_n) {
+			b->gs_punctured = 1;
+			b->gs_crack_m = 0;
+			for (s = 0; s < NS; s++)
+				if (p_new[s] > b->gs_crack_m)
+					b->gs_crack_m = p_new[s];
+			/* The indentation's energy goes into the fracture. */
+			b->gs_e_diss_j += a->gs_e_ind_j;
+			b->gs_e_ind_j = 0;
+			for (s = 0; s < NS; s++)
+				tool[s] = 0;
+		} else {
+			for (s = 0; s < NS; s++)
+				w->gw_ext[s] = tool[s];
+			if (nact < 1)
+				nact = 1;
+		}
+	} else {
+		for (s = 0; s < NS; s++) {
+			tool[s] = 0;
+			if (dp[s] <= 0 || p_new[s] <= a->gs_crack_m)
+				continue;
+			x = a->gs_p[s] > a->gs_crack_m ? a->gs_p[s] :
+			    a->gs_crack_m;
+			tool[s] = gc->gc_cut_n * (p_new[s] - x) / dp[s];
+			/*
+			 * The crack opens the tissue ahead of the tip across
+			 * the probe's whole section: the cutting force loads
+			 * the bulk there, not one quadrant's near field,
+			 * shared between the two slices whose centres bracket
+			 * the tip, so the load moves smoothly with it.
+			 */
+			x = p_new[s] / h - 0.5;
+			if (x < 0)
+				x = 0;
+			if (x > n - 1.000001)
+				x = n - 1.000001;
+			i = (int)x;
+			tslice[s] = i;
+			twt[s] = x - i;
+			w->gw_rh0_cut[i] += tool[s] * (1 - twt[s]);
+			w->gw_rh0_cut[i + 1] += tool[s] * twt[s];
+			if (p_new[s] > b->gs_crack_m)
+				b->gs_crack_m = p_new[s];
+		}
+	}
+
+	/* Contact lengths; new contacts start stuck. */
+	for (i = 0; i < n; i++) {
+		for (s = 0; s < NS; s++) {
+			ix = (size_t)i * NS + s;
+			len = 0;
+			if (b->gs_punctured)
+				len = gel_overlap(i * h, (i + 1) * h, 0,
+				    fmin(p_new[s] - 0.5 * gc->gc_tip_m,
+				    b->gs_crack_m));
+			w->gw_len[ix] = len;
+			if (len <= 0) {
+				if (i < nact)
+					b->gs_cs[ix] = GEL_C_NONE;
+				continue;
+			}
+			if (i + 1 > nact) {
+				/* First load here: the near field is the bulk. */
+				for (j = nact; j <= i; j++) {
+					int	t;
+					for (t = 0; t < NS; t++) {
+						size_t	jx = (size_t)j * NS + t;
+						b->gs_q[jx] = a->gs_b[j];
+						b->gs_cs[jx] = GEL_C_NONE;
+						b->gs_m_rad[jx] = 0;
+						b->gs_m_circ[jx] = 0;
+						b->gs_cf[jx] = 0;
+						b->gs_cv[jx] = 0;
+						b->gs_age[jx] = 0;
+					}
+				}
+				nact = i + 1;
+			}
+			if (b->gs_cs[ix] == GEL_C_NONE) {
+				b->gs_cs[ix] = GEL_C_STICK;
+				b->gs_age[ix] = 0;
+				b->gs_cf[ix] = 0;
+			}
+		}
+	}
+	if (nact > a->gs_nact) {
+		for (i = a->gs_nact; i < nact; i++)
+			for (s = 0; s < NS; s++) {
+				ix = (size_t)i * NS + s;
+				if (w->gw_len[ix] > 0)
+					continue;
+				b->gs_q[ix] = a->gs_b[i];
+				b->gs_cs[ix] = GEL_C_NONE;
+				b->gs_m_rad[ix] = b->gs_m_circ[ix] = 0;
+				b->gs_cf[ix] = b->gs_cv[ix] = b->gs_age[ix] = 0;
+			}
+	}
+	b->gs_nact = nact;
+	/* The old state's view of newly active quadrants: q = b. */
+	for (i = 0; i < nact; i++)
+		for (s = 0; s < NS; s++) {
+			ix = (size_t)i * NS + s;
+			w->gw_vhat[ix] = b->gs_cv[ix];
+			w->gw_flips[ix] = 0;
+		}
+
+	/*
+	 * The parts of the system fixed over the step: the old state's
+	 * displacements and every arm's history force.
+	 */
+	for (i = 0; i < n; i++) {
+		double	dg = kw, rh;
+
+		rh = -kelvin_hist(&ks, gc->gc_k_wall, a->gs_m_wall[i],
+		    a->gs_b[i]);
+		if (i == 0) {
+			dg += kf;
+			rh -= kelvin_hist(&ks, gc->gc_k_front, a->gs_m_front,
+			    a->gs_b[0]);
+		}
+		if (i + 1 < n) {
+			dg += ka;
+			rh += kelvin_hist(&ks, gc->gc_k_axial, a->gs_m_axial[i],
+			    a->gs_b[i + 1] - a->gs_b[i]);
+		}
+		if (i > 0) {
+			dg += ka;
+			rh -= kelvin_hist(&ks, gc->gc_k_axial,
+			    a->gs_m_axial[i - 1], a->gs_b[i] - a->gs_b[i - 1]);
+		}
+		w->gw_dg0[i] = dg;
+		w->gw_rh0[i] = rh + w->gw_rh0_cut[i];
+		w->gw_dirty[i] = 1;
+		if (i >= nact)
+			continue;
+		for (s = 0; s < NS; s++) {
+			ix = (size_t)i * NS + s;
+			w->gw_qo[ix] = i < a->gs_nact ? a->gs_q[ix] : a->gs_b[i];
+		}
+		for (s = 0; s < NS; s++) {
+			ix = (size_t)i * NS + s;
+			hr[s] = kelvin_hist(&ks, gc->gc_k_radial,
+			    b->gs_m_rad[ix], w->gw_qo[ix] - a->gs_b[i]);
+			hc[s] = kelvin_hist(&ks, gc->gc_k_circ,
+			    b->gs_m_circ[ix], w->gw_qo[ix] -
+			    w->gw_qo[(size_t)i * NS + (s + 1) % NS]);
+		}
+		for (s = 0; s < NS; s++) {
+			ix = (size_t)i * NS + s;
+			w->gw_hr[ix] = hr[s];
+			w->gw_hs[ix] = hr[s] + hc[s] - hc[(s + NS - 1) % NS];
+		}
+	}
+
+	for (it = 0; it < GEL_MAXIT; it++) {
+		/* Build the axial tridiagonal system. */
+		for (i = 0; i < n; i++) {
+			double	dg = w->gw_dg0[i], rh = w->gw_rh0[i];
+			int	slip = 0;
+
+			if (i + 1 < n)
+				w->gw_off[i] = -ka;
+			if (i >= nact) {
+				w->gw_diag[i] = dg;
+				w->gw_rhs[i] = rh;
+				continue;
+			}
+			if (!w->gw_dirty[i]) {
+				/* Nothing here changed: the same condensation. */
+				w->gw_diag[i] = dg + w->gw_dgs[i];
+				w->gw_rhs[i] = rh + w->gw_rhs_s[i];
+				continue;
+			}
+			memset(A, 0, sizeof(A));
+			for (s = 0; s < NS; s++) {
+				ix = (size_t)i * NS + s;
+				cs = b->gs_cs[ix];
+				A[s][s] = kr + 2 * kc;
+				A[s][(s + 1) % NS] = -kc;
+				A[s][(s + NS - 1) % NS] = -kc;
+				r1[s] = -w->gw_hs[ix] + w->gw_ext[ix];
+				r2[s] = kr;
+				if (cs == GEL_C_SLIP_POS || cs == GEL_C_SLIP_NEG) {
+					gel_law(gc, w->gw_len[ix], &fl);
+					gel_slip_lin(&fl, cs, w->gw_vhat[ix], dp[s],
+					    w->gw_qo[ix], dt, &c0, &c1);
+					A[s][s] += c1;
+					r1[s] += c0;
+					slip = 1;
+				}
+			}
+			/* Stuck nodes: known displacement. */
+			nstuck = 0;
+			for (s = 0; s < NS; s++) {
+				double	qs;
+
+				ix = (size_t)i * NS + s;
+				if (b->gs_cs[ix] != GEL_C_STICK)
+					continue;
+				nstuck++;
+				qs = w->gw_qo[ix] + dp[s];
+				for (j = 0; j < NS; j++) {
+					if (j == s || A[j][s] == 0)
+						continue;
+					r1[j] -= A[j][s] * qs;
+					A[j][s] = A[s][j] = 0;
+				}
+				A[s][s] = 1;
+				r1[s] = qs;
+				r2[s] = 0;
+			}
+			if (nstuck < NS)
+				gel_solve4(A, r1, r2);
+			{
+				double	ds = 0, rs = 0;
+
+				for (s = 0; s < NS; s++) {
+					ix = (size_t)i * NS + s;
+					w->gw_y[ix] = r1[s];
+					w->gw_z[ix] = r2[s];
+					ds += kr - kr * r2[s];
+					rs += w->gw_hr[ix] + kr * r1[s];
+				}
+				w->gw_dgs[i] = ds;
+				w->gw_rhs_s[i] = rs;
+				w->gw_diag[i] = dg + ds;
+				w->gw_rhs[i] = rh + rs;
+			}
+			w->gw_dirty[i] = slip;
+		}
+		/* Thomas algorithm (symmetric, diagonally dominant). */
+		for (i = 1; i < n; i++) {
+			double	f = w->gw_off[i - 1] / w->gw_diag[i - 1];
+
+			w->gw_diag[i] -= f * w->gw_off[i - 1];
+			w->gw_rhs[i] -= f * w->gw_rhs[i - 1];
+		}
+		b->gs_b[n - 1] = w->gw_rhs[n - 1] / w->gw_diag[n - 1];
+		for (i = n - 2; i >= 0; i--)
+			b->gs_b[i] = (w->gw_rhs[i] - w->gw_off[i] *
+			    b->gs_b[i + 1]) / w->gw_diag[i];
+		for (i = 0; i < nact; i++)
+			for (s = 0; s < NS; s++) {
+				ix = (size_t)i * NS + s;
+				b->gs_q[ix] = w->gw_y[ix] + w->gw_z[ix] *
+				    b->gs_b[i];
+			}
+
+		/* Check the active set. */
+		changed = 0;
+		for (i = 0; i < nact; i++) {
+			for (s = 0; s < NS; s++) {
+				double	qo, q, qp, qm;
+
+				ix = (size_t)i * NS + s;
+				cs = b->gs_cs[ix];
+				if (cs == GEL_C_NONE)
+					continue;
+				qo = w->gw_qo[ix];
+				q = b->gs_q[ix];
+				v = (dp[s] - (q - qo)) / dt;
+				gel_law(gc, w->gw_len[ix], &fl);
+				if (cs == GEL_C_STICK) {
+					qp = b->gs_q[(size_t)i * NS + (s + 1) % NS];
+					qm = b->gs_q[(size_t)i * NS +
+					    (s + NS - 1) % NS];
+					/* Holding force: what the springs pull back. */
+					req = kr * (q - b->gs_b[i]) + kc * (2 * q - qp -
+					    qm) + w->gw_hs[ix] - w->gw_ext[ix];
+					b->gs_cf[ix] = req;
+					/* The grip's decay only matters near the limit. */
+					if (w->gw_flips[ix] < 2 &&
+					    fabs(req) > fl.fl_breakaway_n *
+					    gc->gc_grip_inf &&
+					    !friction_holds(&fl, gel_grip(gc,
+					    b->gs_age[ix]), req)) {
+						b->gs_cs[ix] = req > 0 ?
+						    GEL_C_SLIP_POS : GEL_C_SLIP_NEG;
+						w->gw_vhat[ix] = req > 0 ?
+						    fl.fl_stick_m_s : -fl.fl_stick_m_s;
+						w->gw_flips[ix]++;
+						w->gw_dirty[i] = 1;
+						changed = 1;
+					}
+					continue;
+				}
+				x = cs == GEL_C_SLIP_POS ? v : -v;
+				if (x < fl.fl_stick_m_s && w->gw_flips[ix] < 2) {
+					b->gs_cs[ix] = GEL_C_STICK;
+					w->gw_flips[ix]++;
+					w->gw_dirty[i] = 1;
+					changed = 1;
+					continue;
+				}
+				if (fabs(v - w->gw_vhat[ix]) >
+				    1e-3 * fl.fl_stick_m_s + 1e-6 * fabs(v))
+					changed = 1;
+				w->gw_vhat[ix] = v;
+				b->gs_cf[ix] = friction_slip_force(&fl,
+				    cs == GEL_C_SLIP_POS ?
+				    fmax(v, fl.fl_stick_m_s) :
+				    fmin(v, -fl.fl_stick_m_s));
+			}
+		}
+		if (!changed)
+			break;
+	}
+
+	/*
+	 * Commit: the arms, the contact bookkeeping, the energy and the box
+	 * force.  Actuator work and interface dissipation use the trapezoid
+	 * rule over the step.
+	 */
+	e_in = 0;
+	ed = 0;
+	fsum = 0;
+	for (i = 0; i < n; i++) {
+		double	mo = a->gs_m_wall[i];
+
+		b->gs_m_wall[i] = kelvin_arm_update(&ks, gc->gc_k_wall, mo,
+		    a->gs_b[i], b->gs_b[i]);
+		ed += kelvin_dissipation(&ks, gc->gc_k_wall, mo,
+		    b->gs_m_wall[i]);
+		fsum += kelvin_force(gc->gc_g_inf, gc->gc_k_wall,
+		    b->gs_m_wall[i], b->gs_b[i]);
+		if (i + 1 < n) {
+			mo = a->gs_m_axial[i];
+			b->gs_m_axial[i] = kelvin_arm_update(&ks,
+			    gc->gc_k_axial, mo, a->gs_b[i + 1] - a->gs_b[i],
+			    b->gs_b[i + 1] - b->gs_b[i]);
+			ed += kelvin_dissipation(&ks, gc->gc_k_axial, mo,
+			    b->gs_m_axial[i]);
+		}
+	}
+	{
+		double	mo = a->gs_m_front;
+
+		b->gs_m_front = kelvin_arm_update(&ks, gc->gc_k_front, mo,
+		    a->gs_b[0], b->gs_b[0]);
+		ed += kelvin_dissipation(&ks, gc->gc_k_front, mo,
+		    b->gs_m_front);
+		fsum += kelvin_force(gc->gc_g_inf, gc->gc_k_front,
+		    b->gs_m_front, b->gs_b[0]);
+	}
+	imax = nact;
+	for (i = 0; i < imax; i++) {
+		for (s = 0; s < NS; s++) {
+			double	qo, qo1, bo, mo, dq;
+			size_t	ix1 = (size_t)i * NS + (s + 1) % NS;
+
+			ix = (size_t)i * NS + s;
+			bo = a->gs_b[i];
+			qo = i < a->gs_nact ? a->gs_q[ix] : bo;
+			qo1 = i < a->gs_nact ? a->gs_q[ix1] : bo;
+			mo = b->gs_m_rad[ix];
+			b->gs_m_rad[ix] = kelvin_arm_update(&ks,
+			    gc->gc_k_radial, mo, qo - bo, b->gs_q[ix] -
+			    b->gs_b[i]);
+			ed += kelvin_dissipation(&ks, gc->gc_k_radial, mo,
+			    b->gs_m_rad[ix]);
+			mo = b->gs_m_circ[ix];
+			b->gs_m_circ[ix] = kelvin_arm_update(&ks,
+			    gc->gc_k_circ, mo, qo - qo1, b->gs_q[ix] -
+			    b->gs_q[ix1]);
+			ed += kelvin_dissipation(&ks, gc->gc_k_circ, mo,
+			    b->gs_m_circ[ix]);
+
+			cs = b->gs_cs[ix];
+			dq = b->gs_q[ix] - qo;
+			if (cs != GEL_C_NONE) {
+				double	fo = (i < a->gs_nact &&
+				    a->gs_cs[ix] != GEL_C_NONE) ?
+				    a->gs_cf[ix] : 0;
+				double	fm = 0.5 * (fo + b->gs_cf[ix]);
+
+				e_in += fm * dp[s];
+				ed += fm * (dp[s] - dq);
+				b->gs_cv[ix] = (dp[s] - dq) / dt;
+				if (cs == GEL_C_STICK)
+					b->gs_age[ix] += dt;
+				else
+					b->gs_age[ix] = 0;
+			} else {
+				b->gs_cf[ix] = 0;
+				b->gs_cv[ix] = 0;
+			}
+			if (w->gw_ext[ix] != 0)	/* indentation: stored */
+				e_in += 0.5 * (w->gw_ext[ix] +
+				    a->gs_tool_f[s]) * dp[s];
+		}
+	}
+	if (!b->gs_punctured) {
+		/* Indentation energy: k d^3 / 3 per quarter tip. */
+		double	ei = 0;
+
+		for (s = 0; s < NS; s++) {
+			x = p_new[s] - b->gs_q[s];
+			if (x > 0)
+				ei += gc->gc_indent_k * x * x * x / 3.0;
+		}
+		b->gs_e_ind_j = ei;
+	}
+	for (s = 0; s < NS; s++) {
+		b->gs_tool_f[s] = tool[s];
+		if (tslice[s] < 0)
+			continue;
+		/* Cutting: the work beyond the tissue's own motion is lost. */
+		i = tslice[s];
+		e_in += tool[s] * dp[s];
+		ed += tool[s] * (dp[s] - (1 - twt[s]) * (b->gs_b[i] -
+		    a->gs_b[i]) - twt[s] * (b->gs_b[i + 1] - a->gs_b[i + 1]));
+	}
+	b->gs_e_act_j += e_in;
+	b->gs_e_diss_j += ed;
+	b->gs_force_n = fsum;
+	if (!isfinite(fsum))
+		return -1;
+	return 0;
+}
+
+/* Stored elastic energy of every spring. */
+double
+gel_stored_j(const struct gel_const *gc, const struct gel_state *gs)
+{
+	const int	n = gc->gc_nslice;
+	double		e = 0, g = gc->gc_g_inf;
+	int		i, s;
+	size_t		ix;
+
+	for (i = 0; i < n; i++) {
+		e += kelvin_energy(g, gc->gc_k_wall, gs->gs_m_wall[i],
+		    gs->gs_b[i]);
+		if (i + 1 < n)
+			e += kelvin_energy(g, gc->gc_k_axial,
+			    gs->gs_m_axial[i], gs->gs_b[i + 1] - gs->gs_b[i]);
+	}
+	e += kelvin_energy(g, gc->gc_k_front, gs->gs_m_front, gs->gs_b[0]);
+	for (i = 0; i < gs->gs_nact; i++)
+		for (s = 0; s < NS; s++) {
+			ix = (size_t)i * NS + s;
+			e += kelvin_energy(g, gc->gc_k_radial,
+			    gs->gs_m_rad[ix], gs->gs_q[ix] - gs->gs_b[i]);
+			e += kelvin_energy(g, gc->gc_k_circ, gs->gs_m_circ[ix],
+			    gs->gs_q[ix] - gs->gs_q[(size_t)i * NS +
+			    (s + 1) % NS]);
+		}
+	return e + gs->gs_e_ind_j;
+}
+
+void
+gel_sample_at(const struct gel_const *gc, const struct gel_state *gs,
+    double x_m, double q_out[NS], double *b_out)
+{
+	const int	n = gc->gc_nslice;
+	double		u = x_m / gc->gc_h_m - 0.5, f, qa, qb;
+	int		i, s;
+
+	if (u < 0)
+		u = 0;
+	if (u > n - 1)
+		u = n - 1;
+	i = (int)u;
+	if (i >= n - 1)
+		i = n - 2;
+	f = u - i;
+	*b_out = (1 - f) * gs->gs_b[i] + f * gs->gs_b[i + 1];
+	for (s = 0; s < NS; s++) {
+		qa = i < gs->gs_nact ? gs->gs_q[(size_t)i * NS + s] :
+		    gs->gs_b[i];
+		qb = i + 1 < gs->gs_nact ? gs->gs_q[(size_t)(i + 1) * NS + s] :
+		    gs->gs_b[i + 1];
+		q_out[s] = (1 - f) * qa + f * qb;
+	}
+}

@@ -1,0 +1,176 @@
+/*
+ * model_int.h -- the simulator's private interface, shared by the files of
+ * model/: the random numbers (rng.c), the friction law (friction.c), the
+ * standard linear solid element (kelvin.c), the gel chain and its implicit
+ * step (gel.c), and the public API in model.c.
+ *
+ * Nothing here is visible to the daemon: it sees model.h and
+ * model_params.h only.  SI units throughout.
+ */
+#ifndef MODEL_INT_H
+#define MODEL_INT_H
+
+#include <stdint.h>
+
+#include "model.h"
+#include "model_params.h"
+
+/* --- rng.c: splitmix64 streams, keyed by (seed, index, stream). ------- */
+
+struct rng {
+	uint64_t	r_state;
+	double		r_spare;	/* the polar method's second value */
+	int		r_have;
+};
+
+void	rng_seed(struct rng *r, uint64_t seed, uint64_t index, uint64_t stream);
+uint64_t rng_next(struct rng *r);
+double	rng_uniform(struct rng *r);		/* in (0, 1) */
+double	rng_gauss(struct rng *r);		/* standard normal */
+double	rng_lognormal1(struct rng *r, double cv);	/* mean 1, CV cv */
+
+/* --- friction.c: one segment-tissue friction element. ----------------- */
+
+/*
+ * A friction element's levels for its present contact area.  The sliding
+ * force at relative velocity v (segment minus tissue) is
+ *
+ *     F(v) = sgn(v) [F_C + (F_brk - F_C) exp(-(v / v_St)^2)] + f v,
+ *
+ * and a stuck element holds any force up to F_brk times its grip factor;
+ * a sliding element whose |v| falls inside the stick band v_stick sticks.
+ */
+struct friction_law {
+	double	fl_coulomb_n;		/* F_C */
+	double	fl_breakaway_n;		/* F_brk */
+	double	fl_viscous_n_s_m;	/* f */
+	double	fl_stribeck_m_s;	/* v_St */
+	double	fl_stick_m_s;		/* v_stick */
+};
+
+double	friction_slip_force(const struct friction_law *fl, double v_m_s);
+double	friction_slip_slope(const struct friction_law *fl, double v_m_s);
+int	friction_holds(const struct friction_law *fl, double grip,
+	    double force_n);
+
+/* --- kelvin.c: the standard linear solid spring. ---------------------- */
+
+/*
+ * A spring of stiffness k whose fraction g_inf is permanent and whose rest
+ * (1 - g_inf) k relaxes through a Maxwell arm of time constant tau:
+ * F = g_inf k d + m,  dm/dt = (1 - g_inf) k dd/dt - m / tau.
+ * Over a step of dt with d linear in time the arm is integrated exactly:
+ * m' = e m + (1 - g_inf) k beta (d' - d), e = exp(-dt/tau),
+ * beta = (tau/dt)(1 - e).  So F' = k_eff d' + hist, with the two below.
+ */
+struct kelvin_step {
+	double	ks_e;		/* exp(-dt / tau) */
+	double	ks_beta;	/* (tau / dt)(1 - e) */
+	double	ks_g_inf;
+	double	ks_dt_s;
+	double	ks_tau_s;
+};
+
+void	kelvin_step_init(struct kelvin_step *ks, double g_inf, double tau_s,
+	    double dt_s);
+double	kelvin_k_eff(const struct kelvin_step *ks, double k);
+double	kelvin_hist(const struct kelvin_step *ks, double k, double m,
+	    double d_old);
+double	kelvin_arm_update(const struct kelvin_step *ks, double k, double m,
+	    double d_old, double d_new);
+double	kelvin_force(double g_inf, double k, double m, double d);
+double	kelvin_energy(double g_inf, double k, double m, double d);
+double	kelvin_dissipation(const struct kelvin_step *ks, double k,
+	    double m_old, double m_new);
+
+/* --- gel.c: the gel chain, its contacts and its implicit step. -------- */
+
+enum gel_contact {
+	GEL_C_NONE = 0,		/* no segment surface at this node */
+	GEL_C_STICK,
+	GEL_C_SLIP_POS,		/* sliding, segment faster than tissue */
+	GEL_C_SLIP_NEG
+};
+
+/*
+ * The per-sample constants of the gel (stiffnesses already scaled by the
+ * sample's G, friction by its level).
+ */
+struct gel_const {
+	int	gc_nslice;
+	double	gc_h_m;			/* slice length */
+	double	gc_radius_m;		/* probe radius a */
+	double	gc_tip_m;
+	double	gc_perim_m;		/* quadrant's perimeter, pi D / 4 */
+	double	gc_k_wall;		/* bulk to side walls, per slice */
+	double	gc_k_front;		/* slice 0 bulk to the front wall */
+	double	gc_k_axial;		/* bulk to bulk */
+	double	gc_k_radial;		/* quadrant near field to bulk */
+	double	gc_k_circ;		/* quadrant to neighbouring quadrant */
+	double	gc_g_inf;
+	double	gc_tau_s;
+	double	gc_coulomb_pa;
+	double	gc_breakaway_pa;
+	double	gc_viscous_pa_s_m;
+	double	gc_stribeck_m_s;
+	double	gc_stick_m_s;
+	double	gc_grip_inf;
+	double	gc_grip_time_s;
+	double	gc_cut_n;		/* per segment */
+	double	gc_indent_k;		/* per segment, N/m^2 */
+	double	gc_puncture_n;		/* whole probe */
+};
+
+/*
+ * One consistent state of the gel and probe at one instant.  The arrays
+ * point into the same allocation as the struct; gel_state_copy() copies
+ * the lot.  Quadrant arrays are [slice * MODEL_NSEG + seg].
+ */
+struct gel_state {
+	double	 gs_p[MODEL_NSEG];	/* segment tip positions */
+	double	 gs_crack_m;		/* deepest cut (0 before puncture) */
+	int	 gs_punctured;
+	int	 gs_nact;		/* slices whose quadrants have moved */
+	double	 gs_force_n;		/* box reaction on the sensor */
+	double	 gs_m_front;		/* front wall arm */
+	double	 gs_tool_f[MODEL_NSEG];	/* tip force (cut + indent) on tissue */
+	double	 gs_e_act_j;		/* actuator work */
+	double	 gs_e_diss_j;		/* dissipated */
+	double	 gs_e_ind_j;		/* stored in the surface indentation */
+	double	*gs_b;			/* [n] bulk axial displacement */
+	double	*gs_q;			/* [4n] near-field displacement */
+	double	*gs_m_wall;		/* [n] Maxwell arm forces */
+	double	*gs_m_axial;		/* [n] (n - 1 used) */
+	double	*gs_m_rad;		/* [4n] */
+	double	*gs_m_circ;		/* [4n] quadrant s to s + 1 */
+	double	*gs_cf;			/* [4n] contact force on the tissue */
+	double	*gs_cv;			/* [4n] contact slip velocity */
+	double	*gs_age;		/* [4n] time stuck (s) */
+	int	*gs_cs;			/* [4n] enum gel_contact */
+};
+
+struct gel_state *gel_state_new(int nslice);
+void	gel_state_free(struct gel_state *gs);
+void	gel_state_reset(struct gel_state *gs, int nslice);
+void	gel_state_copy(struct gel_state *dst, const struct gel_state *src,
+	    int nslice);
+double	gel_stored_j(const struct gel_const *gc, const struct gel_state *gs);
+
+struct gel_work;
+struct gel_work *gel_work_new(int nslice);
+void	gel_work_free(struct gel_work *w);
+
+/*
+ * One implicit step of dt from a to b with the segment tips moving
+ * linearly to p_new.
+ * @retval 0 done, -1 a non-finite state
+ */
+int	gel_step(const struct gel_const *gc, struct gel_work *w,
+	    const struct gel_state *a, struct gel_state *b,
+	    const double p_new[MODEL_NSEG], double dt_s);
+
+/* Axial displacement of quadrant s's near field / the bulk at x_m. */
+void	gel_sample_at(const struct gel_const *gc, const struct gel_state *gs,
+	    double x_m, double q_out[MODEL_NSEG], double *b_out);
+
+#endif /* MODEL_INT_H */

@@ -1,0 +1,172 @@
+/*
+ * params.c -- the simulator's calibrated default parameters and their
+ * range check.  model/README.md lists every value with its unit and source;
+ * model/calibrate.c reproduces the fitted ones.
+ */
+#include <math.h>
+#include <stddef.h>
+#include <string.h>
+
+#include "model_params.h"
+
+void
+model_params_default(struct model_params *p)
+{
+	p->mp_probe_diam_m = 6.0e-3;
+	p->mp_tip_len_m = 3.0e-3;
+	p->mp_box_len_m = 86.2e-3;
+	p->mp_slice_m = 2.0e-3;
+	p->mp_near_radius_m = 4.8e-3;
+	p->mp_wall_radius_m = 0.0080013;
+	p->mp_bulk_area_m2 = 0.00176;
+
+	p->mp_shear_mod_pa = 323.91;
+	p->mp_g_inf = 0.05;
+	p->mp_relax_time_s = 175.38;
+	p->mp_circ_coupling = 1.0;
+
+	p->mp_coulomb_pa = 427.66;
+	p->mp_breakaway_pa = 191.36;
+	p->mp_viscous_pa_s_m = 93051;
+	p->mp_stribeck_m_s = 1.0e-4 * M_SQRT2;
+	p->mp_stick_band_m_s = 1.0e-5;
+	p->mp_grip_inf = 0.90014;
+	p->mp_grip_time_s = 86.755;
+
+	p->mp_cut_force_n = 0.010173;
+	p->mp_indent_k_n_m2 = 612;
+	p->mp_puncture_n = 0.015494;
+
+	p->mp_cv_shear = 0.05;
+	p->mp_cv_relax = 0.05;
+	p->mp_cv_friction = 0.04;
+	p->mp_cv_cut = 0.10;
+
+	p->mp_sensor_max_n = 14.7;
+	p->mp_sensor_err = 0.01;
+
+	p->mp_piv_x0_m = 25.0e-3;
+	p->mp_piv_dx_m = 6.6e-3;
+	p->mp_piv_gap_m = 0.5e-3;
+	p->mp_piv_row_m = 4.0e-3;
+
+	p->mp_dt_s = 0.040;
+	p->mp_dt_rest_s = 0.200;
+}
+
+/* One row per field: its offset, the open lower bound, the upper bound. */
+static const struct params_range {
+	const char	*pr_name;
+	size_t		 pr_off;
+	double		 pr_lo;		/* value must be > lo (>= if pr_ge) */
+	double		 pr_hi;		/* value must be <= hi */
+	int		 pr_ge;
+} params_ranges[] = {
+#define R(f, lo, hi, ge) { #f, offsetof(struct model_params, f), lo, hi, ge }
+	R(mp_probe_diam_m,	0,	0.1,	0),
+	R(mp_tip_len_m,		0,	0.05,	1),
+	R(mp_box_len_m,		0,	1,	0),
+	R(mp_slice_m,		1e-4,	0.02,	1),
+	R(mp_near_radius_m,	0,	1,	0),
+	R(mp_wall_radius_m,	0,	1,	0),
+	R(mp_bulk_area_m2,	0,	1,	0),
+	R(mp_shear_mod_pa,	0,	1e9,	0),
+	R(mp_g_inf,		0,	1,	0),
+	R(mp_relax_time_s,	0,	1e9,	0),
+	R(mp_circ_coupling,	0,	1e6,	1),
+	R(mp_coulomb_pa,	0,	1e9,	1),
+	R(mp_breakaway_pa,	0,	1e9,	1),
+	R(mp_viscous_pa_s_m,	0,	1e12,	1),
+	R(mp_stribeck_m_s,	0,	10,	0),
+	R(mp_stick_band_m_s,	0,	10,	0),
+	R(mp_grip_inf,		0,	1,	1),
+	R(mp_grip_time_s,	0,	1e9,	1),
+	R(mp_cut_force_n,	0,	100,	1),
+	R(mp_indent_k_n_m2,	0,	1e12,	0),
+	R(mp_puncture_n,	0,	100,	1),
+	R(mp_cv_shear,		0,	1,	1),
+	R(mp_cv_relax,		0,	1,	1),
+	R(mp_cv_friction,	0,	1,	1),
+	R(mp_cv_cut,		0,	1,	1),
+	R(mp_sensor_max_n,	0,	1e6,	0),
+	R(mp_sensor_err,	0,	1,	1),
+	R(mp_piv_x0_m,		0,	1,	1),
+	R(mp_piv_dx_m,		0,	1,	1),
+	R(mp_piv_gap_m,		0,	1,	1),
+	R(mp_piv_row_m,		0,	1,	1),
+	R(mp_dt_s,		1e-6,	1,	1),
+	R(mp_dt_rest_s,		1e-6,	10,	1),
+#undef R
+};
+
+static const struct params_range *
+params_find(const char *name)
+{
+	size_t	i;
+
+	for (i = 0; i < sizeof(params_ranges) / sizeof(params_ranges[0]); i++)
+		if (strcmp(params_ranges[i].pr_name, name) == 0 ||
+		    strcmp(params_ranges[i].pr_name + 3, name) == 0)
+			return &params_ranges[i];
+	return NULL;
+}
+
+int
+model_params_set(struct model_params *p, const char *name, double v)
+{
+	const struct params_range	*r;
+
+	if ((r = params_find(name)) == NULL)
+		return -1;
+	*(double *)(void *)((char *)p + r->pr_off) = v;
+	return 0;
+}
+
+int
+model_params_get(const struct model_params *p, const char *name, double *v)
+{
+	const struct params_range	*r;
+
+	if ((r = params_find(name)) == NULL)
+		return -1;
+	*v = *(const double *)(const void *)((const char *)p + r->pr_off);
+	return 0;
+}
+
+const char *
+model_params_name(int i)
+{
+	if (i < 0 || (size_t)i >= sizeof(params_ranges) /
+	    sizeof(params_ranges[0]))
+		return NULL;
+	return params_ranges[i].pr_name;
+}
+
+int
+model_params_check(const struct model_params *p, const char **why)
+{
+	const struct params_range	*r;
+	double				 v;
+	size_t				 i;
+
+	for (i = 0; i < sizeof(params_ranges) / sizeof(params_ranges[0]);
+	    i++) {
+		r = &params_ranges[i];
+		v = *(const double *)(const void *)((const char *)p + r->pr_off);
+		if (!isfinite(v) || v > r->pr_hi ||
+		    (r->pr_ge ? v < r->pr_lo : v <= r->pr_lo)) {
+			if (why != NULL)
+				*why = r->pr_name;
+			return -1;
+		}
+	}
+	if (p->mp_near_radius_m <= p->mp_probe_diam_m / 2 ||
+	    p->mp_wall_radius_m <= p->mp_near_radius_m) {
+		if (why != NULL)
+			*why = "mp_near_radius_m";
+		return -1;
+	}
+	if (why != NULL)
+		*why = NULL;
+	return 0;
+}

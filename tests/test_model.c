@@ -1,0 +1,404 @@
+/*
+ * test_model.c -- the simulator library against closed forms and its own
+ * contracts: the friction law, the standard linear solid's relaxation and
+ * creep, time-step convergence, the energy balance, determinism, the
+ * sensor's range, the actuators' kinematics and the direct-vs-reciprocal
+ * ordering.
+ *
+ * Uses the real library (the model/ sources) and the real motion plan (plan.c).
+ */
+#include <math.h>
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include <cmocka.h>
+
+#include "model.h"
+#include "model_int.h"
+#include "model_params.h"
+#include "plan.h"
+
+#define TEST_SEED	42ULL
+
+/* Figures of one driven insertion. */
+struct test_run {
+	double	tr_peak_n;	/* max force, insertion and hold */
+	double	tr_end_n;	/* force at the end of insertion */
+	double	tr_x53_m;	/* X at [5,3] at the end of insertion */
+	double	tr_hold_n;	/* force at the end of the hold */
+};
+
+/*
+ * Drive one insertion as the simulator node does: sample, 200 ms rest,
+ * the plan's moves (each run to its completion in whole ms), the hold.
+ */
+static int
+test_drive(struct model *m, const struct plan_spec *ps, uint32_t index,
+    unsigned int hold_ms, struct test_run *tr)
+{
+	struct plan_move	mv;
+	double			f[1000], x[MODEL_PIV_AXIAL][MODEL_PIV_ROWS];
+	double			y[MODEL_PIV_AXIAL][MODEL_PIV_ROWS], pos, d, dur;
+	unsigned int		k, left, ch;
+	int			i, n, s, s0, s1;
+
+	memset(tr, 0, sizeof(*tr));
+	(void)model_new_sample(m, index, NULL);
+	if (model_run(m, 200, NULL) == -1)
+		return -1;
+	n = plan_count(ps);
+	for (i = 0; i < n; i++) {
+		(void)plan_move(ps, i, &mv);
+		s0 = mv.pm_seg == PLAN_ALL ? 0 : mv.pm_seg;
+		s1 = mv.pm_seg == PLAN_ALL ? MODEL_NSEG - 1 : mv.pm_seg;
+		dur = 0;
+		for (s = s0; s <= s1; s++) {
+			(void)model_segment(m, s, &pos, NULL);
+			d = fabs(mv.pm_target_mm * 1e-3 - pos) /
+			    (mv.pm_speed_mm_s * 1e-3);
+			if (d > dur)
+				dur = d;
+			(void)model_move(m, s, mv.pm_target_mm * 1e-3,
+			    mv.pm_speed_mm_s * 1e-3);
+		}
+		for (left = (unsigned int)lround(dur * 1e3); left > 0;
+		    left -= ch) {
+			ch = left > 1000 ? 1000 : left;
+			if (model_run(m, ch, f) == -1)
+				return -1;
+			for (k = 0; k < ch; k++)
+				if (f[k] > tr->tr_peak_n)
+					tr->tr_peak_n = f[k];
+			tr->tr_end_n = f[ch - 1];
+		}
+		for (s = 0; s < MODEL_NSEG; s++)
+			if (model_segment(m, s, NULL, NULL) != 0)
+				return -1;
+	}
+	model_piv(m, x, y);
+	tr->tr_x53_m = x[4][2];
+	for (left = hold_ms; left > 0; left -= ch) {
+		ch = left > 1000 ? 1000 : left;
+		if (model_run(m, ch, f) == -1)
+			return -1;
+		for (k = 0; k < ch; k++)
+			if (f[k] > tr->tr_peak_n)
+				tr->tr_peak_n = f[k];
+		tr->tr_hold_n = f[ch - 1];
+	}
+	return 0;
+}
+
+static void
+test_friction_slip_closed_form(void **state)
+{
+	struct friction_law	fl = { 0.010, 0.015, 2.0, 1e-4, 1e-5 };
+	static const double	v[] = { 1e-5, 5e-5, 1e-4, 3e-4, 1e-3, 4e-3,
+	    -2e-4, -1e-3 };
+	double			a, want;
+	size_t			i;
+
+	(void)state;
+	for (i = 0; i < sizeof(v) / sizeof(v[0]); i++) {
+		a = fabs(v[i]);
+		want = (v[i] > 0 ? 1 : -1) * (0.010 + 0.005 *
+		    exp(-(a / 1e-4) * (a / 1e-4))) + 2.0 * v[i];
+		assert_true(fabs(friction_slip_force(&fl, v[i]) - want) <
+		    1e-12);
+	}
+	/* Breakaway at v -> 0+, Coulomb plus viscous far above v_St. */
+	assert_true(fabs(friction_slip_force(&fl, 1e-12) - 0.015) < 1e-9);
+	assert_true(fabs(friction_slip_force(&fl, 0.01) - (0.010 + 0.02)) <
+	    1e-12);
+	/* The slope is the derivative of the force. */
+	a = (friction_slip_force(&fl, 1.0001e-4) -
+	    friction_slip_force(&fl, 0.9999e-4)) / 2e-8;
+	assert_true(fabs(friction_slip_slope(&fl, 1e-4) - a) < 1e-3 *
+	    fabs(a) + 1e-6);
+}
+
+static void
+test_friction_stick_breakaway(void **state)
+{
+	struct friction_law	fl = { 0.010, 0.015, 2.0, 1e-4, 1e-5 };
+
+	(void)state;
+	assert_true(friction_holds(&fl, 1.0, 0.0));
+	assert_true(friction_holds(&fl, 1.0, 0.0149));
+	assert_true(friction_holds(&fl, 1.0, -0.0149));
+	assert_false(friction_holds(&fl, 1.0, 0.0151));
+	assert_false(friction_holds(&fl, 1.0, -0.0151));
+	/* A rested contact grips less. */
+	assert_false(friction_holds(&fl, 0.8, 0.0130));
+	assert_true(friction_holds(&fl, 0.8, 0.0119));
+}
+
+static void
+test_kelvin_step_relaxation(void **state)
+{
+	struct kelvin_step	ks;
+	const double		k = 10, g = 0.3, tau = 5, d0 = 0.002;
+	double			m = 0, t = 0, f, want;
+	int			i;
+
+	(void)state;
+	/* The step itself, over 1 ns. */
+	kelvin_step_init(&ks, g, tau, 1e-9);
+	m = kelvin_arm_update(&ks, k, m, 0, d0);
+	t = 1e-9;
+	kelvin_step_init(&ks, g, tau, 0.25);
+	for (i = 0; i < 80; i++) {
+		m = kelvin_arm_update(&ks, k, m, d0, d0);
+		t += 0.25;
+		f = kelvin_force(g, k, m, d0);
+		want = k * d0 * (g + (1 - g) * exp(-t / tau));
+		assert_true(fabs(f - want) < 1e-9 * k * d0);
+	}
+}
+
+static void
+test_kelvin_creep(void **state)
+{
+	struct kelvin_step	ks;
+	const double		k = 10, g = 0.3, tau = 5, f0 = 0.02;
+	double			m, d, dn, t, want, h, err = 0;
+	int			i;
+
+	(void)state;
+	/* Instant response to the load: both springs, d = F / k. */
+	d = f0 / k;
+	m = (1 - g) * k * d;
+	t = 0;
+	kelvin_step_init(&ks, g, tau, 0.01);
+	for (i = 0; i < 5000; i++) {
+		h = kelvin_hist(&ks, k, m, d);
+		dn = (f0 - h) / kelvin_k_eff(&ks, k);
+		m = kelvin_arm_update(&ks, k, m, d, dn);
+		d = dn;
+		t += 0.01;
+		/* Retardation time tau / g. */
+		want = f0 / (g * k) - (f0 / (g * k) - f0 / k) *
+		    exp(-t * g / tau);
+		if (fabs(d - want) > err)
+			err = fabs(d - want);
+	}
+	assert_true(err < 1e-4 * f0 / (g * k));
+	assert_true(fabs(kelvin_force(g, k, m, d) - f0) < 1e-12);
+}
+
+static void
+test_model_convergence_dt_halving(void **state)
+{
+	struct model_params	p;
+	struct plan_spec	ps = { PLAN_RECIPROCAL, 4.0, 5.0, 30.0 };
+	struct test_run		r1, r2;
+	struct model		*m;
+
+	(void)state;
+	model_params_default(&p);
+	p.mp_sensor_err = 0;
+	assert_non_null(m = model_create(&p, TEST_SEED));
+	assert_int_equal(test_drive(m, &ps, 0, 5000, &r1), 0);
+	model_destroy(m);
+	p.mp_dt_s /= 2;
+	p.mp_dt_rest_s /= 2;
+	assert_non_null(m = model_create(&p, TEST_SEED));
+	assert_int_equal(test_drive(m, &ps, 0, 5000, &r2), 0);
+	model_destroy(m);
+	assert_true(r1.tr_peak_n > 0.05);
+	assert_true(fabs(r1.tr_peak_n - r2.tr_peak_n) < 0.02 * r2.tr_peak_n);
+	assert_true(fabs(r1.tr_end_n - r2.tr_end_n) < 0.02 * r2.tr_end_n);
+	assert_true(fabs(r1.tr_x53_m - r2.tr_x53_m) < 0.02 *
+	    fabs(r2.tr_x53_m) + 1e-6);
+	assert_true(fabs(r1.tr_hold_n - r2.tr_hold_n) < 0.05 * r2.tr_hold_n);
+}
+
+static void
+test_model_energy_balance(void **state)
+{
+	struct plan_spec	ps[2] = {
+		{ PLAN_DIRECT, 1.0, 5.0, 40.0 },
+		{ PLAN_RECIPROCAL, 4.0, 5.0, 40.0 },
+	};
+	struct model_energy	e;
+	struct test_run		r;
+	struct model		*m;
+	double			bal;
+	int			i;
+
+	(void)state;
+	assert_non_null(m = model_create(NULL, TEST_SEED));
+	for (i = 0; i < 2; i++) {
+		assert_int_equal(test_drive(m, &ps[i], 0, 10000, &r), 0);
+		model_energy(m, &e);
+		assert_true(e.me_actuator_work_j > 1e-3);
+		assert_true(e.me_dissipated_j > 0);
+		assert_true(e.me_stored_j > 0);
+		bal = e.me_actuator_work_j - e.me_dissipated_j - e.me_stored_j;
+		/* model/README.md states 1% of the actuator work. */
+		assert_true(fabs(bal) < 0.01 * e.me_actuator_work_j);
+	}
+	/* A new sample zeroes the books. */
+	(void)model_new_sample(m, 1, NULL);
+	model_energy(m, &e);
+	assert_true(e.me_actuator_work_j == 0 && e.me_stored_j == 0);
+	model_destroy(m);
+}
+
+static void
+test_model_deterministic_seed(void **state)
+{
+	struct model_sample	 s1, s2, s3;
+	struct model		*a, *b, *c;
+	double			*fa, *fb;
+	int			 k;
+
+	(void)state;
+	fa = calloc(20000, sizeof(double));
+	fb = calloc(20000, sizeof(double));
+	assert_non_null(fa);
+	assert_non_null(fb);
+	assert_non_null(a = model_create(NULL, TEST_SEED));
+	assert_non_null(b = model_create(NULL, TEST_SEED));
+	assert_non_null(c = model_create(NULL, TEST_SEED + 1));
+	/* The same index draws the same sample whatever came before. */
+	(void)model_new_sample(b, 7, NULL);
+	(void)model_new_sample(a, 3, &s1);
+	(void)model_new_sample(b, 3, &s2);
+	(void)model_new_sample(c, 3, &s3);
+	assert_memory_equal(&s1, &s2, sizeof(s1));
+	assert_true(s1.ms_shear_modulus_pa != s3.ms_shear_modulus_pa);
+	for (k = 0; k < MODEL_NSEG; k++) {
+		assert_int_equal(model_move(a, k, 0.02, 1e-3), 0);
+		assert_int_equal(model_move(b, k, 0.02, 1e-3), 0);
+	}
+	assert_int_equal(model_run(a, 20000, fa), 0);
+	/* Chunking the same time differently gives the same readings. */
+	for (k = 0; k < 20000; k += 7)
+		assert_int_equal(model_run(b, k + 7 <= 20000 ? 7 :
+		    20000 - k, fb + k), 0);
+	assert_memory_equal(fa, fb, 20000 * sizeof(double));
+	assert_true(fa[19999] > 0);
+	model_destroy(a);
+	model_destroy(b);
+	model_destroy(c);
+	free(fa);
+	free(fb);
+}
+
+static void
+test_model_sensor_range(void **state)
+{
+	struct model	*m;
+	double		 f[5000];
+	int		 k, s, zero;
+
+	(void)state;
+	assert_non_null(m = model_create(NULL, TEST_SEED));
+	for (s = 0; s < MODEL_NSEG; s++)
+		(void)model_move(m, s, 0.03, 2e-3);
+	assert_int_equal(model_run(m, 5000, f), 0);
+	assert_int_equal(model_run(m, 5000, f), 0);
+	assert_int_equal(model_run(m, 5000, f), 0);
+	/* Pull out fast: the gel pulls the box back, the sensor reads 0. */
+	for (s = 0; s < MODEL_NSEG; s++)
+		(void)model_move(m, s, 0, 10e-3);
+	assert_int_equal(model_run(m, 3000, f), 0);
+	zero = 0;
+	for (k = 0; k < 3000; k++) {
+		assert_true(f[k] >= 0 && f[k] <= 14.7);
+		zero += f[k] == 0;
+	}
+	assert_true(zero > 100);
+	model_destroy(m);
+}
+
+static void
+test_model_move_kinematics(void **state)
+{
+	struct model	*m;
+	double		 pos, vel;
+
+	(void)state;
+	assert_non_null(m = model_create(NULL, TEST_SEED));
+	assert_int_equal(model_move(m, 4, 0.01, 1e-3), -1);
+	assert_int_equal(model_move(m, 0, 0.01, 0), -1);
+	assert_int_equal(model_move(m, 0, NAN, 1e-3), -1);
+	assert_int_equal(model_segment(m, -1, &pos, &vel), -1);
+	assert_int_equal(model_move(m, 1, 5e-3, 4e-3), 0);
+	assert_int_equal(model_run(m, 1249, NULL), 0);
+	assert_int_equal(model_segment(m, 1, &pos, &vel), 1);
+	assert_true(fabs(vel - 4e-3) < 1e-15);
+	assert_true(fabs(pos - 4.996e-3) < 1e-12);
+	assert_int_equal(model_run(m, 1, NULL), 0);
+	assert_int_equal(model_segment(m, 1, &pos, &vel), 0);
+	assert_true(pos == 5e-3 && vel == 0);
+	assert_int_equal(model_segment(m, 0, &pos, NULL), 0);
+	assert_true(pos == 0);
+	assert_true(model_time_ns(m) == 1250000000LL);
+	model_destroy(m);
+}
+
+static void
+test_model_direct_above_reciprocal(void **state)
+{
+	struct plan_spec	d = { PLAN_DIRECT, 1.0, 5.0, 70.0 };
+	struct plan_spec	r4 = { PLAN_RECIPROCAL, 4.0, 5.0, 70.0 };
+	struct plan_spec	r1 = { PLAN_RECIPROCAL, 1.0, 5.0, 70.0 };
+	struct test_run		td, t4, t1;
+	struct model		*m;
+
+	(void)state;
+	assert_non_null(m = model_create(NULL, TEST_SEED));
+	assert_int_equal(test_drive(m, &d, 0, 30000, &td), 0);
+	assert_int_equal(test_drive(m, &r4, 6, 30000, &t4), 0);
+	assert_int_equal(test_drive(m, &r1, 12, 30000, &t1), 0);
+	assert_true(td.tr_peak_n > t4.tr_peak_n);
+	assert_true(t4.tr_peak_n > t1.tr_peak_n);
+	/* The hold relaxes the force. */
+	assert_true(td.tr_hold_n < 0.8 * td.tr_end_n);
+	model_destroy(m);
+}
+
+static void
+test_model_params_check(void **state)
+{
+	struct model_params	p;
+	const char		*why;
+	double			v;
+
+	(void)state;
+	model_params_default(&p);
+	assert_int_equal(model_params_check(&p, &why), 0);
+	assert_int_equal(model_params_set(&p, "shear_mod_pa", -1), 0);
+	assert_int_equal(model_params_check(&p, &why), -1);
+	assert_string_equal(why, "mp_shear_mod_pa");
+	assert_null(model_create(&p, 1));
+	assert_int_equal(model_params_set(&p, "no_such", 1), -1);
+	assert_int_equal(model_params_get(&p, "mp_g_inf", &v), 0);
+	assert_true(v == p.mp_g_inf);
+}
+
+int
+main(void)
+{
+	const struct CMUnitTest tests[] = {
+		cmocka_unit_test(test_friction_slip_closed_form),
+		cmocka_unit_test(test_friction_stick_breakaway),
+		cmocka_unit_test(test_kelvin_step_relaxation),
+		cmocka_unit_test(test_kelvin_creep),
+		cmocka_unit_test(test_model_convergence_dt_halving),
+		cmocka_unit_test(test_model_energy_balance),
+		cmocka_unit_test(test_model_deterministic_seed),
+		cmocka_unit_test(test_model_sensor_range),
+		cmocka_unit_test(test_model_move_kinematics),
+		cmocka_unit_test(test_model_direct_above_reciprocal),
+		cmocka_unit_test(test_model_params_check),
+	};
+
+	return cmocka_run_group_tests(tests, NULL, NULL);
+}
