@@ -99,7 +99,18 @@ static const char *const schema_migrations[] = {
 	"CREATE INDEX events_trial ON events (trial_id);"
 	"CREATE VIEW force_net AS"
 	"  SELECT f.trial_id, f.seq, f.t_ns, f.force_n - coalesce(t.tare_n, 0) AS force_n"
-	"  FROM force_samples f JOIN trials t ON t.id = f.trial_id;"
+	"  FROM force_samples f JOIN trials t ON t.id = f.trial_id;",
+	/* 2: the operators' audit log */
+	"CREATE TABLE audit ("
+	"  id INTEGER PRIMARY KEY,"
+	"  at TEXT NOT NULL DEFAULT " NOW ","
+	"  actor TEXT NOT NULL,"
+	"  action TEXT NOT NULL,"
+	"  campaign_id INTEGER REFERENCES campaigns(id) ON DELETE SET NULL,"
+	"  trial_id INTEGER REFERENCES trials(id) ON DELETE SET NULL,"
+	"  note TEXT,"
+	"  result TEXT NOT NULL);"
+	"CREATE INDEX audit_campaign ON audit (campaign_id);"
 };
 
 #endif /* SCHEMA_SQL_H */

@@ -29,11 +29,15 @@ enum store_stmt {
 	SQL_CAMPAIGN_STATUS,
 	SQL_CAMPAIGN_STARTED,
 	SQL_CAMPAIGN_NEXT,
+	SQL_CAMPAIGN_GET_STATUS,
+	SQL_CAMPAIGN_DELETE,
+	SQL_AUDIT,
 	SQL_SAMPLE_INSERT,
 	SQL_TRIAL_INSERT,
 	SQL_TRIAL_NEXT_PENDING,
 	SQL_TRIAL_COUNTS,
-	SQL_TRIAL_COMPLETED_OF,
+	SQL_TRIAL_DONE_OF,
+	SQL_TRIAL_OUTSTANDING_OF,
 	SQL_TRIAL_INTERRUPT,
 	SQL_TRIAL_START,
 	SQL_TRIAL_PHASE,
@@ -75,6 +79,12 @@ static const char *const store_sql[SQL_N] = {
 	    "SELECT id, spec, status FROM campaigns WHERE status IN"
 	    " ('running','paused','queued') ORDER BY status = 'queued', id"
 	    " LIMIT 1",
+	[SQL_CAMPAIGN_GET_STATUS] = "SELECT status FROM campaigns WHERE id = ?1",
+	[SQL_CAMPAIGN_DELETE] =
+	    "DELETE FROM campaigns WHERE id = ?1 AND status = 'queued'",
+	[SQL_AUDIT] =
+	    "INSERT INTO audit (actor, action, campaign_id, trial_id, note,"
+	    " result) VALUES (?1, ?2, nullif(?3, 0), nullif(?4, 0), ?5, ?6)",
 	[SQL_SAMPLE_INSERT] =
 	    "INSERT INTO samples (id, rig_id, source, properties, loaded_t_ns)"
 	    " VALUES (?1, ?2, ?3, ?4, ?5) ON CONFLICT (id) DO NOTHING",
@@ -90,7 +100,10 @@ static const char *const store_sql[SQL_N] = {
 	[SQL_TRIAL_COUNTS] =
 	    "SELECT count(*), coalesce(sum(status = 'completed'), 0)"
 	    " FROM trials WHERE campaign_id = ?1",
-	[SQL_TRIAL_COMPLETED_OF] =
+	[SQL_TRIAL_DONE_OF] =
+	    "SELECT count(*) FROM trials WHERE campaign_id = ?1 AND"
+	    " method_idx = ?2 AND status = 'completed'",
+	[SQL_TRIAL_OUTSTANDING_OF] =
 	    "SELECT count(*) FROM trials WHERE campaign_id = ?1 AND"
 	    " method_idx = ?2 AND status IN ('completed','pending','running')",
 	[SQL_TRIAL_INTERRUPT] =
@@ -427,6 +440,48 @@ store_campaign_next(struct store *st, int64_t *id, char **spec_json,
 	return *spec_json != NULL ? 1 : -1;
 }
 
+int
+store_campaign_get_status(struct store *st, int64_t id, char status[16])
+{
+	sqlite3_stmt	*s = store_stmt(st, SQL_CAMPAIGN_GET_STATUS);
+	int		 rc;
+
+	sqlite3_bind_int64(s, 1, id);
+	rc = sqlite3_step(s);
+	if (rc == SQLITE_ROW)
+		snprintf(status, 16, "%s", (const char *)sqlite3_column_text(s,
+		    0));
+	sqlite3_reset(s);
+	return rc == SQLITE_ROW ? 1 : rc == SQLITE_DONE ? 0 : -1;
+}
+
+int
+store_campaign_delete_queued(struct store *st, int64_t id)
+{
+	sqlite3_stmt	*s = store_stmt(st, SQL_CAMPAIGN_DELETE);
+
+	sqlite3_bind_int64(s, 1, id);
+	if (store_exec_stmt(s) == -1)
+		return -1;
+	return sqlite3_changes(st->db) == 1 ? 1 : 0;
+}
+
+int
+store_audit(struct store *st, const char *actor, const char *action,
+    int64_t campaign_id, int64_t trial_id, const char *note,
+    const char *result)
+{
+	sqlite3_stmt	*s = store_stmt(st, SQL_AUDIT);
+
+	store_bind_text(s, 1, actor);
+	store_bind_text(s, 2, action);
+	sqlite3_bind_int64(s, 3, campaign_id);
+	sqlite3_bind_int64(s, 4, trial_id);
+	store_bind_text(s, 5, note != NULL && *note ? note : NULL);
+	store_bind_text(s, 6, result);
+	return store_exec_stmt(s);
+}
+
 /* --- samples ---------------------------------------------------------------- */
 
 int
@@ -516,15 +571,14 @@ store_trial_counts(struct store *st, int64_t campaign_id, int *total,
 	return 0;
 }
 
-int
-store_trial_completed_of(struct store *st, int64_t campaign_id,
-    int method_idx)
+static int
+store_count2(struct store *st, enum store_stmt id, int64_t a, int b)
 {
-	sqlite3_stmt	*s = store_stmt(st, SQL_TRIAL_COMPLETED_OF);
+	sqlite3_stmt	*s = store_stmt(st, id);
 	int		 n;
 
-	sqlite3_bind_int64(s, 1, campaign_id);
-	sqlite3_bind_int(s, 2, method_idx);
+	sqlite3_bind_int64(s, 1, a);
+	sqlite3_bind_int(s, 2, b);
 	if (sqlite3_step(s) != SQLITE_ROW) {
 		sqlite3_reset(s);
 		return -1;
@@ -532,6 +586,20 @@ store_trial_completed_of(struct store *st, int64_t campaign_id,
 	n = sqlite3_column_int(s, 0);
 	sqlite3_reset(s);
 	return n;
+}
+
+int
+store_trial_done_of(struct store *st, int64_t campaign_id, int method_idx)
+{
+	return store_count2(st, SQL_TRIAL_DONE_OF, campaign_id, method_idx);
+}
+
+int
+store_trial_outstanding_of(struct store *st, int64_t campaign_id,
+    int method_idx)
+{
+	return store_count2(st, SQL_TRIAL_OUTSTANDING_OF, campaign_id,
+	    method_idx);
 }
 
 int

@@ -13,7 +13,7 @@
 #include <stddef.h>
 #include <stdint.h>
 
-#define STORE_SCHEMA_VERSION	1
+#define STORE_SCHEMA_VERSION	2
 #define STORE_ERR_LEN		1024
 #define STORE_NGRID		30	/* PIV points, [axial 1..5] x [row 1..6] */
 
@@ -114,6 +114,32 @@ int	store_campaign_status(struct store *st, int64_t id, const char *status,
 int	store_campaign_next(struct store *st, int64_t *id, char **spec_json,
 	    char status[16]);
 
+/*
+ * A campaign's status.
+ * @retval 1 found (status filled, 16 bytes)
+ * @retval 0 no such campaign
+ * @retval -1 error
+ */
+int	store_campaign_get_status(struct store *st, int64_t id, char status[16]);
+
+/*
+ * Delete a campaign that is still queued (never one that ran).
+ * @retval 1 deleted
+ * @retval 0 not found or not queued
+ * @retval -1 error
+ */
+int	store_campaign_delete_queued(struct store *st, int64_t id);
+
+/* --- the audit log -------------------------------------------------------- */
+
+/*
+ * Record an operator action: who, what, on which campaign/trial (0: none),
+ * the optional note and the result ("accepted", "refused: ...").
+ */
+int	store_audit(struct store *st, const char *actor, const char *action,
+	    int64_t campaign_id, int64_t trial_id, const char *note,
+	    const char *result);
+
 /* --- samples ------------------------------------------------------------- */
 
 /*
@@ -155,8 +181,15 @@ int	store_trial_next_pending(struct store *st, int64_t campaign_id,
 int	store_trial_counts(struct store *st, int64_t campaign_id,
 	    int *total, int *completed);
 
-/* Count the campaign's completed trials of method index midx. */
-int	store_trial_completed_of(struct store *st, int64_t campaign_id,
+/*
+ * Count the campaign's trials of method index method_idx that completed
+ * (store_trial_done_of) or that completed or may still (pending, running:
+ * store_trial_outstanding_of).
+ * @retval the count, or -1
+ */
+int	store_trial_done_of(struct store *st, int64_t campaign_id,
+	    int method_idx);
+int	store_trial_outstanding_of(struct store *st, int64_t campaign_id,
 	    int method_idx);
 
 /*
