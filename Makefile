@@ -27,6 +27,7 @@ ALL_CFLAGS = -std=c11 -D_POSIX_C_SOURCE=200809L -D_DEFAULT_SOURCE $(WARN) \
 	     $(shell $(PKG_CONFIG) --cflags $(PKGS) 2>/dev/null)
 LDLIBS_ALL = $(shell $(PKG_CONFIG) --libs $(PKGS) 2>/dev/null || \
 	     echo -lddsc -lsqlite3 -lmicrohttpd -ljansson) -lpthread -lm
+CURL_LIBS = $(shell $(PKG_CONFIG) --libs libcurl 2>/dev/null || echo -lcurl)
 TEST_LIBS = $(shell $(PKG_CONFIG) --libs $(TEST_PKGS) 2>/dev/null || echo -lcmocka)
 
 ifeq ($(V),1)
@@ -56,7 +57,8 @@ STORE_LIB	:= $(BUILD)/libstore.a
 DAEMON_LIB	:= $(BUILD)/libprobed.a
 LIBS		:= $(DAEMON_LIB) $(STORE_LIB) $(MODEL_LIB)
 
-PROGS		:= $(BUILD)/probed $(BUILD)/probesim
+PROGS		:= $(BUILD)/probed $(BUILD)/probesim \
+		   $(if $(wildcard daemon/probectl.c),$(BUILD)/probectl)
 TESTS		:= $(patsubst tests/%.c,$(BUILD)/tests/%,$(TEST_SRC))
 
 .PHONY: all run test calibrate bench deps clean valgrind
@@ -107,6 +109,10 @@ $(BUILD)/probed: $(call obj,daemon/probed.c) $(LIBS)
 $(BUILD)/probesim: $(call obj,daemon/probesim.c) $(LIBS)
 	$(call say,LD,$@)
 	$(Q)$(CC) $(CFLAGS) -o $@ $^ $(LDLIBS_ALL)
+
+$(BUILD)/probectl: $(call obj,daemon/probectl.c) $(LIBS)
+	$(call say,LD,$@)
+	$(Q)$(CC) $(CFLAGS) -o $@ $^ $(LDLIBS_ALL) $(CURL_LIBS)
 
 $(BUILD)/calibrate: $(call obj,model/calibrate.c) $(LIBS)
 	$(call say,LD,$@)

@@ -16,13 +16,18 @@
  *     is committed before the next wait.
  */
 #include <inttypes.h>
+#include <pthread.h>
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
+#include <time.h>
 
 #include <dds/dds.h>
 
+#include "feed.h"
 #include "log.h"
 #include "loop.h"
+#include "plan.h"
 #include "probed.h"
 #include "rig.h"
 #include "runner.h"
@@ -31,6 +36,7 @@
 
 #define LOOP_WAIT		DDS_MSECS(50)
 #define LOOP_HEARTBEAT_NS	DDS_MSECS(50)
+#define LOOP_FEED_FORCE_NS	INT64_C(50000000)	/* live force: 20 Hz of rig time */
 
 static int
 loop_trial_active(const struct probed *pd)
@@ -61,6 +67,15 @@ loop_on_force(void *arg, const probe_ForceSample *s, size_t n)
 			}
 		}
 		pd->pd_force_next = s[i].seq + 1;
+		if (s[i].t_ns - pd->pd_feed_force_t_ns >= LOOP_FEED_FORCE_NS &&
+		    loop_trial_active(pd)) {
+			snprintf(detail, sizeof(detail), "{\"trial_id\":%" PRId64
+			    ",\"t_ns\":%" PRId64 ",\"force_n\":%.5f}",
+			    pd->pd_trial.tr_row.st_id, s[i].t_ns, s[i].force_n -
+			    pd->pd_trial.tr_tare_n_value);
+			(void)feed_push(pd->pd_feed, "force", detail);
+			pd->pd_feed_force_t_ns = s[i].t_ns;
+		}
 		pd->pd_last_force_t_ns = s[i].t_ns;
 		pd->pd_last_force_n = s[i].force_n;
 		trial_on_force(pd, &pd->pd_trial, s[i].seq, s[i].t_ns,
@@ -130,28 +145,75 @@ static const struct rig_cb loop_cb = {
 	.rc_status = loop_on_status,
 };
 
-/* Build and publish the status snapshot. */
+/* Rig seconds one trial of method m takes: tare, insert, hold, retract. */
+static double
+loop_trial_s(const struct campaign_spec *cs, int m)
+{
+	struct plan_spec	ps;
+
+	campaign_plan(cs, m, &ps);
+	return (double)TRIAL_TARE_NS * 1e-9 + plan_duration_s(&ps) +
+	    cs->cs_hold_s + cs->cs_depth_mm / TRIAL_RETRACT_MM_S;
+}
+
+/* Rig seconds left in the campaign: the trials still to do, and this one. */
+static void
+loop_eta(const struct probed *pd, double *eta_s, double *trial_frac)
+{
+	const struct probed_campaign	*pc = &pd->pd_camp;
+	const struct trial		*t = &pd->pd_trial;
+	double				 left = 0, dur, el;
+	int				 m, n;
+
+	*eta_s = -1;
+	*trial_frac = 0;
+	if (pc->pca_id == 0)
+		return;
+	for (m = 0; m < pc->pca_spec.cs_nmethods; m++) {
+		n = pc->pca_spec.cs_repeats - pc->pca_done_of[m];
+		if (t->tr_state != TRIAL_S_IDLE && t->tr_state != TRIAL_S_DONE &&
+		    t->tr_row.st_method_idx == m)
+			n--;
+		if (n > 0)
+			left += n * loop_trial_s(&pc->pca_spec, m);
+	}
+	if (t->tr_state != TRIAL_S_IDLE && t->tr_state != TRIAL_S_DONE) {
+		dur = loop_trial_s(&pc->pca_spec, t->tr_row.st_method_idx);
+		el = t->tr_t_start_ns > 0 ? (double)(pd->pd_complete_ns -
+		    t->tr_t_start_ns) * 1e-9 : 0;
+		if (el > dur)
+			el = dur;
+		*trial_frac = dur > 0 ? el / dur : 0;
+		left += dur - el;
+	}
+	*eta_s = left;
+}
+
+/* Build and publish the status snapshot; feed a change to /events. */
 static void
 loop_publish(struct probed *pd)
 {
 	const struct trial	*t = &pd->pd_trial;
+	const struct probed_campaign *pc = &pd->pd_camp;
 	struct status_snap	 s;
+	char			 ev[FEED_DATA_LEN];
 
 	memset(&s, 0, sizeof(s));
 	snprintf(s.ss_state, sizeof(s.ss_state), "%s", !pd->pd_rig_seen ?
-	    "waiting_rig" : pd->pd_camp.pca_id != 0 ? "running" : "idle");
+	    "waiting_rig" : pc->pca_id == 0 ? "idle" : pc->pca_paused ?
+	    "paused" : "running");
 	snprintf(s.ss_rig_id, sizeof(s.ss_rig_id), "%s", rig_id(pd->pd_rig));
 	if (pd->pd_rig_seen)
 		snprintf(s.ss_rig_kind, sizeof(s.ss_rig_kind), "%s",
 		    pd->pd_rig_hardware ? "hardware" : "simulated");
-	s.ss_campaign_id = pd->pd_camp.pca_id;
+	s.ss_campaign_id = pc->pca_id;
 	if (s.ss_campaign_id != 0) {
 		snprintf(s.ss_campaign_name, sizeof(s.ss_campaign_name), "%s",
-		    pd->pd_camp.pca_spec.cs_name);
+		    pc->pca_spec.cs_name);
 		snprintf(s.ss_campaign_status, sizeof(s.ss_campaign_status),
-		    "running");
-		s.ss_trials_done = pd->pd_camp.pca_done;
-		s.ss_trials_total = pd->pd_camp.pca_total;
+		    "%s", pc->pca_paused ? "paused" : "running");
+		s.ss_trials_done = pc->pca_done;
+		s.ss_trials_total = pc->pca_total;
 	}
 	if (t->tr_state != TRIAL_S_IDLE) {
 		s.ss_trial_id = t->tr_row.st_id;
@@ -170,14 +232,56 @@ loop_publish(struct probed *pd)
 	s.ss_probe_mm = (pd->pd_pos_mm[0] + pd->pd_pos_mm[1] +
 	    pd->pd_pos_mm[2] + pd->pd_pos_mm[3]) / 4;
 	s.ss_force_samples = pd->pd_nforce;
+	loop_eta(pd, &s.ss_eta_s, &s.ss_trial_progress);
+	/* The ETA moves with time: keep it out of the state's identity. */
 	status_publish(&pd->pd_status, &s);
+	status_read(&pd->pd_status, &s);
+	if (s.ss_version == pd->pd_feed_version)
+		return;
+	pd->pd_feed_version = s.ss_version;
+	snprintf(ev, sizeof(ev), "{\"version\":%" PRIu64 ",\"state\":\"%s\","
+	    "\"campaign_id\":%" PRId64 ",\"trial_id\":%" PRId64 ","
+	    "\"method\":\"%s\",\"phase\":\"%s\",\"done\":%d,\"total\":%d,"
+	    "\"sensor_t_ns\":%" PRId64 "}", s.ss_version, s.ss_state,
+	    s.ss_campaign_id, s.ss_trial_id, s.ss_method, s.ss_phase,
+	    s.ss_trials_done, s.ss_trials_total, s.ss_sensor_t_ns);
+	(void)feed_push(pd->pd_feed, "status", ev);
 }
 
-/* Take the commands other threads posted. */
+/*
+ * A pending probed_call(): shared by the caller and the main loop, freed by
+ * whichever lets go last, so a caller that timed out never leaves the loop
+ * writing into freed memory.
+ */
+struct probed_call {
+	pthread_mutex_t		pc_mtx;
+	pthread_cond_t		pc_cond;
+	int			pc_done;
+	int			pc_refs;
+	struct probed_reply	pc_reply;
+};
+
+static void
+loop_call_release(struct probed_call *call)
+{
+	int	last;
+
+	pthread_mutex_lock(&call->pc_mtx);
+	last = --call->pc_refs == 0;
+	pthread_mutex_unlock(&call->pc_mtx);
+	if (!last)
+		return;
+	pthread_cond_destroy(&call->pc_cond);
+	pthread_mutex_destroy(&call->pc_mtx);
+	free(call);
+}
+
+/* Take the commands other threads posted; answer the calls. */
 static void
 loop_drain_commands(struct probed *pd)
 {
 	struct probed_cmdq	*q = &pd->pd_cmdq;
+	struct probed_reply	 r;
 	struct probed_cmd	 c;
 
 	for (;;) {
@@ -190,6 +294,10 @@ loop_drain_commands(struct probed *pd)
 		q->cq_head = (q->cq_head + 1) % PROBED_CMDQ_LEN;
 		q->cq_len--;
 		pthread_mutex_unlock(&q->cq_mtx);
+		c.pcmd_actor[sizeof(c.pcmd_actor) - 1] = '\0';
+		c.pcmd_note[sizeof(c.pcmd_note) - 1] = '\0';
+		memset(&r, 0, sizeof(r));
+		r.pr_status = 200;
 		switch (c.pcmd_type) {
 		case PROBED_CMD_QUIT:
 			*pd->pd_stop = 1;
@@ -198,8 +306,17 @@ loop_drain_commands(struct probed *pd)
 		case PROBED_CMD_NONE:
 			break;
 		default:
-			log_warnx("loop: unknown command %d", (int)c.pcmd_type);
+			runner_command(pd, &c, &r);
 			break;
+		}
+		free(c.pcmd_spec);
+		if (c.pcmd_call != NULL) {
+			pthread_mutex_lock(&c.pcmd_call->pc_mtx);
+			c.pcmd_call->pc_reply = r;
+			c.pcmd_call->pc_done = 1;
+			pthread_cond_signal(&c.pcmd_call->pc_cond);
+			pthread_mutex_unlock(&c.pcmd_call->pc_mtx);
+			loop_call_release(c.pcmd_call);
 		}
 	}
 }
@@ -219,6 +336,58 @@ probed_post(struct probed *pd, const struct probed_cmd *cmd)
 	pthread_mutex_unlock(&q->cq_mtx);
 	if (rc == 0)
 		rig_wake(pd->pd_rig);
+	else
+		free(cmd->pcmd_spec);
+	return rc;
+}
+
+int
+probed_call(struct probed *pd, struct probed_cmd *cmd,
+    struct probed_reply *reply, int timeout_ms)
+{
+	struct probed_call	*call;
+	struct timespec		 until;
+	int			 rc = 0;
+
+	memset(reply, 0, sizeof(*reply));
+	reply->pr_status = 503;
+	snprintf(reply->pr_error, sizeof(reply->pr_error), "unavailable");
+	if ((call = calloc(1, sizeof(*call))) == NULL) {
+		free(cmd->pcmd_spec);
+		snprintf(reply->pr_detail, sizeof(reply->pr_detail),
+		    "out of memory");
+		return -1;
+	}
+	pthread_mutex_init(&call->pc_mtx, NULL);
+	pthread_cond_init(&call->pc_cond, NULL);
+	call->pc_refs = 2;	/* the caller and the main loop */
+	cmd->pcmd_call = call;
+	if (probed_post(pd, cmd) == -1) {
+		call->pc_refs = 1;
+		loop_call_release(call);
+		snprintf(reply->pr_detail, sizeof(reply->pr_detail),
+		    "the command queue is full");
+		return -1;
+	}
+	clock_gettime(CLOCK_REALTIME, &until);
+	until.tv_sec += timeout_ms / 1000;
+	until.tv_nsec += (long)(timeout_ms % 1000) * 1000000L;
+	if (until.tv_nsec >= 1000000000L) {
+		until.tv_sec++;
+		until.tv_nsec -= 1000000000L;
+	}
+	pthread_mutex_lock(&call->pc_mtx);
+	while (!call->pc_done && rc == 0)
+		rc = pthread_cond_timedwait(&call->pc_cond, &call->pc_mtx,
+		    &until);
+	if (call->pc_done)
+		*reply = call->pc_reply;
+	else
+		snprintf(reply->pr_detail, sizeof(reply->pr_detail),
+		    "the main loop did not answer in %d ms", timeout_ms);
+	rc = call->pc_done ? 0 : -1;
+	pthread_mutex_unlock(&call->pc_mtx);
+	loop_call_release(call);
 	return rc;
 }
 

@@ -19,6 +19,7 @@
 
 #include "args.h"
 #include "campaign.h"
+#include "feed.h"
 #include "http.h"
 #include "log.h"
 #include "loop.h"
@@ -35,7 +36,7 @@ static volatile sig_atomic_t probed_stop;
 enum probed_opt_id {
 	OPT_SIM = 1, OPT_DB, OPT_HTTP, OPT_SEED, OPT_PACE, OPT_REALTIME,
 	OPT_CAMPAIGN, OPT_ONCE, OPT_DOMAIN, OPT_RIG, OPT_RIG_TIMEOUT,
-	OPT_VERBOSE, OPT_HELP, OPT_VERSION
+	OPT_TOKEN_FILE, OPT_VERBOSE, OPT_HELP, OPT_VERSION
 };
 
 static const struct probed_opt {
@@ -56,6 +57,7 @@ static const struct probed_opt {
 	{ "domain",	 1, OPT_DOMAIN,	     "N",	"DDS domain id (default 0)" },
 	{ "rig",	 1, OPT_RIG,	     "ID",	"command the rig with this id (default: the first that reports)" },
 	{ "rig-timeout", 1, OPT_RIG_TIMEOUT, "S",	"give up when no rig reports within S seconds (default 30)" },
+	{ "token-file",	 1, OPT_TOKEN_FILE,	     "PATH",	"bearer token for changes over HTTP (default: probed.token beside the db; created 0600)" },
 	{ "verbose",	 0, OPT_VERBOSE,     NULL,	"log every transition" },
 	{ "help",	 0, OPT_HELP,	     NULL,	"print this help and exit" },
 	{ "version",	 0, OPT_VERSION,     NULL,	"print the version and exit" },
@@ -166,6 +168,13 @@ probed_parse_args(struct probed_config *pc, int argc, char **argv)
 			pc->pc_rig_timeout_s = args_pos("probed", "rig-timeout",
 			    optarg);
 			break;
+		case OPT_TOKEN_FILE:
+			if (strlen(optarg) >= sizeof(pc->pc_token_file) ||
+			    !*optarg)
+				args_die("probed", "--token-file: bad path");
+			snprintf(pc->pc_token_file, sizeof(pc->pc_token_file),
+			    "%s", optarg);
+			break;
 		case 'v':
 		case OPT_VERBOSE:
 			pc->pc_verbose = 1;
@@ -185,6 +194,22 @@ probed_parse_args(struct probed_config *pc, int argc, char **argv)
 	}
 	if (optind < argc)
 		args_die("probed", "unexpected argument \"%s\"", argv[optind]);
+}
+
+/* The token file's default: probed.token in the database's directory. */
+static void
+probed_default_token(struct probed_config *pc)
+{
+	const char	*slash = strrchr(pc->pc_db, '/');
+	int		 dir = slash != NULL ? (int)(slash - pc->pc_db) : 0;
+
+	if (slash == NULL)
+		snprintf(pc->pc_token_file, sizeof(pc->pc_token_file),
+		    "probed.token");
+	else if (snprintf(pc->pc_token_file, sizeof(pc->pc_token_file),
+	    "%.*s/probed.token", dir, pc->pc_db) >=
+	    (int)sizeof(pc->pc_token_file))
+		args_die("probed", "--db: path too long for the token file");
 }
 
 /* Read a campaign file and queue it.  @retval 0 / -1 (logged) */
@@ -269,6 +294,8 @@ main(int argc, char **argv)
 	pd->pd_cfg.pc_seed = 1;
 	pd->pd_cfg.pc_rig_timeout_s = 30;
 	probed_parse_args(&pd->pd_cfg, argc, argv);
+	if (pd->pd_cfg.pc_token_file[0] == '\0')
+		probed_default_token(&pd->pd_cfg);
 	log_init(pd->pd_cfg.pc_verbose ? LOG_L_DEBUG : LOG_L_INFO, "probed");
 	pd->pd_stop = &probed_stop;
 	pd->pd_pend_t_ns = -1;
@@ -283,6 +310,10 @@ main(int argc, char **argv)
 	if (status_init(&pd->pd_status) == -1 ||
 	    pthread_mutex_init(&pd->pd_cmdq.cq_mtx, NULL) != 0) {
 		log_warnx("cannot initialise mutexes");
+		goto out;
+	}
+	if (feed_open(&pd->pd_feed, 4096) == -1) {
+		log_warnx("cannot allocate the live feed");
 		goto out;
 	}
 	if (store_open(&pd->pd_store, pd->pd_cfg.pc_db, err) == -1) {
@@ -342,6 +373,7 @@ out:
 	rig_close(pd->pd_rig);
 	store_close(pd->pd_store);
 	trial_reset(&pd->pd_trial);
+	feed_close(pd->pd_feed);
 	status_destroy(&pd->pd_status);
 	pthread_mutex_destroy(&pd->pd_cmdq.cq_mtx);
 	free(pd);

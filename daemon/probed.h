@@ -26,6 +26,7 @@ struct rig;
 struct store;
 struct http;
 struct simnode;
+struct feed;
 
 struct probed_config {
 	char		pc_db[512];
@@ -40,18 +41,44 @@ struct probed_config {
 	char		pc_rig_id[33];
 	int		pc_verbose;
 	double		pc_rig_timeout_s;	/* wall time to wait for a rig */
+	char		pc_token_file[512];	/* bearer token; "" = beside the db */
 };
 
-/* Commands posted by other threads to the main loop (see STYLE.md (9)). */
+/*
+ * Commands posted by other threads (HTTP) to the main loop (see STYLE.md
+ * (9)): a type, a fixed payload, and a reply the caller may wait for with
+ * probed_call().  The main loop validates every field on receipt.
+ */
 enum probed_cmd_type {
 	PROBED_CMD_NONE = 0,
 	PROBED_CMD_WAKE,	/* re-read the campaign queue */
-	PROBED_CMD_QUIT
+	PROBED_CMD_QUIT,
+	PROBED_CMD_SUBMIT,	/* queue pcmd_spec (normalised JSON); reply id */
+	PROBED_CMD_PAUSE,	/* campaign pcmd_id: finish the trial, then wait */
+	PROBED_CMD_RESUME,	/* campaign pcmd_id: carry on */
+	PROBED_CMD_STOP,	/* campaign pcmd_id: end after the current trial */
+	PROBED_CMD_ABORT,	/* campaign pcmd_id: stop motion now, retract, end */
+	PROBED_CMD_DELETE,	/* campaign pcmd_id, queued only: remove it */
+	PROBED_CMD_N
 };
 
+/* The main loop's answer: an HTTP status and, for errors, the envelope. */
+struct probed_reply {
+	int		pr_status;	/* 200, 201, 202, 404, 409, 500, 503 ... */
+	char		pr_error[32];	/* "" on success; else e.g. "conflict" */
+	char		pr_detail[256];
+	int64_t		pr_id;		/* SUBMIT: the new campaign's id */
+};
+
+struct probed_call;		/* private to loop.c: a pending probed_call() */
+
 struct probed_cmd {
-	enum probed_cmd_type	pcmd_type;
-	int64_t			pcmd_id;
+	enum probed_cmd_type	 pcmd_type;
+	int64_t			 pcmd_id;	/* campaign id */
+	char			 pcmd_actor[64];	/* who, for the audit log */
+	char			 pcmd_note[256];	/* optional operator note */
+	char			*pcmd_spec;	/* SUBMIT: malloc'ed; the loop frees it */
+	struct probed_call	*pcmd_call;	/* set by probed_call(); NULL otherwise */
 };
 
 #define PROBED_CMDQ_LEN	64
@@ -69,6 +96,12 @@ struct probed_campaign {
 	int			pca_total;	/* trials it needs: methods x repeats */
 	int			pca_done;	/* completed trials */
 	int			pca_retries;	/* replacement trials scheduled */
+	int			pca_done_of[CAMPAIGN_MAX_METHODS]; /* completed, per method */
+	int			pca_pause_req;	/* pause after the current trial */
+	int			pca_paused;
+	int			pca_stop_req;	/* end "stopped" after the current trial */
+	int			pca_abort_req;	/* end "aborted" once the trial retracted */
+	char			pca_reason[160];
 };
 
 struct probed {
@@ -78,6 +111,7 @@ struct probed {
 	struct http		*pd_http;
 	struct simnode		*pd_sim;
 	struct status		 pd_status;
+	struct feed		*pd_feed;	/* live events for GET /events */
 	struct probed_cmdq	 pd_cmdq;
 	volatile sig_atomic_t	*pd_stop;	/* set by the signal handler */
 
@@ -104,11 +138,30 @@ struct probed {
 	int			 pd_failed;		/* a campaign did not complete */
 	int64_t			 pd_ran[PROBED_MAX_RAN];	/* campaigns ended this run */
 	int			 pd_nran;
+	int64_t			 pd_feed_force_t_ns;	/* last force pushed to the feed */
+	uint64_t		 pd_feed_version;	/* last status version pushed */
 	int64_t			 pd_pend_t_ns;		/* a state waiting for its data */
 	uint64_t		 pd_pend_force, pd_pend_disp;
 };
 
-/* Post a command to the main loop and wake it; any thread.  @retval 0 / -1 (full) */
+/*
+ * Post a command to the main loop and wake it; any thread.  Ownership of
+ * cmd->pcmd_spec passes to the loop, even on failure.
+ * @retval 0 posted
+ * @retval -1 the queue is full
+ */
 int	probed_post(struct probed *pd, const struct probed_cmd *cmd);
+
+/*
+ * Post a command and wait for the main loop's reply (any thread but the
+ * main loop's).
+ * @param[in,out] cmd    its pcmd_call is set here
+ * @param[out]    reply  filled in from the main loop's answer
+ * @param[in]     timeout_ms  how long to wait
+ * @retval 0 replied
+ * @retval -1 queue full or no reply in time (reply->pr_status 503)
+ */
+int	probed_call(struct probed *pd, struct probed_cmd *cmd,
+	    struct probed_reply *reply, int timeout_ms);
 
 #endif /* PROBED_H */

@@ -12,6 +12,7 @@
  *     replaced by (2).
  */
 #include <inttypes.h>
+#include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -115,9 +116,13 @@ runner_replace(struct probed *pd)
 
 	if (store_trial_counts(pd->pd_store, pc->pca_id, &total, &done) == -1)
 		return -1;
+	for (m = 0; m < cs->cs_nmethods; m++)
+		if ((pc->pca_done_of[m] = store_trial_done_of(pd->pd_store,
+		    pc->pca_id, m)) == -1)
+			return -1;
 	pc->pca_retries = total - cs->cs_nmethods * cs->cs_repeats;
 	for (m = 0; m < cs->cs_nmethods; m++) {
-		if ((have = store_trial_completed_of(pd->pd_store, pc->pca_id,
+		if ((have = store_trial_outstanding_of(pd->pd_store, pc->pca_id,
 		    m)) == -1)
 			return -1;
 		for (; have < cs->cs_repeats; have++) {
@@ -183,6 +188,11 @@ runner_load(struct probed *pd)
 		log_info("campaign %" PRId64 " \"%s\": carrying on", id,
 		    pc->pca_spec.cs_name);
 	}
+	if (strcmp(status, "paused") == 0) {
+		pc->pca_paused = 1;
+		log_info("campaign %" PRId64 ": paused; waiting for resume", id);
+		return 1;
+	}
 	if (store_campaign_status(pd->pd_store, id, "running", NULL) == -1 ||
 	    store_event(pd->pd_store, id, 0, -1, "campaign_running", NULL) == -1)
 		return -1;
@@ -235,6 +245,22 @@ runner_step(struct probed *pd)
 				continue;	/* that one failed; the next */
 			pd->pd_queue_empty = 0;
 		}
+		if (pc->pca_abort_req || pc->pca_stop_req) {
+			if (runner_end(pd, pc->pca_abort_req ? "aborted" :
+			    "stopped", pc->pca_reason) == -1)
+				return -1;
+			continue;
+		}
+		if (pc->pca_pause_req) {
+			pc->pca_pause_req = 0;
+			pc->pca_paused = 1;
+			if (runner_tx(pd) == -1 || store_campaign_status(
+			    pd->pd_store, pc->pca_id, "paused", NULL) == -1)
+				return -1;
+			log_info("campaign %" PRId64 ": paused", pc->pca_id);
+		}
+		if (pc->pca_paused)
+			return 0;
 		if (runner_tx(pd) == -1 || runner_replace(pd) == -1)
 			return -1;
 		if (store_trial_counts(pd->pd_store, pc->pca_id, &total,
@@ -254,4 +280,219 @@ runner_step(struct probed *pd)
 		if (rc == -1)
 			return -1;
 	}
+}
+
+/* --- operator commands ------------------------------------------------------ */
+
+static void
+runner_reply(struct probed_reply *r, int status, const char *error,
+    const char *fmt, ...) __attribute__((format(printf, 4, 5)));
+
+static void
+runner_reply(struct probed_reply *r, int status, const char *error,
+    const char *fmt, ...)
+{
+	va_list	ap;
+
+	r->pr_status = status;
+	snprintf(r->pr_error, sizeof(r->pr_error), "%s", error);
+	va_start(ap, fmt);
+	vsnprintf(r->pr_detail, sizeof(r->pr_detail), fmt, ap);
+	va_end(ap);
+}
+
+static const char *const runner_cmd_names[PROBED_CMD_N] = {
+	[PROBED_CMD_SUBMIT] = "submit", [PROBED_CMD_PAUSE] = "pause",
+	[PROBED_CMD_RESUME] = "resume", [PROBED_CMD_STOP] = "stop",
+	[PROBED_CMD_ABORT] = "abort", [PROBED_CMD_DELETE] = "delete",
+};
+
+/* SUBMIT: the document was validated by the caller; check it again. */
+static void
+runner_cmd_submit(struct probed *pd, const struct probed_cmd *c,
+    struct probed_reply *r)
+{
+	struct campaign_spec	cs;
+	char			err[CAMPAIGN_ERR_LEN];
+	int			rc;
+	int64_t			id;
+
+	if (c->pcmd_spec == NULL) {
+		runner_reply(r, 400, "bad_request", "no campaign document");
+		return;
+	}
+	if ((rc = campaign_spec_parse(c->pcmd_spec, strlen(c->pcmd_spec), &cs,
+	    err)) != 0) {
+		runner_reply(r, rc, rc == 400 ? "bad_request" : "out_of_range",
+		    "%s", err);
+		return;
+	}
+	if ((id = runner_queue(pd, &cs)) == -1) {
+		runner_reply(r, 500, "internal", "cannot queue: %s",
+		    store_errmsg(pd->pd_store));
+		return;
+	}
+	r->pr_id = id;
+	runner_reply(r, 201, "", "queued");
+}
+
+/* A command on a campaign that is not the one running. */
+static void
+runner_cmd_other(struct probed *pd, const struct probed_cmd *c,
+    const char *status, struct probed_reply *r)
+{
+	int	queued = strcmp(status, "queued") == 0;
+
+	switch (c->pcmd_type) {
+	case PROBED_CMD_DELETE:
+		if (!queued) {
+			runner_reply(r, 409, "conflict", "campaign %" PRId64
+			    " is %s; only a queued campaign can be deleted",
+			    c->pcmd_id, status);
+			return;
+		}
+		if (store_campaign_delete_queued(pd->pd_store, c->pcmd_id) != 1) {
+			runner_reply(r, 500, "internal", "delete failed: %s",
+			    store_errmsg(pd->pd_store));
+			return;
+		}
+		runner_reply(r, 200, "", "deleted");
+		return;
+	case PROBED_CMD_ABORT:
+	case PROBED_CMD_STOP:
+		if (!queued) {
+			runner_reply(r, 409, "conflict", "campaign %" PRId64
+			    " is %s", c->pcmd_id, status);
+			return;
+		}
+		if (store_campaign_status(pd->pd_store, c->pcmd_id,
+		    c->pcmd_type == PROBED_CMD_ABORT ? "aborted" : "stopped",
+		    "ended by an operator before it started") == -1) {
+			runner_reply(r, 500, "internal", "%s",
+			    store_errmsg(pd->pd_store));
+			return;
+		}
+		runner_reply(r, 200, "", "ended before it started");
+		return;
+	default:
+		runner_reply(r, 409, "conflict", "campaign %" PRId64 " is %s, "
+		    "not the running campaign", c->pcmd_id, status);
+		return;
+	}
+}
+
+/* A command on the current campaign. */
+static void
+runner_cmd_current(struct probed *pd, const struct probed_cmd *c,
+    struct probed_reply *r)
+{
+	struct probed_campaign	*pc = &pd->pd_camp;
+	struct trial		*t = &pd->pd_trial;
+	int			 active = t->tr_state != TRIAL_S_IDLE &&
+				    t->tr_state != TRIAL_S_DONE;
+
+	switch (c->pcmd_type) {
+	case PROBED_CMD_PAUSE:
+		if (pc->pca_paused || pc->pca_pause_req) {
+			runner_reply(r, 409, "conflict", "already paused");
+			return;
+		}
+		pc->pca_pause_req = 1;
+		runner_reply(r, active ? 202 : 200, "", active ? "pausing "
+		    "after the current trial" : "paused");
+		break;
+	case PROBED_CMD_RESUME:
+		if (!pc->pca_paused && !pc->pca_pause_req) {
+			runner_reply(r, 409, "conflict", "not paused");
+			return;
+		}
+		pc->pca_paused = pc->pca_pause_req = 0;
+		if (store_campaign_status(pd->pd_store, pc->pca_id, "running",
+		    NULL) == -1) {
+			runner_reply(r, 500, "internal", "%s",
+			    store_errmsg(pd->pd_store));
+			return;
+		}
+		runner_reply(r, 200, "", "resumed");
+		break;
+	case PROBED_CMD_STOP:
+		if (pc->pca_stop_req || pc->pca_abort_req) {
+			runner_reply(r, 409, "conflict", "already ending");
+			return;
+		}
+		pc->pca_stop_req = 1;
+		snprintf(pc->pca_reason, sizeof(pc->pca_reason),
+		    "stopped by %s", c->pcmd_actor);
+		runner_reply(r, active ? 202 : 200, "", active ? "stopping "
+		    "after the current trial" : "stopped");
+		break;
+	case PROBED_CMD_ABORT:
+		if (pc->pca_abort_req) {
+			runner_reply(r, 409, "conflict", "already aborting");
+			return;
+		}
+		pc->pca_abort_req = 1;
+		snprintf(pc->pca_reason, sizeof(pc->pca_reason),
+		    "aborted by %s", c->pcmd_actor);
+		if (active && t->tr_state != TRIAL_S_RETRACT) {
+			snprintf(t->tr_reason, sizeof(t->tr_reason),
+			    "aborted by %s", c->pcmd_actor);
+			(void)trial_fsm(pd, t, TRIAL_EV_ABORT,
+			    pd->pd_complete_ns);
+		}
+		runner_reply(r, active ? 202 : 200, "", active ? "stopping "
+		    "motion, retracting" : "aborted");
+		break;
+	case PROBED_CMD_DELETE:
+		runner_reply(r, 409, "conflict", "campaign %" PRId64 " is "
+		    "running; abort it first", c->pcmd_id);
+		return;
+	default:
+		runner_reply(r, 400, "bad_request", "unknown command");
+		return;
+	}
+}
+
+void
+runner_command(struct probed *pd, const struct probed_cmd *c,
+    struct probed_reply *r)
+{
+	char		 status[16] = "", result[300];
+	int		 rc;
+
+	memset(r, 0, sizeof(*r));
+	if (c->pcmd_type <= PROBED_CMD_QUIT || c->pcmd_type >= PROBED_CMD_N) {
+		runner_reply(r, 400, "bad_request", "unknown command %d",
+		    (int)c->pcmd_type);
+		return;
+	}
+	if (runner_tx(pd) == -1) {
+		runner_reply(r, 500, "internal", "%s", store_errmsg(pd->pd_store));
+		return;
+	}
+	if (c->pcmd_type == PROBED_CMD_SUBMIT)
+		runner_cmd_submit(pd, c, r);
+	else if (c->pcmd_id == pd->pd_camp.pca_id && c->pcmd_id != 0)
+		runner_cmd_current(pd, c, r);
+	else if ((rc = store_campaign_get_status(pd->pd_store, c->pcmd_id,
+	    status)) == -1)
+		runner_reply(r, 500, "internal", "%s", store_errmsg(pd->pd_store));
+	else if (rc == 0)
+		runner_reply(r, 404, "not_found", "no campaign %" PRId64,
+		    c->pcmd_id);
+	else
+		runner_cmd_other(pd, c, status, r);
+	/* Every operator action is audited, accepted or refused. */
+	snprintf(result, sizeof(result), "%d %s%s%s", r->pr_status,
+	    r->pr_error[0] ? r->pr_error : "ok", r->pr_detail[0] ? ": " : "",
+	    r->pr_detail);
+	if (store_audit(pd->pd_store, c->pcmd_actor[0] ? c->pcmd_actor : "api",
+	    runner_cmd_names[c->pcmd_type], c->pcmd_type == PROBED_CMD_SUBMIT ?
+	    r->pr_id : c->pcmd_id, c->pcmd_id == pd->pd_camp.pca_id ?
+	    pd->pd_trial.tr_row.st_id : 0, c->pcmd_note, result) == -1)
+		log_warnx("runner: audit: %s", store_errmsg(pd->pd_store));
+	log_info("operator %s: %s campaign %" PRId64 ": %s",
+	    c->pcmd_actor[0] ? c->pcmd_actor : "api",
+	    runner_cmd_names[c->pcmd_type], c->pcmd_type == PROBED_CMD_SUBMIT ?
+	    r->pr_id : c->pcmd_id, result);
 }

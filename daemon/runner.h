@@ -24,4 +24,16 @@ int	runner_step(struct probed *pd);
  */
 int64_t	runner_queue(struct probed *pd, const struct campaign_spec *cs);
 
+struct probed_cmd;
+struct probed_reply;
+
+/*
+ * Carry out an operator command (submit, pause, resume, stop, abort,
+ * delete), audit it, and say how it went in *r (an HTTP status and the
+ * error envelope).  Pause and stop take effect after the current trial;
+ * abort stops motion at once and retracts.
+ */
+void	runner_command(struct probed *pd, const struct probed_cmd *c,
+	    struct probed_reply *r);
+
 #endif /* RUNNER_H */

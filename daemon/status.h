@@ -31,6 +31,8 @@ struct status_snap {
 	double		ss_probe_mm;		/* mean segment position */
 	int64_t		ss_force_samples;	/* recorded since start-up */
 	int		ss_campaigns_queued;
+	double		ss_eta_s;		/* rig seconds left in the campaign; -1 unknown */
+	double		ss_trial_progress;	/* 0..1 of the running trial's rig time */
 };
 
 struct status {
