@@ -1,0 +1,97 @@
+#!/bin/sh
+# integration.sh -- the whole path through real parts: probesim as its own
+# process (a rig over DDS on loopback), probed recording into a real SQLite
+# file, /status polled over real HTTP while the campaign runs.  Then the
+# database is checked, and a second run with the same seed must record
+# bit-identical data.
+set -eu
+BUILD=${BUILD:-build}
+T=${TEST_TMP:-$(mktemp -d)}
+DOMAIN=${DOMAIN:-37}
+PORT=${PORT:-18237}
+fail() { echo "FAIL: $*"; exit 1; }
+pids=
+cleanup() { for p in $pids; do kill "$p" 2>/dev/null || true; done; }
+trap cleanup EXIT
+
+cat > "$T/short.json" <<'JSON'
+{"name": "integration", "operator": "ci", "depth_mm": 20, "repeats": 2,
+ "hold_s": 2, "order": "interleaved"}
+JSON
+
+run_campaign() {	# $1: db, $2: seed, $3: pace (0: as fast as granted)
+	pace=
+	[ "$3" != 0 ] && pace="--pace $3"
+	# shellcheck disable=SC2086
+	"$BUILD/probesim" --domain "$DOMAIN" --seed "$2" $pace \
+	    >"$T/probesim.log" 2>&1 &
+	sim=$!
+	pids="$pids $sim"
+	"$BUILD/probed" --domain "$DOMAIN" --db "$1" --once \
+	    --campaign "$T/short.json" --http "127.0.0.1:$PORT" \
+	    --rig-timeout 20 >"$T/probed.out" 2>"$T/probed.log" &
+	daemon=$!
+	pids="$pids $daemon"
+	: > "$T/status.jsonl"
+	while kill -0 "$daemon" 2>/dev/null; do
+		curl -s --max-time 1 "http://127.0.0.1:$PORT/status" \
+		    >> "$T/status.jsonl" 2>/dev/null && echo >> "$T/status.jsonl"
+		sleep 0.1
+	done
+	wait "$daemon" || { cat "$T/probed.log"; fail "probed exited $?"; }
+	kill "$sim"; wait "$sim" || true
+}
+
+# 1. A paced run, watched over HTTP.
+run_campaign "$T/a.db" 7 50
+grep -q '"state":"running"' "$T/status.jsonl" || fail "/status never said running"
+grep -q '"phase":"insert"' "$T/status.jsonl" || fail "/status never showed an insertion"
+grep -q '"phase":"hold"' "$T/status.jsonl" || fail "/status never showed a hold"
+grep -q '"rig":{"id":"sim0","kind":"simulated"}' "$T/status.jsonl" ||
+	fail "/status never named the simulated rig"
+
+q() { sqlite3 -batch -noheader "$1" "$2"; }
+[ "$(q "$T/a.db" "PRAGMA journal_mode")" = wal ] || fail "not WAL"
+[ "$(q "$T/a.db" "PRAGMA integrity_check")" = ok ] || fail "integrity"
+[ "$(q "$T/a.db" "SELECT status FROM campaigns")" = completed ] ||
+	fail "campaign not completed"
+[ "$(q "$T/a.db" "SELECT count(*) FROM trials WHERE status='completed'")" = 6 ] ||
+	fail "want 6 completed trials"
+[ "$(q "$T/a.db" "SELECT count(DISTINCT sample_id) FROM trials")" = 6 ] ||
+	fail "samples reused"
+# Every force sample at 1 kHz from the tare to the end, no gap, per trial.
+bad=$(q "$T/a.db" "SELECT count(*) FROM (SELECT trial_id, count(*) n,
+    max(seq) - min(seq) + 1 span, (max(t_ns) - min(t_ns)) / 1000000 + 1 ms
+    FROM force_samples GROUP BY trial_id) WHERE n != span OR n != ms")
+[ "$bad" = 0 ] || fail "$bad trials with gaps in force samples"
+bad=$(q "$T/a.db" "SELECT count(*) FROM trials t WHERE
+    (SELECT min(t_ns) FROM force_samples WHERE trial_id = t.id) > t_insert_ns
+    OR (SELECT max(t_ns) FROM force_samples WHERE trial_id = t.id) < t_retract_ns")
+[ "$bad" = 0 ] || fail "force samples do not cover contact to end of hold"
+bad=$(q "$T/a.db" "SELECT count(*) FROM trials t WHERE (SELECT count(*) FROM
+    displacement_fields WHERE trial_id = t.id AND t_ns BETWEEN t.t_insert_ns
+    AND t.t_retract_ns) < (t.t_retract_ns - t.t_insert_ns) / 100000000")
+[ "$bad" = 0 ] || fail "displacement fields missing (10 Hz)"
+[ "$(q "$T/a.db" "SELECT count(*) FROM trials WHERE method='reciprocal'
+    AND speed_mm_s IN (4, 1) AND stroke_mm = 5")" = 4 ] || fail "reciprocal trials"
+grep -q "campaign 1: completed trials per method" "$T/probed.out" ||
+	fail "--once printed no table"
+
+# 2. The same seed, unpaced: the same recorded data, bit for bit.
+PORT=$((PORT + 1))
+run_campaign "$T/b.db" 7 0
+dump() {
+	q "$1" "SELECT trial_id, seq, t_ns, quote(force_n) FROM force_samples
+	    ORDER BY trial_id, seq" | sha256sum
+	q "$1" "SELECT * FROM displacement_fields ORDER BY trial_id, seq" | sha256sum
+	q "$1" "SELECT sample_id, t_insert_ns, t_hold_ns, t_retract_ns,
+	    quote(peak_force_n), quote(work_mj) FROM trials ORDER BY id" | sha256sum
+}
+[ "$(dump "$T/a.db")" = "$(dump "$T/b.db")" ] ||
+	fail "same seed, different data (paced vs. unpaced)"
+
+# 3. Another seed gives other samples.
+PORT=$((PORT + 1))
+run_campaign "$T/c.db" 8 0
+[ "$(dump "$T/a.db")" != "$(dump "$T/c.db")" ] || fail "seed ignored"
+echo "integration: ok"
