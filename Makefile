@@ -62,6 +62,7 @@ PROGS		:= $(BUILD)/probed $(BUILD)/probesim \
 TESTS		:= $(patsubst tests/%.c,$(BUILD)/tests/%,$(TEST_SRC))
 
 .PHONY: all run test calibrate bench deps clean valgrind
+.SECONDARY:
 all: $(PROGS)
 
 # A flags stamp: changing CFLAGS rebuilds everything.

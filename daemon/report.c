@@ -110,9 +110,9 @@ report_campaign(struct store *st, int64_t id, FILE *out)
 	};
 	static const int prec[REPORT_NFIG] = { 3, 2, 2, 2, 2 };
 	static struct report_acc	 ra;	/* large; one report at a time */
-	const struct report_paper	*p;
-	struct report_method		*m;
-	double				 mean, sd;
+	const struct report_paper	*p, *pd0 = NULL;
+	struct report_method		*m, *d0 = NULL;
+	double				 mean, sd, dmean[REPORT_NFIG];
 	int				 i, k;
 
 	memset(&ra, 0, sizeof(ra));
@@ -134,13 +134,41 @@ report_campaign(struct store *st, int64_t id, FILE *out)
 			    &sd) == 0)
 				mean = sd = NAN;
 			report_cell(out, mean, sd, prec[k]);
+			if (d0 == NULL && strcmp(m->rm_method, "direct") == 0)
+				dmean[k] = mean;
 		}
 		fprintf(out, "\n");
-		if ((p = report_find_paper(m)) == NULL)
+		p = report_find_paper(m);
+		if (d0 == NULL && strcmp(m->rm_method, "direct") == 0) {
+			d0 = m;
+			pd0 = p;
+		}
+		if (p != NULL) {
+			fprintf(out, "%-32s %3s", "  paper", "");
+			for (k = 0; k < REPORT_NFIG; k++)
+				report_cell(out, p->rp_mean[k], p->rp_sd[k],
+				    prec[k]);
+			fprintf(out, "\n");
+		}
+		if (d0 == NULL || m == d0)
 			continue;
-		fprintf(out, "%-32s %3s", "  paper", "");
-		for (k = 0; k < REPORT_NFIG; k++)
-			report_cell(out, p->rp_mean[k], p->rp_sd[k], prec[k]);
+		/* The change against direct insertion, as the paper reports it. */
+		fprintf(out, "%-32s %3s", "  change vs direct (paper)", "");
+		for (k = 0; k < REPORT_NFIG; k++) {
+			char	buf[32];
+			double	me;
+
+			(void)analysis_mean_sd(m->rm_v[k], (size_t)m->rm_n,
+			    &me, &sd);
+			if (p != NULL && pd0 != NULL)
+				snprintf(buf, sizeof(buf), "%+.0f%% (%+.0f%%)",
+				    100 * (me / dmean[k] - 1), 100 *
+				    (p->rp_mean[k] / pd0->rp_mean[k] - 1));
+			else
+				snprintf(buf, sizeof(buf), "%+.0f%%",
+				    100 * (me / dmean[k] - 1));
+			fprintf(out, " %15s", buf);
+		}
 		fprintf(out, "\n");
 	}
 	return 0;
