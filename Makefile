@@ -49,6 +49,7 @@ PROTO_SRC	:= $(wildcard protocol-defs/*.c)
 DAEMON_MAINS	:= daemon/probed.c daemon/probesim.c daemon/probectl.c
 DAEMON_SRC	:= $(filter-out $(DAEMON_MAINS),$(wildcard daemon/*.c))
 TEST_SRC	:= $(wildcard tests/test_*.c)
+BENCH_SRC	:= $(wildcard tests/bench/*.c)
 
 obj = $(patsubst %.c,$(BUILD)/obj/%.o,$(1))
 
@@ -60,6 +61,7 @@ LIBS		:= $(DAEMON_LIB) $(STORE_LIB) $(MODEL_LIB)
 PROGS		:= $(BUILD)/probed $(BUILD)/probesim \
 		   $(if $(wildcard daemon/probectl.c),$(BUILD)/probectl)
 TESTS		:= $(patsubst tests/%.c,$(BUILD)/tests/%,$(TEST_SRC))
+BENCHES		:= $(patsubst tests/bench/%.c,$(BUILD)/bench/%,$(BENCH_SRC))
 
 .PHONY: all run test calibrate bench deps clean valgrind
 .SECONDARY:
@@ -123,6 +125,10 @@ $(BUILD)/tests/%: $(call obj,tests/%.c) $(LIBS)
 	$(call say,LD,$@)
 	$(Q)mkdir -p $(dir $@) && $(CC) $(CFLAGS) -o $@ $^ $(LDLIBS_ALL) $(TEST_LIBS)
 
+$(BUILD)/bench/%: $(call obj,tests/bench/%.c) $(LIBS)
+	$(call say,LD,$@)
+	$(Q)mkdir -p $(dir $@) && $(CC) $(CFLAGS) -o $@ $^ $(LDLIBS_ALL)
+
 # --- the user's commands ----------------------------------------------------------
 deps:
 	$(Q).ci/install-deps
@@ -137,6 +143,10 @@ run: deps
 test: deps
 	$(Q)$(MAKE) --no-print-directory all $(TESTS)
 	$(Q)tests/run-tests $(BUILD)
+
+bench: deps
+	$(Q)$(MAKE) --no-print-directory all $(BENCHES)
+	$(Q)tests/bench/run-bench $(BUILD)
 
 calibrate: deps
 	$(Q)$(MAKE) --no-print-directory $(BUILD)/calibrate
