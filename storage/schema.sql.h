@@ -110,7 +110,23 @@ static const char *const schema_migrations[] = {
 	"  trial_id INTEGER REFERENCES trials(id) ON DELETE SET NULL,"
 	"  note TEXT,"
 	"  result TEXT NOT NULL);"
-	"CREATE INDEX audit_campaign ON audit (campaign_id);"
+	"CREATE INDEX audit_campaign ON audit (campaign_id);",
+	/* 3: provenance of every sample, completeness and integrity of trials */
+	"CREATE TABLE sources ("
+	"  id INTEGER PRIMARY KEY,"
+	"  rig_id TEXT NOT NULL,"
+	"  writer TEXT NOT NULL,"
+	"  first_seen_at TEXT NOT NULL DEFAULT " NOW ","
+	"  UNIQUE (rig_id, writer));"
+	"ALTER TABLE force_samples ADD COLUMN rx_ns INTEGER;"
+	"ALTER TABLE force_samples ADD COLUMN source_id INTEGER REFERENCES sources(id);"
+	"ALTER TABLE displacement_fields ADD COLUMN rx_ns INTEGER;"
+	"ALTER TABLE displacement_fields ADD COLUMN source_id INTEGER REFERENCES sources(id);"
+	"ALTER TABLE trials ADD COLUMN flags TEXT;"
+	"ALTER TABLE trials ADD COLUMN expected_samples INTEGER;"
+	"ALTER TABLE trials ADD COLUMN complete INTEGER;"
+	"ALTER TABLE trials ADD COLUMN gaps TEXT;"
+	"ALTER TABLE trials ADD COLUMN sha256 TEXT;"
 };
 
 #endif /* SCHEMA_SQL_H */

@@ -33,6 +33,7 @@ enum store_stmt {
 	SQL_CAMPAIGN_DELETE,
 	SQL_AUDIT,
 	SQL_SAMPLE_INSERT,
+	SQL_SAMPLE_EXISTS,
 	SQL_TRIAL_INSERT,
 	SQL_TRIAL_NEXT_PENDING,
 	SQL_TRIAL_COUNTS,
@@ -43,6 +44,8 @@ enum store_stmt {
 	SQL_TRIAL_PHASE,
 	SQL_TRIAL_TARE,
 	SQL_TRIAL_FINISH,
+	SQL_SOURCE_INSERT,
+	SQL_SOURCE_GET,
 	SQL_FORCE,
 	SQL_DISP,
 	SQL_STATE,
@@ -88,6 +91,7 @@ static const char *const store_sql[SQL_N] = {
 	[SQL_SAMPLE_INSERT] =
 	    "INSERT INTO samples (id, rig_id, source, properties, loaded_t_ns)"
 	    " VALUES (?1, ?2, ?3, ?4, ?5) ON CONFLICT (id) DO NOTHING",
+	[SQL_SAMPLE_EXISTS] = "SELECT source FROM samples WHERE id = ?1",
 	[SQL_TRIAL_INSERT] =
 	    "INSERT INTO trials (campaign_id, seq, method_idx, method,"
 	    " speed_mm_s, stroke_mm, depth_mm, hold_s)"
@@ -126,14 +130,22 @@ static const char *const store_sql[SQL_N] = {
 	    " phase = 'done', ended_at = " NOW ", n_force = ?5,"
 	    " peak_force_n = ?6, work_mj = ?7, x53_peak_mm = ?8,"
 	    " x53_relax_mm = ?9, x53_plateau_mm = ?10, t_cut_ns = ?11,"
-	    " t_relax_ns = ?12 WHERE id = ?1",
+	    " t_relax_ns = ?12, expected_samples = ?13, complete = ?14,"
+	    " gaps = ?15, sha256 = ?16, flags = ?17 WHERE id = ?1",
+	[SQL_SOURCE_INSERT] =
+	    "INSERT INTO sources (rig_id, writer) VALUES (?1, ?2)"
+	    " ON CONFLICT (rig_id, writer) DO NOTHING",
+	[SQL_SOURCE_GET] =
+	    "SELECT id FROM sources WHERE rig_id = ?1 AND writer = ?2",
 	[SQL_FORCE] =
-	    "INSERT INTO force_samples (trial_id, seq, t_ns, force_n)"
-	    " VALUES (?1, ?2, ?3, ?4)",
+	    "INSERT INTO force_samples (trial_id, seq, t_ns, force_n, rx_ns,"
+	    " source_id) VALUES (?1, ?2, ?3, ?4, ?5, ?6)"
+	    " ON CONFLICT (trial_id, seq) DO NOTHING",
 	[SQL_DISP] =
-	    "INSERT INTO displacement_fields (trial_id, seq, t_ns, "
-	    GRID_NAMES("x") "," GRID_NAMES("y") ") VALUES (?,?,?,"
-	    Q10 "," Q10 "," Q10 "," Q10 "," Q10 "," Q10 ")",
+	    "INSERT INTO displacement_fields (trial_id, seq, t_ns, rx_ns,"
+	    " source_id, " GRID_NAMES("x") "," GRID_NAMES("y") ") VALUES"
+	    " (?,?,?,?,?," Q10 "," Q10 "," Q10 "," Q10 "," Q10 "," Q10 ")"
+	    " ON CONFLICT (trial_id, seq) DO NOTHING",
 	[SQL_STATE] =
 	    "INSERT INTO segment_states VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7,"
 	    " ?8, ?9, ?10)",
@@ -501,6 +513,21 @@ store_sample_insert(struct store *st, const char *sample_id,
 	return sqlite3_changes(st->db) == 1 ? 0 : 1;
 }
 
+int
+store_sample_exists(struct store *st, const char *sample_id, char source[16])
+{
+	sqlite3_stmt	*s = store_stmt(st, SQL_SAMPLE_EXISTS);
+	int		 rc;
+
+	store_bind_text(s, 1, sample_id);
+	rc = sqlite3_step(s);
+	if (rc == SQLITE_ROW)
+		snprintf(source, 16, "%s", (const char *)sqlite3_column_text(s,
+		    0));
+	sqlite3_reset(s);
+	return rc == SQLITE_ROW ? 1 : rc == SQLITE_DONE ? 0 : -1;
+}
+
 /* --- trials ----------------------------------------------------------------- */
 
 int
@@ -669,15 +696,43 @@ store_trial_finish(struct store *st, int64_t trial_id, const char *status,
 			sqlite3_bind_int64(s, 11, r->tr_cut_start_ns);
 		if (r->tr_relax_start_ns >= 0)
 			sqlite3_bind_int64(s, 12, r->tr_relax_start_ns);
+		if (r->tr_expected > 0) {
+			sqlite3_bind_int64(s, 13, r->tr_expected);
+			sqlite3_bind_int(s, 14, r->tr_complete);
+			store_bind_text(s, 15, r->tr_gaps);
+		}
+		if (r->tr_sha256[0] != '\0')
+			store_bind_text(s, 16, r->tr_sha256);
+		if (r->tr_flags[0] != '\0')
+			store_bind_text(s, 17, r->tr_flags);
 	}
 	return store_exec_stmt(s);
 }
 
 /* --- the recorded series ------------------------------------------------------ */
 
+int64_t
+store_source(struct store *st, const char *rig_id, const char *writer)
+{
+	sqlite3_stmt	*s = store_stmt(st, SQL_SOURCE_INSERT);
+	int64_t		 id = -1;
+
+	store_bind_text(s, 1, rig_id);
+	store_bind_text(s, 2, writer);
+	if (store_exec_stmt(s) == -1)
+		return -1;
+	s = store_stmt(st, SQL_SOURCE_GET);
+	store_bind_text(s, 1, rig_id);
+	store_bind_text(s, 2, writer);
+	if (sqlite3_step(s) == SQLITE_ROW)
+		id = sqlite3_column_int64(s, 0);
+	sqlite3_reset(s);
+	return id;
+}
+
 int
 store_force(struct store *st, int64_t trial_id, uint64_t seq, int64_t t_ns,
-    double force_n)
+    double force_n, int64_t rx_ns, int64_t source_id)
 {
 	sqlite3_stmt	*s = st->stmt[SQL_FORCE];
 	int		 rc;
@@ -687,15 +742,22 @@ store_force(struct store *st, int64_t trial_id, uint64_t seq, int64_t t_ns,
 	sqlite3_bind_int64(s, 2, (sqlite3_int64)seq);
 	sqlite3_bind_int64(s, 3, t_ns);
 	sqlite3_bind_double(s, 4, force_n);
+	sqlite3_bind_int64(s, 5, rx_ns);
+	if (source_id > 0)
+		sqlite3_bind_int64(s, 6, source_id);
+	else
+		sqlite3_bind_null(s, 6);
 	rc = sqlite3_step(s);
 	sqlite3_reset(s);
-	return rc == SQLITE_DONE ? 0 : -1;
+	if (rc != SQLITE_DONE)
+		return -1;
+	return sqlite3_changes(st->db) == 1 ? 0 : 1;
 }
 
 int
 store_displacement(struct store *st, int64_t trial_id, uint64_t seq,
     int64_t t_ns, const double x_mm[STORE_NGRID],
-    const double y_mm[STORE_NGRID])
+    const double y_mm[STORE_NGRID], int64_t rx_ns, int64_t source_id)
 {
 	sqlite3_stmt	*s = store_stmt(st, SQL_DISP);
 	int		 i;
@@ -703,9 +765,12 @@ store_displacement(struct store *st, int64_t trial_id, uint64_t seq,
 	sqlite3_bind_int64(s, 1, trial_id);
 	sqlite3_bind_int64(s, 2, (sqlite3_int64)seq);
 	sqlite3_bind_int64(s, 3, t_ns);
+	sqlite3_bind_int64(s, 4, rx_ns);
+	if (source_id > 0)
+		sqlite3_bind_int64(s, 5, source_id);
 	for (i = 0; i < STORE_NGRID; i++) {
-		store_bind_real(s, 4 + i, x_mm[i]);
-		store_bind_real(s, 4 + STORE_NGRID + i, y_mm[i]);
+		store_bind_real(s, 6 + i, x_mm[i]);
+		store_bind_real(s, 6 + STORE_NGRID + i, y_mm[i]);
 	}
 	return store_exec_stmt(s);
 }

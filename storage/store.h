@@ -13,7 +13,7 @@
 #include <stddef.h>
 #include <stdint.h>
 
-#define STORE_SCHEMA_VERSION	2
+#define STORE_SCHEMA_VERSION	3
 #define STORE_ERR_LEN		1024
 #define STORE_NGRID		30	/* PIV points, [axial 1..5] x [row 1..6] */
 
@@ -29,6 +29,12 @@ struct store_trial_result {
 	double	tr_x53_plateau_mm;
 	int64_t	tr_cut_start_ns;	/* deformation -> cutting */
 	int64_t	tr_relax_start_ns;	/* cutting -> relaxation */
+	/* completeness and integrity (all optional: 0 / "" = not computed) */
+	int64_t	tr_expected;		/* force samples the trial's time span holds */
+	int	tr_complete;		/* 1: every expected sample recorded */
+	char	tr_gaps[512];		/* JSON list of missing seq ranges */
+	char	tr_sha256[65];		/* hex SHA-256 over the recorded data */
+	char	tr_flags[160];		/* comma list: nan_force, seq_gap, ... */
 };
 
 /* A trial as scheduled in a campaign. */
@@ -155,6 +161,13 @@ int	store_sample_insert(struct store *st, const char *sample_id,
 	    const char *rig_id, const char *source, const char *properties,
 	    int64_t loaded_t_ns);
 
+/*
+ * Was this sample recorded before?
+ * @retval 1 yes (source filled, 16 bytes), 0 no, -1 error
+ */
+int	store_sample_exists(struct store *st, const char *sample_id,
+	    char source[16]);
+
 /* --- trials -------------------------------------------------------------- */
 
 /*
@@ -223,14 +236,32 @@ int	store_trial_finish(struct store *st, int64_t trial_id,
 
 /* --- the recorded series ------------------------------------------------- */
 
-/* One force sample (raw sensor reading, N). */
-int	store_force(struct store *st, int64_t trial_id, uint64_t seq,
-	    int64_t t_ns, double force_n);
+/*
+ * The id of a data source (a rig and one of its DDS writers), created on
+ * first use.
+ * @param[in] writer  the writer's GUID as text
+ * @retval the id (> 0), or -1
+ */
+int64_t	store_source(struct store *st, const char *rig_id, const char *writer);
 
-/* One displacement field: x_mm and y_mm [axial 0..4][row 0..5], row-major. */
+/*
+ * One force sample: the raw sensor reading (N) at rig time t_ns, the
+ * daemon's receive time rx_ns (wall clock, ns since the epoch) and the
+ * source it came from.
+ * @retval 0 queued in the transaction
+ * @retval 1 a sample with this seq is recorded already (a duplicate)
+ * @retval -1 error
+ */
+int	store_force(struct store *st, int64_t trial_id, uint64_t seq,
+	    int64_t t_ns, double force_n, int64_t rx_ns, int64_t source_id);
+
+/*
+ * One displacement field: x_mm and y_mm [axial 0..4][row 0..5],
+ * row-major, with its receive time and source as store_force().
+ */
 int	store_displacement(struct store *st, int64_t trial_id, uint64_t seq,
 	    int64_t t_ns, const double x_mm[STORE_NGRID],
-	    const double y_mm[STORE_NGRID]);
+	    const double y_mm[STORE_NGRID], int64_t rx_ns, int64_t source_id);
 
 /* One segment state: positions (mm) and velocities (mm/s) of segments 0..3. */
 int	store_segment_state(struct store *st, int64_t trial_id, int64_t t_ns,
