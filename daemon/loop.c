@@ -46,15 +46,42 @@ loop_trial_active(const struct probed *pd)
 	return s != TRIAL_S_IDLE && s != TRIAL_S_DONE;
 }
 
+/* The store's id for a sample's source, cached for the last writer. */
+static int64_t
+loop_source(struct probed *pd, const struct rig_src *src)
+{
+	if (strcmp(src->rs_writer, pd->pd_src_writer) == 0 && pd->pd_src_id > 0)
+		return pd->pd_src_id;
+	if (store_begin(pd->pd_store) == -1)
+		return 0;
+	pd->pd_dirty = 1;
+	if ((pd->pd_src_id = store_source(pd->pd_store, src->rs_rig_id,
+	    src->rs_writer)) <= 0) {
+		pd->pd_src_id = 0;
+		return 0;
+	}
+	snprintf(pd->pd_src_writer, sizeof(pd->pd_src_writer), "%s",
+	    src->rs_writer);
+	return pd->pd_src_id;
+}
+
 static void
-loop_on_force(void *arg, const probe_ForceSample *s, size_t n)
+loop_on_force(void *arg, const probe_ForceSample *s, size_t n,
+    const struct rig_src *src)
 {
 	struct probed	*pd = arg;
 	char		 detail[96];
+	int64_t		 sid = loop_source(pd, src);
 	size_t		 i;
 
+	if (n > 0)
+		pd->pd_last_rx_wall = src->rs_rx_ns;
 	for (i = 0; i < n; i++) {
-		if (pd->pd_force_next != 0 && s[i].seq != pd->pd_force_next) {
+		if (pd->pd_force_next != 0 && s[i].seq > pd->pd_force_next)
+			pd->pd_force_lost += (int64_t)(s[i].seq -
+			    pd->pd_force_next);
+		if (pd->pd_force_next != 0 && s[i].seq != pd->pd_force_next &&
+		    !loop_trial_active(pd)) {
 			snprintf(detail, sizeof(detail), "expected seq %" PRIu64
 			    ", got %" PRIu64, pd->pd_force_next, s[i].seq);
 			log_warnx("rig: force sequence gap: %s", detail);
@@ -79,19 +106,32 @@ loop_on_force(void *arg, const probe_ForceSample *s, size_t n)
 		pd->pd_last_force_t_ns = s[i].t_ns;
 		pd->pd_last_force_n = s[i].force_n;
 		trial_on_force(pd, &pd->pd_trial, s[i].seq, s[i].t_ns,
-		    s[i].force_n);
+		    s[i].force_n, src->rs_rx_ns, sid);
 	}
 	pd->pd_nforce += (int64_t)n;
 }
 
 static void
-loop_on_disp(void *arg, const probe_DisplacementField *f)
+loop_on_disp(void *arg, const probe_DisplacementField *f,
+    const struct rig_src *src)
 {
 	struct probed	*pd = arg;
 
 	pd->pd_disp_next = f->seq + 1;
 	trial_on_disp(pd, &pd->pd_trial, f->seq, f->t_ns, &f->x_mm[0][0],
-	    &f->y_mm[0][0]);
+	    &f->y_mm[0][0], src->rs_rx_ns, loop_source(pd, src));
+}
+
+static void
+loop_on_liveliness(void *arg, unsigned int alive)
+{
+	struct probed	*pd = arg;
+
+	pd->pd_rig_alive = alive;
+	log_info("rig: %u live writer(s) of segment state", alive);
+	if (alive == 0 && loop_trial_active(pd))
+		trial_rig_fault(pd, &pd->pd_trial, pd->pd_complete_ns,
+		    "rig lost: its liveliness lapsed (vanished or hung)");
 }
 
 static void
@@ -114,6 +154,18 @@ loop_on_status(void *arg, const probe_RigStatus *s)
 {
 	struct probed	*pd = arg;
 
+	if (pd->pd_rig_seen && s->t_ns < pd->pd_state_t_ns) {
+		/* Its clock went back: the rig restarted.  A new session. */
+		log_warnx("rig: clock went back from %.3f to %.3f s: the rig "
+		    "restarted", (double)pd->pd_state_t_ns * 1e-9,
+		    (double)s->t_ns * 1e-9);
+		if (loop_trial_active(pd))
+			trial_rig_fault(pd, &pd->pd_trial, pd->pd_complete_ns,
+			    "rig restarted during the trial");
+		pd->pd_rig_seen = 0;
+		pd->pd_force_next = pd->pd_disp_next = 0;
+		pd->pd_state_t_ns = 0;
+	}
 	if (!pd->pd_rig_seen) {
 		pd->pd_rig_seen = 1;
 		pd->pd_complete_ns = pd->pd_granted_ns = s->t_ns;
@@ -125,11 +177,26 @@ loop_on_status(void *arg, const probe_RigStatus *s)
 	pd->pd_rig_hardware = s->kind == probe_RIG_HARDWARE;
 	pd->pd_sample_loaded = s->sample_loaded;
 	pd->pd_status_cmd_id = s->last_cmd_id;
-	if (s->fault[0] != '\0' && loop_trial_active(pd) &&
-	    pd->pd_trial.tr_reason[0] == '\0') {
-		snprintf(pd->pd_trial.tr_reason, sizeof(pd->pd_trial.tr_reason),
-		    "rig fault: %s", s->fault);
-		(void)trial_fsm(pd, &pd->pd_trial, TRIAL_EV_FAULT, s->t_ns);
+	if (s->safety_latched && !pd->pd_safety_latched) {
+		/* The rig's own interlock tripped: a safety stop here too. */
+		pd->pd_safety_latched = 1;
+		snprintf(pd->pd_safety_reason, sizeof(pd->pd_safety_reason),
+		    "rig: %.120s", s->fault);
+		if (loop_trial_active(pd) &&
+		    pd->pd_trial.tr_state != TRIAL_S_RETRACT &&
+		    pd->pd_trial.tr_state != TRIAL_S_LOADING) {
+			snprintf(pd->pd_trial.tr_reason,
+			    sizeof(pd->pd_trial.tr_reason), "rig safety stop: "
+			    "%.120s", s->fault);
+			(void)trial_fsm(pd, &pd->pd_trial, TRIAL_EV_SAFETY,
+			    s->t_ns);
+		}
+	} else if (s->fault[0] != '\0' && !s->safety_latched &&
+	    loop_trial_active(pd)) {
+		char	why[160];
+
+		snprintf(why, sizeof(why), "rig fault: %.140s", s->fault);
+		trial_rig_fault(pd, &pd->pd_trial, s->t_ns, why);
 	}
 	if (s->sample_loaded)
 		trial_on_sample(pd, &pd->pd_trial, s->sample_id, s->last_cmd_id,
@@ -143,6 +210,7 @@ static const struct rig_cb loop_cb = {
 	.rc_disp = loop_on_disp,
 	.rc_state = loop_on_state,
 	.rc_status = loop_on_status,
+	.rc_liveliness = loop_on_liveliness,
 };
 
 /* Rig seconds one trial of method m takes: tare, insert, hold, retract. */
@@ -179,7 +247,7 @@ loop_eta(const struct probed *pd, double *eta_s, double *trial_frac)
 	}
 	if (t->tr_state != TRIAL_S_IDLE && t->tr_state != TRIAL_S_DONE) {
 		dur = loop_trial_s(&pc->pca_spec, t->tr_row.st_method_idx);
-		el = t->tr_t_start_ns > 0 ? (double)(pd->pd_complete_ns -
+		el = t->tr_state > TRIAL_S_LOADING ? (double)(pd->pd_complete_ns -
 		    t->tr_t_start_ns) * 1e-9 : 0;
 		if (el > dur)
 			el = dur;
@@ -232,6 +300,11 @@ loop_publish(struct probed *pd)
 	s.ss_probe_mm = (pd->pd_pos_mm[0] + pd->pd_pos_mm[1] +
 	    pd->pd_pos_mm[2] + pd->pd_pos_mm[3]) / 4;
 	s.ss_force_samples = pd->pd_nforce;
+	s.ss_force_lost = pd->pd_force_lost;
+	s.ss_safety_latched = pd->pd_safety_latched;
+	snprintf(s.ss_error, sizeof(s.ss_error), "%.159s", pd->pd_error);
+	if (pd->pd_safety_latched)
+		snprintf(s.ss_state, sizeof(s.ss_state), "safety_stop");
 	loop_eta(pd, &s.ss_eta_s, &s.ss_trial_progress);
 	/* The ETA moves with time: keep it out of the state's identity. */
 	status_publish(&pd->pd_status, &s);
@@ -420,17 +493,66 @@ loop_grant(struct probed *pd, int64_t *last_hb_wall)
 	return 0;
 }
 
-static int
+/*
+ * The database refused a write: stop motion, fault the trial (what is
+ * committed stays), pause the campaign, keep serving.  Never a crash.
+ */
+static void
+loop_store_failed(struct probed *pd, const char *what)
+{
+	char	why[300];
+
+	snprintf(why, sizeof(why), "database %.160s: %s: %.100s",
+	    pd->pd_cfg.pc_db, what, store_errmsg(pd->pd_store));
+	log_warnx("%s; motion stopped", why);
+	(void)rig_stop_all(pd->pd_rig);
+	if (loop_trial_active(pd))
+		trial_rig_fault(pd, &pd->pd_trial, pd->pd_complete_ns, why);
+	pd->pd_camp.pca_paused = 1;
+	snprintf(pd->pd_camp.pca_reason, sizeof(pd->pd_camp.pca_reason),
+	    "%.150s", why);
+	snprintf(pd->pd_error, sizeof(pd->pd_error), "%s", why);
+	pd->pd_store_failed = 0;
+}
+
+static void
 loop_commit(struct probed *pd)
 {
+	if (pd->pd_store_failed)
+		loop_store_failed(pd, "write");
 	if (!pd->pd_dirty)
-		return 0;
+		return;
 	pd->pd_dirty = 0;
-	if (store_commit(pd->pd_store) == -1) {
-		log_warnx("store: commit: %s", store_errmsg(pd->pd_store));
-		return -1;
-	}
-	return 0;
+	if (store_commit(pd->pd_store) == -1)
+		loop_store_failed(pd, "commit");
+}
+
+/*
+ * A rig that stopped sending, or never started: DDS liveliness does not
+ * fire for a writer that never appeared, so watch the force stream itself
+ * (wall time: lease in real time, 5 x lease while the daemon grants).
+ */
+static void
+loop_watch_silence(struct probed *pd)
+{
+	const struct trial	*t = &pd->pd_trial;
+	int64_t			 now = dds_time(), lease;
+	char			 why[128];
+
+	if (t->tr_state != TRIAL_S_TARE && t->tr_state != TRIAL_S_INSERT &&
+	    t->tr_state != TRIAL_S_HOLD && t->tr_state != TRIAL_S_RETRACT)
+		return;
+	lease = (int64_t)(pd->pd_cfg.pc_lease_s * 1e9);
+	if (!pd->pd_rig_hardware)
+		lease *= 5;
+	if (pd->pd_last_rx_wall == 0 || pd->pd_last_rx_wall < pd->pd_trial_wall)
+		pd->pd_last_rx_wall = pd->pd_trial_wall;
+	if (now - pd->pd_last_rx_wall <= lease)
+		return;
+	snprintf(why, sizeof(why), "rig silent: no force sample for %.0f ms%s",
+	    (double)(now - pd->pd_last_rx_wall) * 1e-6, t->tr_nforce == 0 ?
+	    " (the stream never started)" : "");
+	trial_rig_fault(pd, &pd->pd_trial, pd->pd_complete_ns, why);
 }
 
 /* Wait for a rig to report and to match our writers. */
@@ -453,6 +575,7 @@ loop_wait_rig(struct probed *pd)
 		if (rig_wait(pd->pd_rig, LOOP_WAIT, &loop_cb, pd) == -1)
 			return -1;
 	}
+	pd->pd_rig_alive = 1;
 	if (rig_wait_matched(pd->pd_rig, until - dds_time()) == -1) {
 		log_warnx("the rig does not subscribe to our commands");
 		return -1;
@@ -481,18 +604,32 @@ loop_run(struct probed *pd)
 			pd->pd_complete_ns = pd->pd_pend_t_ns;
 		if (pd->pd_complete_ns > prev_complete)
 			trial_tick(pd, &pd->pd_trial, pd->pd_complete_ns);
+		loop_watch_silence(pd);
 		if (runner_step(pd) == -1)
-			return -1;
-		if (loop_commit(pd) == -1)
-			return -1;
+			loop_store_failed(pd, "runner");
+		loop_commit(pd);
 		if (loop_grant(pd, &last_hb) == -1)
 			return -1;
 		loop_publish(pd);
 		if (pd->pd_cfg.pc_once && pd->pd_queue_empty)
 			break;
 	}
-	/* Leave the rig at rest. */
-	if (loop_trial_active(pd))
+	/* Leave the rig at rest; say why the trial did not finish. */
+	if (loop_trial_active(pd)) {
 		(void)rig_stop_all(pd->pd_rig);
-	return loop_commit(pd);
+		if (store_begin(pd->pd_store) == 0) {
+			(void)store_trial_finish(pd->pd_store,
+			    pd->pd_trial.tr_row.st_id, "interrupted",
+			    "the daemon was stopped by a signal",
+			    pd->pd_complete_ns, NULL);
+			(void)store_event(pd->pd_store, pd->pd_camp.pca_id,
+			    pd->pd_trial.tr_row.st_id, pd->pd_complete_ns,
+			    "trial_interrupted", "signal");
+			pd->pd_dirty = 1;
+		}
+		log_info("trial %" PRId64 ": interrupted; motion stopped",
+		    pd->pd_trial.tr_row.st_id);
+	}
+	loop_commit(pd);
+	return 0;
 }

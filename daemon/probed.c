@@ -21,6 +21,7 @@
 #include "campaign.h"
 #include "feed.h"
 #include "http.h"
+#include "interlock.h"
 #include "log.h"
 #include "loop.h"
 #include "probed.h"
@@ -36,7 +37,7 @@ static volatile sig_atomic_t probed_stop;
 enum probed_opt_id {
 	OPT_SIM = 1, OPT_DB, OPT_HTTP, OPT_SEED, OPT_PACE, OPT_REALTIME,
 	OPT_CAMPAIGN, OPT_ONCE, OPT_DOMAIN, OPT_RIG, OPT_RIG_TIMEOUT,
-	OPT_TOKEN_FILE, OPT_VERBOSE, OPT_HELP, OPT_VERSION
+	OPT_TOKEN_FILE, OPT_FORCE_LIMIT, OPT_LEASE, OPT_VERBOSE, OPT_HELP, OPT_VERSION
 };
 
 static const struct probed_opt {
@@ -58,6 +59,8 @@ static const struct probed_opt {
 	{ "rig",	 1, OPT_RIG,	     "ID",	"command the rig with this id (default: the first that reports)" },
 	{ "rig-timeout", 1, OPT_RIG_TIMEOUT, "S",	"give up when no rig reports within S seconds (default 30)" },
 	{ "token-file",	 1, OPT_TOKEN_FILE,	     "PATH",	"bearer token for changes over HTTP (default: probed.token beside the db; created 0600)" },
+	{ "force-limit", 1, OPT_FORCE_LIMIT, "N",	"safety stop above this tared force (default 5 N, at most 14.7)" },
+	{ "lease",	 1, OPT_LEASE,	     "S",	"a rig silent this long faults the trial (default 0.25 s of wall time)" },
 	{ "verbose",	 0, OPT_VERBOSE,     NULL,	"log every transition" },
 	{ "help",	 0, OPT_HELP,	     NULL,	"print this help and exit" },
 	{ "version",	 0, OPT_VERSION,     NULL,	"print the version and exit" },
@@ -174,6 +177,17 @@ probed_parse_args(struct probed_config *pc, int argc, char **argv)
 				args_die("probed", "--token-file: bad path");
 			snprintf(pc->pc_token_file, sizeof(pc->pc_token_file),
 			    "%s", optarg);
+			break;
+		case OPT_FORCE_LIMIT:
+			pc->pc_force_limit_n = args_pos("probed", "force-limit",
+			    optarg);
+			if (pc->pc_force_limit_n > INTERLOCK_SENSOR_MAX_N)
+				args_die("probed", "--force-limit: %s N is above "
+				    "the sensor's %.1f N range", optarg,
+				    INTERLOCK_SENSOR_MAX_N);
+			break;
+		case OPT_LEASE:
+			pc->pc_lease_s = args_pos("probed", "lease", optarg);
 			break;
 		case 'v':
 		case OPT_VERBOSE:
@@ -293,6 +307,8 @@ main(int argc, char **argv)
 	pd->pd_cfg.pc_http_port = 8080;
 	pd->pd_cfg.pc_seed = 1;
 	pd->pd_cfg.pc_rig_timeout_s = 30;
+	pd->pd_cfg.pc_force_limit_n = INTERLOCK_FORCE_N;
+	pd->pd_cfg.pc_lease_s = 0.25;
 	probed_parse_args(&pd->pd_cfg, argc, argv);
 	if (pd->pd_cfg.pc_token_file[0] == '\0')
 		probed_default_token(&pd->pd_cfg);
@@ -327,6 +343,7 @@ main(int argc, char **argv)
 	}
 	if (pd->pd_cfg.pc_sim) {
 		memset(&sc, 0, sizeof(sc));
+		simnode_config_default(&sc);
 		sc.sc_domain = pd->pd_cfg.pc_domain;
 		sc.sc_seed = pd->pd_cfg.pc_seed;
 		sc.sc_pace = pd->pd_cfg.pc_pace;

@@ -42,6 +42,8 @@ struct probed_config {
 	int		pc_verbose;
 	double		pc_rig_timeout_s;	/* wall time to wait for a rig */
 	char		pc_token_file[512];	/* bearer token; "" = beside the db */
+	double		pc_force_limit_n;	/* safety limit, tared (N) */
+	double		pc_lease_s;		/* rig silence that faults a trial (wall s) */
 };
 
 /*
@@ -59,6 +61,8 @@ enum probed_cmd_type {
 	PROBED_CMD_STOP,	/* campaign pcmd_id: end after the current trial */
 	PROBED_CMD_ABORT,	/* campaign pcmd_id: stop motion now, retract, end */
 	PROBED_CMD_DELETE,	/* campaign pcmd_id, queued only: remove it */
+	PROBED_CMD_ACK_SAFETY,	/* the operator acknowledges a safety stop */
+	PROBED_CMD_SAMPLE,	/* pcmd_spec: {"id","recipe","cast_at","rest_h","notes"} */
 	PROBED_CMD_N
 };
 
@@ -127,10 +131,22 @@ struct probed {
 	int64_t			 pd_last_force_t_ns;
 	double			 pd_last_force_n;	/* raw */
 	int64_t			 pd_nforce;
+	int64_t			 pd_force_lost;		/* seqs missing, since start-up */
 	char			 pd_sample_id[65];	/* the rig's current sample */
 	int			 pd_sample_loaded;
 	uint64_t		 pd_status_cmd_id;	/* RigStatus.last_cmd_id */
 	int			 pd_dirty;		/* uncommitted writes */
+	int			 pd_store_failed;	/* a write failed: stop, pause */
+	int			 pd_safety_latched;	/* an over-force stop, until acknowledged */
+	char			 pd_safety_reason[160];
+	unsigned int		 pd_rig_alive;		/* live writers of the rig's state */
+	int64_t			 pd_last_rx_wall;	/* wall ns of the last force sample */
+	int64_t			 pd_src_id;		/* store source of pd_src_writer */
+	char			 pd_src_writer[33];
+	int64_t			 pd_trial_wall;		/* wall ns the trial began expecting data */
+	char			 pd_error[300];		/* the last fault the daemon could not fix */
+	char			 pd_pending_sample[65];	/* operator-confirmed, not yet used */
+	char			 pd_pending_props[1024];
 
 	struct probed_campaign	 pd_camp;
 	struct trial		 pd_trial;

@@ -18,6 +18,13 @@
 #include "topics.h"
 
 #define RIG_TAKE_MAX	64
+#define RIG_WRITERS	16	/* writer GUIDs remembered */
+
+/* A publication handle and its writer's GUID in hex. */
+struct rig_writer {
+	dds_instance_handle_t	rw_handle;
+	char			rw_guid[33];
+};
 
 struct rig {
 	struct topics_set	rg_ts;
@@ -28,6 +35,9 @@ struct rig {
 	uint64_t		rg_hb_seq;
 	int			rg_fixed_id;	/* rig id given, not learnt */
 	char			rg_id[33];
+	struct rig_writer	rg_writers[RIG_WRITERS];
+	unsigned int		rg_nwriters;	/* total ever cached (ring) */
+	unsigned int		rg_alive;	/* alive writers of SegmentState */
 };
 
 int
@@ -60,6 +70,15 @@ rig_open(struct rig **out, uint32_t domain, const char *id, char *err,
 	}
 	if ((rc = dds_waitset_attach(rg->rg_ws, rg->rg_gc, -1)) < 0) {
 		snprintf(err, errlen, "rig: attach: %s", dds_strretcode(rc));
+		goto fail;
+	}
+	/* Liveliness of the rig's state writer wakes the waitset too. */
+	if ((rc = dds_set_status_mask(rg->rg_ts.ts_reader[TOPIC_STATE],
+	    DDS_LIVELINESS_CHANGED_STATUS)) < 0 ||
+	    (rc = dds_waitset_attach(rg->rg_ws,
+	    rg->rg_ts.ts_reader[TOPIC_STATE], -2)) < 0) {
+		snprintf(err, errlen, "rig: liveliness status: %s",
+		    dds_strretcode(rc));
 		goto fail;
 	}
 	for (i = 0; i < sizeof(rd) / sizeof(rd[0]); i++) {
@@ -113,6 +132,29 @@ rig_ours(struct rig *rg, const char *id, enum topics_id t)
 	return strcmp(id, rg->rg_id) == 0;
 }
 
+/* The GUID of the writer of a sample, from the reader's matched writers. */
+static const char *
+rig_writer_guid(struct rig *rg, dds_entity_t reader, dds_instance_handle_t h)
+{
+	dds_builtintopic_endpoint_t	*ep;
+	struct rig_writer		*w;
+	unsigned int			 i, n;
+
+	n = rg->rg_nwriters < RIG_WRITERS ? rg->rg_nwriters : RIG_WRITERS;
+	for (i = 0; i < n; i++)
+		if (rg->rg_writers[i].rw_handle == h)
+			return rg->rg_writers[i].rw_guid;
+	w = &rg->rg_writers[rg->rg_nwriters++ % RIG_WRITERS];
+	w->rw_handle = h;
+	snprintf(w->rw_guid, sizeof(w->rw_guid), "unknown");
+	if ((ep = dds_get_matched_publication_data(reader, h)) != NULL) {
+		for (i = 0; i < 16; i++)
+			snprintf(w->rw_guid + 2 * i, 3, "%02x", ep->key.v[i]);
+		dds_builtintopic_free_endpoint(ep);
+	}
+	return w->rw_guid;
+}
+
 /* Take and dispatch everything on one topic. */
 static int
 rig_take_topic(struct rig *rg, enum topics_id t, const struct rig_cb *cb,
@@ -120,8 +162,10 @@ rig_take_topic(struct rig *rg, enum topics_id t, const struct rig_cb *cb,
 {
 	void			*ptrs[RIG_TAKE_MAX];
 	dds_sample_info_t	 info[RIG_TAKE_MAX];
+	struct rig_src		 src;
 	int			 n, i, total = 0;
 
+	src.rs_rx_ns = dds_time();
 	do {
 		ptrs[0] = NULL;
 		n = dds_take(rg->rg_rc[t], ptrs, info, RIG_TAKE_MAX,
@@ -138,18 +182,28 @@ rig_take_topic(struct rig *rg, enum topics_id t, const struct rig_cb *cb,
 			case TOPIC_FORCE: {
 				const probe_ForceBatch *fb = ptrs[i];
 
-				if (rig_ours(rg, fb->rig_id, t) &&
-				    cb->rc_force != NULL)
-					cb->rc_force(arg, fb->samples._buffer,
-					    fb->samples._length);
+				if (!rig_ours(rg, fb->rig_id, t) ||
+				    cb->rc_force == NULL)
+					break;
+				src.rs_rig_id = fb->rig_id;
+				src.rs_writer = rig_writer_guid(rg,
+				    rg->rg_ts.ts_reader[t],
+				    info[i].publication_handle);
+				cb->rc_force(arg, fb->samples._buffer,
+				    fb->samples._length, &src);
 				break;
 			}
 			case TOPIC_DISP: {
 				const probe_DisplacementField *df = ptrs[i];
 
-				if (rig_ours(rg, df->rig_id, t) &&
-				    cb->rc_disp != NULL)
-					cb->rc_disp(arg, df);
+				if (!rig_ours(rg, df->rig_id, t) ||
+				    cb->rc_disp == NULL)
+					break;
+				src.rs_rig_id = df->rig_id;
+				src.rs_writer = rig_writer_guid(rg,
+				    rg->rg_ts.ts_reader[t],
+				    info[i].publication_handle);
+				cb->rc_disp(arg, df, &src);
 				break;
 			}
 			case TOPIC_STATE: {
@@ -197,6 +251,17 @@ rig_wait(struct rig *rg, dds_duration_t timeout, const struct rig_cb *cb,
 		return -1;
 	}
 	(void)dds_take_guardcondition(rg->rg_gc, &woken);
+	{
+		dds_liveliness_changed_status_t	ls;
+
+		if (dds_get_liveliness_changed_status(
+		    rg->rg_ts.ts_reader[TOPIC_STATE], &ls) == 0 &&
+		    ls.alive_count != rg->rg_alive) {
+			rg->rg_alive = ls.alive_count;
+			if (cb->rc_liveliness != NULL)
+				cb->rc_liveliness(arg, ls.alive_count);
+		}
+	}
 	for (i = 0; i < sizeof(order) / sizeof(order[0]); i++) {
 		if ((n = rig_take_topic(rg, order[i], cb, arg)) == -1)
 			return -1;
@@ -242,6 +307,17 @@ rig_stop_all(struct rig *rg)
 
 	memset(&c, 0, sizeof(c));
 	c.kind = probe_CMD_STOP_ALL;
+	c.segment = probe_SEG_ALL;
+	return rig_send(rg, &c);
+}
+
+uint64_t
+rig_ack_safety(struct rig *rg)
+{
+	probe_SegmentCommand	c;
+
+	memset(&c, 0, sizeof(c));
+	c.kind = probe_CMD_ACK_SAFETY;
 	c.segment = probe_SEG_ALL;
 	return rig_send(rg, &c);
 }

@@ -14,12 +14,23 @@
 
 #include "probe.h"
 
+/* Where a sample came from, and when the daemon took it. */
+struct rig_src {
+	const char	*rs_rig_id;
+	const char	*rs_writer;	/* the DDS writer's GUID, 32 hex digits */
+	int64_t		 rs_rx_ns;	/* receive time: wall clock, ns since the epoch */
+};
+
 /* What the experiment wants to hear of; every callback may be NULL. */
 struct rig_cb {
-	void	(*rc_force)(void *arg, const probe_ForceSample *s, size_t n);
-	void	(*rc_disp)(void *arg, const probe_DisplacementField *f);
+	void	(*rc_force)(void *arg, const probe_ForceSample *s, size_t n,
+		    const struct rig_src *src);
+	void	(*rc_disp)(void *arg, const probe_DisplacementField *f,
+		    const struct rig_src *src);
 	void	(*rc_state)(void *arg, const probe_SegmentState *s);
 	void	(*rc_status)(void *arg, const probe_RigStatus *s);
+	/* The rig's writers came or went: alive is how many are alive now. */
+	void	(*rc_liveliness)(void *arg, unsigned int alive);
 };
 
 struct rig;
@@ -62,6 +73,9 @@ uint64_t rig_move(struct rig *rg, int seg, double target_mm,
 
 /* Stop every segment now.  @retval the command id, 0 on failure. */
 uint64_t rig_stop_all(struct rig *rg);
+
+/* Clear a rig-side safety latch.  @retval the command id, or 0. */
+uint64_t rig_ack_safety(struct rig *rg);
 
 /* Ask the simulator for a fresh sample.  @retval the command id, or 0. */
 uint64_t rig_new_sample(struct rig *rg);

@@ -20,6 +20,7 @@
 #include "campaign.h"
 #include "log.h"
 #include "probed.h"
+#include "rig.h"
 #include "runner.h"
 #include "store.h"
 #include "trial.h"
@@ -232,8 +233,22 @@ runner_step(struct probed *pd)
 	for (;;) {
 		if (t->tr_state != TRIAL_S_IDLE && t->tr_state != TRIAL_S_DONE)
 			return 0;	/* a trial is running */
-		if (t->tr_state == TRIAL_S_DONE)
+		if (t->tr_state == TRIAL_S_DONE) {
+			if (t->tr_pause_campaign && pc->pca_id != 0 &&
+			    !pc->pca_abort_req && !pc->pca_stop_req) {
+				/* A rig fault or safety stop: an operator decides. */
+				pc->pca_paused = 1;
+				snprintf(pc->pca_reason, sizeof(pc->pca_reason),
+				    "%s", t->tr_reason);
+				if (runner_tx(pd) == -1 || store_campaign_status(
+				    pd->pd_store, pc->pca_id, "paused",
+				    t->tr_reason) == -1)
+					return -1;
+				log_warnx("campaign %" PRId64 ": paused: %s",
+				    pc->pca_id, t->tr_reason);
+			}
 			trial_reset(t);
+		}
 		if (pc->pca_id == 0) {
 			if ((rc = runner_load(pd)) == -1)
 				return -1;
@@ -305,7 +320,26 @@ static const char *const runner_cmd_names[PROBED_CMD_N] = {
 	[PROBED_CMD_SUBMIT] = "submit", [PROBED_CMD_PAUSE] = "pause",
 	[PROBED_CMD_RESUME] = "resume", [PROBED_CMD_STOP] = "stop",
 	[PROBED_CMD_ABORT] = "abort", [PROBED_CMD_DELETE] = "delete",
+	[PROBED_CMD_ACK_SAFETY] = "ack_safety", [PROBED_CMD_SAMPLE] = "sample",
 };
+
+/* ACK_SAFETY: clear the latch here and on the rig. */
+static void
+runner_cmd_ack(struct probed *pd, struct probed_reply *r)
+{
+	if (!pd->pd_safety_latched) {
+		runner_reply(r, 409, "conflict", "no safety stop to acknowledge");
+		return;
+	}
+	if (rig_ack_safety(pd->pd_rig) == 0) {
+		runner_reply(r, 503, "rig_unavailable", "cannot reach the rig");
+		return;
+	}
+	pd->pd_safety_latched = 0;
+	runner_reply(r, 200, "", "safety stop acknowledged (%s); resume the "
+	    "campaign to carry on", pd->pd_safety_reason);
+	pd->pd_safety_reason[0] = '\0';
+}
 
 /* SUBMIT: the document was validated by the caller; check it again. */
 static void
@@ -406,6 +440,26 @@ runner_cmd_current(struct probed *pd, const struct probed_cmd *c,
 			runner_reply(r, 409, "conflict", "not paused");
 			return;
 		}
+		if (pd->pd_safety_latched) {
+			runner_reply(r, 409, "safety_latched", "acknowledge the "
+			    "safety stop first (%s)", pd->pd_safety_reason);
+			return;
+		}
+		if (pd->pd_rig_alive == 0 || !pd->pd_rig_seen) {
+			runner_reply(r, 409, "rig_unavailable", "the rig is not "
+			    "there; resume once it is back");
+			return;
+		}
+		if (pd->pd_error[0] != '\0') {
+			/* Writing failed before: try again before moving. */
+			if (store_commit(pd->pd_store) == -1 ||
+			    store_begin(pd->pd_store) == -1) {
+				runner_reply(r, 503, "store_failed", "%s",
+				    store_errmsg(pd->pd_store));
+				return;
+			}
+			pd->pd_error[0] = '\0';
+		}
 		pc->pca_paused = pc->pca_pause_req = 0;
 		if (store_campaign_status(pd->pd_store, pc->pca_id, "running",
 		    NULL) == -1) {
@@ -472,6 +526,10 @@ runner_command(struct probed *pd, const struct probed_cmd *c,
 	}
 	if (c->pcmd_type == PROBED_CMD_SUBMIT)
 		runner_cmd_submit(pd, c, r);
+	else if (c->pcmd_type == PROBED_CMD_ACK_SAFETY)
+		runner_cmd_ack(pd, r);
+	else if (c->pcmd_type == PROBED_CMD_SAMPLE)
+		trial_operator_sample(pd, &pd->pd_trial, c->pcmd_spec, r);
 	else if (c->pcmd_id == pd->pd_camp.pca_id && c->pcmd_id != 0)
 		runner_cmd_current(pd, c, r);
 	else if ((rc = store_campaign_get_status(pd->pd_store, c->pcmd_id,

@@ -30,6 +30,9 @@ struct status_snap {
 	int64_t		ss_sensor_t_ns;		/* rig time of the last sample */
 	double		ss_probe_mm;		/* mean segment position */
 	int64_t		ss_force_samples;	/* recorded since start-up */
+	int64_t		ss_force_lost;		/* seq numbers missing, since start-up */
+	int		ss_safety_latched;	/* a safety stop awaits acknowledgement */
+	char		ss_error[160];		/* the last fault the daemon could not fix */
 	int		ss_campaigns_queued;
 	double		ss_eta_s;		/* rig seconds left in the campaign; -1 unknown */
 	double		ss_trial_progress;	/* 0..1 of the running trial's rig time */

@@ -9,7 +9,12 @@
  *     inserted into `samples` before the trial starts on it, and a refused
  *     insert (the id exists) asks the rig for another (SAMPLE_USED).
  * (2) Every force sample from the tare to the end of the retraction is
- *     recorded, in sequence order; a gap is an event, never silent.
+ *     recorded, in sequence order, with its source and receive time.  A
+ *     sample that is not plausible (NaN, a duplicate) is refused and noted;
+ *     a gap or time running backwards is noted: each is an event and a
+ *     flag of the trial, never silent.  At the end the trial gets a
+ *     completeness verdict (expected against recorded, gaps listed) and a
+ *     SHA-256 over its recorded data (see storage/README.md).
  * (3) In INSERT at most two moves are queued on the rig ahead of the one
  *     running, so the rig chains them without a pause and a stop-all never
  *     has much to cancel.
@@ -19,6 +24,9 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+
+#include <dds/dds.h>
+#include <jansson.h>
 
 #include "analysis.h"
 #include "log.h"
@@ -35,7 +43,7 @@ const char *const trial_state_names[TRIAL_S_N] = {
 
 const char *const trial_event_names[TRIAL_EV_N] = {
 	"start", "sample_ready", "sample_used", "tare_done", "move_done",
-	"insert_done", "hold_done", "retract_done", "abort", "fault"
+	"insert_done", "hold_done", "retract_done", "abort", "fault", "safety"
 };
 
 enum trial_action {
@@ -48,6 +56,7 @@ enum trial_action {
 	TRIAL_A_FINISH,
 	TRIAL_A_ABORT,
 	TRIAL_A_FAULT,
+	TRIAL_A_SAFETY,
 	TRIAL_A_N
 };
 
@@ -73,6 +82,8 @@ static const struct trial_transition {
 	{ M(TRIAL_S_RETRACT),	TRIAL_EV_RETRACT_DONE,	TRIAL_A_FINISH,		TRIAL_S_DONE },
 	{ M(TRIAL_S_LOADING) | M(TRIAL_S_TARE) | M(TRIAL_S_INSERT) | M(TRIAL_S_HOLD),
 				TRIAL_EV_ABORT,		TRIAL_A_ABORT,		TRIAL_S_RETRACT },
+	{ M(TRIAL_S_TARE) | M(TRIAL_S_INSERT) | M(TRIAL_S_HOLD),
+				TRIAL_EV_SAFETY,	TRIAL_A_SAFETY,		TRIAL_S_RETRACT },
 	{ TRIAL_S_ACTIVE,	TRIAL_EV_FAULT,		TRIAL_A_FAULT,		TRIAL_S_DONE },
 	{ 0,			0,			0,			0 }	/* end */
 };
@@ -178,11 +189,23 @@ trial_send_moves(struct probed *pd, struct trial *t)
 {
 	struct plan_move	mv;
 	uint64_t		after, id;
+	char			why[160];
+	int			s;
 
 	while (t->tr_sent < t->tr_nmoves &&
 	    t->tr_sent - t->tr_done < TRIAL_LOOKAHEAD + 1) {
 		if (plan_move(&t->tr_plan, t->tr_sent, &mv) == -1)
 			return -1;
+		if (interlock_move_ok(&t->tr_il, t->tr_cmd_mm, mv.pm_seg,
+		    mv.pm_target_mm, why, sizeof(why)) == -1) {
+			snprintf(t->tr_reason, sizeof(t->tr_reason),
+			    "interlock: %.140s", why);
+			trial_event(pd, t, pd->pd_complete_ns, "interlock", why);
+			return -1;
+		}
+		for (s = 0; s < 4; s++)
+			if (mv.pm_seg == PLAN_ALL || mv.pm_seg == s)
+				t->tr_cmd_mm[s] = mv.pm_target_mm;
 		after = t->tr_sent > 0 ? t->tr_cmd[t->tr_sent - 1] : 0;
 		id = rig_move(pd->pd_rig, mv.pm_seg, mv.pm_target_mm,
 		    mv.pm_speed_mm_s, after);
@@ -218,6 +241,7 @@ trial_act_tare(struct probed *pd, struct trial *t, int64_t t_ns)
 	}
 	t->tr_t_start_ns = t_ns;
 	t->tr_recording = 1;
+	pd->pd_trial_wall = dds_time();
 	t->tr_tare_sum = 0;
 	t->tr_tare_n = 0;
 	log_info("trial %" PRId64 " (%d of campaign %" PRId64 "): %s at %g "
@@ -241,13 +265,14 @@ trial_act_insert(struct probed *pd, struct trial *t, int64_t t_ns)
 	/* The probe is at the surface when the insertion begins. */
 	if (trial_series_add(&t->tr_probe, t_ns, 0.0) == -1)
 		return -1;
+	t->tr_move_start_ns = t_ns;
 	return trial_send_moves(pd, t);
 }
 
 static int
 trial_act_next_move(struct probed *pd, struct trial *t, int64_t t_ns)
 {
-	(void)t_ns;
+	t->tr_move_start_ns = t_ns;
 	return trial_send_moves(pd, t);
 }
 
@@ -262,16 +287,73 @@ trial_act_hold(struct probed *pd, struct trial *t, int64_t t_ns)
 static int
 trial_act_retract(struct probed *pd, struct trial *t, int64_t t_ns)
 {
+	int	s;
+
 	t->tr_t_retract_ns = t_ns;
 	trial_phase(pd, t, "retract", t_ns);
+	/* Outward, from wherever the segments are: always allowed. */
 	t->tr_retract_cmd = rig_move(pd->pd_rig, PLAN_ALL, 0.0,
 	    TRIAL_RETRACT_MM_S, 0);
+	for (s = 0; s < 4; s++)
+		t->tr_cmd_mm[s] = 0;
+	t->tr_move_start_ns = t_ns;
 	return t->tr_retract_cmd == 0 ? -1 : 0;
+}
+
+/* The flags as text, for trials.flags. */
+static void
+trial_flags_text(unsigned int f, char *out, size_t len)
+{
+	static const char *const names[] = {
+		"nan_force", "seq_duplicate", "seq_gap", "time_backwards",
+		"incomplete"
+	};
+	size_t	i, n = 0;
+
+	out[0] = '\0';
+	for (i = 0; i < sizeof(names) / sizeof(names[0]); i++)
+		if (f & (1u << i))
+			n += (size_t)snprintf(out + n, n < len ? len - n : 0,
+			    "%s%s", n ? "," : "", names[i]);
+}
+
+/* Completeness and integrity, see (2). */
+static void
+trial_verdict(struct trial *t, struct store_trial_result *res)
+{
+	struct sha256	 all;
+	char		 hf[65], hd[65];
+	size_t		 n = 0;
+	int		 i;
+
+	if (t->tr_t_end_ns > t->tr_t_start_ns)
+		res->tr_expected = (t->tr_t_end_ns - t->tr_t_start_ns) /
+		    (1000000000 / 1000);
+	if (res->tr_expected > t->tr_nforce)
+		t->tr_flags |= TRIAL_F_INCOMPLETE;
+	res->tr_complete = res->tr_expected > 0 &&
+	    t->tr_nforce >= res->tr_expected && t->tr_ngaps == 0;
+	n += (size_t)snprintf(res->tr_gaps, sizeof(res->tr_gaps), "[");
+	for (i = 0; i < t->tr_ngaps && n < sizeof(res->tr_gaps); i++)
+		n += (size_t)snprintf(res->tr_gaps + n, sizeof(res->tr_gaps) -
+		    n, "%s[%llu,%llu]", i ? "," : "",
+		    (unsigned long long)t->tr_gap[i][0],
+		    (unsigned long long)t->tr_gap[i][1]);
+	if (n < sizeof(res->tr_gaps))
+		snprintf(res->tr_gaps + n, sizeof(res->tr_gaps) - n, "]");
+	/* The digest: SHA-256 of the force digest's hex then the fields'. */
+	sha256_hex(&t->tr_sha_force, hf);
+	sha256_hex(&t->tr_sha_disp, hd);
+	sha256_init(&all);
+	sha256_update(&all, hf, 64);
+	sha256_update(&all, hd, 64);
+	sha256_hex(&all, res->tr_sha256);
+	trial_flags_text(t->tr_flags, res->tr_flags, sizeof(res->tr_flags));
 }
 
 /* Analyse what was recorded, see analysis.h. */
 static void
-trial_analyse(const struct trial *t, struct store_trial_result *res)
+trial_analyse(struct trial *t, struct store_trial_result *res)
 {
 	struct analysis_input	in;
 	struct analysis_result	ar;
@@ -295,6 +377,7 @@ trial_analyse(const struct trial *t, struct store_trial_result *res)
 	in.ai_insert_start_ns = t->tr_t_insert_ns;
 	in.ai_insert_end_ns = t->tr_t_hold_ns;
 	in.ai_hold_end_ns = t->tr_t_retract_ns;
+	trial_verdict(t, res);
 	if (analysis_trial(&in, &ar) == -1)
 		return;
 	res->tr_peak_force_n = ar.ar_peak_force_n;
@@ -317,6 +400,8 @@ trial_act_finish(struct probed *pd, struct trial *t, int64_t t_ns)
 	t->tr_t_end_ns = t_ns;
 	t->tr_recording = 0;
 	trial_analyse(t, &res);
+	if (!res.tr_complete && strcmp(status, "completed") == 0)
+		trial_event(pd, t, t_ns, "incomplete", res.tr_gaps);
 	if (trial_tx(pd) == -1 || store_trial_finish(pd->pd_store,
 	    t->tr_row.st_id, status, t->tr_reason[0] ? t->tr_reason : NULL,
 	    t_ns, &res) == -1) {
@@ -363,6 +448,23 @@ trial_act_fault(struct probed *pd, struct trial *t, int64_t t_ns)
 	return trial_act_finish(pd, t, t_ns);
 }
 
+static int
+trial_act_safety(struct probed *pd, struct trial *t, int64_t t_ns)
+{
+	/* Stop first, within this control period; then retract. */
+	if (rig_stop_all(pd->pd_rig) == 0)
+		return -1;
+	snprintf(t->tr_end_status, sizeof(t->tr_end_status), "aborted_safety");
+	t->tr_pause_campaign = 1;
+	pd->pd_safety_latched = 1;
+	snprintf(pd->pd_safety_reason, sizeof(pd->pd_safety_reason), "%s",
+	    t->tr_reason);
+	trial_event(pd, t, t_ns, "safety_stop", t->tr_reason);
+	log_warnx("trial %" PRId64 ": SAFETY STOP: %s", t->tr_row.st_id,
+	    t->tr_reason);
+	return trial_act_retract(pd, t, t_ns);
+}
+
 static int (*const trial_actions[TRIAL_A_N])(struct probed *, struct trial *,
     int64_t) = {
 	[TRIAL_A_LOAD] = trial_act_load,
@@ -374,6 +476,7 @@ static int (*const trial_actions[TRIAL_A_N])(struct probed *, struct trial *,
 	[TRIAL_A_FINISH] = trial_act_finish,
 	[TRIAL_A_ABORT] = trial_act_abort,
 	[TRIAL_A_FAULT] = trial_act_fault,
+	[TRIAL_A_SAFETY] = trial_act_safety,
 };
 
 int
@@ -424,6 +527,12 @@ trial_start(struct probed *pd, struct trial *t, const struct store_trial *row)
 	t->tr_plan.ps_speed_mm_s = row->st_speed_mm_s;
 	t->tr_plan.ps_stroke_mm = row->st_stroke_mm;
 	t->tr_plan.ps_depth_mm = row->st_depth_mm;
+	t->tr_il.il_force_limit_n = pd->pd_cfg.pc_force_limit_n;
+	t->tr_il.il_depth_mm = row->st_depth_mm;
+	t->tr_il.il_stroke_mm = t->tr_plan.ps_method == PLAN_RECIPROCAL ?
+	    row->st_stroke_mm : 0;
+	sha256_init(&t->tr_sha_force);
+	sha256_init(&t->tr_sha_disp);
 	if ((t->tr_nmoves = plan_count(&t->tr_plan)) <= 0 ||
 	    (t->tr_cmd = calloc((size_t)t->tr_nmoves, sizeof(*t->tr_cmd))) ==
 	    NULL) {
@@ -435,42 +544,158 @@ trial_start(struct probed *pd, struct trial *t, const struct store_trial *row)
 
 /* --- what the rig sends ---------------------------------------------------------- */
 
+/* Append v big-endian to a hash (a layout independent of the host). */
+static void
+trial_hash_u64(struct sha256 *h, uint64_t v)
+{
+	uint8_t	b[8];
+	int	i;
+
+	for (i = 0; i < 8; i++)
+		b[i] = (uint8_t)(v >> (56 - 8 * i));
+	sha256_update(h, b, sizeof(b));
+}
+
+static void
+trial_hash_double(struct sha256 *h, double d)
+{
+	uint64_t	v;
+
+	memcpy(&v, &d, sizeof(v));
+	trial_hash_u64(h, v);
+}
+
+/* Note an implausible sample, see (2); events are capped per kind. */
+static void
+trial_note(struct probed *pd, struct trial *t, enum interlock_sample k,
+    uint64_t seq, int64_t t_ns, double force_n)
+{
+	static const unsigned int flag[INTERLOCK_S_N] = {
+		0, TRIAL_F_NAN, TRIAL_F_DUPLICATE, TRIAL_F_GAP,
+		TRIAL_F_BACKWARDS
+	};
+	char	detail[160];
+
+	t->tr_flags |= flag[k];
+	if (t->tr_nevents[k]++ >= 20)
+		return;
+	snprintf(detail, sizeof(detail), "seq %llu at %lld ns (last seq %llu "
+	    "at %lld ns), force %g N%s", (unsigned long long)seq,
+	    (long long)t_ns, (unsigned long long)t->tr_last_seq,
+	    (long long)t->tr_last_t_ns, force_n, t->tr_nevents[k] == 20 ?
+	    "; further ones not listed" : "");
+	trial_event(pd, t, t_ns, interlock_sample_names[k], detail);
+	log_warnx("trial %" PRId64 ": %s: %s", t->tr_row.st_id,
+	    interlock_sample_names[k], detail);
+}
+
+static void
+trial_add_gap(struct trial *t, uint64_t first, uint64_t last)
+{
+	t->tr_missing += last - first + 1;
+	if (t->tr_ngaps < TRIAL_MAX_GAPS) {
+		t->tr_gap[t->tr_ngaps][0] = first;
+		t->tr_gap[t->tr_ngaps][1] = last;
+		t->tr_ngaps++;
+	}
+}
+
 void
 trial_on_force(struct probed *pd, struct trial *t, uint64_t seq, int64_t t_ns,
-    double force_n)
+    double force_n, int64_t rx_ns, int64_t source_id)
 {
-	if (!t->tr_recording || t_ns <= t->tr_t_start_ns)
+	enum interlock_sample	k;
+	int			first = t->tr_nforce == 0 && t->tr_ngaps == 0 &&
+				    t->tr_nevents[INTERLOCK_S_NAN] == 0;
+	int			rc;
+	double			tared;
+
+	if (!t->tr_recording || (first && t_ns <= t->tr_t_start_ns))
 		return;
-	if (t->tr_nforce == 0)
-		t->tr_force_first_seq = seq;
-	if (trial_tx(pd) == -1 || store_force(pd->pd_store, t->tr_row.st_id,
-	    seq, t_ns, force_n) == -1) {
-		log_warnx("trial %" PRId64 ": record force %" PRIu64 ": %s",
-		    t->tr_row.st_id, seq, store_errmsg(pd->pd_store));
+	k = interlock_classify(first, t->tr_last_seq, t->tr_last_t_ns, seq,
+	    t_ns, force_n);
+	if (k == INTERLOCK_S_DUPLICATE) {
+		trial_note(pd, t, k, seq, t_ns, force_n);
 		return;
 	}
+	if (k == INTERLOCK_S_GAP) {
+		trial_note(pd, t, k, seq, t_ns, force_n);
+		trial_add_gap(t, t->tr_last_seq + 1, seq - 1);
+	}
+	if (k == INTERLOCK_S_BACKWARDS) {
+		trial_note(pd, t, k, seq, t_ns, force_n);
+		if (seq != t->tr_last_seq + 1 && !first)
+			trial_add_gap(t, t->tr_last_seq + 1, seq - 1);
+	}
+	if (k == INTERLOCK_S_NAN) {
+		/* Refused, so it is missing from the series: a gap of one. */
+		trial_note(pd, t, k, seq, t_ns, force_n);
+		if (!first && seq > t->tr_last_seq + 1)
+			trial_add_gap(t, t->tr_last_seq + 1, seq - 1);
+		trial_add_gap(t, seq, seq);
+		t->tr_last_seq = seq;
+		t->tr_last_t_ns = t_ns;
+		return;
+	}
+	t->tr_last_seq = seq;
+	t->tr_last_t_ns = t_ns;
+	if (trial_tx(pd) == -1 || (rc = store_force(pd->pd_store,
+	    t->tr_row.st_id, seq, t_ns, force_n, rx_ns, source_id)) == -1) {
+		log_warnx("trial %" PRId64 ": record force %" PRIu64 ": %s",
+		    t->tr_row.st_id, seq, store_errmsg(pd->pd_store));
+		pd->pd_store_failed = 1;
+		return;
+	}
+	if (rc == 1) {
+		trial_note(pd, t, INTERLOCK_S_DUPLICATE, seq, t_ns, force_n);
+		return;
+	}
+	if (t->tr_nforce == 0)
+		t->tr_force_first_seq = seq;
 	t->tr_nforce++;
+	trial_hash_u64(&t->tr_sha_force, seq);
+	trial_hash_u64(&t->tr_sha_force, (uint64_t)t_ns);
+	trial_hash_double(&t->tr_sha_force, force_n);
 	if (t->tr_state == TRIAL_S_TARE) {
 		t->tr_tare_sum += force_n;
 		t->tr_tare_n++;
-	} else if ((t->tr_state == TRIAL_S_INSERT ||
-	    t->tr_state == TRIAL_S_HOLD) && t_ns > t->tr_t_insert_ns)
-		(void)trial_series_add(&t->tr_force, t_ns,
-		    force_n - t->tr_tare_n_value);
+		return;
+	}
+	if ((t->tr_state == TRIAL_S_INSERT || t->tr_state == TRIAL_S_HOLD) &&
+	    t_ns > t->tr_t_insert_ns) {
+		tared = force_n - t->tr_tare_n_value;
+		(void)trial_series_add(&t->tr_force, t_ns, tared);
+		if (interlock_over_force(&t->tr_il, tared)) {
+			snprintf(t->tr_reason, sizeof(t->tr_reason),
+			    "force %.3f N above the %.3f N limit at %.3f s",
+			    tared, t->tr_il.il_force_limit_n, (double)t_ns *
+			    1e-9);
+			(void)trial_fsm(pd, t, TRIAL_EV_SAFETY, t_ns);
+		}
+	}
 }
 
 void
 trial_on_disp(struct probed *pd, struct trial *t, uint64_t seq, int64_t t_ns,
-    const double *x_mm, const double *y_mm)
+    const double *x_mm, const double *y_mm, int64_t rx_ns, int64_t source_id)
 {
+	int	i;
+
 	if (!t->tr_recording || t_ns <= t->tr_t_start_ns)
 		return;
 	if (trial_tx(pd) == -1 || store_displacement(pd->pd_store,
-	    t->tr_row.st_id, seq, t_ns, x_mm, y_mm) == -1) {
+	    t->tr_row.st_id, seq, t_ns, x_mm, y_mm, rx_ns, source_id) == -1) {
 		log_warnx("trial %" PRId64 ": record displacement: %s",
 		    t->tr_row.st_id, store_errmsg(pd->pd_store));
+		pd->pd_store_failed = 1;
 		return;
 	}
+	trial_hash_u64(&t->tr_sha_disp, seq);
+	trial_hash_u64(&t->tr_sha_disp, (uint64_t)t_ns);
+	for (i = 0; i < 30; i++)
+		trial_hash_double(&t->tr_sha_disp, x_mm[i]);
+	for (i = 0; i < 30; i++)
+		trial_hash_double(&t->tr_sha_disp, y_mm[i]);
 	/* [5,3]: axial 5, row 3, row-major [axial][row]. */
 	if (t->tr_state == TRIAL_S_INSERT || t->tr_state == TRIAL_S_HOLD)
 		(void)trial_series_add(&t->tr_x53, t_ns, x_mm[4 * 6 + 2]);
@@ -513,6 +738,113 @@ trial_on_state(struct probed *pd, struct trial *t, int64_t t_ns,
 	}
 }
 
+static void
+trial_reply(struct probed_reply *r, int status, const char *error,
+    const char *detail)
+{
+	r->pr_status = status;
+	snprintf(r->pr_error, sizeof(r->pr_error), "%s", error);
+	snprintf(r->pr_detail, sizeof(r->pr_detail), "%s", detail);
+}
+
+/* Use the operator's confirmed sample, see (1). */
+static void
+trial_use_pending(struct probed *pd, struct trial *t, int64_t t_ns)
+{
+	int	rc;
+
+	if (trial_tx(pd) == -1)
+		return;
+	rc = store_sample_insert(pd->pd_store, pd->pd_pending_sample,
+	    rig_id(pd->pd_rig), "operator", pd->pd_pending_props, t_ns);
+	if (rc != 0) {
+		log_warnx("trial %" PRId64 ": operator sample %s refused",
+		    t->tr_row.st_id, pd->pd_pending_sample);
+		pd->pd_pending_sample[0] = '\0';
+		return;
+	}
+	snprintf(t->tr_sample_id, sizeof(t->tr_sample_id), "%s",
+	    pd->pd_pending_sample);
+	pd->pd_pending_sample[0] = '\0';
+	(void)trial_fsm(pd, t, TRIAL_EV_SAMPLE_READY, t_ns);
+}
+
+void
+trial_operator_sample(struct probed *pd, struct trial *t, const char *doc,
+    struct probed_reply *r)
+{
+	static const char *const keys[] = {
+		"id", "recipe", "cast_at", "rest_h", "notes", NULL
+	};
+	json_error_t	 je;
+	json_t		*root = NULL, *v;
+	const char	*k, *const *p, *id;
+	char		*props = NULL, status[16];
+	char		 msg[160];
+
+	if (doc == NULL ||
+	    (root = json_loads(doc, JSON_REJECT_DUPLICATES, &je)) == NULL ||
+	    !json_is_object(root)) {
+		trial_reply(r, 400, "bad_request", "a sample is a JSON object");
+		goto done;
+	}
+	json_object_foreach(root, k, v) {
+		for (p = keys; *p != NULL && strcmp(*p, k) != 0; p++)
+			;
+		if (*p == NULL) {
+			snprintf(msg, sizeof(msg), "unknown field \"%.40s\"", k);
+			trial_reply(r, 400, "bad_request", msg);
+			goto done;
+		}
+	}
+	v = json_object_get(root, "id");
+	if (!json_is_string(v) || json_string_length(v) < 1 ||
+	    json_string_length(v) > 64) {
+		trial_reply(r, json_is_string(v) ? 422 : 400, json_is_string(v) ?
+		    "out_of_range" : "bad_request", "id: a string of 1..64");
+		goto done;
+	}
+	id = json_string_value(v);
+	if ((v = json_object_get(root, "rest_h")) != NULL &&
+	    (!json_is_number(v) || json_number_value(v) < 0 ||
+	    json_number_value(v) > 1000)) {
+		trial_reply(r, json_is_number(v) ? 422 : 400, json_is_number(v) ?
+		    "out_of_range" : "bad_request", "rest_h: hours, 0..1000");
+		goto done;
+	}
+	if (!pd->pd_rig_hardware) {
+		trial_reply(r, 409, "conflict", "the simulator loads its own "
+		    "samples");
+		goto done;
+	}
+	if (pd->pd_pending_sample[0] != '\0') {
+		trial_reply(r, 409, "conflict", "a confirmed sample already "
+		    "waits for the next trial");
+		goto done;
+	}
+	if (store_sample_exists(pd->pd_store, id, status) != 0) {
+		trial_reply(r, 409, "sample_used", "this sample id was recorded "
+		    "before; a sample is never used twice");
+		goto done;
+	}
+	if ((props = json_dumps(root, JSON_COMPACT)) == NULL ||
+	    strlen(props) >= sizeof(pd->pd_pending_props)) {
+		trial_reply(r, 422, "out_of_range", "sample document too long");
+		goto done;
+	}
+	snprintf(pd->pd_pending_sample, sizeof(pd->pd_pending_sample), "%s", id);
+	snprintf(pd->pd_pending_props, sizeof(pd->pd_pending_props), "%s",
+	    props);
+	if (t->tr_state == TRIAL_S_LOADING) {
+		trial_use_pending(pd, t, pd->pd_complete_ns);
+		trial_reply(r, 201, "", "sample confirmed; the trial starts");
+	} else
+		trial_reply(r, 202, "", "sample confirmed for the next trial");
+done:
+	free(props);
+	json_decref(root);
+}
+
 void
 trial_on_sample(struct probed *pd, struct trial *t, const char *sample_id,
     uint64_t last_cmd_id, int64_t t_ns)
@@ -520,6 +852,9 @@ trial_on_sample(struct probed *pd, struct trial *t, const char *sample_id,
 	char	props[96];
 	int	rc;
 
+	/* A hardware rig's samples are the operator's to confirm. */
+	if (pd->pd_rig_hardware)
+		return;
 	if (t->tr_state != TRIAL_S_LOADING || last_cmd_id < t->tr_sample_cmd ||
 	    sample_id[0] == '\0' || strcmp(sample_id, t->tr_prev_sample) == 0)
 		return;
@@ -549,9 +884,57 @@ trial_on_sample(struct probed *pd, struct trial *t, const char *sample_id,
 	(void)trial_fsm(pd, t, TRIAL_EV_SAMPLE_READY, t_ns);
 }
 
+/*
+ * Rig time the head move should take at most: its distance over its
+ * speed, half as long again, and a second (a stuck segment never ends).
+ */
+static int64_t
+trial_move_budget_ns(const struct trial *t)
+{
+	struct plan_move	mv;
+	double			d;
+
+	if (t->tr_state == TRIAL_S_RETRACT) {
+		d = t->tr_row.st_depth_mm + INTERLOCK_MARGIN_MM;
+		return (int64_t)(1.5e9 * d / TRIAL_RETRACT_MM_S) + 1000000000;
+	}
+	if (plan_move(&t->tr_plan, t->tr_done, &mv) == -1)
+		return INT64_MAX / 2;
+	d = t->tr_plan.ps_method == PLAN_DIRECT ? mv.pm_target_mm :
+	    t->tr_plan.ps_stroke_mm;
+	return (int64_t)(1.5e9 * d / mv.pm_speed_mm_s) + 1000000000;
+}
+
+void
+trial_rig_fault(struct probed *pd, struct trial *t, int64_t t_ns,
+    const char *reason)
+{
+	if (t->tr_state == TRIAL_S_IDLE || t->tr_state == TRIAL_S_DONE)
+		return;
+	snprintf(t->tr_reason, sizeof(t->tr_reason), "%s", reason);
+	t->tr_pause_campaign = 1;
+	(void)trial_fsm(pd, t, TRIAL_EV_FAULT, t_ns);
+}
+
 void
 trial_tick(struct probed *pd, struct trial *t, int64_t t_ns)
 {
+	char	why[96];
+
+	if (t->tr_state == TRIAL_S_LOADING && pd->pd_rig_hardware &&
+	    pd->pd_pending_sample[0] != '\0') {
+		trial_use_pending(pd, t, t_ns);
+		return;
+	}
+
+	if ((t->tr_state == TRIAL_S_INSERT || t->tr_state == TRIAL_S_RETRACT) &&
+	    t_ns - t->tr_move_start_ns > trial_move_budget_ns(t)) {
+		snprintf(why, sizeof(why), "a segment did not complete its move "
+		    "in %.1f s (stuck?)", (double)(t_ns - t->tr_move_start_ns) *
+		    1e-9);
+		trial_rig_fault(pd, t, t_ns, why);
+		return;
+	}
 	if (t->tr_state == TRIAL_S_TARE &&
 	    t_ns >= t->tr_t_start_ns + TRIAL_TARE_NS)
 		(void)trial_fsm(pd, t, TRIAL_EV_TARE_DONE, t_ns);

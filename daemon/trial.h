@@ -12,6 +12,8 @@
  *  DONE <------------------------- RETRACT <---------- HOLD
  *
  *  ABORT in LOADING..HOLD: stop all, retract, end "aborted".
+ *  SAFETY (over-force) in TARE..HOLD: stop all, retract, end
+ *  "aborted_safety"; the daemon latches until an operator acknowledges.
  *  FAULT in any state but IDLE/DONE: stop all, end "faulted".
  *  Any other (state, event) pair is unexpected: logged, and a FAULT.
  *
@@ -19,7 +21,8 @@
  * trial_act_load, SAMPLE_READY -> trial_act_tare, TARE_DONE ->
  * trial_act_insert, MOVE_DONE -> trial_act_next_move, INSERT_DONE ->
  * trial_act_hold, HOLD_DONE -> trial_act_retract, RETRACT_DONE ->
- * trial_act_finish, ABORT -> trial_act_abort, FAULT -> trial_act_fault.
+ * trial_act_finish, ABORT -> trial_act_abort, SAFETY -> trial_act_safety,
+ * FAULT -> trial_act_fault.
  */
 #ifndef TRIAL_H
 #define TRIAL_H
@@ -27,11 +30,21 @@
 #include <stddef.h>
 #include <stdint.h>
 
+#include "interlock.h"
 #include "plan.h"
+#include "sha256.h"
 #include "store.h"
 
 #define TRIAL_TARE_NS		INT64_C(200000000)	/* baseline before contact */
 #define TRIAL_RETRACT_MM_S	10.0			/* retraction speed */
+#define TRIAL_MAX_GAPS		16			/* gap ranges listed */
+
+/* What a trial's data showed: trial.tr_flags, stored in trials.flags. */
+#define TRIAL_F_NAN		0x01	/* NaN or infinite force refused */
+#define TRIAL_F_DUPLICATE	0x02	/* a seq came twice */
+#define TRIAL_F_GAP		0x04	/* seq numbers missing */
+#define TRIAL_F_BACKWARDS	0x08	/* rig time went backwards */
+#define TRIAL_F_INCOMPLETE	0x10	/* fewer samples than the time span holds */
 
 enum trial_state {
 	TRIAL_S_IDLE = 0,
@@ -55,6 +68,7 @@ enum trial_event {
 	TRIAL_EV_RETRACT_DONE,
 	TRIAL_EV_ABORT,
 	TRIAL_EV_FAULT,
+	TRIAL_EV_SAFETY,
 	TRIAL_EV_N
 };
 
@@ -99,6 +113,20 @@ struct trial {
 	char			 tr_end_status[16];
 	char			 tr_reason[160];
 	unsigned int		 tr_transitions;
+	int			 tr_pause_campaign;	/* a rig fault or safety stop */
+	struct interlock	 tr_il;
+	double			 tr_cmd_mm[4];		/* commanded positions */
+	int64_t			 tr_move_start_ns;	/* the head move began */
+	/* plausibility and completeness, see (2) in trial.c */
+	unsigned int		 tr_flags;		/* TRIAL_F_* */
+	uint64_t		 tr_last_seq;
+	int64_t			 tr_last_t_ns;
+	uint64_t		 tr_gap[TRIAL_MAX_GAPS][2];	/* missing seq ranges */
+	int			 tr_ngaps;
+	uint64_t		 tr_missing;		/* seqs missing in all */
+	unsigned int		 tr_nevents[8];		/* per interlock_sample kind */
+	struct sha256		 tr_sha_force;
+	struct sha256		 tr_sha_disp;
 };
 
 /* Reset t to IDLE, freeing its series.  Safe on a zeroed struct. */
@@ -121,14 +149,34 @@ int	trial_start(struct probed *pd, struct trial *t,
 
 /* What the rig sent, for this trial: record it, raise events. */
 void	trial_on_force(struct probed *pd, struct trial *t, uint64_t seq,
-	    int64_t t_ns, double force_n);
+	    int64_t t_ns, double force_n, int64_t rx_ns, int64_t source_id);
 void	trial_on_disp(struct probed *pd, struct trial *t, uint64_t seq,
-	    int64_t t_ns, const double *x_mm, const double *y_mm); /* 30 each */
+	    int64_t t_ns, const double *x_mm, const double *y_mm, /* 30 each */
+	    int64_t rx_ns, int64_t source_id);
 void	trial_on_state(struct probed *pd, struct trial *t, int64_t t_ns,
 	    const double pos_mm[4], const double vel_mm_s[4],
 	    const uint64_t completed[4]);
 void	trial_on_sample(struct probed *pd, struct trial *t,
 	    const char *sample_id, uint64_t last_cmd_id, int64_t t_ns);
+
+/*
+ * The rig failed (vanished, went silent, faulted): stop, end the trial
+ * "faulted" with the reason, keep what was recorded, pause the campaign.
+ */
+void	trial_rig_fault(struct probed *pd, struct trial *t, int64_t t_ns,
+	    const char *reason);
+
+struct probed_reply;
+
+/*
+ * An operator confirms a new sample for a hardware rig (HTTP, CLI):
+ * {"id", "recipe", "cast_at", "rest_h", "notes"}.  Used at once if a trial
+ * waits for one, else by the next trial.  Says how it went in *r (201 used
+ * now, 202 held for the next trial, 400/422 bad document, 409 wrong state
+ * or a sample id seen before).
+ */
+void	trial_operator_sample(struct probed *pd, struct trial *t,
+	    const char *json, struct probed_reply *r);
 
 /* Rig time has advanced to t_ns with every sample up to it in: timers. */
 void	trial_tick(struct probed *pd, struct trial *t, int64_t t_ns);
