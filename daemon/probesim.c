@@ -39,6 +39,17 @@ probesim_usage(FILE *out)
 	    "  --realtime      the same as --pace 1\n"
 	    "  --domain N      DDS domain id (default 0)\n"
 	    "  --rig ID        this rig's id (default sim0)\n"
+	    "  --hardware-like behave as a real rig: report RIG_HARDWARE, run in\n"
+	    "                  real time (x --pace) ignoring time grants, limit\n"
+	    "                  acceleration (50 mm/s^2), 20 ms command lag, 0.01 mm\n"
+	    "                  encoders; samples are the operator's to confirm\n"
+	    "  --force-limit N rig-side safety latch above N newtons (default 5)\n"
+	    "  --max-travel MM refuse targets beyond MM (default 88.2, at most 130)\n"
+	    "  --fault F       inject a fault, F = KIND@SECONDS[:ARG], SECONDS of\n"
+	    "                  rig time after the first move: dropout@S (leave the\n"
+	    "                  domain), silent@S, stuck@S:SEG, spike@S:NEWTONS,\n"
+	    "                  nan@S, gap@S, dup@S, backwards@S, or nostart;\n"
+	    "                  may be given up to 8 times\n"
 	    "  --verbose       log more\n"
 	    "  --help          print this help and exit\n");
 }
@@ -52,6 +63,10 @@ main(int argc, char **argv)
 		{ "realtime", no_argument, NULL, 'r' },
 		{ "domain", required_argument, NULL, 'd' },
 		{ "rig", required_argument, NULL, 'i' },
+		{ "hardware-like", no_argument, NULL, 'H' },
+		{ "force-limit", required_argument, NULL, 'F' },
+		{ "max-travel", required_argument, NULL, 'T' },
+		{ "fault", required_argument, NULL, 'f' },
 		{ "verbose", no_argument, NULL, 'v' },
 		{ "help", no_argument, NULL, 'h' },
 		{ NULL, 0, NULL, 0 }
@@ -62,6 +77,7 @@ main(int argc, char **argv)
 	int			 c, rc;
 
 	memset(&sc, 0, sizeof(sc));
+	simnode_config_default(&sc);
 	sc.sc_seed = 1;
 	snprintf(sc.sc_rig_id, sizeof(sc.sc_rig_id), "sim0");
 	opterr = 0;
@@ -84,6 +100,28 @@ main(int argc, char **argv)
 			if (strlen(optarg) >= sizeof(sc.sc_rig_id) || !*optarg)
 				args_die("probesim", "--rig: bad id");
 			snprintf(sc.sc_rig_id, sizeof(sc.sc_rig_id), "%s", optarg);
+			break;
+		case 'H':
+			sc.sc_hardware_like = 1;
+			break;
+		case 'F':
+			sc.sc_force_limit_n = args_pos("probesim", "force-limit",
+			    optarg);
+			if (sc.sc_force_limit_n > 14.7)
+				args_die("probesim", "--force-limit: above the "
+				    "sensor's 14.7 N");
+			break;
+		case 'T':
+			sc.sc_max_travel_mm = args_pos("probesim", "max-travel",
+			    optarg);
+			if (sc.sc_max_travel_mm > 130)
+				args_die("probesim", "--max-travel: beyond the "
+				    "probe's 130 mm");
+			break;
+		case 'f':
+			if (simnode_parse_fault(&sc, optarg, err,
+			    sizeof(err)) == -1)
+				args_die("probesim", "%s", err);
 			break;
 		case 'v':
 			sc.sc_verbose = 1;

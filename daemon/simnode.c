@@ -19,11 +19,19 @@
  * (3) Publication order per step: force, displacement, then segment state.
  *     A SegmentState carries force_seq_next/disp_seq_next, so a daemon that
  *     holds the state also knows which data must have arrived before it.
+ * (4) Rig-side interlocks, as a hardware bridge must have them: a raw force
+ *     above sc_force_limit_n stops every segment and latches; while
+ *     latched only outward moves run, until CMD_ACK_SAFETY.  A move beyond
+ *     sc_max_travel_mm, or one that would put a segment more than
+ *     sc_max_lead_mm ahead of another, is refused (completed at once,
+ *     without moving).  In free-running mode (hardware-like) a heartbeat
+ *     missing for its watchdog_ms stops every segment.
  */
 #include <errno.h>
 #include <inttypes.h>
 #include <math.h>
 #include <pthread.h>
+#include <signal.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -41,6 +49,12 @@
 #define SIM_MS_NS		INT64_C(1000000)
 #define SIM_QUEUE_MAX		1024
 #define SIM_TAKE_MAX		64
+#define SIM_LAG_NS		INT64_C(20000000)	/* hardware-like: command lag */
+
+const char *const simnode_fault_names[SIMNODE_F_N] = {
+	"none", "dropout", "silent", "stuck", "spike", "nan", "gap", "dup",
+	"backwards", "nostart"
+};
 
 struct simnode {
 	struct simnode_config	 sn_cfg;
@@ -80,7 +94,89 @@ struct simnode {
 	int			 sn_sample_loaded;
 	char			 sn_sample_id[65];
 	char			 sn_fault[129];
+
+	/* (4) */
+	int			 sn_latched;
+	int64_t			 sn_hb_wall_ns;		/* last heartbeat, wall */
+	uint32_t		 sn_watchdog_ms;
+	/* hardware-like motion: a trapezoidal profile per segment */
+	double			 sn_v_mm_s[MODEL_NSEG];	/* profile speed now */
+	int64_t			 sn_start_ns[MODEL_NSEG]; /* lag: starts here */
+	/* faults on demand */
+	int64_t			 sn_first_move_ns;	/* -1: none yet */
+	int			 sn_fired[SIMNODE_MAX_FAULTS];
+	int			 sn_stuck_seg;		/* -1: none */
+	int			 sn_silent;
+	int			 sn_gone;
+	volatile sig_atomic_t	 sn_stop_flag;	/* simnode_stop(), also when gone */
 };
+
+void
+simnode_config_default(struct simnode_config *sc)
+{
+	sc->sc_accel_mm_s2 = 50.0;
+	sc->sc_encoder_mm = 0.01;	/* the paper's actuator accuracy */
+	sc->sc_force_limit_n = 5.0;
+	sc->sc_max_travel_mm = 88.2;	/* the 86.2 mm box and a margin */
+	sc->sc_max_lead_mm = 10.0;
+}
+
+int
+simnode_parse_fault(struct simnode_config *sc, const char *s, char *err,
+    size_t errlen)
+{
+	struct simnode_fault	 f;
+	const char		*at = strchr(s, '@');
+	char			 kind[16], *end;
+	size_t			 n = at != NULL ? (size_t)(at - s) : strlen(s);
+	int			 k;
+
+	memset(&f, 0, sizeof(f));
+	if (n == 0 || n >= sizeof(kind)) {
+		snprintf(err, errlen, "--fault: \"%s\" is not KIND@SECONDS", s);
+		return -1;
+	}
+	memcpy(kind, s, n);
+	kind[n] = '\0';
+	for (k = 1; k < SIMNODE_F_N; k++)
+		if (strcmp(kind, simnode_fault_names[k]) == 0)
+			break;
+	if (k == SIMNODE_F_N) {
+		snprintf(err, errlen, "--fault: unknown kind \"%s\"", kind);
+		return -1;
+	}
+	f.sf_kind = (enum simnode_fault_kind)k;
+	if (at != NULL) {
+		errno = 0;
+		f.sf_at_s = strtod(at + 1, &end);
+		if (errno != 0 || end == at + 1 || !(f.sf_at_s >= 0) ||
+		    (*end != '\0' && *end != ':')) {
+			snprintf(err, errlen, "--fault: bad time in \"%s\"", s);
+			return -1;
+		}
+		if (*end == ':') {
+			f.sf_arg = strtod(end + 1, &end);
+			if (*end != '\0') {
+				snprintf(err, errlen, "--fault: bad argument in "
+				    "\"%s\"", s);
+				return -1;
+			}
+		}
+	} else if (f.sf_kind != SIMNODE_F_NOSTART) {
+		snprintf(err, errlen, "--fault: %s needs @SECONDS", kind);
+		return -1;
+	}
+	if (f.sf_kind == SIMNODE_F_STUCK && (f.sf_arg < 0 || f.sf_arg > 3)) {
+		snprintf(err, errlen, "--fault: stuck needs a segment 0..3");
+		return -1;
+	}
+	if (sc->sc_nfaults == SIMNODE_MAX_FAULTS) {
+		snprintf(err, errlen, "--fault: at most %d", SIMNODE_MAX_FAULTS);
+		return -1;
+	}
+	sc->sc_faults[sc->sc_nfaults++] = f;
+	return 0;
+}
 
 static int64_t
 simnode_wall_ns(void)
@@ -89,6 +185,17 @@ simnode_wall_ns(void)
 
 	clock_gettime(CLOCK_MONOTONIC, &ts);
 	return (int64_t)ts.tv_sec * 1000000000 + ts.tv_nsec;
+}
+
+static int
+simnode_has_fault(const struct simnode *sn, enum simnode_fault_kind k)
+{
+	int	i;
+
+	for (i = 0; i < sn->sn_cfg.sc_nfaults; i++)
+		if (sn->sn_cfg.sc_faults[i].sf_kind == k)
+			return 1;
+	return 0;
 }
 
 /* --- publishing ----------------------------------------------------------- */
@@ -101,6 +208,10 @@ simnode_flush_force(struct simnode *sn)
 
 	if (sn->sn_nbatch == 0)
 		return 0;
+	if (simnode_has_fault(sn, SIMNODE_F_NOSTART)) {
+		sn->sn_nbatch = 0;	/* the stream that never starts */
+		return 0;
+	}
 	memset(&fb, 0, sizeof(fb));
 	snprintf(fb.rig_id, sizeof(fb.rig_id), "%s", sn->sn_cfg.sc_rig_id);
 	fb.samples._buffer = sn->sn_batch;
@@ -159,6 +270,11 @@ simnode_publish_state(struct simnode *sn)
 	for (s = 0; s < MODEL_NSEG; s++) {
 		moving = model_segment(sn->sn_model, s, &pos_m, &vel_m_s);
 		ss.position_mm[s] = pos_m * 1e3;
+		if (sn->sn_cfg.sc_hardware_like && sn->sn_cfg.sc_encoder_mm > 0)
+			ss.position_mm[s] = round(ss.position_mm[s] /
+			    sn->sn_cfg.sc_encoder_mm) * sn->sn_cfg.sc_encoder_mm;
+		if (sn->sn_active[s] != 0)
+			moving = 1;	/* lagging or ramping: not done */
 		ss.velocity_mm_s[s] = vel_m_s * 1e3;
 		ss.moving[s] = moving == 1;
 		ss.completed_cmd_id[s] = sn->sn_completed[s];
@@ -182,12 +298,13 @@ simnode_publish_status(struct simnode *sn)
 
 	memset(&rs, 0, sizeof(rs));
 	snprintf(rs.rig_id, sizeof(rs.rig_id), "%s", sn->sn_cfg.sc_rig_id);
-	rs.kind = probe_RIG_SIMULATED;
+	rs.kind = sn->sn_cfg.sc_hardware_like ? probe_RIG_HARDWARE :
+	    probe_RIG_SIMULATED;
 	rs.t_ns = sn->sn_now_ns;
 	rs.sample_loaded = sn->sn_sample_loaded;
 	snprintf(rs.sample_id, sizeof(rs.sample_id), "%s", sn->sn_sample_id);
 	rs.last_cmd_id = sn->sn_last_cmd_id;
-	rs.safety_latched = false;
+	rs.safety_latched = sn->sn_latched;
 	snprintf(rs.fault, sizeof(rs.fault), "%s", sn->sn_fault);
 	if ((rc = dds_write(sn->sn_ts.ts_writer[TOPIC_STATUS], &rs)) < 0) {
 		log_warnx("simnode: write status: %s", dds_strretcode(rc));
@@ -212,6 +329,49 @@ simnode_completed(const struct simnode *sn, uint64_t cmd_id)
 	return 0;
 }
 
+/* (4): may this move run?  @retval 0 yes, -1 refused (logged) */
+static int
+simnode_move_ok(struct simnode *sn, const probe_SegmentCommand *c)
+{
+	double	pos[MODEL_NSEG], p, v, lo, hi;
+	int	s;
+
+	for (s = 0; s < MODEL_NSEG; s++) {
+		(void)model_segment(sn->sn_model, s, &p, &v);
+		pos[s] = sn->sn_active[s] ? sn->sn_target_mm[s] : p * 1e3;
+	}
+	if (c->segment < probe_SEG_ALL || c->segment >= MODEL_NSEG ||
+	    !isfinite(c->target_mm) || c->target_mm < 0 ||
+	    c->target_mm > sn->sn_cfg.sc_max_travel_mm) {
+		log_warnx("simnode: interlock: command %" PRIu64 " refused: "
+		    "target %.3f mm outside [0, %.1f]", c->cmd_id, c->target_mm,
+		    sn->sn_cfg.sc_max_travel_mm);
+		return -1;
+	}
+	for (s = 0; s < MODEL_NSEG; s++) {
+		if (c->segment == probe_SEG_ALL || c->segment == s) {
+			if (sn->sn_latched && c->target_mm > pos[s] + 1e-9) {
+				log_warnx("simnode: interlock: command %" PRIu64
+				    " refused: safety latched, only outward "
+				    "moves", c->cmd_id);
+				return -1;
+			}
+			pos[s] = c->target_mm;
+		}
+	}
+	lo = hi = pos[0];
+	for (s = 1; s < MODEL_NSEG; s++) {
+		lo = fmin(lo, pos[s]);
+		hi = fmax(hi, pos[s]);
+	}
+	if (hi - lo > sn->sn_cfg.sc_max_lead_mm + 1e-9) {
+		log_warnx("simnode: interlock: command %" PRIu64 " refused: a "
+		    "segment would lead by %.3f mm", c->cmd_id, hi - lo);
+		return -1;
+	}
+	return 0;
+}
+
 static void
 simnode_do_move(struct simnode *sn, const probe_SegmentCommand *c)
 {
@@ -219,7 +379,25 @@ simnode_do_move(struct simnode *sn, const probe_SegmentCommand *c)
 
 	lo = c->segment == probe_SEG_ALL ? 0 : c->segment;
 	hi = c->segment == probe_SEG_ALL ? MODEL_NSEG - 1 : c->segment;
+	if (sn->sn_first_move_ns < 0)
+		sn->sn_first_move_ns = sn->sn_now_ns;
+	if (simnode_move_ok(sn, c) == -1) {
+		for (s = lo; s <= hi; s++)
+			sn->sn_completed[s] = c->cmd_id;
+		return;
+	}
 	for (s = lo; s <= hi; s++) {
+		if (s == sn->sn_stuck_seg)
+			continue;	/* stuck: it never moves again */
+		if (sn->sn_cfg.sc_hardware_like) {
+			/* Lag and ramp: simnode_profile() drives the model. */
+			sn->sn_active[s] = c->cmd_id;
+			sn->sn_target_mm[s] = c->target_mm;
+			sn->sn_speed_mm_s[s] = c->speed_mm_s;
+			sn->sn_start_ns[s] = sn->sn_now_ns + SIM_LAG_NS;
+			sn->sn_v_mm_s[s] = 0;
+			continue;
+		}
 		if (model_move(sn->sn_model, s, c->target_mm * 1e-3,
 		    c->speed_mm_s * 1e-3) == -1) {
 			log_warnx("simnode: command %" PRIu64 " refused: segment "
@@ -243,6 +421,7 @@ simnode_do_stop(struct simnode *sn, uint64_t cmd_id)
 	for (s = 0; s < MODEL_NSEG; s++) {
 		sn->sn_active[s] = 0;
 		sn->sn_completed[s] = cmd_id;
+		sn->sn_v_mm_s[s] = 0;
 	}
 }
 
@@ -292,6 +471,11 @@ simnode_execute(struct simnode *sn)
 			simnode_do_move(sn, c);
 		} else if (c->kind == probe_CMD_NEW_SAMPLE) {
 			simnode_do_new_sample(sn);
+			changed = 1;
+		} else if (c->kind == probe_CMD_ACK_SAFETY && sn->sn_latched) {
+			sn->sn_latched = 0;
+			sn->sn_fault[0] = '\0';
+			log_info("simnode: safety latch acknowledged");
 			changed = 1;
 		}
 		sn->sn_last_cmd_id = c->cmd_id;
@@ -356,6 +540,8 @@ simnode_take(struct simnode *sn)
 			sn->sn_grant_ns = hb->grant_until_ns;
 		if (hb->last_cmd_id > sn->sn_need_cmd_id)
 			sn->sn_need_cmd_id = hb->last_cmd_id;
+		sn->sn_hb_wall_ns = simnode_wall_ns();
+		sn->sn_watchdog_ms = hb->watchdog_ms;
 	}
 	if (n > 0)
 		dds_return_loan(sn->sn_rc_hb, ptrs, n);
@@ -372,8 +558,10 @@ simnode_ms_to_completion(const struct simnode *sn)
 	int	s;
 
 	for (s = 0; s < MODEL_NSEG; s++) {
-		if (sn->sn_active[s] == 0)
+		if (sn->sn_active[s] == 0 || s == sn->sn_stuck_seg)
 			continue;
+		if (sn->sn_cfg.sc_hardware_like)
+			return 10;	/* the profile is updated every 10 ms */
 		(void)model_segment(sn->sn_model, s, &pos_m, &vel);
 		rem_s = fabs(sn->sn_target_mm[s] - pos_m * 1e3) /
 		    sn->sn_speed_mm_s[s];
@@ -409,15 +597,166 @@ simnode_check_completion(struct simnode *sn)
 	int	s, any = 0;
 
 	for (s = 0; s < MODEL_NSEG; s++) {
-		if (sn->sn_active[s] == 0)
+		if (sn->sn_active[s] == 0 || s == sn->sn_stuck_seg)
 			continue;
-		if (model_segment(sn->sn_model, s, &pos, &vel) == 0) {
-			sn->sn_completed[s] = sn->sn_active[s];
-			sn->sn_active[s] = 0;
-			any = 1;
-		}
+		if (model_segment(sn->sn_model, s, &pos, &vel) != 0)
+			continue;
+		if (sn->sn_cfg.sc_hardware_like &&
+		    (sn->sn_now_ns < sn->sn_start_ns[s] ||
+		    fabs(pos * 1e3 - sn->sn_target_mm[s]) > 1e-6))
+			continue;	/* lagging, or between profile steps */
+		sn->sn_completed[s] = sn->sn_active[s];
+		sn->sn_active[s] = 0;
+		any = 1;
 	}
 	return any;
+}
+
+/*
+ * Hardware-like motion: after the command lag, each segment ramps its
+ * speed at the acceleration limit and slows down to stop at its target
+ * (a trapezoidal profile), re-commanded every 10 ms.
+ */
+static void
+simnode_profile(struct simnode *sn)
+{
+	double	pos, vel, d, a = sn->sn_cfg.sc_accel_mm_s2, dt = 0.010, v;
+	int	s;
+
+	for (s = 0; s < MODEL_NSEG; s++) {
+		if (sn->sn_active[s] == 0 || s == sn->sn_stuck_seg ||
+		    sn->sn_now_ns < sn->sn_start_ns[s])
+			continue;
+		(void)model_segment(sn->sn_model, s, &pos, &vel);
+		d = fabs(sn->sn_target_mm[s] - pos * 1e3);
+		v = fmin(sn->sn_speed_mm_s[s], sn->sn_v_mm_s[s] + a * dt);
+		v = fmin(v, sqrt(2 * a * d) + a * dt);
+		if (v < 0.05)
+			v = 0.05;
+		sn->sn_v_mm_s[s] = v;
+		(void)model_move(sn->sn_model, s, sn->sn_target_mm[s] * 1e-3,
+		    v * 1e-3);
+	}
+}
+
+/* Faults on demand due by rig time t_ns: is fault i due? */
+static int
+simnode_fault_due(const struct simnode *sn, int i, int64_t t_ns)
+{
+	const struct simnode_fault	*f = &sn->sn_cfg.sc_faults[i];
+
+	return !sn->sn_fired[i] && sn->sn_first_move_ns >= 0 &&
+	    t_ns >= sn->sn_first_move_ns + (int64_t)(f->sf_at_s * 1e9);
+}
+
+/* Time-triggered faults: dropout, silence, a stuck segment. */
+static void
+simnode_faults_now(struct simnode *sn)
+{
+	double	pos, vel;
+	int	i;
+
+	for (i = 0; i < sn->sn_cfg.sc_nfaults; i++) {
+		if (!simnode_fault_due(sn, i, sn->sn_now_ns))
+			continue;
+		switch (sn->sn_cfg.sc_faults[i].sf_kind) {
+		case SIMNODE_F_DROPOUT:
+			log_warnx("simnode: fault: dropout (leaving the domain)");
+			sn->sn_gone = 1;
+			break;
+		case SIMNODE_F_SILENT:
+			log_warnx("simnode: fault: silent from now on");
+			sn->sn_silent = 1;
+			break;
+		case SIMNODE_F_STUCK:
+			sn->sn_stuck_seg = (int)sn->sn_cfg.sc_faults[i].sf_arg;
+			(void)model_segment(sn->sn_model, sn->sn_stuck_seg,
+			    &pos, &vel);
+			(void)model_move(sn->sn_model, sn->sn_stuck_seg, pos,
+			    1e-3);
+			log_warnx("simnode: fault: segment %d stuck at %.3f mm",
+			    sn->sn_stuck_seg, pos * 1e3);
+			break;
+		default:
+			continue;	/* sample faults: simnode_faults_sample() */
+		}
+		sn->sn_fired[i] = 1;
+	}
+}
+
+/*
+ * Sample-triggered faults on the batch entry i (just written), and the
+ * rig-side force interlock (4).  @retval entries added (a duplicate)
+ */
+static uint32_t
+simnode_faults_sample(struct simnode *sn, uint32_t i)
+{
+	probe_ForceSample	*fs = &sn->sn_batch[i];
+	uint32_t		 added = 0;
+	int			 f;
+
+	for (f = 0; f < sn->sn_cfg.sc_nfaults; f++) {
+		if (!simnode_fault_due(sn, f, fs->t_ns))
+			continue;
+		switch (sn->sn_cfg.sc_faults[f].sf_kind) {
+		case SIMNODE_F_SPIKE:
+			fs->force_n = sn->sn_cfg.sc_faults[f].sf_arg;
+			break;
+		case SIMNODE_F_NAN:
+			fs->force_n = NAN;
+			break;
+		case SIMNODE_F_GAP:
+			fs->seq = sn->sn_force_seq++;	/* one seq never sent */
+			break;
+		case SIMNODE_F_BACKWARDS:
+			fs->t_ns -= 5 * SIM_MS_NS;
+			break;
+		case SIMNODE_F_DUP:
+			if (i + 1 < probe_FORCE_BATCH_MAX) {
+				sn->sn_batch[i + 1] = *fs;
+				added = 1;
+			}
+			break;
+		default:
+			continue;
+		}
+		sn->sn_fired[f] = 1;
+		log_warnx("simnode: fault: %s at seq %" PRIu64,
+		    simnode_fault_names[sn->sn_cfg.sc_faults[f].sf_kind],
+		    fs->seq);
+	}
+	if (!sn->sn_latched && isfinite(fs->force_n) &&
+	    fs->force_n > sn->sn_cfg.sc_force_limit_n) {
+		simnode_do_stop(sn, sn->sn_last_cmd_id);
+		sn->sn_latched = 1;
+		snprintf(sn->sn_fault, sizeof(sn->sn_fault), "safety: force "
+		    "%.3f N above the rig's %.3f N limit", fs->force_n,
+		    sn->sn_cfg.sc_force_limit_n);
+		log_warnx("simnode: %s: stopped, latched", sn->sn_fault);
+		sn->sn_status_t_ns = INT64_MIN / 2;	/* publish it now */
+	}
+	return added;
+}
+
+/* (4): the command watchdog of a free-running rig. */
+static void
+simnode_watchdog(struct simnode *sn)
+{
+	int64_t	quiet;
+	int	s, moving = 0;
+
+	if (!sn->sn_cfg.sc_hardware_like || sn->sn_watchdog_ms == 0)
+		return;
+	for (s = 0; s < MODEL_NSEG; s++)
+		moving |= sn->sn_active[s] != 0;
+	quiet = simnode_wall_ns() - sn->sn_hb_wall_ns;
+	if (!moving || quiet <= (int64_t)sn->sn_watchdog_ms * 1000000)
+		return;
+	simnode_do_stop(sn, sn->sn_last_cmd_id);
+	snprintf(sn->sn_fault, sizeof(sn->sn_fault), "watchdog: no heartbeat "
+	    "for %lld ms: stopped", (long long)(quiet / 1000000));
+	log_warnx("simnode: %s", sn->sn_fault);
+	(void)simnode_publish_status(sn);
 }
 
 /* Advance to the grant, publishing as the contract says. */
@@ -429,8 +768,13 @@ simnode_advance(struct simnode *sn)
 	uint32_t	 i;
 
 	while (sn->sn_now_ns < sn->sn_grant_ns) {
+		simnode_faults_now(sn);
+		if (sn->sn_gone || sn->sn_silent)
+			return 0;
 		if (simnode_execute(sn) && simnode_publish_status(sn) == -1)
 			return -1;
+		if (sn->sn_cfg.sc_hardware_like)
+			simnode_profile(sn);
 		next_period = (sn->sn_now_ns / SIM_PERIOD_NS + 1) *
 		    SIM_PERIOD_NS;
 		n = (sn->sn_grant_ns < next_period ? sn->sn_grant_ns :
@@ -439,8 +783,9 @@ simnode_advance(struct simnode *sn)
 		to_done = simnode_ms_to_completion(sn);
 		if (to_done < n)
 			n = to_done;
-		if (n > probe_FORCE_BATCH_MAX - (int64_t)sn->sn_nbatch)
-			n = probe_FORCE_BATCH_MAX - sn->sn_nbatch;
+		/* Room for every sample, and for a duplicate fault's copy. */
+		if (n > probe_FORCE_BATCH_MAX - 1 - (int64_t)sn->sn_nbatch)
+			n = probe_FORCE_BATCH_MAX - 1 - sn->sn_nbatch;
 		if (n <= 0 && simnode_flush_force(sn) == -1)
 			return -1;
 		if (n <= 0)
@@ -459,20 +804,26 @@ simnode_advance(struct simnode *sn)
 			sn->sn_batch[i].t_ns = sn->sn_now_ns;
 			sn->sn_batch[i].seq = sn->sn_force_seq++;
 			sn->sn_batch[i].force_n = force[k];
+			sn->sn_nbatch += simnode_faults_sample(sn, i);
+			if (sn->sn_nbatch >= probe_FORCE_BATCH_MAX - 1 &&
+			    simnode_flush_force(sn) == -1)
+				return -1;
 		}
 		sn->sn_now_ns = model_time_ns(sn->sn_model);
+		/* (3): the period's data first, then any state. */
+		if (sn->sn_now_ns % SIM_PERIOD_NS == 0 &&
+		    (simnode_flush_force(sn) == -1 ||
+		    simnode_publish_disp(sn) == -1))
+			return -1;
 		if (simnode_check_completion(sn)) {
 			(void)simnode_execute(sn);
 			if (simnode_publish_state(sn) == -1)
 				return -1;
 		}
-		if (sn->sn_now_ns % SIM_PERIOD_NS == 0) {
-			if (simnode_flush_force(sn) == -1 ||
-			    simnode_publish_disp(sn) == -1 ||
-			    (sn->sn_state_t_ns != sn->sn_now_ns &&
-			    simnode_publish_state(sn) == -1))
-				return -1;
-		}
+		if (sn->sn_now_ns % SIM_PERIOD_NS == 0 &&
+		    sn->sn_state_t_ns != sn->sn_now_ns &&
+		    simnode_publish_state(sn) == -1)
+			return -1;
 		if (sn->sn_now_ns - sn->sn_status_t_ns >= SIM_STATUS_NS &&
 		    simnode_publish_status(sn) == -1)
 			return -1;
@@ -496,19 +847,42 @@ simnode_run(struct simnode *sn)
 		return -1;
 	sn->sn_wall0_ns = simnode_wall_ns();
 	sn->sn_sim0_ns = sn->sn_now_ns;
+	sn->sn_hb_wall_ns = sn->sn_wall0_ns;
 	for (;;) {
-		n = dds_waitset_wait(sn->sn_ws, trig, 4, DDS_MSECS(100));
+		if (sn->sn_gone) {
+			/* Dropout: leave the domain, wait to be stopped. */
+			topics_close(&sn->sn_ts);
+			while (!sn->sn_stop_flag)
+				dds_sleepfor(DDS_MSECS(20));
+			return 0;
+		}
+		n = dds_waitset_wait(sn->sn_ws, trig, 4,
+		    sn->sn_cfg.sc_hardware_like ? DDS_MSECS(10) : DDS_MSECS(100));
 		if (n < 0) {
 			log_warnx("simnode: wait: %s", dds_strretcode(n));
 			return -1;
 		}
 		(void)dds_read_guardcondition(sn->sn_gc_stop, &stop);
-		if (stop)
+		if (stop || sn->sn_stop_flag)
 			return 0;
 		if (simnode_take(sn) == -1)
 			return -1;
+		if (sn->sn_silent)
+			continue;
 		if (simnode_execute(sn) && simnode_publish_status(sn) == -1)
 			return -1;
+		if (sn->sn_cfg.sc_hardware_like) {
+			/* Free running: real time x pace, grants ignored. */
+			simnode_watchdog(sn);
+			sn->sn_grant_ns = sn->sn_sim0_ns + (int64_t)((double)(
+			    simnode_wall_ns() - sn->sn_wall0_ns) *
+			    sn->sn_cfg.sc_pace);
+			sn->sn_grant_ns -= sn->sn_grant_ns % SIM_MS_NS;
+			if (sn->sn_grant_ns > sn->sn_now_ns &&
+			    simnode_advance(sn) == -1)
+				return -1;
+			continue;
+		}
 		/* (1): run only with every command the grant presumes. */
 		if (sn->sn_grant_ns > sn->sn_now_ns &&
 		    sn->sn_have_cmd_id >= sn->sn_need_cmd_id &&
@@ -530,6 +904,12 @@ simnode_open(struct simnode **out, const struct simnode_config *cfg,
 		return -1;
 	}
 	sn->sn_cfg = *cfg;
+	sn->sn_first_move_ns = -1;
+	sn->sn_stuck_seg = -1;
+	if (sn->sn_cfg.sc_hardware_like && sn->sn_cfg.sc_pace <= 0)
+		sn->sn_cfg.sc_pace = 1.0;	/* a real rig runs in real time */
+	if (sn->sn_cfg.sc_max_travel_mm <= 0)
+		simnode_config_default(&sn->sn_cfg);
 	if ((sn->sn_model = model_create(NULL, cfg->sc_seed)) == NULL) {
 		snprintf(err, errlen, "simnode: cannot create the model");
 		goto fail;
@@ -567,7 +947,10 @@ fail:
 void
 simnode_stop(struct simnode *sn)
 {
-	if (sn != NULL && sn->sn_gc_stop > 0)
+	if (sn == NULL)
+		return;
+	sn->sn_stop_flag = 1;
+	if (!sn->sn_gone && sn->sn_gc_stop > 0)
 		(void)dds_set_guardcondition(sn->sn_gc_stop, true);
 }
 

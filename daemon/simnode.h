@@ -9,13 +9,63 @@
 #include <stddef.h>
 #include <stdint.h>
 
+/* Faults on demand, for tests (probesim --fault KIND@S[:ARG]). */
+enum simnode_fault_kind {
+	SIMNODE_F_NONE = 0,
+	SIMNODE_F_DROPOUT,	/* leave the domain: the rig vanishes */
+	SIMNODE_F_SILENT,	/* stay, but publish nothing more */
+	SIMNODE_F_STUCK,	/* segment ARG stops and never completes */
+	SIMNODE_F_SPIKE,	/* one force sample reads ARG N */
+	SIMNODE_F_NAN,		/* one force sample is NaN */
+	SIMNODE_F_GAP,		/* one seq number is skipped */
+	SIMNODE_F_DUP,		/* one force sample is sent twice */
+	SIMNODE_F_BACKWARDS,	/* one force sample's time goes back 5 ms */
+	SIMNODE_F_NOSTART,	/* never publish force at all */
+	SIMNODE_F_N
+};
+
+extern const char *const simnode_fault_names[SIMNODE_F_N];
+
+#define SIMNODE_MAX_FAULTS	8
+
+struct simnode_fault {
+	enum simnode_fault_kind	sf_kind;
+	double			sf_at_s;	/* rig s after the first move */
+	double			sf_arg;
+};
+
 struct simnode_config {
 	uint32_t	sc_domain;	/* DDS domain id */
 	uint64_t	sc_seed;	/* the model's seed */
 	double		sc_pace;	/* x real time; 0: as fast as granted */
 	char		sc_rig_id[33];	/* this rig's id on the topics */
 	int		sc_verbose;
+	/*
+	 * Behave like a real rig: report RIG_HARDWARE, run free in real
+	 * time (x sc_pace, 1 by default) ignoring time grants, limit the
+	 * motors' acceleration, quantise the encoders.
+	 */
+	int		sc_hardware_like;
+	double		sc_accel_mm_s2;		/* motor acceleration limit */
+	double		sc_encoder_mm;		/* encoder resolution */
+	/* rig-side interlocks, as a bridge should have them */
+	double		sc_force_limit_n;	/* latch above this raw force */
+	double		sc_max_travel_mm;	/* no target beyond this */
+	double		sc_max_lead_mm;		/* no segment ahead by more */
+	struct simnode_fault sc_faults[SIMNODE_MAX_FAULTS];
+	int		sc_nfaults;
 };
+
+/* Defaults for everything but domain, seed and rig id. */
+void	simnode_config_default(struct simnode_config *sc);
+
+/*
+ * Parse "KIND@SECONDS[:ARG]" (e.g. "dropout@5", "stuck@2:1",
+ * "spike@10:8.5", "nostart") into sc's fault list.
+ * @retval 0 / -1 (err says why)
+ */
+int	simnode_parse_fault(struct simnode_config *sc, const char *s,
+	    char *err, size_t errlen);
 
 struct simnode;
 
