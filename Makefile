@@ -123,7 +123,10 @@ $(BUILD)/calibrate: $(call obj,model/calibrate.c) $(LIBS)
 
 $(BUILD)/tests/%: $(call obj,tests/%.c) $(LIBS)
 	$(call say,LD,$@)
-	$(Q)mkdir -p $(dir $@) && $(CC) $(CFLAGS) -o $@ $^ $(LDLIBS_ALL) $(TEST_LIBS)
+	$(Q)mkdir -p $(dir $@) && $(CC) $(CFLAGS) -o $@ $^ $(LDLIBS_ALL) $(TEST_LIBS) $(CURL_LIBS)
+
+# Assets the HTTP server embeds with .incbin: -MMD cannot see them.
+$(BUILD)/obj/daemon/http_assets.o: $(wildcard daemon/web/index.html daemon/openapi.json)
 
 $(BUILD)/bench/%: $(call obj,tests/bench/%.c) $(LIBS)
 	$(call say,LD,$@)

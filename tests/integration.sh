@@ -15,8 +15,8 @@ cleanup() { for p in $pids; do kill "$p" 2>/dev/null || true; done; }
 trap cleanup EXIT
 
 cat > "$T/short.json" <<'JSON'
-{"name": "integration", "operator": "ci", "depth_mm": 20, "repeats": 2,
- "hold_s": 2, "order": "interleaved"}
+{"name": "integration", "operator": "ci", "depth_mm": 10, "repeats": 2,
+ "hold_s": 3, "order": "interleaved"}
 JSON
 
 run_campaign() {	# $1: db, $2: seed, $3: pace (0: as fast as granted)
@@ -36,14 +36,14 @@ run_campaign() {	# $1: db, $2: seed, $3: pace (0: as fast as granted)
 	while kill -0 "$daemon" 2>/dev/null; do
 		curl -s --max-time 1 "http://127.0.0.1:$PORT/status" \
 		    >> "$T/status.jsonl" 2>/dev/null && echo >> "$T/status.jsonl"
-		sleep 0.1
+		sleep 0.03
 	done
 	wait "$daemon" || { cat "$T/probed.log"; fail "probed exited $?"; }
 	kill "$sim"; wait "$sim" || true
 }
 
 # 1. A paced run, watched over HTTP.
-run_campaign "$T/a.db" 7 50
+run_campaign "$T/a.db" 7 25
 grep -q '"state":"running"' "$T/status.jsonl" || fail "/status never said running"
 grep -q '"phase":"insert"' "$T/status.jsonl" || fail "/status never showed an insertion"
 grep -q '"phase":"hold"' "$T/status.jsonl" || fail "/status never showed a hold"
@@ -83,9 +83,15 @@ run_campaign "$T/b.db" 7 0
 dump() {
 	q "$1" "SELECT trial_id, seq, t_ns, quote(force_n) FROM force_samples
 	    ORDER BY trial_id, seq" | sha256sum
-	q "$1" "SELECT * FROM displacement_fields ORDER BY trial_id, seq" | sha256sum
+	# Everything but the receive time and source, which are the daemon's.
+	cols=$(q "$1" "SELECT group_concat(name) FROM
+	    pragma_table_info('displacement_fields') WHERE name NOT IN
+	    ('rx_ns', 'source_id')")
+	q "$1" "SELECT $cols FROM displacement_fields ORDER BY trial_id, seq" |
+	    sha256sum
 	q "$1" "SELECT sample_id, t_insert_ns, t_hold_ns, t_retract_ns,
-	    quote(peak_force_n), quote(work_mj) FROM trials ORDER BY id" | sha256sum
+	    quote(peak_force_n), quote(work_mj), sha256 FROM trials ORDER BY id" |
+	    sha256sum
 }
 [ "$(dump "$T/a.db")" = "$(dump "$T/b.db")" ] ||
 	fail "same seed, different data (paced vs. unpaced)"
@@ -94,4 +100,13 @@ dump() {
 PORT=$((PORT + 1))
 run_campaign "$T/c.db" 8 0
 [ "$(dump "$T/a.db")" != "$(dump "$T/c.db")" ] || fail "seed ignored"
+# Provenance and integrity: every sample has its source and receive time;
+# every trial is complete, unflagged, and has a digest.
+[ "$(q "$T/a.db" "SELECT count(*) FROM force_samples WHERE rx_ns IS NULL
+    OR source_id IS NULL")" = 0 ] || fail "samples without provenance"
+[ "$(q "$T/a.db" "SELECT count(*) FROM sources WHERE rig_id = 'sim0'")" -ge 1 ] ||
+	fail "no source recorded"
+[ "$(q "$T/a.db" "SELECT count(*) FROM trials WHERE complete = 1 AND
+    flags IS NULL AND gaps = '[]' AND length(sha256) = 64 AND
+    expected_samples = n_force")" = 6 ] || fail "completeness verdicts"
 echo "integration: ok"
