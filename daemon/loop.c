@@ -141,6 +141,28 @@ loop_on_state(void *arg, const probe_SegmentState *s)
 
 	memcpy(pd->pd_pos_mm, s->position_mm, sizeof(pd->pd_pos_mm));
 	pd->pd_state_t_ns = s->t_ns;
+	if (!pd->pd_seq_synced) {
+		/*
+		 * The first state since this rig appeared: what it published
+		 * before we joined is not ours to wait for.
+		 */
+		pd->pd_seq_synced = 1;
+		if (pd->pd_force_next < s->force_seq_next)
+			pd->pd_force_next = s->force_seq_next;
+		if (pd->pd_disp_next < s->disp_seq_next)
+			pd->pd_disp_next = s->disp_seq_next;
+	}
+	if (s->session != rig_session(pd->pd_rig)) {
+		/* Counts another daemon's commands: time only, no acks. */
+		static const uint64_t none[4];
+
+		pd->pd_pend_t_ns = s->t_ns;
+		pd->pd_pend_force = s->force_seq_next;
+		pd->pd_pend_disp = s->disp_seq_next;
+		trial_on_state(pd, &pd->pd_trial, s->t_ns, s->position_mm,
+		    s->velocity_mm_s, none);
+		return;
+	}
 	/* (1): this state completes time only once its data is in. */
 	pd->pd_pend_t_ns = s->t_ns;
 	pd->pd_pend_force = s->force_seq_next;
@@ -154,18 +176,19 @@ loop_on_status(void *arg, const probe_RigStatus *s)
 {
 	struct probed	*pd = arg;
 
-	if (pd->pd_rig_seen && s->t_ns < pd->pd_state_t_ns) {
-		/* Its clock went back: the rig restarted.  A new session. */
-		log_warnx("rig: clock went back from %.3f to %.3f s: the rig "
-		    "restarted", (double)pd->pd_state_t_ns * 1e-9,
-		    (double)s->t_ns * 1e-9);
+	if (pd->pd_rig_seen && s->incarnation != pd->pd_rig_incarnation) {
+		/* Another incarnation: the rig restarted.  A new session. */
+		log_warnx("rig: a new incarnation of the rig (it restarted)");
 		if (loop_trial_active(pd))
 			trial_rig_fault(pd, &pd->pd_trial, pd->pd_complete_ns,
 			    "rig restarted during the trial");
 		pd->pd_rig_seen = 0;
 		pd->pd_force_next = pd->pd_disp_next = 0;
 		pd->pd_state_t_ns = 0;
+		pd->pd_seq_synced = 0;
 	}
+	pd->pd_rig_incarnation = s->incarnation;
+	rig_set_incarnation(pd->pd_rig, s->incarnation);
 	if (!pd->pd_rig_seen) {
 		pd->pd_rig_seen = 1;
 		pd->pd_complete_ns = pd->pd_granted_ns = s->t_ns;
@@ -198,7 +221,7 @@ loop_on_status(void *arg, const probe_RigStatus *s)
 		snprintf(why, sizeof(why), "rig fault: %.140s", s->fault);
 		trial_rig_fault(pd, &pd->pd_trial, s->t_ns, why);
 	}
-	if (s->sample_loaded)
+	if (s->sample_loaded && s->session == rig_session(pd->pd_rig))
 		trial_on_sample(pd, &pd->pd_trial, s->sample_id, s->last_cmd_id,
 		    s->t_ns);
 	snprintf(pd->pd_sample_id, sizeof(pd->pd_sample_id), "%s",
@@ -477,7 +500,9 @@ loop_grant(struct probed *pd, int64_t *last_hb_wall)
 		return rig_heartbeat(pd->pd_rig, -1);
 	}
 	if (loop_trial_active(pd) && pd->pd_complete_ns >= pd->pd_granted_ns) {
-		next = pd->pd_granted_ns + PROBED_GRANT_NS;
+		/* The rig's clock may be ahead of our last grant (a rig that
+		 * served another daemon before): grant from where it is. */
+		next = pd->pd_complete_ns + PROBED_GRANT_NS;
 		next -= next % PROBED_GRANT_NS;
 		dl = trial_next_deadline(&pd->pd_trial);
 		if (dl > pd->pd_complete_ns && dl < next)
@@ -503,7 +528,8 @@ loop_store_failed(struct probed *pd, const char *what)
 	char	why[300];
 
 	snprintf(why, sizeof(why), "database %.160s: %s: %.100s",
-	    pd->pd_cfg.pc_db, what, store_errmsg(pd->pd_store));
+	    pd->pd_cfg.pc_db, what, pd->pd_store_failed ?
+	    pd->pd_store_errmsg : store_errmsg(pd->pd_store));
 	log_warnx("%s; motion stopped", why);
 	(void)rig_stop_all(pd->pd_rig);
 	if (loop_trial_active(pd))
@@ -555,7 +581,10 @@ loop_watch_silence(struct probed *pd)
 	trial_rig_fault(pd, &pd->pd_trial, pd->pd_complete_ns, why);
 }
 
-/* Wait for a rig to report and to match our writers. */
+/*
+ * Wait for a rig to report and to match our writers.
+ * @retval 0 there, 1 a stop was asked for first, -1 none came in time
+ */
 static int
 loop_wait_rig(struct probed *pd)
 {
@@ -565,7 +594,7 @@ loop_wait_rig(struct probed *pd)
 	    pd->pd_cfg.pc_rig_id, pd->pd_cfg.pc_rig_id[0] ? "\"" : "");
 	while (!pd->pd_rig_seen) {
 		if (*pd->pd_stop)
-			return -1;
+			return 1;	/* asked to stop before a rig came */
 		if (dds_time() > until) {
 			log_warnx("no rig reported within %.0f s",
 			    pd->pd_cfg.pc_rig_timeout_s);
@@ -588,8 +617,14 @@ loop_run(struct probed *pd)
 {
 	int64_t	last_hb = 0, prev_complete;
 
-	if (loop_wait_rig(pd) == -1)
+	switch (loop_wait_rig(pd)) {
+	case -1:
 		return -1;
+	case 1:
+		return 0;
+	default:
+		break;
+	}
 	for (;;) {
 		if (*pd->pd_stop)
 			break;

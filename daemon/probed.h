@@ -122,10 +122,12 @@ struct probed {
 	/* rig time, see rig.h and simnode.c (1) */
 	int			 pd_rig_seen;		/* a RigStatus arrived */
 	int			 pd_rig_hardware;
+	uint64_t		 pd_rig_incarnation;	/* RigStatus.incarnation */
 	int64_t			 pd_complete_ns;	/* all data up to here is in */
 	int64_t			 pd_granted_ns;		/* granted up to here */
 	uint64_t		 pd_force_next;		/* next force seq expected */
 	uint64_t		 pd_disp_next;
+	int			 pd_seq_synced;		/* the counters follow this rig */
 	int64_t			 pd_state_t_ns;		/* last state's time */
 	double			 pd_pos_mm[4];		/* last state's positions */
 	int64_t			 pd_last_force_t_ns;
@@ -137,6 +139,7 @@ struct probed {
 	uint64_t		 pd_status_cmd_id;	/* RigStatus.last_cmd_id */
 	int			 pd_dirty;		/* uncommitted writes */
 	int			 pd_store_failed;	/* a write failed: stop, pause */
+	char			 pd_store_errmsg[128];	/* SQLite's words for it */
 	int			 pd_safety_latched;	/* an over-force stop, until acknowledged */
 	char			 pd_safety_reason[160];
 	unsigned int		 pd_rig_alive;		/* live writers of the rig's state */

@@ -10,6 +10,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <unistd.h>
 
 #include <dds/dds.h>
 
@@ -31,6 +32,8 @@ struct rig {
 	dds_entity_t		rg_ws;
 	dds_entity_t		rg_rc[TOPIC_N];
 	dds_entity_t		rg_gc;
+	uint64_t		rg_session;	/* random, per daemon start */
+	uint64_t		rg_incarnation;	/* of the rig we talk to */
 	uint64_t		rg_cmd_id;	/* last sent */
 	uint64_t		rg_hb_seq;
 	int			rg_fixed_id;	/* rig id given, not learnt */
@@ -39,6 +42,23 @@ struct rig {
 	unsigned int		rg_nwriters;	/* total ever cached (ring) */
 	unsigned int		rg_alive;	/* alive writers of SegmentState */
 };
+
+/* A session id no other daemon start will pick: random, never 0. */
+static uint64_t
+rig_new_session(void)
+{
+	uint64_t	 v = 0;
+	FILE		*f;
+
+	if ((f = fopen("/dev/urandom", "rb")) != NULL) {
+		if (fread(&v, sizeof(v), 1, f) != 1)
+			v = 0;
+		fclose(f);
+	}
+	if (v == 0)
+		v = (uint64_t)dds_time() ^ ((uint64_t)getpid() << 32);
+	return v != 0 ? v : 1;
+}
 
 int
 rig_open(struct rig **out, uint32_t domain, const char *id, char *err,
@@ -58,6 +78,7 @@ rig_open(struct rig **out, uint32_t domain, const char *id, char *err,
 	}
 	snprintf(rg->rg_id, sizeof(rg->rg_id), "%s", id != NULL ? id : "");
 	rg->rg_fixed_id = rg->rg_id[0] != '\0';
+	rg->rg_session = rig_new_session();
 	if (topics_open(&rg->rg_ts, domain, TOPICS_SIDE_DAEMON, err,
 	    errlen) == -1)
 		goto fail;
@@ -276,6 +297,8 @@ rig_send(struct rig *rg, probe_SegmentCommand *c)
 	dds_return_t	rc;
 
 	snprintf(c->rig_id, sizeof(c->rig_id), "%s", rg->rg_id);
+	c->session = rg->rg_session;
+	c->rig_incarnation = rg->rg_incarnation;
 	c->cmd_id = rg->rg_cmd_id + 1;
 	if ((rc = dds_write(rg->rg_ts.ts_writer[TOPIC_COMMAND], c)) < 0) {
 		log_warnx("rig: write command: %s", dds_strretcode(rc));
@@ -341,6 +364,8 @@ rig_heartbeat(struct rig *rg, int64_t grant_until_ns)
 
 	memset(&hb, 0, sizeof(hb));
 	snprintf(hb.rig_id, sizeof(hb.rig_id), "%s", rg->rg_id);
+	hb.session = rg->rg_session;
+	hb.rig_incarnation = rg->rg_incarnation;
 	hb.seq = ++rg->rg_hb_seq;
 	hb.last_cmd_id = rg->rg_cmd_id;
 	hb.grant_until_ns = grant_until_ns;
@@ -350,6 +375,18 @@ rig_heartbeat(struct rig *rg, int64_t grant_until_ns)
 		return -1;
 	}
 	return 0;
+}
+
+void
+rig_set_incarnation(struct rig *rg, uint64_t incarnation)
+{
+	rg->rg_incarnation = incarnation;
+}
+
+uint64_t
+rig_session(const struct rig *rg)
+{
+	return rg->rg_session;
 }
 
 uint64_t

@@ -93,6 +93,18 @@ int	rig_heartbeat(struct rig *rg, int64_t grant_until_ns);
  */
 int	rig_wait_matched(const struct rig *rg, dds_duration_t timeout);
 
+/*
+ * This daemon start's session id: every command and heartbeat carries it,
+ * and a rig that sees a new one forgets the old session's commands.
+ */
+uint64_t rig_session(const struct rig *rg);
+
+/*
+ * Address commands and heartbeats to this incarnation of the rig (from its
+ * RigStatus): a restarted rig ignores what was meant for its predecessor.
+ */
+void	rig_set_incarnation(struct rig *rg, uint64_t incarnation);
+
 /* The last command id sent. */
 uint64_t rig_last_cmd_id(const struct rig *rg);
 

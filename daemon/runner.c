@@ -544,10 +544,16 @@ runner_command(struct probed *pd, const struct probed_cmd *c,
 	snprintf(result, sizeof(result), "%d %s%s%s", r->pr_status,
 	    r->pr_error[0] ? r->pr_error : "ok", r->pr_detail[0] ? ": " : "",
 	    r->pr_detail);
+	/* A deleted campaign is gone: its id stays in the result text. */
+	if (c->pcmd_type == PROBED_CMD_DELETE && r->pr_status == 200)
+		snprintf(result, sizeof(result), "200 ok: campaign %" PRId64
+		    " deleted", c->pcmd_id);
 	if (store_audit(pd->pd_store, c->pcmd_actor[0] ? c->pcmd_actor : "api",
 	    runner_cmd_names[c->pcmd_type], c->pcmd_type == PROBED_CMD_SUBMIT ?
-	    r->pr_id : c->pcmd_id, c->pcmd_id == pd->pd_camp.pca_id ?
-	    pd->pd_trial.tr_row.st_id : 0, c->pcmd_note, result) == -1)
+	    r->pr_id : c->pcmd_type == PROBED_CMD_DELETE &&
+	    r->pr_status == 200 ? 0 : c->pcmd_id,
+	    c->pcmd_id == pd->pd_camp.pca_id ? pd->pd_trial.tr_row.st_id : 0,
+	    c->pcmd_note, result) == -1)
 		log_warnx("runner: audit: %s", store_errmsg(pd->pd_store));
 	log_info("operator %s: %s campaign %" PRId64 ": %s",
 	    c->pcmd_actor[0] ? c->pcmd_actor : "api",

@@ -26,6 +26,13 @@
  *     sc_max_lead_mm ahead of another, is refused (completed at once,
  *     without moving).  In free-running mode (hardware-like) a heartbeat
  *     missing for its watchdog_ms stops every segment.
+ * (5) Sessions.  A daemon numbers its commands from 1 in each session; a
+ *     command or heartbeat of a new session means a new daemon: stop every
+ *     segment and forget the old session's queue, ids and grant.  Each
+ *     start of the node has a random incarnation, announced in RigStatus;
+ *     commands and heartbeats addressed to another incarnation (meant for
+ *     the rig before a restart) are ignored, so a restarted rig never runs
+ *     its predecessor's moves nor takes its predecessor's time grant.
  */
 #include <errno.h>
 #include <inttypes.h>
@@ -36,6 +43,7 @@
 #include <stdlib.h>
 #include <string.h>
 #include <time.h>
+#include <unistd.h>
 
 #include <dds/dds.h>
 
@@ -80,6 +88,10 @@ struct simnode {
 	uint64_t		 sn_active[MODEL_NSEG];	/* cmd_id being executed */
 	uint64_t		 sn_completed[MODEL_NSEG];
 	uint64_t		 sn_last_cmd_id;	/* last command accepted */
+	uint64_t		 sn_session;		/* the daemon's, see (5) */
+	uint64_t		 sn_incarnation;	/* ours, random per start */
+	int64_t			 sn_status_wall_ns;	/* last status, wall */
+	int			 sn_announce;		/* publish status and state now */
 	double			 sn_target_mm[MODEL_NSEG];
 	double			 sn_speed_mm_s[MODEL_NSEG];
 
@@ -176,6 +188,23 @@ simnode_parse_fault(struct simnode_config *sc, const char *s, char *err,
 	}
 	sc->sc_faults[sc->sc_nfaults++] = f;
 	return 0;
+}
+
+/* A random 64-bit number, never 0 (an incarnation). */
+static uint64_t
+simnode_random64(void)
+{
+	uint64_t	 v = 0;
+	FILE		*f;
+
+	if ((f = fopen("/dev/urandom", "rb")) != NULL) {
+		if (fread(&v, sizeof(v), 1, f) != 1)
+			v = 0;
+		fclose(f);
+	}
+	if (v == 0)
+		v = (uint64_t)dds_time() ^ ((uint64_t)getpid() << 32);
+	return v != 0 ? v : 1;
 }
 
 static int64_t
@@ -280,6 +309,7 @@ simnode_publish_state(struct simnode *sn)
 		ss.completed_cmd_id[s] = sn->sn_completed[s];
 	}
 	ss.last_cmd_id = sn->sn_last_cmd_id;
+	ss.session = sn->sn_session;
 	ss.force_seq_next = sn->sn_force_seq;
 	ss.disp_seq_next = sn->sn_disp_seq;
 	if ((rc = dds_write(sn->sn_ts.ts_writer[TOPIC_STATE], &ss)) < 0) {
@@ -304,6 +334,8 @@ simnode_publish_status(struct simnode *sn)
 	rs.sample_loaded = sn->sn_sample_loaded;
 	snprintf(rs.sample_id, sizeof(rs.sample_id), "%s", sn->sn_sample_id);
 	rs.last_cmd_id = sn->sn_last_cmd_id;
+	rs.session = sn->sn_session;
+	rs.incarnation = sn->sn_incarnation;
 	rs.safety_latched = sn->sn_latched;
 	snprintf(rs.fault, sizeof(rs.fault), "%s", sn->sn_fault);
 	if ((rc = dds_write(sn->sn_ts.ts_writer[TOPIC_STATUS], &rs)) < 0) {
@@ -311,6 +343,7 @@ simnode_publish_status(struct simnode *sn)
 		return -1;
 	}
 	sn->sn_status_t_ns = sn->sn_now_ns;
+	sn->sn_status_wall_ns = simnode_wall_ns();
 	return 0;
 }
 
@@ -485,6 +518,28 @@ simnode_execute(struct simnode *sn)
 	return changed;
 }
 
+/* (5): a new daemon session. */
+static void
+simnode_session(struct simnode *sn, uint64_t session)
+{
+	int	s;
+
+	if (session == sn->sn_session)
+		return;
+	if (sn->sn_session != 0) {
+		log_info("simnode: a new daemon session: stopping, forgetting "
+		    "the old commands");
+		model_stop_all(sn->sn_model);
+	}
+	sn->sn_session = session;
+	sn->sn_qhead = sn->sn_qlen = 0;
+	sn->sn_have_cmd_id = sn->sn_need_cmd_id = sn->sn_last_cmd_id = 0;
+	for (s = 0; s < MODEL_NSEG; s++)
+		sn->sn_active[s] = sn->sn_completed[s] = 0;
+	sn->sn_grant_ns = sn->sn_now_ns;
+	sn->sn_announce = 1;	/* tell the new daemon where the clock is */
+}
+
 /* Take every command and heartbeat waiting. */
 static int
 simnode_take(struct simnode *sn)
@@ -508,6 +563,13 @@ simnode_take(struct simnode *sn)
 			if (!info[i].valid_data ||
 			    strcmp(c->rig_id, sn->sn_cfg.sc_rig_id) != 0)
 				continue;
+			if (c->rig_incarnation != sn->sn_incarnation) {
+				log_info("simnode: command %" PRIu64 " was "
+				    "meant for another incarnation: ignored",
+				    c->cmd_id);
+				continue;
+			}
+			simnode_session(sn, c->session);
 			if (c->cmd_id <= sn->sn_have_cmd_id)
 				continue;	/* a duplicate: already queued */
 			if (sn->sn_qlen == SIM_QUEUE_MAX) {
@@ -534,8 +596,10 @@ simnode_take(struct simnode *sn)
 	for (i = 0; i < n; i++) {
 		hb = ptrs[i];
 		if (!info[i].valid_data ||
-		    strcmp(hb->rig_id, sn->sn_cfg.sc_rig_id) != 0)
+		    strcmp(hb->rig_id, sn->sn_cfg.sc_rig_id) != 0 ||
+		    hb->rig_incarnation != sn->sn_incarnation)
 			continue;
+		simnode_session(sn, hb->session);
 		if (hb->grant_until_ns > sn->sn_grant_ns)
 			sn->sn_grant_ns = hb->grant_until_ns;
 		if (hb->last_cmd_id > sn->sn_need_cmd_id)
@@ -871,6 +935,16 @@ simnode_run(struct simnode *sn)
 			continue;
 		if (simnode_execute(sn) && simnode_publish_status(sn) == -1)
 			return -1;
+		if (sn->sn_announce) {
+			sn->sn_announce = 0;
+			if (simnode_publish_status(sn) == -1 ||
+			    simnode_publish_state(sn) == -1)
+				return -1;
+		}
+		/* Idle (no grant): still say every second of wall time who we are. */
+		if (simnode_wall_ns() - sn->sn_status_wall_ns > 1000000000 &&
+		    simnode_publish_status(sn) == -1)
+			return -1;
 		if (sn->sn_cfg.sc_hardware_like) {
 			/* Free running: real time x pace, grants ignored. */
 			simnode_watchdog(sn);
@@ -916,6 +990,7 @@ simnode_open(struct simnode **out, const struct simnode_config *cfg,
 	}
 	sn->sn_now_ns = model_time_ns(sn->sn_model);
 	sn->sn_state_t_ns = -1;
+	sn->sn_incarnation = simnode_random64();
 	if (topics_open(&sn->sn_ts, cfg->sc_domain, TOPICS_SIDE_RIG, err,
 	    errlen) == -1)
 		goto fail;

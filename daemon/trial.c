@@ -132,12 +132,23 @@ trial_reset(struct trial *t)
 	t->tr_state = TRIAL_S_IDLE;
 }
 
+/* A write failed: remember SQLite's words for loop_store_failed(). */
+static void
+trial_store_failed(struct probed *pd)
+{
+	if (!pd->pd_store_failed)
+		snprintf(pd->pd_store_errmsg, sizeof(pd->pd_store_errmsg), "%s",
+		    store_errmsg(pd->pd_store));
+	pd->pd_store_failed = 1;
+}
+
 /* Open the write transaction the main loop commits (lazily). */
 static int
 trial_tx(struct probed *pd)
 {
 	if (store_begin(pd->pd_store) == -1) {
 		log_warnx("trial: begin: %s", store_errmsg(pd->pd_store));
+		trial_store_failed(pd);
 		return -1;
 	}
 	pd->pd_dirty = 1;
@@ -417,7 +428,9 @@ trial_act_finish(struct probed *pd, struct trial *t, int64_t t_ns)
 		    "relaxation");
 	snprintf(detail, sizeof(detail), "%s", status);
 	trial_event(pd, t, t_ns, "trial_end", detail);
-	snprintf(t->tr_end_status, sizeof(t->tr_end_status), "%s", status);
+	if (status != t->tr_end_status)
+		snprintf(t->tr_end_status, sizeof(t->tr_end_status), "%s",
+		    status);
 	log_info("trial %" PRId64 ": %s, %" PRId64 " force samples, peak %.3f N,"
 	    " work %.2f mJ", t->tr_row.st_id, status, t->tr_nforce,
 	    res.tr_peak_force_n, res.tr_work_mj);
@@ -643,7 +656,7 @@ trial_on_force(struct probed *pd, struct trial *t, uint64_t seq, int64_t t_ns,
 	    t->tr_row.st_id, seq, t_ns, force_n, rx_ns, source_id)) == -1) {
 		log_warnx("trial %" PRId64 ": record force %" PRIu64 ": %s",
 		    t->tr_row.st_id, seq, store_errmsg(pd->pd_store));
-		pd->pd_store_failed = 1;
+		trial_store_failed(pd);
 		return;
 	}
 	if (rc == 1) {
@@ -687,7 +700,7 @@ trial_on_disp(struct probed *pd, struct trial *t, uint64_t seq, int64_t t_ns,
 	    t->tr_row.st_id, seq, t_ns, x_mm, y_mm, rx_ns, source_id) == -1) {
 		log_warnx("trial %" PRId64 ": record displacement: %s",
 		    t->tr_row.st_id, store_errmsg(pd->pd_store));
-		pd->pd_store_failed = 1;
+		trial_store_failed(pd);
 		return;
 	}
 	trial_hash_u64(&t->tr_sha_disp, seq);

@@ -18,6 +18,8 @@
     </General>
     <Discovery>
       <ParticipantIndex>auto</ParticipantIndex>
+      <!-- a participant killed without a goodbye is forgotten after 2 s -->
+      <LeaseDuration>2s</LeaseDuration>
       <MaxAutoParticipantIndex>60</MaxAutoParticipantIndex>
       <Peers>
         <Peer address="127.0.0.1"/>

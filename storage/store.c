@@ -300,7 +300,12 @@ store_open_flags(struct store **out, const char *path, int readonly,
 		store_fail(st, err, "open");
 		goto fail;
 	}
-	sqlite3_busy_timeout(st->db, 2000);
+	/*
+	 * The writer is the main loop, which must never stall while a rig
+	 * moves: in WAL mode only another writer can lock it out, and then
+	 * it fails fast (and stops the rig) rather than wait.
+	 */
+	sqlite3_busy_timeout(st->db, readonly ? 2000 : 100);
 	sqlite3_extended_result_codes(st->db, 1);
 	if (!readonly && sqlite3_exec(st->db, "PRAGMA journal_mode = WAL;"
 	    "PRAGMA synchronous = NORMAL;", NULL, NULL, NULL) != SQLITE_OK) {
