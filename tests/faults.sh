@@ -1,0 +1,168 @@
+#!/bin/sh
+# faults.sh -- every fault of issue 5 with real processes: probesim as a
+# separate rig process killed or faulted mid-trial, an over-force trip, each
+# plausibility case, a stream that never starts, a stuck segment, SIGTERM,
+# a locked and an unusable database.  After each: no crash, the database
+# intact, nothing recorded lost, the campaign ends with the right number of
+# valid trials.
+set -eu
+. "$(dirname "$0")/lib.sh"
+DOMAIN=110
+PORT=18341
+SHORT='{"name":"faults","methods":[{"method":"direct","speed_mm_s":2}],
+    "depth_mm":10,"repeats":2,"hold_s":1}'
+
+scenario() {	# $1: name; fresh database and port
+	echo "== $1"
+	cleanup; pids=
+	DB="$T/$1/probed.db"; mkdir -p "$T/$1"
+	PORT=$((PORT + 1)); DOMAIN=$((DOMAIN + 1))
+	printf '%s' "$SHORT" > "$T/short.json"
+}
+
+intact() {
+	[ "$(q "PRAGMA integrity_check")" = ok ] || fail "integrity_check"
+	kill -0 "$DAEMON" 2>/dev/null || fail "probed died"
+	curl -sf -o /dev/null "http://127.0.0.1:$PORT/status" || fail "/status"
+}
+
+campaign_id() { q "SELECT max(id) FROM campaigns"; }
+
+finishes() {	# campaign ends completed with $1 completed trials
+	wait_for 60 "SELECT status FROM campaigns WHERE id = $(campaign_id)" completed
+	[ "$(q "SELECT count(*) FROM trials WHERE status = 'completed'")" = "$1" ] ||
+		fail "want $1 completed trials"
+	[ "$(q "SELECT count(*) - count(DISTINCT sample_id) FROM trials
+	    WHERE sample_id IS NOT NULL")" = 0 ] || fail "a sample was used twice"
+}
+
+# --- an over-force trip, latched until acknowledged --------------------------
+scenario overforce
+start_sim SIM --seed 3 --fault spike@2:8
+start_daemon --campaign "$T/short.json"
+wait_for 30 "SELECT count(*) FROM trials WHERE status = 'aborted_safety'"
+wait_status 10 '"state":"safety_stop"'
+q "SELECT reason FROM trials WHERE status = 'aborted_safety'" | grep -q "force" ||
+	fail "no reason"
+# After the trip nothing moved inward: the positions never rose again.
+tid=$(q "SELECT id FROM trials WHERE status = 'aborted_safety'")
+trip=$(q "SELECT min(t_ns) FROM events WHERE kind = 'safety_stop' AND trial_id = $tid")
+[ "$(q "SELECT count(*) FROM segment_states a JOIN segment_states b ON
+    a.trial_id = b.trial_id AND b.t_ns > a.t_ns WHERE a.trial_id = $tid AND
+    a.t_ns >= $trip AND b.pos_0_mm > a.pos_0_mm + 1e-9")" = 0 ] ||
+	fail "moved inward after the safety stop"
+intact
+api POST "/campaigns/$(campaign_id)/resume" >/dev/null
+[ "$CODE" = 409 ] || fail "resume before acknowledging: $CODE"
+api POST /safety/ack >/dev/null
+[ "$CODE" = 200 ] || fail "ack: $CODE"
+api POST "/campaigns/$(campaign_id)/resume" >/dev/null
+[ "$CODE" = 200 ] || fail "resume: $CODE"
+finishes 2
+[ "$(q "SELECT count(*) FROM audit WHERE action IN ('ack_safety','resume')")" = 3 ] ||
+	fail "audit log"
+intact
+
+# --- plausibility: NaN, a gap, a duplicate, time going backwards ------------
+scenario plausibility
+start_sim SIM --seed 4 --fault nan@1 --fault gap@2 --fault dup@3 --fault backwards@4
+start_daemon --campaign "$T/short.json"
+finishes 2
+flags=$(q "SELECT flags FROM trials WHERE flags IS NOT NULL")
+for f in nan_force seq_gap seq_duplicate time_backwards; do
+	echo "$flags" | grep -q "$f" || fail "trial not flagged $f ($flags)"
+	[ "$(q "SELECT count(*) > 0 FROM events WHERE kind = '$f'")" = 1 ] ||
+		fail "no $f event"
+done
+[ "$(q "SELECT complete FROM trials WHERE flags IS NOT NULL")" = 0 ] ||
+	fail "an incomplete trial called complete"
+q "SELECT gaps FROM trials WHERE flags IS NOT NULL" | grep -q '^\[\[' ||
+	fail "gaps not listed"
+intact
+
+# --- the rig process killed mid-trial, then back ------------------------------
+scenario rig_killed
+start_sim SIM --seed 5 --pace 10
+start_daemon --campaign "$T/short.json"
+wait_status 20 '"phase":"insert"'
+sleep 0.3
+kill -9 "$SIM"
+wait_for 10 "SELECT count(*) FROM trials WHERE status = 'faulted'"
+q "SELECT reason FROM trials WHERE status = 'faulted'" | grep -q "rig lost\|silent" ||
+	fail "fault reason: $(q "SELECT reason FROM trials WHERE status = 'faulted'")"
+[ "$(q "SELECT count(*) FROM force_samples f JOIN trials t ON t.id = f.trial_id
+    WHERE t.status = 'faulted'")" -gt 0 ] || fail "recorded samples lost"
+wait_for 5 "SELECT status FROM campaigns" paused
+intact
+api POST "/campaigns/$(campaign_id)/resume" >/dev/null
+[ "$CODE" = 409 ] || fail "resume without a rig: $CODE"
+start_sim SIM --seed 5
+sleep 1
+api POST "/campaigns/$(campaign_id)/resume" >/dev/null
+[ "$CODE" = 200 ] || fail "resume: $CODE"
+finishes 2
+intact
+
+# --- faults on demand: dropout, silence, a stream that never starts, stuck ----
+for f in dropout@1 silent@1 nostart stuck@1:2; do
+	scenario "fault_$(echo "$f" | tr '@:' '__')"
+	start_sim SIM --seed 6 --fault "$f"
+	start_daemon --campaign "$T/short.json"
+	wait_for 30 "SELECT count(*) FROM trials WHERE status = 'faulted'"
+	echo "   $(q "SELECT reason FROM trials WHERE status = 'faulted'")"
+	wait_for 5 "SELECT status FROM campaigns" paused
+	intact
+	kill -9 "$SIM"
+	start_sim SIM --seed 6
+	sleep 1
+	api POST "/campaigns/$(campaign_id)/resume" >/dev/null
+	[ "$CODE" = 200 ] || fail "resume after $f: $CODE"
+	finishes 2
+	intact
+done
+
+# --- SIGTERM: stop motion, finish writing, mark the trial, exit 0 in 2 s -------
+scenario sigterm
+start_sim SIM --seed 7 --pace 10
+start_daemon --campaign "$T/short.json"
+wait_status 20 '"phase":"insert"'
+start=$(date +%s%N)
+kill -TERM "$DAEMON"
+wait "$DAEMON" || fail "probed exited $? on SIGTERM"
+ms=$(( ($(date +%s%N) - start) / 1000000 ))
+[ $ms -lt 2000 ] || fail "SIGTERM took $ms ms"
+echo "   exited 0 in $ms ms"
+[ "$(q "SELECT count(*) FROM trials WHERE status = 'interrupted'")" = 1 ] ||
+	fail "trial not marked interrupted"
+[ "$(q "PRAGMA integrity_check")" = ok ] || fail "integrity"
+# Started again, it carries on with a replacement on a new sample.
+start_daemon
+finishes 2
+
+# --- a locked database: motion stops, no crash, resumes when it is free ------
+scenario locked
+start_sim SIM --seed 8 --pace 10
+start_daemon --campaign "$T/short.json"
+wait_status 20 '"phase":"insert"'
+( printf 'BEGIN EXCLUSIVE;\n'; sleep 4; printf 'COMMIT;\n' ) |
+    sqlite3 "$DB" >/dev/null 2>&1 &
+locker=$!
+wait_status 15 '"state":"paused"'
+kill -0 "$DAEMON" || fail "probed died on a locked database"
+grep -q "database $DB" "$T/probed.log" || fail "the error does not name the file"
+wait "$locker" || true
+api POST "/campaigns/$(campaign_id)/resume" >/dev/null
+[ "$CODE" = 200 ] || fail "resume after the lock: $CODE"
+finishes 2
+intact
+
+# --- an unusable database file: a clear error naming it ----------------------
+echo "== unusable database"
+if "$BUILD/probed" --db /nonexistent-dir/x.db --http 127.0.0.1:0 \
+    --domain 130 2>"$T/err"; then fail "started on a missing directory"; fi
+grep -q "/nonexistent-dir/x.db" "$T/err" || fail "error does not name the file"
+head -c 4096 /dev/urandom > "$T/corrupt.db"
+if "$BUILD/probed" --db "$T/corrupt.db" --http 127.0.0.1:0 --domain 130 \
+    2>"$T/err"; then fail "started on a corrupt file"; fi
+grep -q "$T/corrupt.db" "$T/err" || fail "error does not name the corrupt file"
+echo "faults: ok"
