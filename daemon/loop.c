@@ -12,8 +12,11 @@
  *     the trial's next deadline, and only while a trial needs it; while the
  *     daemon is idle the simulator's clock stands still.  A hardware rig
  *     runs free (grant -1) and gets a heartbeat every 50 ms of wall time.
- * (3) One write transaction per loop turn: every sample taken in the turn
- *     is committed before the next wait.
+ * (3) Writes are batched in one transaction that is committed 20 ms of
+ *     wall time after it began, and at once on every change of state (a
+ *     trial's phase, an operator command), when the rig is quiet, and at
+ *     the end: a sample is committed within ~20 ms of its arrival, and a
+ *     fast simulation does not pay a commit per 100 ms window.
  */
 #include <inttypes.h>
 #include <pthread.h>
@@ -32,11 +35,13 @@
 #include "rig.h"
 #include "runner.h"
 #include "store.h"
+#include "timeline.h"
 #include "trial.h"
 
 #define LOOP_WAIT		DDS_MSECS(50)
 #define LOOP_HEARTBEAT_NS	DDS_MSECS(50)
 #define LOOP_FEED_FORCE_NS	INT64_C(50000000)	/* live force: 20 Hz of rig time */
+#define LOOP_COMMIT_NS		DDS_MSECS(20)		/* see (3) */
 
 static int
 loop_trial_active(const struct probed *pd)
@@ -64,6 +69,8 @@ loop_source(struct probed *pd, const struct rig_src *src)
 	    src->rs_writer);
 	return pd->pd_src_id;
 }
+
+/* --- arrival: counters now, the trial later (see timeline.h) ----------- */
 
 static void
 loop_on_force(void *arg, const probe_ForceSample *s, size_t n,
@@ -94,21 +101,10 @@ loop_on_force(void *arg, const probe_ForceSample *s, size_t n,
 			}
 		}
 		pd->pd_force_next = s[i].seq + 1;
-		if (s[i].t_ns - pd->pd_feed_force_t_ns >= LOOP_FEED_FORCE_NS &&
-		    loop_trial_active(pd)) {
-			snprintf(detail, sizeof(detail), "{\"trial_id\":%" PRId64
-			    ",\"t_ns\":%" PRId64 ",\"force_n\":%.5f}",
-			    pd->pd_trial.tr_row.st_id, s[i].t_ns, s[i].force_n -
-			    pd->pd_trial.tr_tare_n_value);
-			(void)feed_push(pd->pd_feed, "force", detail);
-			pd->pd_feed_force_t_ns = s[i].t_ns;
-		}
-		pd->pd_last_force_t_ns = s[i].t_ns;
-		pd->pd_last_force_n = s[i].force_n;
-		trial_on_force(pd, &pd->pd_trial, s[i].seq, s[i].t_ns,
-		    s[i].force_n, src->rs_rx_ns, sid);
 	}
 	pd->pd_nforce += (int64_t)n;
+	if (timeline_force(pd->pd_timeline, s, n, src->rs_rx_ns, sid) == -1)
+		log_warnx("rig: out of memory holding force samples");
 }
 
 static void
@@ -118,9 +114,74 @@ loop_on_disp(void *arg, const probe_DisplacementField *f,
 	struct probed	*pd = arg;
 
 	pd->pd_disp_next = f->seq + 1;
-	trial_on_disp(pd, &pd->pd_trial, f->seq, f->t_ns, &f->x_mm[0][0],
-	    &f->y_mm[0][0], src->rs_rx_ns, loop_source(pd, src));
+	if (timeline_disp(pd->pd_timeline, f, src->rs_rx_ns,
+	    loop_source(pd, src)) == -1)
+		log_warnx("rig: out of memory holding displacement fields");
 }
+
+/* --- release: what the trial sees, in time order ------------------------ */
+
+static void
+loop_do_force(void *arg, const probe_ForceSample *s, int64_t rx_ns,
+    int64_t sid)
+{
+	struct probed	*pd = arg;
+	char		 detail[96];
+
+	if (s->t_ns - pd->pd_feed_force_t_ns >= LOOP_FEED_FORCE_NS &&
+	    loop_trial_active(pd)) {
+		snprintf(detail, sizeof(detail), "{\"trial_id\":%" PRId64
+		    ",\"t_ns\":%" PRId64 ",\"force_n\":%.5f}",
+		    pd->pd_trial.tr_row.st_id, s->t_ns, s->force_n -
+		    pd->pd_trial.tr_tare_n_value);
+		(void)feed_push(pd->pd_feed, "force", detail);
+		pd->pd_feed_force_t_ns = s->t_ns;
+	}
+	pd->pd_last_force_t_ns = s->t_ns;
+	pd->pd_last_force_n = s->force_n;
+	trial_on_force(pd, &pd->pd_trial, s->seq, s->t_ns, s->force_n, rx_ns,
+	    sid);
+}
+
+static void
+loop_do_disp(void *arg, const probe_DisplacementField *f, int64_t rx_ns,
+    int64_t sid)
+{
+	struct probed	*pd = arg;
+
+	trial_flush(pd, &pd->pd_trial);
+	trial_on_disp(pd, &pd->pd_trial, f->seq, f->t_ns, &f->x_mm[0][0],
+	    &f->y_mm[0][0], rx_ns, sid);
+}
+
+static void
+loop_do_state(void *arg, const probe_SegmentState *s)
+{
+	static const uint64_t	 none[4];
+	struct probed		*pd = arg;
+
+	memcpy(pd->pd_pos_mm, s->position_mm, sizeof(pd->pd_pos_mm));
+	trial_flush(pd, &pd->pd_trial);
+	/* A state counting another daemon's commands: time only, no acks. */
+	trial_on_state(pd, &pd->pd_trial, s->t_ns, s->position_mm,
+	    s->velocity_mm_s, s->session == rig_session(pd->pd_rig) ?
+	    s->completed_cmd_id : none);
+}
+
+static void
+loop_do_batch_end(void *arg)
+{
+	struct probed	*pd = arg;
+
+	trial_flush(pd, &pd->pd_trial);
+}
+
+static const struct timeline_cb loop_tl_cb = {
+	.tc_force = loop_do_force,
+	.tc_disp = loop_do_disp,
+	.tc_state = loop_do_state,
+	.tc_batch_end = loop_do_batch_end,
+};
 
 static void
 loop_on_liveliness(void *arg, unsigned int alive)
@@ -139,7 +200,6 @@ loop_on_state(void *arg, const probe_SegmentState *s)
 {
 	struct probed	*pd = arg;
 
-	memcpy(pd->pd_pos_mm, s->position_mm, sizeof(pd->pd_pos_mm));
 	pd->pd_state_t_ns = s->t_ns;
 	if (!pd->pd_seq_synced) {
 		/*
@@ -152,23 +212,12 @@ loop_on_state(void *arg, const probe_SegmentState *s)
 		if (pd->pd_disp_next < s->disp_seq_next)
 			pd->pd_disp_next = s->disp_seq_next;
 	}
-	if (s->session != rig_session(pd->pd_rig)) {
-		/* Counts another daemon's commands: time only, no acks. */
-		static const uint64_t none[4];
-
-		pd->pd_pend_t_ns = s->t_ns;
-		pd->pd_pend_force = s->force_seq_next;
-		pd->pd_pend_disp = s->disp_seq_next;
-		trial_on_state(pd, &pd->pd_trial, s->t_ns, s->position_mm,
-		    s->velocity_mm_s, none);
-		return;
-	}
 	/* (1): this state completes time only once its data is in. */
 	pd->pd_pend_t_ns = s->t_ns;
 	pd->pd_pend_force = s->force_seq_next;
 	pd->pd_pend_disp = s->disp_seq_next;
-	trial_on_state(pd, &pd->pd_trial, s->t_ns, s->position_mm,
-	    s->velocity_mm_s, s->completed_cmd_id);
+	if (timeline_state(pd->pd_timeline, s) == -1)
+		log_warnx("rig: out of memory holding segment states");
 }
 
 static void
@@ -186,6 +235,7 @@ loop_on_status(void *arg, const probe_RigStatus *s)
 		pd->pd_force_next = pd->pd_disp_next = 0;
 		pd->pd_state_t_ns = 0;
 		pd->pd_seq_synced = 0;
+		timeline_clear(pd->pd_timeline);
 	}
 	pd->pd_rig_incarnation = s->incarnation;
 	rig_set_incarnation(pd->pd_rig, s->incarnation);
@@ -344,6 +394,8 @@ loop_publish(struct probed *pd)
 	(void)feed_push(pd->pd_feed, "status", ev);
 }
 
+static void	loop_commit(struct probed *, int);
+
 /*
  * A pending probed_call(): shared by the caller and the main loop, freed by
  * whichever lets go last, so a caller that timed out never leaves the loop
@@ -372,19 +424,20 @@ loop_call_release(struct probed_call *call)
 	free(call);
 }
 
-/* Take the commands other threads posted; answer the calls. */
-static void
+/* Take the commands other threads posted; answer the calls.  @retval how many */
+static int
 loop_drain_commands(struct probed *pd)
 {
 	struct probed_cmdq	*q = &pd->pd_cmdq;
 	struct probed_reply	 r;
 	struct probed_cmd	 c;
+	int			 n = 0;
 
-	for (;;) {
+	for (;; n++) {
 		pthread_mutex_lock(&q->cq_mtx);
 		if (q->cq_len == 0) {
 			pthread_mutex_unlock(&q->cq_mtx);
-			return;
+			return n;
 		}
 		c = q->cq_ring[q->cq_head];
 		q->cq_head = (q->cq_head + 1) % PROBED_CMDQ_LEN;
@@ -403,6 +456,8 @@ loop_drain_commands(struct probed *pd)
 			break;
 		default:
 			runner_command(pd, &c, &r);
+			/* Read your writes: the answer leaves once committed. */
+			loop_commit(pd, 1);
 			break;
 		}
 		free(c.pcmd_spec);
@@ -499,7 +554,12 @@ loop_grant(struct probed *pd, int64_t *last_hb_wall)
 		*last_hb_wall = now;
 		return rig_heartbeat(pd->pd_rig, -1);
 	}
-	if (loop_trial_active(pd) && pd->pd_complete_ns >= pd->pd_granted_ns) {
+	/*
+	 * No time while a trial waits for its sample: the simulator would
+	 * run on and send samples before the trial could start recording.
+	 */
+	if (loop_trial_active(pd) && pd->pd_trial.tr_state != TRIAL_S_LOADING &&
+	    pd->pd_complete_ns >= pd->pd_granted_ns) {
 		/* The rig's clock may be ahead of our last grant (a rig that
 		 * served another daemon before): grant from where it is. */
 		next = pd->pd_complete_ns + PROBED_GRANT_NS;
@@ -541,14 +601,26 @@ loop_store_failed(struct probed *pd, const char *what)
 	pd->pd_store_failed = 0;
 }
 
+/*
+ * (3): commit what this turn wrote once the transaction is LOOP_COMMIT_NS
+ * of wall time old, or at once when force is set (a state change, an
+ * operator command, an idle turn, the end).
+ */
 static void
-loop_commit(struct probed *pd)
+loop_commit(struct probed *pd, int force)
 {
+	int64_t	now = dds_time();
+
 	if (pd->pd_store_failed)
 		loop_store_failed(pd, "write");
 	if (!pd->pd_dirty)
 		return;
+	if (pd->pd_tx_wall == 0)
+		pd->pd_tx_wall = now;
+	if (!force && now - pd->pd_tx_wall < LOOP_COMMIT_NS)
+		return;
 	pd->pd_dirty = 0;
+	pd->pd_tx_wall = 0;
 	if (store_commit(pd->pd_store) == -1)
 		loop_store_failed(pd, "commit");
 }
@@ -615,7 +687,9 @@ loop_wait_rig(struct probed *pd)
 int
 loop_run(struct probed *pd)
 {
-	int64_t	last_hb = 0, prev_complete;
+	int64_t		last_hb = 0, prev_complete, prev_trial;
+	unsigned int	prev_transitions;
+	int		n, ncmd;
 
 	switch (loop_wait_rig(pd)) {
 	case -1:
@@ -629,20 +703,31 @@ loop_run(struct probed *pd)
 		if (*pd->pd_stop)
 			break;
 		prev_complete = pd->pd_complete_ns;
-		if (rig_wait(pd->pd_rig, LOOP_WAIT, &loop_cb, pd) == -1)
+		prev_trial = pd->pd_trial.tr_row.st_id;
+		prev_transitions = pd->pd_trial.tr_transitions;
+		if ((n = rig_wait(pd->pd_rig, LOOP_WAIT, &loop_cb, pd)) == -1)
 			return -1;
-		loop_drain_commands(pd);
+		ncmd = loop_drain_commands(pd);
 		/* (1) */
 		if (pd->pd_pend_t_ns > pd->pd_complete_ns &&
 		    pd->pd_force_next >= pd->pd_pend_force &&
 		    pd->pd_disp_next >= pd->pd_pend_disp)
 			pd->pd_complete_ns = pd->pd_pend_t_ns;
+		/*
+		 * A simulated rig's data goes to the trial in time order up to
+		 * complete time; a hardware rig's at once (real time: waiting
+		 * for the next state would add up to 100 ms of latency).
+		 */
+		timeline_release(pd->pd_timeline, pd->pd_rig_hardware ?
+		    INT64_MAX : pd->pd_complete_ns, &loop_tl_cb, pd);
 		if (pd->pd_complete_ns > prev_complete)
 			trial_tick(pd, &pd->pd_trial, pd->pd_complete_ns);
 		loop_watch_silence(pd);
 		if (runner_step(pd) == -1)
 			loop_store_failed(pd, "runner");
-		loop_commit(pd);
+		loop_commit(pd, n == 0 || ncmd > 0 ||
+		    pd->pd_trial.tr_row.st_id != prev_trial ||
+		    pd->pd_trial.tr_transitions != prev_transitions);
 		if (loop_grant(pd, &last_hb) == -1)
 			return -1;
 		loop_publish(pd);
@@ -665,6 +750,6 @@ loop_run(struct probed *pd)
 		log_info("trial %" PRId64 ": interrupted; motion stopped",
 		    pd->pd_trial.tr_row.st_id);
 	}
-	loop_commit(pd);
+	loop_commit(pd, 1);
 	return 0;
 }

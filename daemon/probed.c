@@ -30,6 +30,7 @@
 #include "runner.h"
 #include "simnode.h"
 #include "store.h"
+#include "timeline.h"
 
 /* Set by the signal handler; read by the main loop (see loop.c). */
 static volatile sig_atomic_t probed_stop;
@@ -328,10 +329,12 @@ main(int argc, char **argv)
 		log_warnx("cannot initialise mutexes");
 		goto out;
 	}
-	if (feed_open(&pd->pd_feed, 4096) == -1) {
+	if (feed_open(&pd->pd_feed, 4096) == -1 ||
+	    timeline_open(&pd->pd_timeline) == -1) {
 		log_warnx("cannot allocate the live feed");
 		goto out;
 	}
+	store_library_init();
 	if (store_open(&pd->pd_store, pd->pd_cfg.pc_db, err) == -1) {
 		log_warnx("%s", err);
 		goto out;
@@ -391,6 +394,7 @@ out:
 	store_close(pd->pd_store);
 	trial_reset(&pd->pd_trial);
 	feed_close(pd->pd_feed);
+	timeline_close(pd->pd_timeline);
 	status_destroy(&pd->pd_status);
 	pthread_mutex_destroy(&pd->pd_cmdq.cq_mtx);
 	free(pd);

@@ -20,13 +20,14 @@
 
 #define PROBED_VERSION		"0.1.0"
 #define PROBED_MAX_RAN		64
-#define PROBED_GRANT_NS		INT64_C(100000000)	/* lock-step window: 100 ms */
+#define PROBED_GRANT_NS		INT64_C(1000000000)	/* lock-step window: 1 s */
 
 struct rig;
 struct store;
 struct http;
 struct simnode;
 struct feed;
+struct timeline;
 
 struct probed_config {
 	char		pc_db[512];
@@ -116,6 +117,7 @@ struct probed {
 	struct simnode		*pd_sim;
 	struct status		 pd_status;
 	struct feed		*pd_feed;	/* live events for GET /events */
+	struct timeline		*pd_timeline;	/* the rig's data, held until complete */
 	struct probed_cmdq	 pd_cmdq;
 	volatile sig_atomic_t	*pd_stop;	/* set by the signal handler */
 
@@ -138,6 +140,7 @@ struct probed {
 	int			 pd_sample_loaded;
 	uint64_t		 pd_status_cmd_id;	/* RigStatus.last_cmd_id */
 	int			 pd_dirty;		/* uncommitted writes */
+	int64_t			 pd_tx_wall;		/* wall ns the open transaction began */
 	int			 pd_store_failed;	/* a write failed: stop, pause */
 	char			 pd_store_errmsg[128];	/* SQLite's words for it */
 	int			 pd_safety_latched;	/* an over-force stop, until acknowledged */

@@ -453,11 +453,14 @@ runner_cmd_current(struct probed *pd, const struct probed_cmd *c,
 		if (pd->pd_error[0] != '\0') {
 			/* Writing failed before: try again before moving. */
 			if (store_commit(pd->pd_store) == -1 ||
-			    store_begin(pd->pd_store) == -1) {
+			    store_begin(pd->pd_store) == -1 ||
+			    store_trial_mark_running(pd->pd_store, pc->pca_id,
+			    "faulted", pd->pd_error) == -1) {
 				runner_reply(r, 503, "store_failed", "%s",
 				    store_errmsg(pd->pd_store));
 				return;
 			}
+			/* A trial whose end could not be written is ended now. */
 			pd->pd_error[0] = '\0';
 		}
 		pc->pca_paused = pc->pca_pause_req = 0;
@@ -550,8 +553,8 @@ runner_command(struct probed *pd, const struct probed_cmd *c,
 		    " deleted", c->pcmd_id);
 	if (store_audit(pd->pd_store, c->pcmd_actor[0] ? c->pcmd_actor : "api",
 	    runner_cmd_names[c->pcmd_type], c->pcmd_type == PROBED_CMD_SUBMIT ?
-	    r->pr_id : c->pcmd_type == PROBED_CMD_DELETE &&
-	    r->pr_status == 200 ? 0 : c->pcmd_id,
+	    r->pr_id : (c->pcmd_type == PROBED_CMD_DELETE &&
+	    r->pr_status == 200) || r->pr_status == 404 ? 0 : c->pcmd_id,
 	    c->pcmd_id == pd->pd_camp.pca_id ? pd->pd_trial.tr_row.st_id : 0,
 	    c->pcmd_note, result) == -1)
 		log_warnx("runner: audit: %s", store_errmsg(pd->pd_store));

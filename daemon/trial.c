@@ -113,6 +113,25 @@ trial_series_add(struct trial_series *s, int64_t t_ns, double v)
 	return 0;
 }
 
+/* Make room for n values at once (the trial's expected length). */
+static int
+trial_series_reserve(struct trial_series *s, size_t n)
+{
+	int64_t	*t;
+	double	*x;
+
+	if (n <= s->ts_cap || n > ((size_t)1 << 26))
+		return 0;
+	if ((t = realloc(s->ts_t_ns, n * sizeof(*t))) == NULL)
+		return -1;
+	s->ts_t_ns = t;
+	if ((x = realloc(s->ts_v, n * sizeof(*x))) == NULL)
+		return -1;
+	s->ts_v = x;
+	s->ts_cap = n;
+	return 0;
+}
+
 static void
 trial_series_free(struct trial_series *s)
 {
@@ -408,6 +427,7 @@ trial_act_finish(struct probed *pd, struct trial *t, int64_t t_ns)
 	char				 detail[64];
 
 	status = t->tr_end_status[0] != '\0' ? t->tr_end_status : "completed";
+	trial_flush(pd, t);
 	t->tr_t_end_ns = t_ns;
 	t->tr_recording = 0;
 	trial_analyse(t, &res);
@@ -546,6 +566,8 @@ trial_start(struct probed *pd, struct trial *t, const struct store_trial *row)
 	    row->st_stroke_mm : 0;
 	sha256_init(&t->tr_sha_force);
 	sha256_init(&t->tr_sha_disp);
+	(void)trial_series_reserve(&t->tr_force, (size_t)((plan_duration_s(
+	    &t->tr_plan) + row->st_hold_s + 1) * 1000));
 	if ((t->tr_nmoves = plan_count(&t->tr_plan)) <= 0 ||
 	    (t->tr_cmd = calloc((size_t)t->tr_nmoves, sizeof(*t->tr_cmd))) ==
 	    NULL) {
@@ -614,13 +636,33 @@ trial_add_gap(struct trial *t, uint64_t first, uint64_t last)
 }
 
 void
+trial_flush(struct probed *pd, struct trial *t)
+{
+	int	n;
+
+	if (t->tr_nrows == 0)
+		return;
+	if (trial_tx(pd) == -1 || (n = store_force_rows(pd->pd_store,
+	    t->tr_row.st_id, t->tr_rows_src, t->tr_rows, t->tr_nrows)) == -1) {
+		log_warnx("trial %" PRId64 ": record %zu force samples: %s",
+		    t->tr_row.st_id, t->tr_nrows, store_errmsg(pd->pd_store));
+		trial_store_failed(pd);
+	} else if ((size_t)n != t->tr_nrows) {
+		/* (2): seqs the store holds already; never two rows of one. */
+		t->tr_flags |= TRIAL_F_DUPLICATE;
+		log_warnx("trial %" PRId64 ": %zu force samples were recorded "
+		    "already", t->tr_row.st_id, t->tr_nrows - (size_t)n);
+	}
+	t->tr_nrows = 0;
+}
+
+void
 trial_on_force(struct probed *pd, struct trial *t, uint64_t seq, int64_t t_ns,
     double force_n, int64_t rx_ns, int64_t source_id)
 {
 	enum interlock_sample	k;
 	int			first = t->tr_nforce == 0 && t->tr_ngaps == 0 &&
 				    t->tr_nevents[INTERLOCK_S_NAN] == 0;
-	int			rc;
 	double			tared;
 
 	if (!t->tr_recording || (first && t_ns <= t->tr_t_start_ns))
@@ -652,17 +694,15 @@ trial_on_force(struct probed *pd, struct trial *t, uint64_t seq, int64_t t_ns,
 	}
 	t->tr_last_seq = seq;
 	t->tr_last_t_ns = t_ns;
-	if (trial_tx(pd) == -1 || (rc = store_force(pd->pd_store,
-	    t->tr_row.st_id, seq, t_ns, force_n, rx_ns, source_id)) == -1) {
-		log_warnx("trial %" PRId64 ": record force %" PRIu64 ": %s",
-		    t->tr_row.st_id, seq, store_errmsg(pd->pd_store));
-		trial_store_failed(pd);
-		return;
-	}
-	if (rc == 1) {
-		trial_note(pd, t, INTERLOCK_S_DUPLICATE, seq, t_ns, force_n);
-		return;
-	}
+	if (t->tr_nrows == TRIAL_ROWS || (t->tr_nrows > 0 &&
+	    source_id != t->tr_rows_src))
+		trial_flush(pd, t);
+	t->tr_rows_src = source_id;
+	t->tr_rows[t->tr_nrows].fr_seq = seq;
+	t->tr_rows[t->tr_nrows].fr_t_ns = t_ns;
+	t->tr_rows[t->tr_nrows].fr_force_n = force_n;
+	t->tr_rows[t->tr_nrows].fr_rx_ns = rx_ns;
+	t->tr_nrows++;
 	if (t->tr_nforce == 0)
 		t->tr_force_first_seq = seq;
 	t->tr_nforce++;

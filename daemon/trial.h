@@ -38,6 +38,7 @@
 #define TRIAL_TARE_NS		INT64_C(200000000)	/* baseline before contact */
 #define TRIAL_RETRACT_MM_S	10.0			/* retraction speed */
 #define TRIAL_MAX_GAPS		16			/* gap ranges listed */
+#define TRIAL_ROWS		1024			/* force rows buffered */
 
 /* What a trial's data showed: trial.tr_flags, stored in trials.flags. */
 #define TRIAL_F_NAN		0x01	/* NaN or infinite force refused */
@@ -127,6 +128,10 @@ struct trial {
 	unsigned int		 tr_nevents[8];		/* per interlock_sample kind */
 	struct sha256		 tr_sha_force;
 	struct sha256		 tr_sha_disp;
+	/* accepted force rows not yet handed to the store, see trial_flush() */
+	struct store_force_row	 tr_rows[TRIAL_ROWS];
+	size_t			 tr_nrows;
+	int64_t			 tr_rows_src;
 };
 
 /* Reset t to IDLE, freeing its series.  Safe on a zeroed struct. */
@@ -158,6 +163,12 @@ void	trial_on_state(struct probed *pd, struct trial *t, int64_t t_ns,
 	    const uint64_t completed[4]);
 void	trial_on_sample(struct probed *pd, struct trial *t,
 	    const char *sample_id, uint64_t last_cmd_id, int64_t t_ns);
+
+/*
+ * Hand the buffered force rows to the store (multi-row inserts).  Called
+ * after each batch of samples, and before the trial ends.
+ */
+void	trial_flush(struct probed *pd, struct trial *t);
 
 /*
  * The rig failed (vanished, went silent, faulted): stop, end the trial

@@ -40,6 +40,7 @@ enum store_stmt {
 	SQL_TRIAL_DONE_OF,
 	SQL_TRIAL_OUTSTANDING_OF,
 	SQL_TRIAL_INTERRUPT,
+	SQL_TRIAL_MARK_RUNNING,
 	SQL_TRIAL_START,
 	SQL_TRIAL_PHASE,
 	SQL_TRIAL_TARE,
@@ -47,6 +48,7 @@ enum store_stmt {
 	SQL_SOURCE_INSERT,
 	SQL_SOURCE_GET,
 	SQL_FORCE,
+	SQL_FORCE_MULTI,	/* STORE_FORCE_CHUNK rows */
 	SQL_DISP,
 	SQL_STATE,
 	SQL_EVENT,
@@ -65,6 +67,10 @@ enum store_stmt {
 	p "_4_1," p "_4_2," p "_4_3," p "_4_4," p "_4_5," p "_4_6," \
 	p "_5_1," p "_5_2," p "_5_3," p "_5_4," p "_5_5," p "_5_6"
 #define Q10 "?,?,?,?,?,?,?,?,?,?"
+#define STORE_FORCE_CHUNK	64	/* rows per multi-row INSERT */
+#define FR "(?,?,?,?,?,?)"
+#define FR4 FR "," FR "," FR "," FR
+#define FR16 FR4 "," FR4 "," FR4 "," FR4
 
 static const char *const store_sql[SQL_N] = {
 	[SQL_BEGIN] = "BEGIN IMMEDIATE",
@@ -114,6 +120,9 @@ static const char *const store_sql[SQL_N] = {
 	    "UPDATE trials SET status = 'interrupted', ended_at = " NOW ","
 	    " reason = 'the daemon stopped during the trial' WHERE"
 	    " campaign_id = ?1 AND status = 'running'",
+	[SQL_TRIAL_MARK_RUNNING] =
+	    "UPDATE trials SET status = ?2, ended_at = " NOW ", reason = ?3,"
+	    " phase = 'done' WHERE campaign_id = ?1 AND status = 'running'",
 	[SQL_TRIAL_START] =
 	    "UPDATE trials SET status = 'running', rig_id = ?2, sample_id = ?3,"
 	    " t_start_ns = ?4, phase = 'tare', started_at = " NOW
@@ -132,6 +141,10 @@ static const char *const store_sql[SQL_N] = {
 	    " x53_relax_mm = ?9, x53_plateau_mm = ?10, t_cut_ns = ?11,"
 	    " t_relax_ns = ?12, expected_samples = ?13, complete = ?14,"
 	    " gaps = ?15, sha256 = ?16, flags = ?17 WHERE id = ?1",
+	[SQL_FORCE_MULTI] =
+	    "INSERT INTO force_samples (trial_id, seq, t_ns, force_n, rx_ns,"
+	    " source_id) VALUES " FR16 "," FR16 "," FR16 "," FR16
+	    " ON CONFLICT (trial_id, seq) DO NOTHING",
 	[SQL_SOURCE_INSERT] =
 	    "INSERT INTO sources (rig_id, writer) VALUES (?1, ?2)"
 	    " ON CONFLICT (rig_id, writer) DO NOTHING",
@@ -307,8 +320,15 @@ store_open_flags(struct store **out, const char *path, int readonly,
 	 */
 	sqlite3_busy_timeout(st->db, readonly ? 2000 : 100);
 	sqlite3_extended_result_codes(st->db, 1);
+	/*
+	 * WAL, durable against a crash of the process; a 16 MiB page cache
+	 * and checkpoints every 4,000 pages (16 MiB) keep the recording path
+	 * off the disk's back.
+	 */
 	if (!readonly && sqlite3_exec(st->db, "PRAGMA journal_mode = WAL;"
-	    "PRAGMA synchronous = NORMAL;", NULL, NULL, NULL) != SQLITE_OK) {
+	    "PRAGMA synchronous = NORMAL; PRAGMA cache_size = -16384;"
+	    "PRAGMA wal_autocheckpoint = 4000;", NULL, NULL, NULL) !=
+	    SQLITE_OK) {
 		store_fail(st, err, "set WAL mode");
 		goto fail;
 	}
@@ -331,6 +351,12 @@ store_open_flags(struct store **out, const char *path, int readonly,
 fail:
 	store_close(st);
 	return -1;
+}
+
+void
+store_library_init(void)
+{
+	(void)sqlite3_config(SQLITE_CONFIG_MEMSTATUS, 0);
 }
 
 int
@@ -646,6 +672,20 @@ store_trial_mark_interrupted(struct store *st, int64_t campaign_id)
 }
 
 int
+store_trial_mark_running(struct store *st, int64_t campaign_id,
+    const char *status, const char *reason)
+{
+	sqlite3_stmt	*s = store_stmt(st, SQL_TRIAL_MARK_RUNNING);
+
+	sqlite3_bind_int64(s, 1, campaign_id);
+	store_bind_text(s, 2, status);
+	store_bind_text(s, 3, reason);
+	if (store_exec_stmt(s) == -1)
+		return -1;
+	return sqlite3_changes(st->db);
+}
+
+int
 store_trial_start(struct store *st, int64_t trial_id, const char *rig_id,
     const char *sample_id, int64_t t_ns)
 {
@@ -757,6 +797,44 @@ store_force(struct store *st, int64_t trial_id, uint64_t seq, int64_t t_ns,
 	if (rc != SQLITE_DONE)
 		return -1;
 	return sqlite3_changes(st->db) == 1 ? 0 : 1;
+}
+
+int
+store_force_rows(struct store *st, int64_t trial_id, int64_t source_id,
+    const struct store_force_row *rows, size_t n)
+{
+	sqlite3_stmt	*s = st->stmt[SQL_FORCE_MULTI];
+	size_t		 i, k;
+	int		 rc, done = 0, p;
+
+	for (i = 0; i + STORE_FORCE_CHUNK <= n; i += STORE_FORCE_CHUNK) {
+		for (k = 0, p = 1; k < STORE_FORCE_CHUNK; k++) {
+			const struct store_force_row *r = &rows[i + k];
+
+			sqlite3_bind_int64(s, p++, trial_id);
+			sqlite3_bind_int64(s, p++, (sqlite3_int64)r->fr_seq);
+			sqlite3_bind_int64(s, p++, r->fr_t_ns);
+			sqlite3_bind_double(s, p++, r->fr_force_n);
+			sqlite3_bind_int64(s, p++, r->fr_rx_ns);
+			if (source_id > 0)
+				sqlite3_bind_int64(s, p++, source_id);
+			else
+				sqlite3_bind_null(s, p++);
+		}
+		rc = sqlite3_step(s);
+		sqlite3_reset(s);
+		if (rc != SQLITE_DONE)
+			return -1;
+		done += sqlite3_changes(st->db);
+	}
+	for (; i < n; i++) {
+		if ((rc = store_force(st, trial_id, rows[i].fr_seq,
+		    rows[i].fr_t_ns, rows[i].fr_force_n, rows[i].fr_rx_ns,
+		    source_id)) == -1)
+			return -1;
+		done += rc == 0;
+	}
+	return done;
 }
 
 int

@@ -72,6 +72,12 @@ int	store_open(struct store **out, const char *path,
 int	store_open_readonly(struct store **out, const char *path,
 	    char err[STORE_ERR_LEN]);
 
+/*
+ * Process-wide SQLite settings; call once in main() before any store is
+ * opened (no memory statistics: their mutex costs on the hot path).
+ */
+void	store_library_init(void);
+
 /* Commit what is pending, finalize every statement, close.  NULL is fine. */
 void	store_close(struct store *st);
 
@@ -212,6 +218,14 @@ int	store_trial_outstanding_of(struct store *st, int64_t campaign_id,
  */
 int	store_trial_mark_interrupted(struct store *st, int64_t campaign_id);
 
+/*
+ * Mark every trial of the campaign left 'running' with status and reason
+ * (a trial whose end could not be written, e.g. while the database was
+ * locked).  @retval the number marked, or -1
+ */
+int	store_trial_mark_running(struct store *st, int64_t campaign_id,
+	    const char *status, const char *reason);
+
 /* The trial begins on a sample: status running, rig, sample, start time. */
 int	store_trial_start(struct store *st, int64_t trial_id,
 	    const char *rig_id, const char *sample_id, int64_t t_ns);
@@ -254,6 +268,22 @@ int64_t	store_source(struct store *st, const char *rig_id, const char *writer);
  */
 int	store_force(struct store *st, int64_t trial_id, uint64_t seq,
 	    int64_t t_ns, double force_n, int64_t rx_ns, int64_t source_id);
+
+/* A force row for store_force_rows(). */
+struct store_force_row {
+	uint64_t	fr_seq;
+	int64_t		fr_t_ns;
+	double		fr_force_n;
+	int64_t		fr_rx_ns;
+};
+
+/*
+ * n force rows of one trial and source at once (multi-row INSERTs: the
+ * recording hot path).  Rows whose seq is recorded already are skipped.
+ * @retval the number of rows inserted (n less the duplicates), or -1
+ */
+int	store_force_rows(struct store *st, int64_t trial_id, int64_t source_id,
+	    const struct store_force_row *rows, size_t n);
 
 /*
  * One displacement field: x_mm and y_mm [axial 0..4][row 0..5],

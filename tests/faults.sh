@@ -144,7 +144,7 @@ scenario locked
 start_sim SIM --seed 8 --pace 10
 start_daemon --campaign "$T/short.json"
 wait_status 20 '"phase":"insert"'
-( printf 'BEGIN EXCLUSIVE;\n'; sleep 4; printf 'COMMIT;\n' ) |
+( printf '.timeout 3000\nBEGIN EXCLUSIVE;\n'; sleep 4; printf 'COMMIT;\n' ) |
     sqlite3 "$DB" >/dev/null 2>&1 &
 locker=$!
 wait_status 15 '"state":"paused"'

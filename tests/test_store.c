@@ -154,10 +154,12 @@ test_store_trial_life_and_series(void **state)
 	assert_int_equal(store_trial_phase(st, tid, "insert", 100), 0);
 	for (i = 0; i < 1000; i++)
 		assert_int_equal(store_force(st, tid, (uint64_t)i,
-		    100 + i * 1000000, 0.5 + i * 0.001), 0);
+		    100 + i * 1000000, 0.5 + i * 0.001, 7, 0), 0);
+	/* The same seq again is a duplicate, refused. */
+	assert_int_equal(store_force(st, tid, 5, 0, 1.0, 7, 0), 1);
 	for (i = 0; i < STORE_NGRID; i++)
 		x[i] = y[i] = i;
-	assert_int_equal(store_displacement(st, tid, 0, 200, x, y), 0);
+	assert_int_equal(store_displacement(st, tid, 0, 200, x, y, 7, 0), 0);
 	assert_int_equal(store_segment_state(st, tid, 300, pos, vel), 0);
 	assert_int_equal(store_trial_phase(st, tid, "hold", 400), 0);
 	memset(&res, 0, sizeof(res));
