@@ -63,7 +63,7 @@ PROGS		:= $(BUILD)/probed $(BUILD)/probesim \
 TESTS		:= $(patsubst tests/%.c,$(BUILD)/tests/%,$(TEST_SRC))
 BENCHES		:= $(patsubst tests/bench/%.c,$(BUILD)/bench/%,$(BENCH_SRC))
 
-.PHONY: all run test calibrate bench deps clean valgrind
+.PHONY: all run test calibrate bench deps deps-test deps-bench clean valgrind
 .SECONDARY:
 all: $(PROGS)
 
@@ -136,6 +136,12 @@ $(BUILD)/bench/%: $(call obj,tests/bench/%.c) $(LIBS)
 deps:
 	$(Q).ci/install-deps
 
+deps-test:
+	$(Q).ci/install-deps --test
+
+deps-bench:
+	$(Q).ci/install-deps --bench
+
 RUN_DB ?= $(BUILD)/run/probed.db
 run: deps
 	$(Q)$(MAKE) --no-print-directory all
@@ -143,11 +149,11 @@ run: deps
 	$(Q)echo "database: $(RUN_DB)"
 	$(Q)$(BUILD)/probed --sim --once --db $(RUN_DB)
 
-test: deps
+test: deps-test
 	$(Q)$(MAKE) --no-print-directory all $(TESTS)
 	$(Q)tests/run-tests $(BUILD)
 
-bench: deps
+bench: deps-bench
 	$(Q)$(MAKE) --no-print-directory all $(BENCHES)
 	$(Q)tests/bench/run-bench $(BUILD)
 
