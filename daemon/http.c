@@ -1,15 +1,27 @@
 /*
- * http.c -- serve the HTTP API: the route table, the request context, and
- * http_reply_json()/http_reply_error(), the only ways a reply leaves.
+ * http.c -- serve the HTTP API: the route table, the request context, the
+ * dispatcher and the pool of read-only database connections.
  *
  * Owns struct http and MHD's daemon.  Borrows struct probed for the status
- * snapshot (under its mutex) only.  Errors are JSON {"error", "detail"}:
- * 404 unknown path, 405 wrong method, 500 our own fault.
+ * snapshot, the live feed and the command queue.  Design notes:
+ * (1) MHD calls http_dispatch() at least twice per request: first to
+ *     announce it (we allocate struct http_req and match the route), then
+ *     once per body chunk, then with *upload_data_size == 0 to ask for the
+ *     reply.  The context is freed in http_completed() only.
+ * (2) Routing is one table: method, path pattern, handler, whether it needs
+ *     the bearer token.  A path that matches with another method gets 405
+ *     and an Allow header; none gets 404.
+ * (3) Authorization is checked before the body is looked at, so a request
+ *     without the token changes nothing and learns nothing (401).  A body
+ *     larger than HTTP_BODY_MAX is drained and answered with 413.
+ * (4) Each MHD thread borrows a read-only connection from the pool for the
+ *     length of a handler (or of a streamed reply) and gives it back.
  */
 #include <sys/socket.h>
 #include <netinet/in.h>
 #include <arpa/inet.h>
 
+#include <errno.h>
 #include <inttypes.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -19,122 +31,160 @@
 #include <microhttpd.h>
 
 #include "http.h"
+#include "http_int.h"
 #include "log.h"
 #include "probed.h"
-#include "status.h"
 
-struct http {
-	struct MHD_Daemon	*h_mhd;
-	struct probed		*h_pd;
-	int			 h_port;
+#define HTTP_THREADS	2
+
+const struct http_route http_routes[] = {
+	/* method	path					handler				auth */
+	{ "GET",	"/",					http_get_root,			0 },
+	{ "GET",	"/index.html",				http_get_root,			0 },
+	{ "GET",	"/status",				http_get_status,		0 },
+	{ "GET",	"/events",				http_get_events,		0 },
+	{ "GET",	"/metrics",				http_get_metrics,		0 },
+	{ "GET",	"/openapi.json",			http_get_openapi,		0 },
+	{ "GET",	"/campaigns",				http_get_campaigns,		0 },
+	{ "POST",	"/campaigns",				http_post_campaigns,		1 },
+	{ "GET",	"/campaigns/{id}",			http_get_campaign,		0 },
+	{ "DELETE",	"/campaigns/{id}",			http_delete_campaign,		1 },
+	{ "GET",	"/campaigns/{id}/summary",		http_get_summary,		0 },
+	{ "GET",	"/campaigns/{id}/force.svg",		http_get_campaign_svg,		0 },
+	{ "GET",	"/campaigns/{id}/displacement.svg",	http_get_campaign_disp_svg,	0 },
+	{ "POST",	"/campaigns/{id}/pause",		http_post_pause,		1 },
+	{ "POST",	"/campaigns/{id}/resume",		http_post_resume,		1 },
+	{ "POST",	"/campaigns/{id}/stop",			http_post_stop,			1 },
+	{ "POST",	"/campaigns/{id}/abort",		http_post_abort,		1 },
+	{ "GET",	"/trials",				http_get_trials,		0 },
+	{ "GET",	"/trials/{id}",				http_get_trial,			0 },
+	{ "GET",	"/trials/{id}/force",			http_get_force,			0 },
+	{ "GET",	"/trials/{id}/displacement",		http_get_disp,			0 },
+	{ "GET",	"/trials/{id}/segments",		http_get_segments,		0 },
+	{ "GET",	"/trials/{id}/force.svg",		http_get_trial_svg,		0 },
+	{ "GET",	"/samples",				http_get_samples,		0 },
+	{ "POST",	"/samples",				http_post_samples,		1 },
+	{ "POST",	"/safety/ack",				http_post_ack_safety,		1 },
+	{ "GET",	"/audit",				http_get_audit,			0 },
+	{ "GET",	"/samples/{sid}",			http_get_sample,		0 },
+	{ NULL,		NULL,					NULL,				0 },
 };
 
-typedef enum MHD_Result (*http_handler)(struct http *, struct MHD_Connection *,
-    const char *url);
-
-static enum MHD_Result	http_get_status(struct http *, struct MHD_Connection *,
-			    const char *);
-static enum MHD_Result	http_get_root(struct http *, struct MHD_Connection *,
-			    const char *);
-
-static const struct http_route {
-	const char	*hr_method;
-	const char	*hr_path;
-	http_handler	 hr_fn;
-} http_routes[] = {
-	{ "GET",	"/",		http_get_root },
-	{ "GET",	"/status",	http_get_status },
-	{ NULL,		NULL,		NULL }
-};
-
-static enum MHD_Result
-http_reply(struct MHD_Connection *c, unsigned int code, const char *type,
-    const char *body, size_t len)
+/*
+ * Match url against pattern; fills rq_id / rq_sid.
+ * @retval 1 matched
+ * @retval 0 not
+ * @retval -1 the shape matched but {id} is not a valid id (404)
+ */
+static int
+http_match(const char *pat, const char *url, struct http_req *rq)
 {
-	struct MHD_Response	*r;
-	enum MHD_Result		 ret;
+	const char	*p = pat, *u = url, *e;
+	char		*end;
+	size_t		 n;
+	long long	 v;
+	int		 bad = 0;
 
-	r = MHD_create_response_from_buffer(len, (void *)(uintptr_t)body,
-	    MHD_RESPMEM_MUST_COPY);
-	if (r == NULL)
-		return MHD_NO;
-	MHD_add_response_header(r, MHD_HTTP_HEADER_CONTENT_TYPE, type);
-	MHD_add_response_header(r, MHD_HTTP_HEADER_CACHE_CONTROL, "no-cache");
-	ret = MHD_queue_response(c, code, r);
-	MHD_destroy_response(r);
-	return ret;
+	while (*p != '\0' && *u != '\0') {
+		if (strncmp(p, "{id}", 4) == 0 || strncmp(p, "{sid}", 5) == 0) {
+			e = strchr(u, '/');
+			n = e != NULL ? (size_t)(e - u) : strlen(u);
+			if (n == 0)
+				return 0;
+			if (p[1] == 'i') {
+				errno = 0;
+				v = strtoll(u, &end, 10);
+				if (end != u + n || errno != 0 || v <= 0 ||
+				    *u == '+' || *u == '-' || *u == ' ')
+					bad = 1;
+				else
+					rq->rq_id = v;
+				p += 4;
+			} else {
+				if (n >= sizeof(rq->rq_sid))
+					bad = 1;
+				else {
+					memcpy(rq->rq_sid, u, n);
+					rq->rq_sid[n] = '\0';
+				}
+				p += 5;
+			}
+			u += n;
+			continue;
+		}
+		if (*p != *u)
+			return 0;
+		p++;
+		u++;
+	}
+	if (*p != '\0' || *u != '\0')
+		return 0;
+	return bad ? -1 : 1;
 }
 
-/* Reply with a JSON value; takes ownership of v. */
 static enum MHD_Result
-http_reply_json(struct MHD_Connection *c, unsigned int code, json_t *v)
+http_reply_405(struct http_req *rq, struct MHD_Connection *c,
+    const char *url, const char *method)
 {
-	enum MHD_Result	 ret;
-	char		*s;
+	struct MHD_Response	*r;
+	struct http_req		 tmp;
+	json_t			*v;
+	char			 allow[64] = "", body[256], *s;
+	size_t			 n;
+	int			 i;
 
+	for (i = 0; http_routes[i].hr_path != NULL; i++) {
+		memset(&tmp, 0, sizeof(tmp));
+		if (http_match(http_routes[i].hr_path, url, &tmp) == 0)
+			continue;
+		if (strstr(allow, http_routes[i].hr_method) != NULL)
+			continue;
+		n = strlen(allow);
+		snprintf(allow + n, sizeof(allow) - n, "%s%s",
+		    n > 0 ? ", " : "", http_routes[i].hr_method);
+	}
+	snprintf(body, sizeof(body), "%s not allowed here; allowed: %s", method,
+	    allow);
+	v = json_pack("{s:s, s:s}", "error", "method_not_allowed", "detail",
+	    body);
 	s = v != NULL ? json_dumps(v, JSON_COMPACT) : NULL;
 	json_decref(v);
 	if (s == NULL)
-		return http_reply(c, MHD_HTTP_INTERNAL_SERVER_ERROR,
-		    "application/json", "{\"error\":\"internal\",\"detail\":"
-		    "\"out of memory\"}", 47);
-	ret = http_reply(c, code, "application/json", s, strlen(s));
-	free(s);
-	return ret;
+		return MHD_NO;
+	r = MHD_create_response_from_buffer(strlen(s), s, MHD_RESPMEM_MUST_FREE);
+	if (r == NULL) {
+		free(s);
+		return MHD_NO;
+	}
+	MHD_add_response_header(r, MHD_HTTP_HEADER_CONTENT_TYPE,
+	    "application/json");
+	MHD_add_response_header(r, MHD_HTTP_HEADER_ALLOW, allow);
+	return http_queue(rq, c, MHD_HTTP_METHOD_NOT_ALLOWED, r);
 }
 
-static enum MHD_Result
-http_reply_error(struct MHD_Connection *c, unsigned int code,
-    const char *error, const char *detail)
+/* (2): find the route; -1 and *known when only the method is wrong. */
+static int
+http_route_find(struct http_req *rq, const char *url, const char *method,
+    int *known, int *badid)
 {
-	return http_reply_json(c, code, json_pack("{s:s, s:s}", "error", error,
-	    "detail", detail != NULL ? detail : ""));
-}
+	int	i, m;
 
-static enum MHD_Result
-http_get_status(struct http *h, struct MHD_Connection *c, const char *url)
-{
-	struct status_snap	s;
-	json_t			*v, *trial = json_null(), *camp = json_null();
-
-	(void)url;
-	status_read(&h->h_pd->pd_status, &s);
-	if (s.ss_campaign_id != 0)
-		camp = json_pack("{s:I, s:s, s:s}", "id",
-		    (json_int_t)s.ss_campaign_id, "name", s.ss_campaign_name,
-		    "status", s.ss_campaign_status);
-	if (s.ss_trial_id != 0)
-		trial = json_pack("{s:I, s:i, s:s, s:f, s:s, s:s}", "id",
-		    (json_int_t)s.ss_trial_id, "seq", s.ss_trial_seq, "method",
-		    s.ss_method, "speed_mm_s", s.ss_speed_mm_s, "phase",
-		    s.ss_phase, "sample_id", s.ss_sample_id);
-	v = json_pack("{s:s, s:s, s:o, s:o, s:s, s:{s:i, s:i}, s:f, s:I, "
-	    "s:f, s:{s:s, s:s}, s:I, s:I}",
-	    "version", PROBED_VERSION,
-	    "state", s.ss_state,
-	    "campaign", camp,
-	    "trial", trial,
-	    "phase", s.ss_trial_id != 0 ? s.ss_phase : "",
-	    "progress", "done", s.ss_trials_done, "total", s.ss_trials_total,
-	    "last_force_n", s.ss_last_force_n,
-	    "sensor_t_ns", (json_int_t)s.ss_sensor_t_ns,
-	    "probe_mm", s.ss_probe_mm,
-	    "rig", "id", s.ss_rig_id, "kind", s.ss_rig_kind,
-	    "force_samples", (json_int_t)s.ss_force_samples,
-	    "state_version", (json_int_t)s.ss_version);
-	return http_reply_json(c, MHD_HTTP_OK, v);
-}
-
-static enum MHD_Result
-http_get_root(struct http *h, struct MHD_Connection *c, const char *url)
-{
-	static const char page[] =
-	    "probed: GET /status for the daemon's state as JSON.\n";
-
-	(void)h;
-	(void)url;
-	return http_reply(c, MHD_HTTP_OK, "text/plain; charset=utf-8", page,
-	    sizeof(page) - 1);
+	*known = *badid = 0;
+	for (i = 0; http_routes[i].hr_path != NULL; i++) {
+		rq->rq_id = 0;
+		rq->rq_sid[0] = '\0';
+		if ((m = http_match(http_routes[i].hr_path, url, rq)) == 0)
+			continue;
+		*known = 1;
+		if (strcmp(method, http_routes[i].hr_method) != 0)
+			continue;
+		if (m == -1) {
+			*badid = 1;
+			continue;
+		}
+		return i;
+	}
+	return -1;
 }
 
 static enum MHD_Result
@@ -142,32 +192,137 @@ http_dispatch(void *cls, struct MHD_Connection *c, const char *url,
     const char *method, const char *version, const char *upload_data,
     size_t *upload_data_size, void **req_cls)
 {
-	const struct http_route	*r;
-	struct http		*h = cls;
-	int			 path_known = 0;
+	struct http	*h = cls;
+	struct http_req	*rq = *req_cls;
+	char		*nb;
+	int		 known, badid;
 
 	(void)version;
-	(void)upload_data;
-	/* The first call only announces the request: nothing to keep yet. */
-	if (*req_cls == NULL) {
-		*req_cls = h;
+	/* (1) */
+	if (rq == NULL) {
+		if ((rq = calloc(1, sizeof(*rq))) == NULL)
+			return MHD_NO;
+		rq->rq_h = h;
+		rq->rq_route = http_route_find(rq, url, method, &known, &badid);
+		if (rq->rq_route == -1 && badid)
+			rq->rq_route = -2;
+		else if (rq->rq_route == -1 && known)
+			rq->rq_route = -3;
+		if (rq->rq_route >= 0 && http_routes[rq->rq_route].hr_auth)
+			rq->rq_authed = http_auth_check(h, c);
+		*req_cls = rq;
 		return MHD_YES;
 	}
 	if (*upload_data_size != 0) {
-		*upload_data_size = 0;	/* no route takes a body yet */
+		/* (3): keep the body only for a route that reads one */
+		if (rq->rq_route < 0 || !http_routes[rq->rq_route].hr_auth ||
+		    !rq->rq_authed || rq->rq_too_large ||
+		    rq->rq_len + *upload_data_size > HTTP_BODY_MAX) {
+			if (rq->rq_len + *upload_data_size > HTTP_BODY_MAX)
+				rq->rq_too_large = 1;
+			*upload_data_size = 0;
+			return MHD_YES;
+		}
+		if ((nb = realloc(rq->rq_body, rq->rq_len + *upload_data_size +
+		    1)) == NULL)
+			return MHD_NO;
+		memcpy(nb + rq->rq_len, upload_data, *upload_data_size);
+		rq->rq_len += *upload_data_size;
+		nb[rq->rq_len] = '\0';
+		rq->rq_body = nb;
+		*upload_data_size = 0;
 		return MHD_YES;
 	}
-	for (r = http_routes; r->hr_path != NULL; r++) {
-		if (strcmp(url, r->hr_path) != 0)
-			continue;
-		path_known = 1;
-		if (strcmp(method, r->hr_method) == 0)
-			return r->hr_fn(h, c, url);
+	if (rq->rq_route == -3)
+		return http_reply_405(rq, c, url, method);
+	if (rq->rq_route < 0)
+		return http_reply_error(rq, c, MHD_HTTP_NOT_FOUND, "not_found",
+		    rq->rq_route == -2 ? "no such id" : "no such path");
+	if (http_routes[rq->rq_route].hr_auth && !rq->rq_authed) {
+		struct MHD_Response	*r;
+		static const char	 body[] = "{\"error\":\"unauthorized\","
+		    "\"detail\":\"this request changes state: send "
+		    "Authorization: Bearer <token>\"}";
+
+		r = MHD_create_response_from_buffer(sizeof(body) - 1,
+		    (void *)(uintptr_t)body, MHD_RESPMEM_PERSISTENT);
+		if (r == NULL)
+			return MHD_NO;
+		MHD_add_response_header(r, MHD_HTTP_HEADER_CONTENT_TYPE,
+		    "application/json");
+		MHD_add_response_header(r, MHD_HTTP_HEADER_WWW_AUTHENTICATE,
+		    "Bearer realm=\"probed\"");
+		return http_queue(rq, c, MHD_HTTP_UNAUTHORIZED, r);
 	}
-	if (path_known)
-		return http_reply_error(c, MHD_HTTP_METHOD_NOT_ALLOWED,
-		    "method_not_allowed", method);
-	return http_reply_error(c, MHD_HTTP_NOT_FOUND, "not_found", url);
+	if (rq->rq_too_large) {
+		char	detail[64];
+
+		snprintf(detail, sizeof(detail), "the body exceeds %d bytes",
+		    HTTP_BODY_MAX);
+		return http_reply_error(rq, c, MHD_HTTP_CONTENT_TOO_LARGE,
+		    "payload_too_large", detail);
+	}
+	return http_routes[rq->rq_route].hr_fn(rq, c);
+}
+
+/* (1): the request is over; count it and free its context. */
+static void
+http_completed(void *cls, struct MHD_Connection *c, void **req_cls,
+    enum MHD_RequestTerminationCode toe)
+{
+	struct http	*h = cls;
+	struct http_req	*rq = *req_cls;
+	int		 route;
+
+	(void)c;
+	if (rq == NULL)
+		return;
+	route = rq->rq_route >= 0 ? rq->rq_route : HTTP_NROUTES_MAX;
+	/* the path only: headers (and so the token) are never logged */
+	log_debug("http: %s %s: %d%s", rq->rq_route >= 0 ?
+	    http_routes[rq->rq_route].hr_method : "-", rq->rq_route >= 0 ?
+	    http_routes[rq->rq_route].hr_path : "(no route)", rq->rq_status,
+	    toe == MHD_REQUEST_TERMINATED_COMPLETED_OK ? "" : " (cut short)");
+	if (rq->rq_status != 0)
+		atomic_fetch_add(&h->h_nreq[route][http_code_idx(
+		    (unsigned int)rq->rq_status)], 1);
+	free(rq->rq_body);
+	free(rq);
+	*req_cls = NULL;
+}
+
+struct query *
+http_db_get(struct http *h)
+{
+	struct query	*q = NULL;
+	char		 err[QUERY_ERR_LEN];
+
+	pthread_mutex_lock(&h->h_db.hd_mtx);
+	if (h->h_db.hd_nidle > 0)
+		q = h->h_db.hd_idle[--h->h_db.hd_nidle];
+	pthread_mutex_unlock(&h->h_db.hd_mtx);
+	if (q != NULL)
+		return q;
+	if (query_open(&q, h->h_pd->pd_cfg.pc_db, err) == -1) {
+		log_warnx("http: %s", err);
+		return NULL;
+	}
+	return q;
+}
+
+void
+http_db_put(struct http *h, struct query *q)
+{
+	if (q == NULL)
+		return;
+	query_end(q);
+	pthread_mutex_lock(&h->h_db.hd_mtx);
+	if (h->h_db.hd_nidle < HTTP_DB_POOL) {
+		h->h_db.hd_idle[h->h_db.hd_nidle++] = q;
+		q = NULL;
+	}
+	pthread_mutex_unlock(&h->h_db.hd_mtx);
+	query_close(q);
 }
 
 int
@@ -176,9 +331,17 @@ http_open(struct http **out, struct probed *pd, const char *addr, int port,
 {
 	struct sockaddr_in	 sin;
 	const union MHD_DaemonInfo *di;
-	struct http		*h;
+	struct http		*h = NULL;
+	int			 have_mtx = 0, have_last = 0, n;
 
 	*out = NULL;
+	for (n = 0; http_routes[n].hr_path != NULL; n++)
+		continue;
+	if (n > HTTP_NROUTES_MAX) {
+		snprintf(err, errlen, "http: %d routes, HTTP_NROUTES_MAX is %d",
+		    n, HTTP_NROUTES_MAX);
+		return -1;
+	}
 	memset(&sin, 0, sizeof(sin));
 	sin.sin_family = AF_INET;
 	sin.sin_port = htons((uint16_t)port);
@@ -191,33 +354,71 @@ http_open(struct http **out, struct probed *pd, const char *addr, int port,
 		return -1;
 	}
 	h->h_pd = pd;
+	if (pthread_mutex_init(&h->h_db.hd_mtx, NULL) != 0) {
+		snprintf(err, errlen, "http: cannot create a mutex");
+		goto fail;
+	}
+	have_mtx = 1;
+	if (pthread_mutex_init(&h->h_last_mtx, NULL) != 0) {
+		snprintf(err, errlen, "http: cannot create a mutex");
+		goto fail;
+	}
+	have_last = 1;
+	if (http_auth_load(pd->pd_cfg.pc_token_file, h->h_token, err,
+	    errlen) == -1)
+		goto fail;
+	if (http_sse_open(h) == -1) {
+		snprintf(err, errlen, "http: cannot start the event feed");
+		goto fail;
+	}
 	h->h_mhd = MHD_start_daemon(MHD_USE_INTERNAL_POLLING_THREAD |
-	    MHD_USE_EPOLL_LINUX_ONLY, (uint16_t)port, NULL, NULL,
-	    http_dispatch, h,
+	    MHD_USE_EPOLL_LINUX_ONLY | MHD_ALLOW_SUSPEND_RESUME,
+	    (uint16_t)port, NULL, NULL, http_dispatch, h,
 	    MHD_OPTION_SOCK_ADDR, (struct sockaddr *)&sin,
-	    MHD_OPTION_THREAD_POOL_SIZE, 2,
-	    MHD_OPTION_CONNECTION_TIMEOUT, 30,
-	    MHD_OPTION_CONNECTION_MEMORY_LIMIT, (size_t)64 * 1024,
+	    MHD_OPTION_LISTENING_ADDRESS_REUSE, (unsigned int)1,
+	    MHD_OPTION_THREAD_POOL_SIZE, (unsigned int)HTTP_THREADS,
+	    MHD_OPTION_CONNECTION_TIMEOUT, (unsigned int)30,
+	    MHD_OPTION_CONNECTION_LIMIT, (unsigned int)1000,
+	    MHD_OPTION_CONNECTION_MEMORY_LIMIT, (size_t)128 * 1024,
+	    MHD_OPTION_NOTIFY_COMPLETED, http_completed, h,
 	    MHD_OPTION_END);
 	if (h->h_mhd == NULL) {
 		snprintf(err, errlen, "http: cannot listen on %s:%d (in use?)",
 		    addr, port);
-		free(h);
-		return -1;
+		goto fail;
 	}
 	di = MHD_get_daemon_info(h->h_mhd, MHD_DAEMON_INFO_BIND_PORT);
 	h->h_port = di != NULL ? di->port : port;
 	*out = h;
 	return 0;
+fail:
+	http_sse_close(h);
+	if (have_last)
+		pthread_mutex_destroy(&h->h_last_mtx);
+	if (have_mtx)
+		pthread_mutex_destroy(&h->h_db.hd_mtx);
+	explicit_bzero(h->h_token, sizeof(h->h_token));
+	free(h);
+	return -1;
 }
 
 void
 http_close(struct http *h)
 {
+	int	i;
+
 	if (h == NULL)
 		return;
+	/* Wake the suspended event streams so MHD can close them. */
+	http_sse_shutdown(h);
 	if (h->h_mhd != NULL)
 		MHD_stop_daemon(h->h_mhd);
+	http_sse_close(h);
+	for (i = 0; i < h->h_db.hd_nidle; i++)
+		query_close(h->h_db.hd_idle[i]);
+	pthread_mutex_destroy(&h->h_db.hd_mtx);
+	pthread_mutex_destroy(&h->h_last_mtx);
+	explicit_bzero(h->h_token, sizeof(h->h_token));
 	free(h);
 }
 

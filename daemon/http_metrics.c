@@ -1,0 +1,164 @@
+/*
+ * http_metrics.c -- GET /metrics in the Prometheus text format (0.0.4):
+ * the daemon's state and phase, trials by method and status, samples, force
+ * samples recorded and lost, the live force and probe position, campaign
+ * progress, and HTTP requests by route and status.
+ *
+ * Borrows struct http (snapshot, pool, request counters).  Every family has
+ * HELP and TYPE lines; enumerations are one series per value (1 for the
+ * current one, 0 for the others) so a dashboard can graph them.
+ */
+#include <inttypes.h>
+#include <math.h>
+#include <stdarg.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include <microhttpd.h>
+
+#include "http_int.h"
+#include "probed.h"
+#include "status.h"
+#include "trial.h"
+
+static void
+http_family(struct http_buf *b, const char *name, const char *type,
+    const char *help)
+{
+	http_buf_add(b, "# HELP %s %s\n# TYPE %s %s\n", name, help, name, type);
+}
+
+static double
+http_finite(double v)
+{
+	return isfinite(v) ? v : 0;
+}
+
+enum MHD_Result
+http_get_metrics(struct http_req *rq, struct MHD_Connection *c)
+{
+	static const char *const states[] = {
+		"starting", "waiting_rig", "idle", "running", "paused",
+		"stopping", NULL
+	};
+	struct http		*h = rq->rq_h;
+	struct status_snap	 s;
+	struct http_buf		 b;
+	struct MHD_Response	*r;
+	struct query		*q;
+	uint64_t		 n;
+	int64_t			 lost = -1;
+	int			 i, k, rc, nr;
+
+	memset(&b, 0, sizeof(b));
+	if ((b.b_s = malloc(b.b_cap = 8192)) == NULL)
+		return http_reply_json(rq, c, 500, NULL);
+	status_read(&h->h_pd->pd_status, &s);
+
+	http_family(&b, "probed_info", "gauge", "The daemon's version.");
+	http_buf_add(&b, "probed_info{version=\"%s\"} 1\n", PROBED_VERSION);
+	http_family(&b, "probed_state", "gauge",
+	    "The daemon's state (1 for the current one).");
+	for (i = 0; states[i] != NULL; i++)
+		http_buf_add(&b, "probed_state{state=\"%s\"} %d\n", states[i],
+		    strcmp(s.ss_state, states[i]) == 0);
+	http_family(&b, "probed_state_changes_total", "counter",
+	    "State changes published since start-up (the /status ETag).");
+	http_buf_add(&b, "probed_state_changes_total %" PRIu64 "\n",
+	    s.ss_version);
+	http_family(&b, "probed_phase", "gauge",
+	    "The running trial's phase (1 for the current one; idle: none).");
+	for (i = 0; i < TRIAL_S_N; i++)
+		http_buf_add(&b, "probed_phase{phase=\"%s\"} %d\n",
+		    trial_state_names[i], s.ss_trial_id != 0 ?
+		    strcmp(s.ss_phase, trial_state_names[i]) == 0 :
+		    i == TRIAL_S_IDLE);
+	http_family(&b, "probed_force_newtons", "gauge",
+	    "The last force sample, tare subtracted (N).");
+	http_buf_add(&b, "probed_force_newtons %.9g\n",
+	    http_finite(s.ss_last_force_n));
+	http_family(&b, "probed_probe_position_mm", "gauge",
+	    "The mean segment position (mm).");
+	http_buf_add(&b, "probed_probe_position_mm %.9g\n",
+	    http_finite(s.ss_probe_mm));
+	http_family(&b, "probed_force_samples_recorded_total", "counter",
+	    "Force samples recorded since start-up.");
+	http_buf_add(&b, "probed_force_samples_recorded_total %" PRId64 "\n",
+	    s.ss_force_samples);
+	http_family(&b, "probed_campaign_trials", "gauge",
+	    "Trials of the running campaign: completed and needed.");
+	http_buf_add(&b, "probed_campaign_trials{kind=\"done\"} %d\n",
+	    s.ss_trials_done);
+	http_buf_add(&b, "probed_campaign_trials{kind=\"total\"} %d\n",
+	    s.ss_trials_total);
+	http_family(&b, "probed_campaign_eta_seconds", "gauge",
+	    "Rig seconds left in the running campaign (-1: unknown).");
+	http_buf_add(&b, "probed_campaign_eta_seconds %.6g\n",
+	    s.ss_eta_s >= 0 && isfinite(s.ss_eta_s) ? s.ss_eta_s : -1.0);
+	http_family(&b, "probed_campaigns_queued", "gauge",
+	    "Campaigns waiting to run.");
+	http_buf_add(&b, "probed_campaigns_queued %d\n", s.ss_campaigns_queued);
+
+	if ((q = http_db_get(h)) != NULL) {
+		http_family(&b, "probed_trials", "gauge",
+		    "Trials in the database by method and status.");
+		rc = query_start(q, QUERY_METRIC_TRIALS, NULL, 0);
+		while (rc == 0 && query_step(q) == 1)
+			http_buf_add(&b, "probed_trials{method=\"%s\","
+			    "status=\"%s\"} %" PRId64 "\n",
+			    query_col_text(q, 0, NULL),
+			    query_col_text(q, 1, NULL), query_col_int(q, 2));
+		http_family(&b, "probed_samples", "gauge",
+		    "Gelatin samples recorded, by source.");
+		rc = query_start(q, QUERY_METRIC_SAMPLES, NULL, 0);
+		while (rc == 0 && query_step(q) == 1)
+			http_buf_add(&b, "probed_samples{source=\"%s\"} %"
+			    PRId64 "\n", query_col_text(q, 0, NULL),
+			    query_col_int(q, 1));
+		lost = query_count(q, QUERY_METRIC_LOST, NULL, 0);
+		http_db_put(h, q);
+	}
+	if (lost >= 0) {
+		http_family(&b, "probed_force_samples_lost", "gauge",
+		    "Force samples missing (sequence gaps) in finished trials.");
+		http_buf_add(&b, "probed_force_samples_lost %" PRId64 "\n",
+		    lost);
+	}
+	http_family(&b, "probed_http_requests_total", "counter",
+	    "HTTP requests answered, by route and status.");
+	for (nr = 0; http_routes[nr].hr_path != NULL; nr++)
+		continue;
+	for (i = 0; i <= nr; i++) {
+		int	ri = i < nr ? i : HTTP_NROUTES_MAX;
+		char	code[16];
+
+		for (k = 0; k < HTTP_NCODES; k++) {
+			if ((n = atomic_load(&h->h_nreq[ri][k])) == 0)
+				continue;
+			if (http_codes[k] != 0)
+				snprintf(code, sizeof(code), "%u",
+				    http_codes[k]);
+			else
+				snprintf(code, sizeof(code), "other");
+			http_buf_add(&b, "probed_http_requests_total{"
+			    "route=\"%s %s\",code=\"%s\"} %" PRIu64 "\n",
+			    i < nr ? http_routes[i].hr_method : "*",
+			    i < nr ? http_routes[i].hr_path : "unknown",
+			    code, n);
+		}
+	}
+	if (b.b_err) {
+		free(b.b_s);
+		return http_reply_json(rq, c, 500, NULL);
+	}
+	r = MHD_create_response_from_buffer(b.b_len, b.b_s,
+	    MHD_RESPMEM_MUST_FREE);
+	if (r == NULL) {
+		free(b.b_s);
+		return MHD_NO;
+	}
+	MHD_add_response_header(r, MHD_HTTP_HEADER_CONTENT_TYPE,
+	    "text/plain; version=0.0.4; charset=utf-8");
+	return http_queue(rq, c, MHD_HTTP_OK, r);
+}

@@ -1,0 +1,569 @@
+/*
+ * http_read.c -- the API's small reads: GET /status (from the snapshot,
+ * with a weak ETag on the state version), and the campaigns, trials,
+ * samples, audit log and per-method summary (from the read-only database).
+ *
+ * Borrows struct http for the snapshot and the connection pool.  Notes:
+ * (1) /status is the hot path pollers hit: no JSON library, no database
+ *     except one look-up per state version (the campaign that ended last,
+ *     so a finished campaign is never taken for an idle gap), one copy.
+ * (2) The ETag is W/"<ss_version>": it changes when the state does, not
+ *     with the live force, so a poller's 304 means "nothing happened".
+ */
+#include <inttypes.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include <jansson.h>
+#include <microhttpd.h>
+
+#include "analysis.h"
+#include "http_int.h"
+#include "log.h"
+#include "probed.h"
+#include "status.h"
+
+#define HTTP_SUMMARY_MAX	128	/* trials per method summarised */
+#define HTTP_NFIG		5
+
+/* The figures of Tables I and II, in query order (QUERY_RESULTS 5..9). */
+static const char *const http_fig_names[HTTP_NFIG] = {
+	"peak_force_n", "work_mj", "x53_peak_mm", "x53_relax_mm",
+	"x53_plateau_mm"
+};
+
+static const char *const http_trial_statuses[] = {
+	"pending", "running", "completed", "faulted", "aborted",
+	"aborted_safety", "interrupted", NULL
+};
+
+static const char *const http_campaign_statuses[] = {
+	"queued", "running", "paused", "completed", "failed", "stopped",
+	"aborted", NULL
+};
+
+static int
+http_in_set(const char *s, const char *const *set)
+{
+	for (; *set != NULL; set++)
+		if (strcmp(s, *set) == 0)
+			return 1;
+	return 0;
+}
+
+static void
+http_num(char *buf, size_t len, double v, int prec)
+{
+	if (isfinite(v))
+		snprintf(buf, len, "%.*g", prec, v);
+	else
+		snprintf(buf, len, "null");
+}
+
+/* (1): the last ended campaign as JSON, looked up once per version. */
+static void
+http_last_campaign(struct http *h, uint64_t version, char *out, size_t len)
+{
+	struct query	*q;
+	json_t		*o = NULL;
+	char		*s = NULL;
+
+	pthread_mutex_lock(&h->h_last_mtx);
+	if (h->h_last_version == version && h->h_last_json[0] != '\0') {
+		snprintf(out, len, "%s", h->h_last_json);
+		pthread_mutex_unlock(&h->h_last_mtx);
+		return;
+	}
+	pthread_mutex_unlock(&h->h_last_mtx);
+	snprintf(out, len, "null");
+	if ((q = http_db_get(h)) == NULL)
+		return;
+	if (query_start(q, QUERY_LAST_ENDED, NULL, 0) == 0 &&
+	    query_step(q) == 1)
+		o = http_row_json(q);
+	http_db_put(h, q);
+	if (o != NULL && (s = json_dumps(o, JSON_COMPACT)) != NULL &&
+	    strlen(s) < len)
+		snprintf(out, len, "%s", s);
+	free(s);
+	json_decref(o);
+	pthread_mutex_lock(&h->h_last_mtx);
+	if (strlen(out) < sizeof(h->h_last_json)) {
+		snprintf(h->h_last_json, sizeof(h->h_last_json), "%s", out);
+		h->h_last_version = version;
+	}
+	pthread_mutex_unlock(&h->h_last_mtx);
+}
+
+enum MHD_Result
+http_get_status(struct http_req *rq, struct MHD_Connection *c)
+{
+	struct http		*h = rq->rq_h;
+	struct MHD_Response	*r;
+	struct status_snap	 s;
+	const char		*inm;
+	char			 etag[32], tag[28], body[3072], camp[512];
+	char			 trial[768], last[512], eta[32], frac[32];
+	char			 force[32], probe[32], tp[32];
+	char			 e1[300], e2[80], e3[40], e4[80], e5[40], e6[40];
+	char			 e7[40];
+	int			 n;
+
+	status_read(&h->h_pd->pd_status, &s);
+	snprintf(tag, sizeof(tag), "\"%" PRIu64 "\"", s.ss_version);
+	snprintf(etag, sizeof(etag), "W/%s", tag);
+	/* (2) */
+	inm = MHD_lookup_connection_value(c, MHD_HEADER_KIND,
+	    MHD_HTTP_HEADER_IF_NONE_MATCH);
+	if (inm != NULL && (strstr(inm, tag) != NULL ||
+	    strcmp(inm, "*") == 0)) {
+		r = MHD_create_response_from_buffer(0, NULL,
+		    MHD_RESPMEM_PERSISTENT);
+		if (r == NULL)
+			return MHD_NO;
+		MHD_add_response_header(r, MHD_HTTP_HEADER_ETAG, etag);
+		MHD_add_response_header(r, MHD_HTTP_HEADER_CACHE_CONTROL,
+		    "no-cache");
+		return http_queue(rq, c, MHD_HTTP_NOT_MODIFIED, r);
+	}
+	http_last_campaign(h, s.ss_version, last, sizeof(last));
+	snprintf(camp, sizeof(camp), "null");
+	if (s.ss_campaign_id != 0 &&
+	    http_json_str(e1, sizeof(e1), s.ss_campaign_name) != -1 &&
+	    http_json_str(e2, sizeof(e2), s.ss_campaign_status) != -1)
+		snprintf(camp, sizeof(camp), "{\"id\":%" PRId64 ",\"name\":%s,"
+		    "\"status\":%s}", s.ss_campaign_id, e1, e2);
+	snprintf(trial, sizeof(trial), "null");
+	http_num(tp, sizeof(tp), s.ss_trial_progress, 4);
+	if (s.ss_trial_id != 0 &&
+	    http_json_str(e3, sizeof(e3), s.ss_method) != -1 &&
+	    http_json_str(e4, sizeof(e4), s.ss_sample_id) != -1 &&
+	    http_json_str(e5, sizeof(e5), s.ss_phase) != -1)
+		snprintf(trial, sizeof(trial), "{\"id\":%" PRId64 ",\"seq\":%d,"
+		    "\"method\":%s,\"speed_mm_s\":%.6g,\"stroke_mm\":%.6g,"
+		    "\"phase\":%s,\"sample_id\":%s,\"progress\":%s}",
+		    s.ss_trial_id, s.ss_trial_seq, e3, s.ss_speed_mm_s,
+		    s.ss_stroke_mm, e5, e4, tp);
+	if (s.ss_eta_s >= 0)
+		http_num(eta, sizeof(eta), s.ss_eta_s, 6);
+	else
+		snprintf(eta, sizeof(eta), "null");
+	if (s.ss_trials_total > 0)
+		http_num(frac, sizeof(frac), (double)s.ss_trials_done /
+		    (double)s.ss_trials_total, 4);
+	else
+		snprintf(frac, sizeof(frac), "null");
+	http_num(force, sizeof(force), s.ss_last_force_n, 6);
+	http_num(probe, sizeof(probe), s.ss_probe_mm, 6);
+	if (http_json_str(e6, sizeof(e6), s.ss_state) == -1 ||
+	    http_json_str(e1, sizeof(e1), s.ss_rig_id) == -1 ||
+	    http_json_str(e7, sizeof(e7), s.ss_rig_kind) == -1 ||
+	    http_json_str(e5, sizeof(e5), s.ss_trial_id != 0 ? s.ss_phase :
+	    "") == -1)
+		return http_reply_error(rq, c, 500, "internal", "status");
+	n = snprintf(body, sizeof(body), "{\"version\":\"" PROBED_VERSION "\","
+	    "\"state\":%s,\"state_version\":%" PRIu64 ",\"campaign\":%s,"
+	    "\"trial\":%s,\"phase\":%s,\"progress\":{\"done\":%d,\"total\":%d,"
+	    "\"fraction\":%s},\"eta_s\":%s,\"last_force_n\":%s,"
+	    "\"sensor_t_ns\":%" PRId64 ",\"probe_mm\":%s,\"rig\":{\"id\":%s,"
+	    "\"kind\":%s},\"force_samples\":%" PRId64 ",\"campaigns_queued\":%d,"
+	    "\"last_campaign\":%s}",
+	    e6, s.ss_version, camp, trial, e5, s.ss_trials_done,
+	    s.ss_trials_total, frac, eta, force, s.ss_sensor_t_ns, probe, e1,
+	    e7, s.ss_force_samples, s.ss_campaigns_queued, last);
+	if (n < 0 || (size_t)n >= sizeof(body))
+		return http_reply_error(rq, c, 500, "internal",
+		    "status too long");
+	r = MHD_create_response_from_buffer((size_t)n, body,
+	    MHD_RESPMEM_MUST_COPY);
+	if (r == NULL)
+		return MHD_NO;
+	MHD_add_response_header(r, MHD_HTTP_HEADER_CONTENT_TYPE,
+	    "application/json");
+	MHD_add_response_header(r, MHD_HTTP_HEADER_CACHE_CONTROL, "no-cache");
+	MHD_add_response_header(r, MHD_HTTP_HEADER_ETAG, etag);
+	return http_queue(rq, c, MHD_HTTP_OK, r);
+}
+
+/* limit and offset, or a 400 already queued (*ret set, -1). */
+static int
+http_paging(struct http_req *rq, struct MHD_Connection *c, int64_t *limit,
+    int64_t *offset, enum MHD_Result *ret)
+{
+	if (http_arg_int(c, "limit", 1, HTTP_LIST_MAX, 100, limit) == -1) {
+		*ret = http_reply_error(rq, c, MHD_HTTP_BAD_REQUEST,
+		    "bad_request", "limit: an integer 1..1000");
+		return -1;
+	}
+	if (http_arg_int(c, "offset", 0, INT64_MAX / 2, 0, offset) == -1) {
+		*ret = http_reply_error(rq, c, MHD_HTTP_BAD_REQUEST,
+		    "bad_request", "offset: a non-negative integer");
+		return -1;
+	}
+	return 0;
+}
+
+enum MHD_Result
+http_get_campaigns(struct http_req *rq, struct MHD_Connection *c)
+{
+	struct query	*q;
+	json_t		*a;
+	const char	*status;
+	int64_t		 limit, offset, total;
+	enum MHD_Result	 ret;
+
+	if (http_paging(rq, c, &limit, &offset, &ret) == -1)
+		return ret;
+	status = MHD_lookup_connection_value(c, MHD_GET_ARGUMENT_KIND,
+	    "status");
+	if (status != NULL && !http_in_set(status, http_campaign_statuses))
+		return http_reply_error(rq, c, MHD_HTTP_BAD_REQUEST,
+		    "bad_request", "status: queued, running, paused, "
+		    "completed, failed, stopped or aborted");
+	if ((q = http_db_get(rq->rq_h)) == NULL)
+		return http_reply_error(rq, c, 503, "unavailable",
+		    "the database cannot be opened");
+	{
+		struct query_arg	 args[3] = { QUERY_TEXT(status),
+		    QUERY_INT(limit), QUERY_INT(offset) };
+
+		total = query_count(q, QUERY_CAMPAIGNS_COUNT, args, 1);
+		a = http_rows_json(q, QUERY_CAMPAIGNS, args, 3);
+	}
+	http_db_put(rq->rq_h, q);
+	if (a == NULL || total < 0) {
+		json_decref(a);
+		return http_reply_json(rq, c, 500, NULL);
+	}
+	return http_reply_json(rq, c, MHD_HTTP_OK, json_pack("{s:I, s:I, s:I, "
+	    "s:o}", "total", (json_int_t)total, "limit", (json_int_t)limit,
+	    "offset", (json_int_t)offset, "campaigns", a));
+}
+
+enum MHD_Result
+http_get_campaign(struct http_req *rq, struct MHD_Connection *c)
+{
+	struct query		*q;
+	struct query_arg	 id = QUERY_INT(rq->rq_id);
+	struct query_arg	 targs[5] = { QUERY_INT(rq->rq_id), QUERY_NULL,
+	    QUERY_NULL, QUERY_INT(HTTP_LIST_MAX * 10), QUERY_INT(0) };
+	json_t			*o = NULL, *trials = NULL;
+	int			 rc;
+
+	if ((q = http_db_get(rq->rq_h)) == NULL)
+		return http_reply_error(rq, c, 503, "unavailable",
+		    "the database cannot be opened");
+	rc = query_start(q, QUERY_CAMPAIGN, &id, 1) == 0 ? query_step(q) : -1;
+	if (rc == 1)
+		o = http_row_json(q);
+	query_end(q);
+	if (o != NULL)
+		trials = http_rows_json(q, QUERY_TRIALS, targs, 5);
+	http_db_put(rq->rq_h, q);
+	if (o == NULL && rc == 0)
+		return http_reply_error(rq, c, MHD_HTTP_NOT_FOUND, "not_found",
+		    "no such campaign");
+	if (o == NULL || trials == NULL) {
+		json_decref(o);
+		json_decref(trials);
+		return http_reply_json(rq, c, 500, NULL);
+	}
+	json_object_set_new(o, "trials", trials);
+	return http_reply_json(rq, c, MHD_HTTP_OK, o);
+}
+
+/* One method's trials, gathered for the summary. */
+struct http_summary_method {
+	int	sm_used;
+	char	sm_method[16];
+	double	sm_speed, sm_stroke;
+	size_t	sm_n;
+	double	sm_v[HTTP_NFIG][HTTP_SUMMARY_MAX];
+};
+
+static json_t *
+http_stat(const double *v, size_t n, double *mean_out)
+{
+	double	mean = NAN, sd = NAN;
+	size_t	used;
+
+	used = analysis_mean_sd(v, n, &mean, &sd);
+	if (used == 0)
+		mean = sd = NAN;
+	if (used < 2)
+		sd = NAN;
+	*mean_out = mean;
+	return json_pack("{s:o, s:o, s:I}",
+	    "mean", isfinite(mean) ? json_real(mean) : json_null(),
+	    "sd", isfinite(sd) ? json_real(sd) : json_null(),
+	    "n", (json_int_t)used);
+}
+
+enum MHD_Result
+http_get_summary(struct http_req *rq, struct MHD_Connection *c)
+{
+	static const int		 ncols = 10;
+	struct http_summary_method	*sm = NULL, *m;
+	struct query			*q;
+	struct query_arg		 id = QUERY_INT(rq->rq_id);
+	json_t				*methods = NULL, *jm, *fig, *chg, *st;
+	double				 mean[CAMPAIGN_MAX_METHODS][HTTP_NFIG];
+	int				 rc, exists, i, k, midx, direct = -1;
+	char				 label[64];
+
+	if ((q = http_db_get(rq->rq_h)) == NULL)
+		return http_reply_error(rq, c, 503, "unavailable",
+		    "the database cannot be opened");
+	exists = query_start(q, QUERY_CAMPAIGN, &id, 1) == 0 &&
+	    query_step(q) == 1;
+	query_end(q);
+	if (!exists) {
+		http_db_put(rq->rq_h, q);
+		return http_reply_error(rq, c, MHD_HTTP_NOT_FOUND, "not_found",
+		    "no such campaign");
+	}
+	if ((sm = calloc(CAMPAIGN_MAX_METHODS, sizeof(*sm))) == NULL) {
+		http_db_put(rq->rq_h, q);
+		return http_reply_json(rq, c, 500, NULL);
+	}
+	rc = query_start(q, QUERY_RESULTS, &id, 1);
+	while (rc == 0 && (rc = query_step(q)) == 1) {
+		rc = 0;
+		if (query_ncols(q) != ncols)
+			break;
+		midx = (int)query_col_int(q, 1);
+		if (midx < 0 || midx >= CAMPAIGN_MAX_METHODS)
+			continue;
+		m = &sm[midx];
+		if (!m->sm_used) {
+			m->sm_used = 1;
+			snprintf(m->sm_method, sizeof(m->sm_method), "%s",
+			    query_col_text(q, 2, NULL));
+			m->sm_speed = query_col_real(q, 3);
+			m->sm_stroke = query_col_real(q, 4);
+		}
+		if (m->sm_n >= HTTP_SUMMARY_MAX)
+			continue;
+		for (k = 0; k < HTTP_NFIG; k++)
+			m->sm_v[k][m->sm_n] = query_col_type(q, 5 + k) ==
+			    QUERY_T_NULL ? NAN : query_col_real(q, 5 + k);
+		m->sm_n++;
+	}
+	http_db_put(rq->rq_h, q);
+	if (rc == -1 || (methods = json_array()) == NULL)
+		goto fail;
+	for (i = 0; i < CAMPAIGN_MAX_METHODS; i++) {
+		m = &sm[i];
+		if (!m->sm_used)
+			continue;
+		if (direct == -1 && strcmp(m->sm_method, "direct") == 0)
+			direct = i;
+		fig = json_object();
+		for (k = 0; k < HTTP_NFIG; k++) {
+			st = http_stat(m->sm_v[k], m->sm_n, &mean[i][k]);
+			json_object_set_new(fig, http_fig_names[k], st);
+		}
+		if (strcmp(m->sm_method, "direct") == 0)
+			snprintf(label, sizeof(label), "direct, %g mm/s",
+			    m->sm_speed);
+		else
+			snprintf(label, sizeof(label), "reciprocal, %g mm/s x "
+			    "%g mm", m->sm_speed, m->sm_stroke);
+		jm = json_pack("{s:i, s:s, s:s, s:f, s:o, s:I, s:o}",
+		    "method_idx", i, "method", m->sm_method, "label", label,
+		    "speed_mm_s", m->sm_speed, "stroke_mm",
+		    strcmp(m->sm_method, "direct") == 0 ? json_null() :
+		    json_real(m->sm_stroke), "n", (json_int_t)m->sm_n,
+		    "figures", fig);
+		if (jm == NULL || json_array_append_new(methods, jm) == -1)
+			goto fail;
+	}
+	/* The change against direct insertion, in percent of direct. */
+	for (i = 0; i < CAMPAIGN_MAX_METHODS; i++) {
+		if (!sm[i].sm_used)
+			continue;
+		chg = json_object();
+		for (k = 0; k < HTTP_NFIG; k++) {
+			double	d = direct >= 0 ? mean[direct][k] : NAN;
+			double	p = (mean[i][k] - d) / fabs(d) * 100.0;
+
+			json_object_set_new(chg, http_fig_names[k],
+			    direct >= 0 && i != direct && isfinite(p) ?
+			    json_real(p) : json_null());
+		}
+		for (k = 0; k < (int)json_array_size(methods); k++) {
+			jm = json_array_get(methods, (size_t)k);
+			if (json_integer_value(json_object_get(jm,
+			    "method_idx")) == i)
+				json_object_set(jm, "change_vs_direct_pct",
+				    chg);
+		}
+		json_decref(chg);
+	}
+	free(sm);
+	return http_reply_json(rq, c, MHD_HTTP_OK, json_pack("{s:I, s:o, s:o}",
+	    "campaign_id", (json_int_t)rq->rq_id, "direct_method_idx",
+	    direct >= 0 ? json_integer(direct) : json_null(),
+	    "methods", methods));
+fail:
+	free(sm);
+	json_decref(methods);
+	return http_reply_json(rq, c, 500, NULL);
+}
+
+enum MHD_Result
+http_get_trials(struct http_req *rq, struct MHD_Connection *c)
+{
+	struct query	*q;
+	json_t		*a;
+	const char	*method, *status;
+	int64_t		 limit, offset, camp, total;
+	enum MHD_Result	 ret;
+
+	if (http_paging(rq, c, &limit, &offset, &ret) == -1)
+		return ret;
+	if (http_arg_int(c, "campaign", 1, INT64_MAX, 0, &camp) == -1)
+		return http_reply_error(rq, c, MHD_HTTP_BAD_REQUEST,
+		    "bad_request", "campaign: a campaign id");
+	method = MHD_lookup_connection_value(c, MHD_GET_ARGUMENT_KIND,
+	    "method");
+	if (method != NULL && strcmp(method, "direct") != 0 &&
+	    strcmp(method, "reciprocal") != 0)
+		return http_reply_error(rq, c, MHD_HTTP_BAD_REQUEST,
+		    "bad_request", "method: direct or reciprocal");
+	status = MHD_lookup_connection_value(c, MHD_GET_ARGUMENT_KIND,
+	    "status");
+	if (status != NULL && !http_in_set(status, http_trial_statuses))
+		return http_reply_error(rq, c, MHD_HTTP_BAD_REQUEST,
+		    "bad_request", "status: pending, running, completed, "
+		    "faulted, aborted, aborted_safety or interrupted");
+	if ((q = http_db_get(rq->rq_h)) == NULL)
+		return http_reply_error(rq, c, 503, "unavailable",
+		    "the database cannot be opened");
+	{
+		struct query_arg	args[5] = { QUERY_NULL, QUERY_TEXT(method),
+		    QUERY_TEXT(status), QUERY_INT(limit), QUERY_INT(offset) };
+
+		if (camp != 0) {
+			args[0].qa_type = QUERY_T_INT;
+			args[0].qa_int = camp;
+		}
+		total = query_count(q, QUERY_TRIALS_COUNT, args, 3);
+		a = http_rows_json(q, QUERY_TRIALS, args, 5);
+	}
+	http_db_put(rq->rq_h, q);
+	if (a == NULL || total < 0) {
+		json_decref(a);
+		return http_reply_json(rq, c, 500, NULL);
+	}
+	return http_reply_json(rq, c, MHD_HTTP_OK, json_pack("{s:I, s:I, s:I, "
+	    "s:o}", "total", (json_int_t)total, "limit", (json_int_t)limit,
+	    "offset", (json_int_t)offset, "trials", a));
+}
+
+/* One row by key, or 404 with what. */
+static enum MHD_Result
+http_get_one(struct http_req *rq, struct MHD_Connection *c, enum query_id id,
+    const struct query_arg *arg, const char *what)
+{
+	struct query	*q;
+	json_t		*o = NULL;
+	int		 rc = -1;
+
+	if ((q = http_db_get(rq->rq_h)) == NULL)
+		return http_reply_error(rq, c, 503, "unavailable",
+		    "the database cannot be opened");
+	if (query_start(q, id, arg, 1) == 0 && (rc = query_step(q)) == 1)
+		o = http_row_json(q);
+	http_db_put(rq->rq_h, q);
+	if (rc == 0)
+		return http_reply_error(rq, c, MHD_HTTP_NOT_FOUND, "not_found",
+		    what);
+	return http_reply_json(rq, c, o != NULL ? MHD_HTTP_OK : 500, o);
+}
+
+enum MHD_Result
+http_get_trial(struct http_req *rq, struct MHD_Connection *c)
+{
+	struct query_arg	id = QUERY_INT(rq->rq_id);
+
+	return http_get_one(rq, c, QUERY_TRIAL, &id, "no such trial");
+}
+
+enum MHD_Result
+http_get_sample(struct http_req *rq, struct MHD_Connection *c)
+{
+	struct query_arg	id = QUERY_TEXT(rq->rq_sid);
+
+	return http_get_one(rq, c, QUERY_SAMPLE, &id, "no such sample");
+}
+
+enum MHD_Result
+http_get_samples(struct http_req *rq, struct MHD_Connection *c)
+{
+	struct query	*q;
+	json_t		*a;
+	const char	*source;
+	int64_t		 limit, offset;
+	enum MHD_Result	 ret;
+
+	if (http_paging(rq, c, &limit, &offset, &ret) == -1)
+		return ret;
+	source = MHD_lookup_connection_value(c, MHD_GET_ARGUMENT_KIND,
+	    "source");
+	if (source != NULL && strcmp(source, "simulator") != 0 &&
+	    strcmp(source, "operator") != 0)
+		return http_reply_error(rq, c, MHD_HTTP_BAD_REQUEST,
+		    "bad_request", "source: simulator or operator");
+	if ((q = http_db_get(rq->rq_h)) == NULL)
+		return http_reply_error(rq, c, 503, "unavailable",
+		    "the database cannot be opened");
+	{
+		struct query_arg	args[3] = { QUERY_TEXT(source),
+		    QUERY_INT(limit), QUERY_INT(offset) };
+
+		a = http_rows_json(q, QUERY_SAMPLES, args, 3);
+	}
+	http_db_put(rq->rq_h, q);
+	if (a == NULL)
+		return http_reply_json(rq, c, 500, NULL);
+	return http_reply_json(rq, c, MHD_HTTP_OK, json_pack("{s:I, s:I, s:o}",
+	    "limit", (json_int_t)limit, "offset", (json_int_t)offset,
+	    "samples", a));
+}
+
+enum MHD_Result
+http_get_audit(struct http_req *rq, struct MHD_Connection *c)
+{
+	struct query	*q;
+	json_t		*a;
+	int64_t		 limit, offset, camp;
+	enum MHD_Result	 ret;
+
+	if (http_paging(rq, c, &limit, &offset, &ret) == -1)
+		return ret;
+	if (http_arg_int(c, "campaign", 1, INT64_MAX, 0, &camp) == -1)
+		return http_reply_error(rq, c, MHD_HTTP_BAD_REQUEST,
+		    "bad_request", "campaign: a campaign id");
+	if ((q = http_db_get(rq->rq_h)) == NULL)
+		return http_reply_error(rq, c, 503, "unavailable",
+		    "the database cannot be opened");
+	{
+		struct query_arg	args[3] = { QUERY_NULL, QUERY_INT(limit),
+		    QUERY_INT(offset) };
+
+		if (camp != 0) {
+			args[0].qa_type = QUERY_T_INT;
+			args[0].qa_int = camp;
+		}
+		a = http_rows_json(q, QUERY_AUDIT, args, 3);
+	}
+	http_db_put(rq->rq_h, q);
+	if (a == NULL)
+		return http_reply_json(rq, c, 500, NULL);
+	return http_reply_json(rq, c, MHD_HTTP_OK, json_pack("{s:I, s:I, s:o}",
+	    "limit", (json_int_t)limit, "offset", (json_int_t)offset,
+	    "audit", a));
+}
