@@ -280,8 +280,7 @@ gel_slip_lin(const struct friction_law *fl, int cs, double vh, double dp,
 
 	if (sg * vh < fl->fl_stick_m_s)
 		vh = sg * fl->fl_stick_m_s;
-	f = friction_slip_force(fl, vh);
-	d = friction_slip_slope(fl, vh);
+	friction_slip_both(fl, vh, &f, &d);
 	if (d < fl->fl_viscous_n_s_m)
 		d = fl->fl_viscous_n_s_m;	/* no negative stiffness */
 	/* v = (dp - (q - q_old)) / dt */

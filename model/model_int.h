@@ -10,6 +10,7 @@
 #ifndef MODEL_INT_H
 #define MODEL_INT_H
 
+#include <math.h>
 #include <stdint.h>
 
 #include "model.h"
@@ -48,8 +49,60 @@ struct friction_law {
 	double	fl_stick_m_s;		/* v_stick */
 };
 
-double	friction_slip_force(const struct friction_law *fl, double v_m_s);
-double	friction_slip_slope(const struct friction_law *fl, double v_m_s);
+/* Beyond 6 Stribeck velocities the Stribeck term is below 3e-16 of itself. */
+#define FRICTION_XMAX	6.0
+
+/*
+ * Sliding force at relative velocity v (segment minus tissue, m/s):
+ * sgn(v) [F_C + (F_brk - F_C) exp(-(v / v_St)^2)] + f v.  F(0+) = F_brk,
+ * the breakaway level; F -> F_C + f v at speeds well above v_St.
+ */
+static inline double
+friction_slip_force(const struct friction_law *fl, double v)
+{
+	double	a = fabs(v), x, g;
+
+	x = a / fl->fl_stribeck_m_s;
+	g = fl->fl_coulomb_n;
+	if (x < FRICTION_XMAX)
+		g += (fl->fl_breakaway_n - fl->fl_coulomb_n) * exp(-x * x);
+	return (v >= 0 ? g : -g) + fl->fl_viscous_n_s_m * v;
+}
+
+/* dF/dv of the sliding force at v != 0. */
+static inline double
+friction_slip_slope(const struct friction_law *fl, double v)
+{
+	double	x = fabs(v) / fl->fl_stribeck_m_s;
+
+	if (x >= FRICTION_XMAX)
+		return fl->fl_viscous_n_s_m;
+	return (fl->fl_breakaway_n - fl->fl_coulomb_n) * exp(-x * x) *
+	    (-2.0 * x / fl->fl_stribeck_m_s) + fl->fl_viscous_n_s_m;
+}
+
+/*
+ * Both at once, with one exp(): the same values, bit for bit, as
+ * friction_slip_force(fl, v) and friction_slip_slope(fl, v).
+ */
+static inline void
+friction_slip_both(const struct friction_law *fl, double v, double *force,
+    double *slope)
+{
+	double	a = fabs(v), x, g, e;
+
+	x = a / fl->fl_stribeck_m_s;
+	g = fl->fl_coulomb_n;
+	if (x < FRICTION_XMAX) {
+		e = exp(-x * x);
+		g += (fl->fl_breakaway_n - fl->fl_coulomb_n) * e;
+		*slope = (fl->fl_breakaway_n - fl->fl_coulomb_n) * e *
+		    (-2.0 * x / fl->fl_stribeck_m_s) + fl->fl_viscous_n_s_m;
+	} else
+		*slope = fl->fl_viscous_n_s_m;
+	*force = (v >= 0 ? g : -g) + fl->fl_viscous_n_s_m * v;
+}
+
 int	friction_holds(const struct friction_law *fl, double grip,
 	    double force_n);
 
@@ -73,15 +126,51 @@ struct kelvin_step {
 
 void	kelvin_step_init(struct kelvin_step *ks, double g_inf, double tau_s,
 	    double dt_s);
-double	kelvin_k_eff(const struct kelvin_step *ks, double k);
-double	kelvin_hist(const struct kelvin_step *ks, double k, double m,
-	    double d_old);
-double	kelvin_arm_update(const struct kelvin_step *ks, double k, double m,
-	    double d_old, double d_new);
-double	kelvin_force(double g_inf, double k, double m, double d);
 double	kelvin_energy(double g_inf, double k, double m, double d);
-double	kelvin_dissipation(const struct kelvin_step *ks, double k,
-	    double m_old, double m_new);
+
+/* Stiffness of the new extension in the step's force. */
+static inline double
+kelvin_k_eff(const struct kelvin_step *ks, double k)
+{
+	return k * (ks->ks_g_inf + (1.0 - ks->ks_g_inf) * ks->ks_beta);
+}
+
+/* The part of the step's force fixed by the old state. */
+static inline double
+kelvin_hist(const struct kelvin_step *ks, double k, double m, double d_old)
+{
+	return ks->ks_e * m - (1.0 - ks->ks_g_inf) * k * ks->ks_beta * d_old;
+}
+
+/* The arm's force at the end of the step. */
+static inline double
+kelvin_arm_update(const struct kelvin_step *ks, double k, double m,
+    double d_old, double d_new)
+{
+	return ks->ks_e * m + (1.0 - ks->ks_g_inf) * k * ks->ks_beta *
+	    (d_new - d_old);
+}
+
+static inline double
+kelvin_force(double g_inf, double k, double m, double d)
+{
+	return g_inf * k * d + m;
+}
+
+/*
+ * Energy the damper dissipated over the step: the integral of m^2 / c,
+ * with m^2 taken by the trapezoid rule.
+ */
+static inline double
+kelvin_dissipation(const struct kelvin_step *ks, double k, double m_old,
+    double m_new)
+{
+	double	c = (1.0 - ks->ks_g_inf) * k * ks->ks_tau_s;
+
+	if (c <= 0)
+		return 0;
+	return 0.5 * (m_old * m_old + m_new * m_new) / c * ks->ks_dt_s;
+}
 
 /* --- gel.c: the gel chain, its contacts and its implicit step. -------- */
 
