@@ -109,4 +109,21 @@ run_campaign "$T/c.db" 8 0
 [ "$(q "$T/a.db" "SELECT count(*) FROM trials WHERE complete = 1 AND
     flags IS NULL AND gaps = '[]' AND length(sha256) = 64 AND
     expected_samples = n_force")" = 6 ] || fail "completeness verdicts"
+# The digest can be checked by anyone, from the database alone.
+python3 - "$T/a.db" <<'PY' || fail "sha256 not reproducible from the rows"
+import hashlib, sqlite3, struct, sys
+db = sqlite3.connect(sys.argv[1])
+cols = ",".join(f"{p}_{a}_{r}" for p in "xy" for a in range(1, 6) for r in range(1, 7))
+for tid, want in db.execute("SELECT id, sha256 FROM trials"):
+    f = hashlib.sha256(); d = hashlib.sha256()
+    for seq, t, v in db.execute("SELECT seq, t_ns, force_n FROM force_samples"
+                                " WHERE trial_id = ? ORDER BY seq", (tid,)):
+        f.update(struct.pack(">QQd", seq, t & (2**64 - 1), v))
+    for row in db.execute(f"SELECT seq, t_ns, {cols} FROM displacement_fields"
+                          " WHERE trial_id = ? ORDER BY seq", (tid,)):
+        d.update(struct.pack(">QQ60d", row[0], row[1] & (2**64 - 1), *row[2:]))
+    got = hashlib.sha256((f.hexdigest() + d.hexdigest()).encode()).hexdigest()
+    if got != want:
+        sys.exit(f"trial {tid}: {got} != {want}")
+PY
 echo "integration: ok"
