@@ -221,6 +221,24 @@ loop_on_state(void *arg, const probe_SegmentState *s)
 }
 
 static void
+loop_on_foreign(void *arg, const char *topic, const char *id,
+    uint64_t count)
+{
+	struct probed	*pd = arg;
+	char		 detail[128];
+
+	snprintf(detail, sizeof(detail), "%s from rig \"%.32s\", not ours "
+	    "(\"%.32s\"): refused (%llu so far)", topic, id,
+	    rig_id(pd->pd_rig), (unsigned long long)count);
+	log_warnx("rig: %s", detail);
+	if (store_begin(pd->pd_store) == 0) {
+		pd->pd_dirty = 1;
+		(void)store_event(pd->pd_store, pd->pd_camp.pca_id,
+		    pd->pd_trial.tr_row.st_id, -1, "foreign_rig", detail);
+	}
+}
+
+static void
 loop_on_status(void *arg, const probe_RigStatus *s)
 {
 	struct probed	*pd = arg;
@@ -274,6 +292,24 @@ loop_on_status(void *arg, const probe_RigStatus *s)
 	if (s->sample_loaded && s->session == rig_session(pd->pd_rig))
 		trial_on_sample(pd, &pd->pd_trial, s->sample_id, s->last_cmd_id,
 		    s->t_ns);
+	/* A simulator that now holds another sample than the trial's. */
+	if (!pd->pd_rig_hardware && loop_trial_active(pd) &&
+	    pd->pd_trial.tr_state != TRIAL_S_LOADING &&
+	    s->session == rig_session(pd->pd_rig) &&
+	    strcmp(s->sample_id, pd->pd_trial.tr_sample_id) != 0) {
+		char	why[160];
+
+		snprintf(why, sizeof(why), "the rig reports sample \"%.40s\", "
+		    "not the trial's \"%.40s\"", s->sample_id,
+		    pd->pd_trial.tr_sample_id);
+		if (store_begin(pd->pd_store) == 0) {
+			pd->pd_dirty = 1;
+			(void)store_event(pd->pd_store, pd->pd_camp.pca_id,
+			    pd->pd_trial.tr_row.st_id, s->t_ns, "foreign_sample",
+			    why);
+		}
+		trial_rig_fault(pd, &pd->pd_trial, s->t_ns, why);
+	}
 	snprintf(pd->pd_sample_id, sizeof(pd->pd_sample_id), "%s",
 	    s->sample_id);
 }
@@ -284,6 +320,7 @@ static const struct rig_cb loop_cb = {
 	.rc_state = loop_on_state,
 	.rc_status = loop_on_status,
 	.rc_liveliness = loop_on_liveliness,
+	.rc_foreign = loop_on_foreign,
 };
 
 /* Rig seconds one trial of method m takes: tare, insert, hold, retract. */
@@ -606,6 +643,20 @@ loop_store_failed(struct probed *pd, const char *what)
  * of wall time old, or at once when force is set (a state change, an
  * operator command, an idle turn, the end).
  */
+/* How long to wait for the rig: no longer than the open transaction may. */
+static dds_duration_t
+loop_timeout(const struct probed *pd)
+{
+	int64_t	left;
+
+	if (!pd->pd_dirty || pd->pd_tx_wall == 0)
+		return LOOP_WAIT;
+	left = pd->pd_tx_wall + LOOP_COMMIT_NS - dds_time();
+	if (left < DDS_MSECS(1))
+		left = DDS_MSECS(1);
+	return left < LOOP_WAIT ? left : LOOP_WAIT;
+}
+
 static void
 loop_commit(struct probed *pd, int force)
 {
@@ -705,7 +756,8 @@ loop_run(struct probed *pd)
 		prev_complete = pd->pd_complete_ns;
 		prev_trial = pd->pd_trial.tr_row.st_id;
 		prev_transitions = pd->pd_trial.tr_transitions;
-		if ((n = rig_wait(pd->pd_rig, LOOP_WAIT, &loop_cb, pd)) == -1)
+		if ((n = rig_wait(pd->pd_rig, loop_timeout(pd), &loop_cb,
+		    pd)) == -1)
 			return -1;
 		ncmd = loop_drain_commands(pd);
 		/* (1) */

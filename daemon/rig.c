@@ -41,6 +41,8 @@ struct rig {
 	struct rig_writer	rg_writers[RIG_WRITERS];
 	unsigned int		rg_nwriters;	/* total ever cached (ring) */
 	unsigned int		rg_alive;	/* alive writers of SegmentState */
+	uint64_t		rg_foreign[TOPIC_N];	/* samples refused, per topic */
+	char			rg_foreign_id[TOPIC_N][33];	/* the last refused id */
 };
 
 /* A session id no other daemon start will pick: random, never 0. */
@@ -141,16 +143,33 @@ rig_wake(struct rig *rg)
 	(void)dds_set_guardcondition(rg->rg_gc, true);
 }
 
-/* Is this sample from our rig?  Learns the id from the first status. */
+/*
+ * Is this sample from our rig?  Learns the id from the first status.  A
+ * sample of another rig is refused, and said (rc_foreign).
+ */
 static int
-rig_ours(struct rig *rg, const char *id, enum topics_id t)
+rig_ours(struct rig *rg, const char *id, enum topics_id t,
+    const struct rig_cb *cb, void *arg)
 {
+	uint64_t	n;
+
 	if (rg->rg_id[0] == '\0' && !rg->rg_fixed_id &&
 	    t == TOPIC_STATUS) {
 		snprintf(rg->rg_id, sizeof(rg->rg_id), "%s", id);
 		log_info("rig: talking to rig \"%s\"", rg->rg_id);
 	}
-	return strcmp(id, rg->rg_id) == 0;
+	if (strcmp(id, rg->rg_id) == 0)
+		return 1;
+	if (rg->rg_id[0] == '\0')
+		return 0;	/* no rig chosen yet: nothing to refuse */
+	n = ++rg->rg_foreign[t];
+	if (strcmp(rg->rg_foreign_id[t], id) != 0 || n % 1000 == 1) {
+		snprintf(rg->rg_foreign_id[t], sizeof(rg->rg_foreign_id[t]),
+		    "%s", id);
+		if (cb->rc_foreign != NULL)
+			cb->rc_foreign(arg, topics_tbl[t].te_name, id, n);
+	}
+	return 0;
 }
 
 /* The GUID of the writer of a sample, from the reader's matched writers. */
@@ -203,7 +222,7 @@ rig_take_topic(struct rig *rg, enum topics_id t, const struct rig_cb *cb,
 			case TOPIC_FORCE: {
 				const probe_ForceBatch *fb = ptrs[i];
 
-				if (!rig_ours(rg, fb->rig_id, t) ||
+				if (!rig_ours(rg, fb->rig_id, t, cb, arg) ||
 				    cb->rc_force == NULL)
 					break;
 				src.rs_rig_id = fb->rig_id;
@@ -217,7 +236,7 @@ rig_take_topic(struct rig *rg, enum topics_id t, const struct rig_cb *cb,
 			case TOPIC_DISP: {
 				const probe_DisplacementField *df = ptrs[i];
 
-				if (!rig_ours(rg, df->rig_id, t) ||
+				if (!rig_ours(rg, df->rig_id, t, cb, arg) ||
 				    cb->rc_disp == NULL)
 					break;
 				src.rs_rig_id = df->rig_id;
@@ -230,7 +249,7 @@ rig_take_topic(struct rig *rg, enum topics_id t, const struct rig_cb *cb,
 			case TOPIC_STATE: {
 				const probe_SegmentState *ss = ptrs[i];
 
-				if (rig_ours(rg, ss->rig_id, t) &&
+				if (rig_ours(rg, ss->rig_id, t, cb, arg) &&
 				    cb->rc_state != NULL)
 					cb->rc_state(arg, ss);
 				break;
@@ -238,7 +257,7 @@ rig_take_topic(struct rig *rg, enum topics_id t, const struct rig_cb *cb,
 			case TOPIC_STATUS: {
 				const probe_RigStatus *rs = ptrs[i];
 
-				if (rig_ours(rg, rs->rig_id, t) &&
+				if (rig_ours(rg, rs->rig_id, t, cb, arg) &&
 				    cb->rc_status != NULL)
 					cb->rc_status(arg, rs);
 				break;

@@ -31,6 +31,12 @@ struct rig_cb {
 	void	(*rc_status)(void *arg, const probe_RigStatus *s);
 	/* The rig's writers came or went: alive is how many are alive now. */
 	void	(*rc_liveliness)(void *arg, unsigned int alive);
+	/*
+	 * A sample from another rig id than ours reached us (refused): told
+	 * once per topic and rig id, then every 1000th time.
+	 */
+	void	(*rc_foreign)(void *arg, const char *topic, const char *rig_id,
+		    uint64_t count);
 };
 
 struct rig;

@@ -121,6 +121,19 @@ for f in dropout@1 silent@1 nostart stuck@1:2; do
 	intact
 done
 
+# --- another rig on the domain: its samples are refused and said ------------
+scenario foreign
+start_sim SIM --seed 9
+start_sim OTHER --rig intruder --hardware-like
+start_daemon --rig sim0 --campaign "$T/short.json"
+finishes 2
+[ "$(q "SELECT count(*) > 0 FROM events WHERE kind = 'foreign_rig' AND
+    detail LIKE '%intruder%'")" = 1 ] || fail "foreign rig not recorded"
+[ "$(q "SELECT count(*) FROM sources WHERE rig_id != 'sim0'")" = 0 ] ||
+	fail "a foreign rig's samples reached the database"
+intact
+kill -9 "$OTHER"
+
 # --- SIGTERM: stop motion, finish writing, mark the trial, exit 0 in 2 s -------
 scenario sigterm
 start_sim SIM --seed 7 --pace 10
