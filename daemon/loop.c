@@ -413,6 +413,11 @@ loop_publish(struct probed *pd)
 	s.ss_force_lost = pd->pd_force_lost;
 	s.ss_safety_latched = pd->pd_safety_latched;
 	snprintf(s.ss_error, sizeof(s.ss_error), "%.159s", pd->pd_error);
+	if (t->tr_preflight[0] != '\0') {
+		snprintf(s.ss_state, sizeof(s.ss_state), "preflight_failed");
+		snprintf(s.ss_error, sizeof(s.ss_error), "pre-flight: %.140s",
+		    t->tr_preflight);
+	}
 	if (pd->pd_safety_latched)
 		snprintf(s.ss_state, sizeof(s.ss_state), "safety_stop");
 	loop_eta(pd, &s.ss_eta_s, &s.ss_trial_progress);
@@ -596,6 +601,7 @@ loop_grant(struct probed *pd, int64_t *last_hb_wall)
 	 * run on and send samples before the trial could start recording.
 	 */
 	if (loop_trial_active(pd) && pd->pd_trial.tr_state != TRIAL_S_LOADING &&
+	    pd->pd_trial.tr_preflight[0] == '\0' &&
 	    pd->pd_complete_ns >= pd->pd_granted_ns) {
 		/* The rig's clock may be ahead of our last grant (a rig that
 		 * served another daemon before): grant from where it is. */
@@ -691,6 +697,8 @@ loop_watch_silence(struct probed *pd)
 	if (t->tr_state != TRIAL_S_TARE && t->tr_state != TRIAL_S_INSERT &&
 	    t->tr_state != TRIAL_S_HOLD && t->tr_state != TRIAL_S_RETRACT)
 		return;
+	if (t->tr_preflight[0] != '\0')
+		return;		/* waiting, not granting: nothing is due */
 	lease = (int64_t)(pd->pd_cfg.pc_lease_s * 1e9);
 	if (!pd->pd_rig_hardware)
 		lease *= 5;
@@ -775,6 +783,7 @@ loop_run(struct probed *pd)
 		if (pd->pd_complete_ns > prev_complete)
 			trial_tick(pd, &pd->pd_trial, pd->pd_complete_ns);
 		loop_watch_silence(pd);
+		trial_preflight_retry(pd, &pd->pd_trial);
 		if (runner_step(pd) == -1)
 			loop_store_failed(pd, "runner");
 		loop_commit(pd, n == 0 || ncmd > 0 ||

@@ -38,7 +38,7 @@ static volatile sig_atomic_t probed_stop;
 enum probed_opt_id {
 	OPT_SIM = 1, OPT_DB, OPT_HTTP, OPT_SEED, OPT_PACE, OPT_REALTIME,
 	OPT_CAMPAIGN, OPT_ONCE, OPT_DOMAIN, OPT_RIG, OPT_RIG_TIMEOUT,
-	OPT_TOKEN_FILE, OPT_FORCE_LIMIT, OPT_LEASE, OPT_VERBOSE, OPT_HELP, OPT_VERSION
+	OPT_TOKEN_FILE, OPT_FORCE_LIMIT, OPT_LEASE, OPT_MIN_FREE, OPT_VERBOSE, OPT_HELP, OPT_VERSION
 };
 
 static const struct probed_opt {
@@ -62,6 +62,7 @@ static const struct probed_opt {
 	{ "token-file",	 1, OPT_TOKEN_FILE,	     "PATH",	"bearer token for changes over HTTP (default: probed.token beside the db; created 0600)" },
 	{ "force-limit", 1, OPT_FORCE_LIMIT, "N",	"safety stop above this tared force (default 5 N, at most 14.7)" },
 	{ "lease",	 1, OPT_LEASE,	     "S",	"a rig silent this long faults the trial (default 0.25 s of wall time)" },
+	{ "min-free-mb", 1, OPT_MIN_FREE,    "MIB",	"pre-flight: start no trial with less free disk beside the db (default 64)" },
 	{ "verbose",	 0, OPT_VERBOSE,     NULL,	"log every transition" },
 	{ "help",	 0, OPT_HELP,	     NULL,	"print this help and exit" },
 	{ "version",	 0, OPT_VERSION,     NULL,	"print the version and exit" },
@@ -187,6 +188,10 @@ probed_parse_args(struct probed_config *pc, int argc, char **argv)
 				    "the sensor's %.1f N range", optarg,
 				    INTERLOCK_SENSOR_MAX_N);
 			break;
+		case OPT_MIN_FREE:
+			pc->pc_min_free_mb = (double)args_u64("probed",
+			    "min-free-mb", optarg, UINT64_C(1) << 40);
+			break;
 		case OPT_LEASE:
 			pc->pc_lease_s = args_pos("probed", "lease", optarg);
 			break;
@@ -310,6 +315,7 @@ main(int argc, char **argv)
 	pd->pd_cfg.pc_rig_timeout_s = 30;
 	pd->pd_cfg.pc_force_limit_n = INTERLOCK_FORCE_N;
 	pd->pd_cfg.pc_lease_s = 0.25;
+	pd->pd_cfg.pc_min_free_mb = 64;
 	probed_parse_args(&pd->pd_cfg, argc, argv);
 	if (pd->pd_cfg.pc_token_file[0] == '\0')
 		probed_default_token(&pd->pd_cfg);

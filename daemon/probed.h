@@ -45,6 +45,7 @@ struct probed_config {
 	char		pc_token_file[512];	/* bearer token; "" = beside the db */
 	double		pc_force_limit_n;	/* safety limit, tared (N) */
 	double		pc_lease_s;		/* rig silence that faults a trial (wall s) */
+	double		pc_min_free_mb;		/* pre-flight: free disk beside the db (MiB) */
 };
 
 /*

@@ -11,7 +11,7 @@
 
 struct status_snap {
 	uint64_t	ss_version;		/* +1 on every change */
-	char		ss_state[16];		/* daemon: starting, waiting_rig, idle, running, paused, stopping */
+	char		ss_state[24];		/* daemon: starting, waiting_rig, idle, running, paused, stopping */
 	char		ss_rig_id[33];
 	char		ss_rig_kind[16];	/* simulated | hardware | "" */
 	int64_t		ss_campaign_id;		/* 0: none */

@@ -19,6 +19,9 @@
  *     running, so the rig chains them without a pause and a stop-all never
  *     has much to cancel.
  */
+#include <sys/statvfs.h>
+
+#include <errno.h>
 #include <inttypes.h>
 #include <math.h>
 #include <stdio.h>
@@ -433,6 +436,10 @@ trial_act_finish(struct probed *pd, struct trial *t, int64_t t_ns)
 	trial_analyse(t, &res);
 	if (!res.tr_complete && strcmp(status, "completed") == 0)
 		trial_event(pd, t, t_ns, "incomplete", res.tr_gaps);
+	if (t->tr_reason[0] == '\0' && strcmp(status, "completed") == 0)
+		snprintf(t->tr_reason, sizeof(t->tr_reason), "every phase done: "
+		    "tare, insertion to %.1f mm, %.0f s hold, retraction",
+		    t->tr_row.st_depth_mm, t->tr_row.st_hold_s);
 	if (trial_tx(pd) == -1 || store_trial_finish(pd->pd_store,
 	    t->tr_row.st_id, status, t->tr_reason[0] ? t->tr_reason : NULL,
 	    t_ns, &res) == -1) {
@@ -560,6 +567,8 @@ trial_start(struct probed *pd, struct trial *t, const struct store_trial *row)
 	t->tr_plan.ps_speed_mm_s = row->st_speed_mm_s;
 	t->tr_plan.ps_stroke_mm = row->st_stroke_mm;
 	t->tr_plan.ps_depth_mm = row->st_depth_mm;
+	/* Never from stale setpoints: start from the measured positions. */
+	memcpy(t->tr_cmd_mm, pd->pd_pos_mm, sizeof(t->tr_cmd_mm));
 	t->tr_il.il_force_limit_n = pd->pd_cfg.pc_force_limit_n;
 	t->tr_il.il_depth_mm = row->st_depth_mm;
 	t->tr_il.il_stroke_mm = t->tr_plan.ps_method == PLAN_RECIPROCAL ?
@@ -958,6 +967,87 @@ trial_move_budget_ns(const struct trial *t)
 	return (int64_t)(1.5e9 * d / mv.pm_speed_mm_s) + 1000000000;
 }
 
+int
+trial_preflight(struct probed *pd, const struct trial *t, char *why,
+    size_t whylen)
+{
+	struct statvfs	sv;
+	char		dir[512], *slash;
+	double		free_mb, tare;
+	int64_t		want;
+	int		s;
+
+	tare = t->tr_tare_n > 0 ? t->tr_tare_sum / (double)t->tr_tare_n : NAN;
+	want = TRIAL_TARE_NS / 1000000 * 9 / 10;
+	snprintf(dir, sizeof(dir), "%s", pd->pd_cfg.pc_db);
+	if ((slash = strrchr(dir, '/')) != NULL)
+		*slash = '\0';
+	else
+		snprintf(dir, sizeof(dir), ".");
+	if (pd->pd_rig_alive == 0 || !pd->pd_rig_seen)
+		snprintf(why, whylen, "rig not alive");
+	else if (t->tr_tare_n < want)
+		snprintf(why, whylen, "rig not streaming: %lld force samples in "
+		    "the %lld ms tare, %lld expected", (long long)t->tr_tare_n,
+		    (long long)(TRIAL_TARE_NS / 1000000), (long long)want);
+	else if (!isfinite(tare) || fabs(tare) > TRIAL_TARE_MAX_N)
+		snprintf(why, whylen, "sensor not tared: baseline %.3f N at rest "
+		    "(at most %.1f N)", tare, TRIAL_TARE_MAX_N);
+	else if (t->tr_sample_id[0] == '\0')
+		snprintf(why, whylen, "no confirmed sample");
+	else if (pd->pd_safety_latched)
+		snprintf(why, whylen, "a safety stop is latched");
+	else if (statvfs(dir, &sv) == -1)
+		snprintf(why, whylen, "cannot check free disk in %.100s: %s",
+		    dir, strerror(errno));
+	else if ((free_mb = (double)sv.f_bavail * (double)sv.f_frsize /
+	    1048576.0) < pd->pd_cfg.pc_min_free_mb)
+		snprintf(why, whylen, "not enough free disk in %.80s: %.0f MiB, "
+		    "%.0f MiB needed", dir, free_mb, pd->pd_cfg.pc_min_free_mb);
+	else {
+		for (s = 0; s < 4; s++)
+			if (fabs(pd->pd_pos_mm[s]) > TRIAL_SURFACE_MM) {
+				snprintf(why, whylen, "probe not at the surface: "
+				    "segment %d at %.2f mm", s, pd->pd_pos_mm[s]);
+				return -1;
+			}
+		why[0] = '\0';
+		return 0;
+	}
+	return -1;
+}
+
+void
+trial_preflight_retry(struct probed *pd, struct trial *t)
+{
+	char	why[160];
+
+	if (t->tr_state != TRIAL_S_TARE || t->tr_preflight[0] == '\0' ||
+	    dds_time() - t->tr_preflight_wall < DDS_SECS(1))
+		return;
+	t->tr_preflight_wall = dds_time();
+	/* Everything but the tare, which is measured again if the rest holds. */
+	t->tr_tare_n = TRIAL_TARE_NS;	/* stand-ins for the check below */
+	t->tr_tare_sum = 0;
+	if (trial_preflight(pd, t, why, sizeof(why)) == -1) {
+		t->tr_tare_n = 0;
+		if (strcmp(why, t->tr_preflight) != 0) {
+			snprintf(t->tr_preflight, sizeof(t->tr_preflight), "%s",
+			    why);
+			trial_event(pd, t, pd->pd_complete_ns, "preflight_failed",
+			    why);
+		}
+		return;
+	}
+	log_info("trial %" PRId64 ": pre-flight check passes now; taring "
+	    "again", t->tr_row.st_id);
+	t->tr_preflight[0] = '\0';
+	t->tr_tare_n = 0;
+	t->tr_tare_sum = 0;
+	t->tr_t_start_ns = pd->pd_complete_ns;
+	trial_phase(pd, t, "tare", pd->pd_complete_ns);
+}
+
 void
 trial_rig_fault(struct probed *pd, struct trial *t, int64_t t_ns,
     const char *reason)
@@ -988,9 +1078,19 @@ trial_tick(struct probed *pd, struct trial *t, int64_t t_ns)
 		trial_rig_fault(pd, t, t_ns, why);
 		return;
 	}
-	if (t->tr_state == TRIAL_S_TARE &&
-	    t_ns >= t->tr_t_start_ns + TRIAL_TARE_NS)
-		(void)trial_fsm(pd, t, TRIAL_EV_TARE_DONE, t_ns);
+	if (t->tr_state == TRIAL_S_TARE && t->tr_preflight[0] == '\0' &&
+	    t_ns >= t->tr_t_start_ns + TRIAL_TARE_NS) {
+		if (trial_preflight(pd, t, t->tr_preflight,
+		    sizeof(t->tr_preflight)) == 0)
+			(void)trial_fsm(pd, t, TRIAL_EV_TARE_DONE, t_ns);
+		else {
+			t->tr_preflight_wall = dds_time();
+			trial_event(pd, t, t_ns, "preflight_failed",
+			    t->tr_preflight);
+			log_warnx("trial %" PRId64 ": pre-flight check failed: %s; "
+			    "waiting", t->tr_row.st_id, t->tr_preflight);
+		}
+	}
 	else if (t->tr_state == TRIAL_S_HOLD &&
 	    t_ns >= t->tr_t_hold_ns + (int64_t)llround(t->tr_row.st_hold_s *
 	    1e9))
@@ -1000,7 +1100,7 @@ trial_tick(struct probed *pd, struct trial *t, int64_t t_ns)
 int64_t
 trial_next_deadline(const struct trial *t)
 {
-	if (t->tr_state == TRIAL_S_TARE)
+	if (t->tr_state == TRIAL_S_TARE && t->tr_preflight[0] == '\0')
 		return t->tr_t_start_ns + TRIAL_TARE_NS;
 	if (t->tr_state == TRIAL_S_HOLD)
 		return t->tr_t_hold_ns + (int64_t)llround(t->tr_row.st_hold_s *

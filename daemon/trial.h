@@ -39,6 +39,8 @@
 #define TRIAL_RETRACT_MM_S	10.0			/* retraction speed */
 #define TRIAL_MAX_GAPS		16			/* gap ranges listed */
 #define TRIAL_ROWS		1024			/* force rows buffered */
+#define TRIAL_TARE_MAX_N	1.0			/* a plausible baseline at rest */
+#define TRIAL_SURFACE_MM	0.5			/* "at the surface" */
 
 /* What a trial's data showed: trial.tr_flags, stored in trials.flags. */
 #define TRIAL_F_NAN		0x01	/* NaN or infinite force refused */
@@ -115,6 +117,8 @@ struct trial {
 	char			 tr_reason[160];
 	unsigned int		 tr_transitions;
 	int			 tr_pause_campaign;	/* a rig fault or safety stop */
+	char			 tr_preflight[160];	/* "": passed or not yet; else what failed */
+	int64_t			 tr_preflight_wall;	/* when it failed (wall ns) */
 	struct interlock	 tr_il;
 	double			 tr_cmd_mm[4];		/* commanded positions */
 	int64_t			 tr_move_start_ns;	/* the head move began */
@@ -188,6 +192,25 @@ struct probed_reply;
  */
 void	trial_operator_sample(struct probed *pd, struct trial *t,
 	    const char *json, struct probed_reply *r);
+
+/*
+ * The pre-flight check that gates the insertion, at the end of the tare:
+ * the rig alive and streaming, the sensor tared (a baseline recorded, at
+ * rest, plausible), the sample confirmed, the probe at the surface, no
+ * safety latch, enough free disk.
+ * @param[out] why  what failed (at least 160 bytes)
+ * @retval 0 passed
+ * @retval -1 failed
+ */
+int	trial_preflight(struct probed *pd, const struct trial *t, char *why,
+	    size_t whylen);
+
+/*
+ * While a pre-flight check fails the trial waits in its tare, no time is
+ * granted, and the status shows what failed; the main loop calls this
+ * every second to check again (and then tares afresh).
+ */
+void	trial_preflight_retry(struct probed *pd, struct trial *t);
 
 /* Rig time has advanced to t_ns with every sample up to it in: timers. */
 void	trial_tick(struct probed *pd, struct trial *t, int64_t t_ns);

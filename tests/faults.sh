@@ -121,6 +121,20 @@ for f in dropout@1 silent@1 nostart stuck@1:2; do
 	intact
 done
 
+# --- a failed pre-flight check gates the start, and the status says so ------
+scenario preflight
+start_sim SIM --seed 10
+start_daemon --campaign "$T/short.json" --min-free-mb 1000000000
+wait_status 20 '"state":"preflight_failed"'
+wait_for 10 "SELECT count(*) > 0 FROM events WHERE kind = 'preflight_failed'
+    AND detail LIKE 'not enough free disk%'"
+sleep 1
+[ "$(q "SELECT count(*) FROM segment_states WHERE pos_0_mm > 0")" = 0 ] ||
+	fail "the probe moved although the pre-flight check failed"
+[ "$(q "SELECT phase FROM trials WHERE status = 'running'")" = tare ] ||
+	fail "the trial left its tare"
+intact
+
 # --- another rig on the domain: its samples are refused and said ------------
 scenario foreign
 start_sim SIM --seed 9
