@@ -287,8 +287,13 @@ runner_step(struct probed *pd)
 			return -1;
 		if (rc == 1)
 			return trial_start(pd, t, &row);
-		if (done >= pc->pca_total)
-			rc = runner_end(pd, "completed", NULL);
+		if (done >= pc->pca_total) {
+			char	why[96];
+
+			snprintf(why, sizeof(why), "every method has its %d valid "
+			    "repeats", pc->pca_spec.cs_repeats);
+			rc = runner_end(pd, "completed", why);
+		}
 		else
 			rc = runner_end(pd, "failed", "retry limit reached "
 			    "before every method had its repeats");

@@ -135,6 +135,31 @@ sleep 1
 	fail "the trial left its tare"
 intact
 
+# --- a hardware-like rig: no trial before an operator confirms a new sample --
+scenario hardware
+start_sim SIM --hardware-like --pace 20 --seed 11
+start_daemon --campaign "$T/short.json"
+wait_status 20 '"kind":"hardware"'
+sleep 1
+[ "$(q "SELECT count(*) FROM trials WHERE status = 'running'")" = 0 ] ||
+	fail "a trial started without a confirmed sample"
+api POST /samples '{"id":"G6-0001","recipe":"gelatin 6%, Al2O3 0.1 g",
+    "cast_at":"2026-12-12T08:00","rest_h":2}' >/dev/null
+[ "$CODE" = 201 ] || fail "confirm a sample: $CODE"
+wait_for 30 "SELECT count(*) FROM trials WHERE status = 'completed'"
+api POST /samples '{"id":"G6-0001"}' >/dev/null
+[ "$CODE" = 409 ] || fail "a used sample confirmed again: $CODE"
+api POST /samples '{"id":"G6-0002","rest_h":-1}' >/dev/null
+[ "$CODE" = 422 ] || fail "a negative rest time: $CODE"
+api POST /samples '{"id":"G6-0002"}' >/dev/null
+[ "$CODE" = 201 ] || [ "$CODE" = 202 ] || fail "confirm the second: $CODE"
+finishes 2
+[ "$(q "SELECT group_concat(sample_id) FROM trials WHERE status = 'completed'
+    ORDER BY id")" = "G6-0001,G6-0002" ] || fail "the operator's samples"
+[ "$(q "SELECT count(*) FROM samples WHERE source = 'operator'")" = 2 ] ||
+	fail "samples not recorded as the operator's"
+intact
+
 # --- another rig on the domain: its samples are refused and said ------------
 scenario foreign
 start_sim SIM --seed 9
