@@ -14,6 +14,7 @@
 
 #include <dds/dds.h>
 
+#include "ids.h"
 #include "log.h"
 #include "rig.h"
 #include "topics.h"
@@ -45,23 +46,6 @@ struct rig {
 	char			rg_foreign_id[TOPIC_N][33];	/* the last refused id */
 };
 
-/* A session id no other daemon start will pick: random, never 0. */
-static uint64_t
-rig_new_session(void)
-{
-	uint64_t	 v = 0;
-	FILE		*f;
-
-	if ((f = fopen("/dev/urandom", "rb")) != NULL) {
-		if (fread(&v, sizeof(v), 1, f) != 1)
-			v = 0;
-		fclose(f);
-	}
-	if (v == 0)
-		v = (uint64_t)dds_time() ^ ((uint64_t)getpid() << 32);
-	return v != 0 ? v : 1;
-}
-
 int
 rig_open(struct rig **out, uint32_t domain, const char *id, char *err,
     size_t errlen)
@@ -80,7 +64,7 @@ rig_open(struct rig **out, uint32_t domain, const char *id, char *err,
 	}
 	snprintf(rg->rg_id, sizeof(rg->rg_id), "%s", id != NULL ? id : "");
 	rg->rg_fixed_id = rg->rg_id[0] != '\0';
-	rg->rg_session = rig_new_session();
+	rg->rg_session = ids_random();
 	if (topics_open(&rg->rg_ts, domain, TOPICS_SIDE_DAEMON, err,
 	    errlen) == -1)
 		goto fail;
@@ -342,37 +326,34 @@ rig_move(struct rig *rg, int seg, double target_mm, double speed_mm_s,
 	return rig_send(rg, &c);
 }
 
-uint64_t
-rig_stop_all(struct rig *rg)
+/* A command with no move in it: stop-all, new sample, acknowledge. */
+static uint64_t
+rig_plain(struct rig *rg, probe_CommandKind kind)
 {
 	probe_SegmentCommand	c;
 
 	memset(&c, 0, sizeof(c));
-	c.kind = probe_CMD_STOP_ALL;
+	c.kind = kind;
 	c.segment = probe_SEG_ALL;
 	return rig_send(rg, &c);
+}
+
+uint64_t
+rig_stop_all(struct rig *rg)
+{
+	return rig_plain(rg, probe_CMD_STOP_ALL);
 }
 
 uint64_t
 rig_ack_safety(struct rig *rg)
 {
-	probe_SegmentCommand	c;
-
-	memset(&c, 0, sizeof(c));
-	c.kind = probe_CMD_ACK_SAFETY;
-	c.segment = probe_SEG_ALL;
-	return rig_send(rg, &c);
+	return rig_plain(rg, probe_CMD_ACK_SAFETY);
 }
 
 uint64_t
 rig_new_sample(struct rig *rg)
 {
-	probe_SegmentCommand	c;
-
-	memset(&c, 0, sizeof(c));
-	c.kind = probe_CMD_NEW_SAMPLE;
-	c.segment = probe_SEG_ALL;
-	return rig_send(rg, &c);
+	return rig_plain(rg, probe_CMD_NEW_SAMPLE);
 }
 
 int

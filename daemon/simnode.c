@@ -47,6 +47,7 @@
 
 #include <dds/dds.h>
 
+#include "ids.h"
 #include "log.h"
 #include "model.h"
 #include "simnode.h"
@@ -188,23 +189,6 @@ simnode_parse_fault(struct simnode_config *sc, const char *s, char *err,
 	}
 	sc->sc_faults[sc->sc_nfaults++] = f;
 	return 0;
-}
-
-/* A random 64-bit number, never 0 (an incarnation). */
-static uint64_t
-simnode_random64(void)
-{
-	uint64_t	 v = 0;
-	FILE		*f;
-
-	if ((f = fopen("/dev/urandom", "rb")) != NULL) {
-		if (fread(&v, sizeof(v), 1, f) != 1)
-			v = 0;
-		fclose(f);
-	}
-	if (v == 0)
-		v = (uint64_t)dds_time() ^ ((uint64_t)getpid() << 32);
-	return v != 0 ? v : 1;
 }
 
 static int64_t
@@ -990,7 +974,7 @@ simnode_open(struct simnode **out, const struct simnode_config *cfg,
 	}
 	sn->sn_now_ns = model_time_ns(sn->sn_model);
 	sn->sn_state_t_ns = -1;
-	sn->sn_incarnation = simnode_random64();
+	sn->sn_incarnation = ids_random();
 	if (topics_open(&sn->sn_ts, cfg->sc_domain, TOPICS_SIDE_RIG, err,
 	    errlen) == -1)
 		goto fail;

@@ -93,23 +93,14 @@ static const struct trial_transition {
 
 /* --- helpers ----------------------------------------------------------------- */
 
+static int	trial_series_reserve(struct trial_series *, size_t);
+
 static int
 trial_series_add(struct trial_series *s, int64_t t_ns, double v)
 {
-	size_t	 cap;
-	int64_t	*t;
-	double	*x;
-
-	if (s->ts_n == s->ts_cap) {
-		cap = s->ts_cap ? s->ts_cap * 2 : 4096;
-		if ((t = realloc(s->ts_t_ns, cap * sizeof(*t))) == NULL)
-			return -1;
-		s->ts_t_ns = t;
-		if ((x = realloc(s->ts_v, cap * sizeof(*x))) == NULL)
-			return -1;
-		s->ts_v = x;
-		s->ts_cap = cap;
-	}
+	if (s->ts_n == s->ts_cap &&
+	    trial_series_reserve(s, s->ts_cap ? s->ts_cap * 2 : 4096) == -1)
+		return -1;
 	s->ts_t_ns[s->ts_n] = t_ns;
 	s->ts_v[s->ts_n] = v;
 	s->ts_n++;
@@ -123,8 +114,10 @@ trial_series_reserve(struct trial_series *s, size_t n)
 	int64_t	*t;
 	double	*x;
 
-	if (n <= s->ts_cap || n > ((size_t)1 << 26))
+	if (n <= s->ts_cap)
 		return 0;
+	if (n > ((size_t)1 << 26))
+		return -1;	/* 64 M values: not a trial of this rig */
 	if ((t = realloc(s->ts_t_ns, n * sizeof(*t))) == NULL)
 		return -1;
 	s->ts_t_ns = t;
