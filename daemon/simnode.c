@@ -59,6 +59,7 @@
 #define SIM_QUEUE_MAX		1024
 #define SIM_TAKE_MAX		64
 #define SIM_LAG_NS		INT64_C(20000000)	/* hardware-like: command lag */
+#define SIM_PACED_MS		10	/* paced: force published every 10 ms */
 
 const char *const simnode_fault_names[SIMNODE_F_N] = {
 	"none", "dropout", "silent", "stuck", "spike", "nan", "gap", "dup",
@@ -831,6 +832,13 @@ simnode_advance(struct simnode *sn)
 		to_done = simnode_ms_to_completion(sn);
 		if (to_done < n)
 			n = to_done;
+		/*
+		 * In real time a sample should not wait 100 ms for its batch:
+		 * paced, publish every SIM_PACED_MS (the model's output does not
+		 * depend on how its time is cut into calls).
+		 */
+		if (sn->sn_cfg.sc_pace > 0 && n > SIM_PACED_MS)
+			n = SIM_PACED_MS;
 		/* Room for every sample, and for a duplicate fault's copy. */
 		if (n > probe_FORCE_BATCH_MAX - 1 - (int64_t)sn->sn_nbatch)
 			n = probe_FORCE_BATCH_MAX - 1 - sn->sn_nbatch;
@@ -858,6 +866,8 @@ simnode_advance(struct simnode *sn)
 				return -1;
 		}
 		sn->sn_now_ns = model_time_ns(sn->sn_model);
+		if (sn->sn_cfg.sc_pace > 0 && simnode_flush_force(sn) == -1)
+			return -1;
 		/* (3): the period's data first, then any state. */
 		if (sn->sn_now_ns % SIM_PERIOD_NS == 0 &&
 		    (simnode_flush_force(sn) == -1 ||
