@@ -36,6 +36,7 @@
 #include "runner.h"
 #include "store.h"
 #include "timeline.h"
+#include "topics.h"
 #include "trial.h"
 
 #define LOOP_WAIT		DDS_MSECS(50)
@@ -314,6 +315,22 @@ loop_on_status(void *arg, const probe_RigStatus *s)
 	    s->sample_id);
 }
 
+/* A free-running rig missed a deadline: it went quiet mid-trial. */
+static void
+loop_on_deadline(void *arg, const char *topic)
+{
+	struct probed	*pd = arg;
+	char		 why[128];
+
+	if (!pd->pd_rig_hardware || !loop_trial_active(pd) ||
+	    pd->pd_trial.tr_state == TRIAL_S_LOADING ||
+	    pd->pd_trial.tr_preflight[0] != '\0')
+		return;
+	snprintf(why, sizeof(why), "rig silent: the %.40s deadline (%d ms) "
+	    "was missed", topic, topics_tbl[TOPIC_FORCE].te_deadline_ms);
+	trial_rig_fault(pd, &pd->pd_trial, pd->pd_complete_ns, why);
+}
+
 static const struct rig_cb loop_cb = {
 	.rc_force = loop_on_force,
 	.rc_disp = loop_on_disp,
@@ -321,6 +338,7 @@ static const struct rig_cb loop_cb = {
 	.rc_status = loop_on_status,
 	.rc_liveliness = loop_on_liveliness,
 	.rc_foreign = loop_on_foreign,
+	.rc_deadline = loop_on_deadline,
 };
 
 /* Rig seconds one trial of method m takes: tare, insert, hold, retract. */

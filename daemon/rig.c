@@ -79,11 +79,19 @@ rig_open(struct rig **out, uint32_t domain, const char *id, char *err,
 		snprintf(err, errlen, "rig: attach: %s", dds_strretcode(rc));
 		goto fail;
 	}
-	/* Liveliness of the rig's state writer wakes the waitset too. */
+	/*
+	 * Liveliness of the rig's state writer, and missed deadlines of its
+	 * state and force, wake the waitset too.
+	 */
 	if ((rc = dds_set_status_mask(rg->rg_ts.ts_reader[TOPIC_STATE],
-	    DDS_LIVELINESS_CHANGED_STATUS)) < 0 ||
+	    DDS_LIVELINESS_CHANGED_STATUS |
+	    DDS_REQUESTED_DEADLINE_MISSED_STATUS)) < 0 ||
 	    (rc = dds_waitset_attach(rg->rg_ws,
-	    rg->rg_ts.ts_reader[TOPIC_STATE], -2)) < 0) {
+	    rg->rg_ts.ts_reader[TOPIC_STATE], -2)) < 0 ||
+	    (rc = dds_set_status_mask(rg->rg_ts.ts_reader[TOPIC_FORCE],
+	    DDS_REQUESTED_DEADLINE_MISSED_STATUS)) < 0 ||
+	    (rc = dds_waitset_attach(rg->rg_ws,
+	    rg->rg_ts.ts_reader[TOPIC_FORCE], -3)) < 0) {
 		snprintf(err, errlen, "rig: liveliness status: %s",
 		    dds_strretcode(rc));
 		goto fail;
@@ -285,6 +293,16 @@ rig_wait(struct rig *rg, dds_duration_t timeout, const struct rig_cb *cb,
 			if (cb->rc_liveliness != NULL)
 				cb->rc_liveliness(arg, ls.alive_count);
 		}
+	}
+	for (i = 0; i < 2; i++) {
+		dds_requested_deadline_missed_status_t	ds;
+		enum topics_id				dt = i ? TOPIC_FORCE :
+							    TOPIC_STATE;
+
+		if (dds_get_requested_deadline_missed_status(
+		    rg->rg_ts.ts_reader[dt], &ds) == 0 &&
+		    ds.total_count_change > 0 && cb->rc_deadline != NULL)
+			cb->rc_deadline(arg, topics_tbl[dt].te_name);
 	}
 	for (i = 0; i < sizeof(order) / sizeof(order[0]); i++) {
 		if ((n = rig_take_topic(rg, order[i], cb, arg)) == -1)

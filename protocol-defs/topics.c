@@ -7,7 +7,15 @@
  * dropping).  Commands are volatile so that a rig joining late never
  * executes a stale move; the rig status is transient-local so that a
  * daemon joining late learns what the rig holds at once.
+ *
+ * Secure mode (topics_security()): each participant carries the dds.sec.*
+ * QoS properties of its side, so the daemon and an in-process simulator
+ * authenticate as two identities, each held to its own grant in the
+ * signed permissions (protocol-defs/security/).
  */
+#include <sys/stat.h>
+
+#include <stdbool.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -17,20 +25,33 @@
 #include "ddsconf.h"
 #include "topics.h"
 
+/*
+ * From dds/ddsi/ddsi_cdrstream.h (Cyclone 0.10, exported by libddsc), which
+ * needs GNU C to include: validate, and byte-swap in place, one payload.
+ */
+extern const uint32_t *dds_stream_normalize_data(char *data, uint32_t *off,
+    uint32_t size, bool bswap, uint32_t xcdr_version, const uint32_t *ops);
+
+#define TOPICS_SEC_LIB	"/usr/lib/x86_64-linux-gnu/libddsc0debian/"
+#define TOPICS_SEC_PATH	1024
+
+/* The secure mode's files, by side; empty: no security. */
+static char topics_sec_dir[TOPICS_SEC_PATH];
+
 const struct topics_ent topics_tbl[TOPIC_N] = {
-	/* name			type				direction	keep_all depth transient lease_ms */
+	/* name			type				direction	keep_all depth transient lease_ms deadline_ms */
 	[TOPIC_COMMAND] = { "probe_segment_command", &probe_SegmentCommand_desc,
-				TOPICS_TO_RIG,		1,	0,	0,	0 },
+				TOPICS_TO_RIG,		1,	0,	0,	0,	0 },
 	[TOPIC_HEARTBEAT] = { "probe_heartbeat", &probe_Heartbeat_desc,
-				TOPICS_TO_RIG,		0,	1,	0,	0 },
+				TOPICS_TO_RIG,		0,	1,	0,	0,	0 },
 	[TOPIC_STATE] = { "probe_segment_state", &probe_SegmentState_desc,
-				TOPICS_TO_DAEMON,	1,	0,	0,	250 },
+				TOPICS_TO_DAEMON,	1,	0,	0,	250,	250 },
 	[TOPIC_FORCE] = { "probe_force", &probe_ForceBatch_desc,
-				TOPICS_TO_DAEMON,	1,	0,	0,	250 },
+				TOPICS_TO_DAEMON,	1,	0,	0,	250,	250 },
 	[TOPIC_DISP] = { "probe_displacement", &probe_DisplacementField_desc,
-				TOPICS_TO_DAEMON,	1,	0,	0,	250 },
+				TOPICS_TO_DAEMON,	1,	0,	0,	250,	250 },
 	[TOPIC_STATUS] = { "probe_rig_status", &probe_RigStatus_desc,
-				TOPICS_TO_DAEMON,	0,	1,	1,	250 },
+				TOPICS_TO_DAEMON,	0,	1,	1,	250,	0 },
 };
 
 static dds_qos_t *
@@ -50,6 +71,14 @@ topics_qos(const struct topics_ent *te)
 	if (te->te_liveliness_ms > 0)
 		dds_qset_liveliness(q, DDS_LIVELINESS_AUTOMATIC,
 		    DDS_MSECS(te->te_liveliness_ms));
+	/*
+	 * A rig in real time writes state, force and displacement at least
+	 * every 100 ms: a 250 ms deadline catches one that went quiet.  (A
+	 * simulator in lock-step is quiet whenever the daemon grants nothing;
+	 * the daemon heeds a missed deadline only from a free-running rig.)
+	 */
+	if (te->te_deadline_ms > 0)
+		dds_qset_deadline(q, DDS_MSECS(te->te_deadline_ms));
 	return q;
 }
 
@@ -70,6 +99,110 @@ topics_domain(uint32_t domain)
 }
 
 int
+topics_security(const char *dir, char *err, size_t errlen)
+{
+	static const char *const files[] = {
+		"ca.pem", "governance.p7s", "permissions.p7s",
+		"daemon/cert.pem", "daemon/key.pem",
+		"rig/cert.pem", "rig/key.pem", NULL
+	};
+	struct stat	 sb;
+	char		 path[TOPICS_SEC_PATH + 32];
+	int		 i, sides = 0;
+
+	topics_sec_dir[0] = '\0';
+	if (dir == NULL)
+		return 0;
+	if (*dir != '/' || strlen(dir) >= TOPICS_SEC_PATH ||
+	    strpbrk(dir, "<>&\"'") != NULL) {
+		snprintf(err, errlen, "dds security: %s: an absolute path "
+		    "without XML specials, please", dir);
+		return -1;
+	}
+	for (i = 0; files[i] != NULL; i++) {
+		snprintf(path, sizeof(path), "%s/%s", dir, files[i]);
+		if (stat(path, &sb) == 0) {
+			if (strchr(files[i], '/') != NULL)
+				sides++;
+			continue;
+		}
+		/* one side's identity is enough: a rig host has no daemon key */
+		if (strchr(files[i], '/') != NULL)
+			continue;
+		snprintf(err, errlen, "dds security: %s: missing (run "
+		    "protocol-defs/security/mkcerts %s)", path, dir);
+		return -1;
+	}
+	if (sides < 2) {
+		snprintf(err, errlen, "dds security: %s: neither daemon/ nor "
+		    "rig/ holds cert.pem and key.pem", dir);
+		return -1;
+	}
+	snprintf(topics_sec_dir, sizeof(topics_sec_dir), "%s", dir);
+	return 0;
+}
+
+/* The participant QoS of a side in secure mode; NULL when not secure. */
+static dds_qos_t *
+topics_sec_qos(enum topics_side side)
+{
+	static const char *const libs[][4] = {
+		{ "auth", "libdds_security_auth.so", "init_authentication",
+		    "finalize_authentication" },
+		{ "access", "libdds_security_ac.so", "init_access_control",
+		    "finalize_access_control" },
+		{ "crypto", "libdds_security_crypto.so", "init_crypto",
+		    "finalize_crypto" },
+	};
+	const char	*who = side == TOPICS_SIDE_DAEMON ? "daemon" : "rig";
+	dds_qos_t	*q;
+	char		 name[64], val[TOPICS_SEC_PATH + 64];
+	size_t		 i;
+
+	if (topics_sec_dir[0] == '\0' || (q = dds_create_qos()) == NULL)
+		return NULL;
+	for (i = 0; i < sizeof(libs) / sizeof(libs[0]); i++) {
+		snprintf(name, sizeof(name), "dds.sec.%s.library.path", libs[i][0]);
+		snprintf(val, sizeof(val), "%s%s", TOPICS_SEC_LIB, libs[i][1]);
+		dds_qset_prop(q, name, val);
+		snprintf(name, sizeof(name), "dds.sec.%s.library.init", libs[i][0]);
+		dds_qset_prop(q, name, libs[i][2]);
+		snprintf(name, sizeof(name), "dds.sec.%s.library.finalize",
+		    libs[i][0]);
+		dds_qset_prop(q, name, libs[i][3]);
+	}
+	snprintf(val, sizeof(val), "file:%s/ca.pem", topics_sec_dir);
+	dds_qset_prop(q, "dds.sec.auth.identity_ca", val);
+	dds_qset_prop(q, "dds.sec.access.permissions_ca", val);
+	snprintf(val, sizeof(val), "file:%s/%s/cert.pem", topics_sec_dir, who);
+	dds_qset_prop(q, "dds.sec.auth.identity_certificate", val);
+	snprintf(val, sizeof(val), "file:%s/%s/key.pem", topics_sec_dir, who);
+	dds_qset_prop(q, "dds.sec.auth.private_key", val);
+	snprintf(val, sizeof(val), "file:%s/governance.p7s", topics_sec_dir);
+	dds_qset_prop(q, "dds.sec.access.governance", val);
+	snprintf(val, sizeof(val), "file:%s/permissions.p7s", topics_sec_dir);
+	dds_qset_prop(q, "dds.sec.access.permissions", val);
+	return q;
+}
+
+int
+topics_cdr_check(const dds_topic_descriptor_t *desc, void *buf, size_t len)
+{
+	const unsigned char	*p = buf;
+	uint32_t		 off = 0;
+	int			 bswap;
+
+	/* RTPS encapsulation: 0x0000 CDR_BE, 0x0001 CDR_LE, then options */
+	if (len < 4 || len - 4 > UINT32_MAX - 16 || p[0] != 0 || p[1] > 1)
+		return -1;
+	bswap = (p[1] == 1) != (__BYTE_ORDER__ == __ORDER_LITTLE_ENDIAN__);
+	if (dds_stream_normalize_data((char *)buf + 4, &off,
+	    (uint32_t)(len - 4), bswap != 0, 1, desc->m_ops) == NULL)
+		return -1;
+	return off <= len - 4 ? 0 : -1;
+}
+
+int
 topics_open(struct topics_set *ts, uint32_t domain, enum topics_side side,
     char *err, size_t errlen)
 {
@@ -80,7 +213,14 @@ topics_open(struct topics_set *ts, uint32_t domain, enum topics_side side,
 
 	memset(ts, 0, sizeof(*ts));
 	topics_domain(domain);
-	ts->ts_participant = dds_create_participant(domain, NULL, NULL);
+	if (topics_sec_dir[0] != '\0' && (q = topics_sec_qos(side)) == NULL) {
+		snprintf(err, errlen, "dds: out of memory");
+		goto fail;
+	}
+	ts->ts_participant = dds_create_participant(domain, q, NULL);
+	if (q != NULL)
+		dds_delete_qos(q);
+	q = NULL;
 	if (ts->ts_participant < 0) {
 		snprintf(err, errlen, "dds: create participant in domain %u: %s",
 		    domain, dds_strretcode(ts->ts_participant));

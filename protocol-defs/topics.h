@@ -43,6 +43,7 @@ struct topics_ent {
 	int				 te_depth;
 	int				 te_transient_local; /* else volatile */
 	int				 te_liveliness_ms; /* automatic lease; 0: infinite */
+	int				 te_deadline_ms;   /* per instance; 0: none */
 };
 
 /* The contract: indexed by enum topics_id.  Read-only. */
@@ -82,6 +83,37 @@ int	topics_open(struct topics_set *ts, uint32_t domain,
  * @retval -1 timed out
  */
 int	topics_wait_matched(const struct topics_set *ts, dds_duration_t timeout);
+
+/*
+ * Check one serialized sample of a rig-to-daemon topic before it is
+ * deserialized: the 4-byte encapsulation header must say plain CDR (XCDR1,
+ * either byte order), and Cyclone's validator must accept the payload; the
+ * payload is byte-swapped to native order in place.  XCDR2 is refused:
+ * Cyclone 0.10.2's validator checks 8-byte values and arrays of them in
+ * XCDR2 against 4 bytes per element, so a short XCDR2 sample passes and
+ * deserializing it reads past the end of the received data (found by
+ * tests/fuzz/fuzz_rig_topics.c).  Our own writers send XCDR1.
+ *
+ * @param[in]     desc  the topic's type
+ * @param[in,out] buf   header and payload, as received
+ * @param[in]     len   their length
+ * @retval 0 valid: buf + 4, len - 4 is safe to deserialize as XCDR1
+ * @retval -1 refused
+ */
+int	topics_cdr_check(const dds_topic_descriptor_t *desc, void *buf,
+	    size_t len);
+
+/*
+ * Secure mode: every participant created afterwards authenticates with,
+ * and encrypts under, Cyclone's security plugins, with the files in dir
+ * (see protocol-defs/README.md, "Security"): the daemon side with
+ * dir/daemon/, the rig side with dir/rig/.  NULL: no security (default).
+ * Call before topics_open().
+ *
+ * @retval 0 set
+ * @retval -1 a file is missing or unreadable (err says which)
+ */
+int	topics_security(const char *dir, char *err, size_t errlen);
 
 /* Delete the participant and everything under it.  Safe on a zeroed set. */
 void	topics_close(struct topics_set *ts);

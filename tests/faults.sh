@@ -160,6 +160,23 @@ finishes 2
 	fail "samples not recorded as the operator's"
 intact
 
+# --- a hardware-like rig that goes quiet: caught within the 250 ms deadline -
+scenario hardware_silent
+start_sim SIM --hardware-like --seed 12 --fault silent@1
+start_daemon --campaign "$T/short.json"
+wait_status 20 '"kind":"hardware"'
+api POST /samples '{"id":"G6-0101"}' >/dev/null
+[ "$CODE" = 201 ] || fail "confirm a sample: $CODE"
+wait_for 20 "SELECT count(*) FROM trials WHERE status = 'faulted'"
+reason=$(q "SELECT reason FROM trials WHERE status = 'faulted'")
+echo "   $reason"
+echo "$reason" | grep -q "deadline\|silent" || fail "reason: $reason"
+# Caught within the lease: the last sample is at most ~0.5 s before the end.
+[ "$(q "SELECT (t.t_end_ns - max(f.t_ns)) < 600000000 FROM trials t JOIN
+    force_samples f ON f.trial_id = t.id WHERE t.status = 'faulted'")" = 1 ] ||
+	fail "the silence was not caught within the lease"
+intact
+
 # --- another rig on the domain: its samples are refused and said ------------
 scenario foreign
 start_sim SIM --seed 9
