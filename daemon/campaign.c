@@ -170,17 +170,19 @@ campaign_validate(const struct campaign_spec *cs, char *err)
 	}
 	for (i = 0; i < cs->cs_nmethods; i++) {
 		cm = &cs->cs_methods[i];
-		if (!(cm->cm_speed_mm_s > 0) ||
+		if (!(cm->cm_speed_mm_s >= CAMPAIGN_SPEED_MIN_MM_S) ||
 		    cm->cm_speed_mm_s > CAMPAIGN_SPEED_MAX_MM_S) {
 			snprintf(err, CAMPAIGN_ERR_LEN, "methods[%d].speed_mm_s: "
-			    "must be in (0, %g]", i, CAMPAIGN_SPEED_MAX_MM_S);
+			    "must be in [%g, %g]", i, CAMPAIGN_SPEED_MIN_MM_S,
+			    CAMPAIGN_SPEED_MAX_MM_S);
 			return 422;
 		}
 		if (cm->cm_method == PLAN_RECIPROCAL &&
-		    (!(cm->cm_stroke_mm > 0) ||
+		    (!(cm->cm_stroke_mm >= CAMPAIGN_STROKE_MIN_MM) ||
 		    cm->cm_stroke_mm > cs->cs_depth_mm)) {
 			snprintf(err, CAMPAIGN_ERR_LEN, "methods[%d].stroke_mm: "
-			    "must be in (0, depth_mm]", i);
+			    "must be in [%g, depth_mm]", i,
+			    CAMPAIGN_STROKE_MIN_MM);
 			return 422;
 		}
 	}

@@ -19,6 +19,7 @@
  *     fast simulation does not pay a commit per 100 ms window.
  */
 #include <inttypes.h>
+#include <math.h>
 #include <pthread.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -130,7 +131,7 @@ loop_do_force(void *arg, const probe_ForceSample *s, int64_t rx_ns,
 	char		 detail[96];
 
 	if (s->t_ns - pd->pd_feed_force_t_ns >= LOOP_FEED_FORCE_NS &&
-	    loop_trial_active(pd)) {
+	    loop_trial_active(pd) && isfinite(s->force_n)) {
 		snprintf(detail, sizeof(detail), "{\"trial_id\":%" PRId64
 		    ",\"t_ns\":%" PRId64 ",\"force_n\":%.5f}",
 		    pd->pd_trial.tr_row.st_id, s->t_ns, s->force_n -
@@ -270,10 +271,14 @@ loop_on_status(void *arg, const probe_RigStatus *s)
 	pd->pd_sample_loaded = s->sample_loaded;
 	pd->pd_status_cmd_id = s->last_cmd_id;
 	if (s->safety_latched && !pd->pd_safety_latched) {
+		char	why[160];
+
 		/* The rig's own interlock tripped: a safety stop here too. */
-		pd->pd_safety_latched = 1;
-		snprintf(pd->pd_safety_reason, sizeof(pd->pd_safety_reason),
-		    "rig: %.120s", s->fault);
+		snprintf(why, sizeof(why), "rig: %.150s", s->fault);
+		if (!loop_trial_active(pd) ||
+		    pd->pd_trial.tr_state == TRIAL_S_RETRACT ||
+		    pd->pd_trial.tr_state == TRIAL_S_LOADING)
+			runner_latch(pd, pd->pd_trial.tr_row.st_id, why);
 		if (loop_trial_active(pd) &&
 		    pd->pd_trial.tr_state != TRIAL_S_RETRACT &&
 		    pd->pd_trial.tr_state != TRIAL_S_LOADING) {
@@ -630,6 +635,7 @@ loop_grant(struct probed *pd, int64_t *last_hb_wall)
 			next = dl;
 		pd->pd_granted_ns = next;
 		*last_hb_wall = now;
+		pd->pd_grant_wall = now;
 		return rig_heartbeat(pd->pd_rig, next);
 	}
 	if (now - *last_hb_wall >= LOOP_HEARTBEAT_NS) {
@@ -720,8 +726,11 @@ loop_watch_silence(struct probed *pd)
 	lease = (int64_t)(pd->pd_cfg.pc_lease_s * 1e9);
 	if (!pd->pd_rig_hardware)
 		lease *= 5;
+	/* Silence counts from the trial's start, and from our last grant. */
 	if (pd->pd_last_rx_wall == 0 || pd->pd_last_rx_wall < pd->pd_trial_wall)
 		pd->pd_last_rx_wall = pd->pd_trial_wall;
+	if (!pd->pd_rig_hardware && pd->pd_last_rx_wall < pd->pd_grant_wall)
+		pd->pd_last_rx_wall = pd->pd_grant_wall;
 	if (now - pd->pd_last_rx_wall <= lease)
 		return;
 	snprintf(why, sizeof(why), "rig silent: no force sample for %.0f ms%s",
@@ -768,6 +777,7 @@ loop_run(struct probed *pd)
 	unsigned int	prev_transitions;
 	int		n, ncmd;
 
+	runner_restore_latch(pd);
 	switch (loop_wait_rig(pd)) {
 	case -1:
 		return -1;
@@ -813,8 +823,13 @@ loop_run(struct probed *pd)
 		if (pd->pd_cfg.pc_once && pd->pd_queue_empty)
 			break;
 	}
-	/* Leave the rig at rest; say why the trial did not finish. */
-	if (loop_trial_active(pd)) {
+	/*
+	 * Leave the rig at rest; say why the trial did not finish (one still
+	 * waiting for its sample has not started: it stays pending).
+	 */
+	if (loop_trial_active(pd) && pd->pd_trial.tr_state == TRIAL_S_LOADING)
+		(void)rig_stop_all(pd->pd_rig);
+	else if (loop_trial_active(pd)) {
 		(void)rig_stop_all(pd->pd_rig);
 		if (store_begin(pd->pd_store) == 0) {
 			(void)store_trial_finish(pd->pd_store,

@@ -148,6 +148,7 @@ struct probed {
 	char			 pd_safety_reason[160];
 	unsigned int		 pd_rig_alive;		/* live writers of the rig's state */
 	int64_t			 pd_last_rx_wall;	/* wall ns of the last force sample */
+	int64_t			 pd_grant_wall;		/* wall ns of the last time grant */
 	int64_t			 pd_src_id;		/* store source of pd_src_writer */
 	char			 pd_src_writer[33];
 	int64_t			 pd_trial_wall;		/* wall ns the trial began expecting data */

@@ -189,7 +189,7 @@ runner_load(struct probed *pd)
 		log_info("campaign %" PRId64 " \"%s\": carrying on", id,
 		    pc->pca_spec.cs_name);
 	}
-	if (strcmp(status, "paused") == 0) {
+	if (strcmp(status, "paused") == 0 || pd->pd_safety_latched) {
 		pc->pca_paused = 1;
 		log_info("campaign %" PRId64 ": paused; waiting for resume", id);
 		return 1;
@@ -285,8 +285,18 @@ runner_step(struct probed *pd)
 		if ((rc = store_trial_next_pending(pd->pd_store, pc->pca_id,
 		    &row)) == -1)
 			return -1;
-		if (rc == 1)
-			return trial_start(pd, t, &row);
+		if (rc == 1) {
+			if (trial_start(pd, t, &row) == 0)
+				return 0;
+			/* Not startable (an invalid plan): end it, never retry it. */
+			log_warnx("trial %" PRId64 ": cannot start; failed",
+			    row.st_id);
+			if (store_trial_finish(pd->pd_store, row.st_id, "faulted",
+			    "cannot start: the plan is invalid", -1, NULL) == -1)
+				return -1;
+			trial_reset(t);
+			continue;
+		}
 		if (done >= pc->pca_total) {
 			char	why[96];
 
@@ -300,6 +310,48 @@ runner_step(struct probed *pd)
 		if (rc == -1)
 			return -1;
 	}
+}
+
+/* --- safety stops ---------------------------------------------------------- */
+
+void
+runner_latch(struct probed *pd, int64_t trial_id, const char *reason)
+{
+	struct probed_campaign	*pc = &pd->pd_camp;
+
+	if (pd->pd_safety_latched)
+		return;
+	pd->pd_safety_latched = 1;
+	snprintf(pd->pd_safety_reason, sizeof(pd->pd_safety_reason), "%s",
+	    reason);
+	log_warnx("SAFETY STOP latched: %s", reason);
+	if (pc->pca_id != 0) {
+		pc->pca_paused = 1;
+		snprintf(pc->pca_reason, sizeof(pc->pca_reason), "safety stop: "
+		    "%.140s", reason);
+	}
+	/* In the store at once: a restart must find the latch and the pause. */
+	if (runner_tx(pd) == -1 ||
+	    store_latch_set(pd->pd_store, pc->pca_id, trial_id, reason) == -1 ||
+	    (pc->pca_id != 0 && store_campaign_status(pd->pd_store, pc->pca_id,
+	    "paused", pc->pca_reason) == -1))
+		log_warnx("runner: record the safety stop: %s",
+		    store_errmsg(pd->pd_store));
+}
+
+void
+runner_restore_latch(struct probed *pd)
+{
+	char	reason[160];
+
+	if (store_latch_get(pd->pd_store, reason, sizeof(reason)) != 1)
+		return;
+	pd->pd_safety_latched = 1;
+	snprintf(pd->pd_safety_reason, sizeof(pd->pd_safety_reason), "%s",
+	    reason);
+	log_warnx("a safety stop is still latched (%s): nothing moves inward "
+	    "until it is acknowledged (POST /safety/ack) and the campaign "
+	    "resumed", reason);
 }
 
 /* --- operator commands ------------------------------------------------------ */
@@ -330,7 +382,7 @@ static const char *const runner_cmd_names[PROBED_CMD_N] = {
 
 /* ACK_SAFETY: clear the latch here and on the rig. */
 static void
-runner_cmd_ack(struct probed *pd, struct probed_reply *r)
+runner_cmd_ack(struct probed *pd, const char *actor, struct probed_reply *r)
 {
 	if (!pd->pd_safety_latched) {
 		runner_reply(r, 409, "conflict", "no safety stop to acknowledge");
@@ -338,6 +390,10 @@ runner_cmd_ack(struct probed *pd, struct probed_reply *r)
 	}
 	if (rig_ack_safety(pd->pd_rig) == 0) {
 		runner_reply(r, 503, "rig_unavailable", "cannot reach the rig");
+		return;
+	}
+	if (store_latch_ack(pd->pd_store, actor) == -1) {
+		runner_reply(r, 500, "internal", "%s", store_errmsg(pd->pd_store));
 		return;
 	}
 	pd->pd_safety_latched = 0;
@@ -535,7 +591,7 @@ runner_command(struct probed *pd, const struct probed_cmd *c,
 	if (c->pcmd_type == PROBED_CMD_SUBMIT)
 		runner_cmd_submit(pd, c, r);
 	else if (c->pcmd_type == PROBED_CMD_ACK_SAFETY)
-		runner_cmd_ack(pd, r);
+		runner_cmd_ack(pd, c->pcmd_actor[0] ? c->pcmd_actor : "api", r);
 	else if (c->pcmd_type == PROBED_CMD_SAMPLE)
 		trial_operator_sample(pd, &pd->pd_trial, c->pcmd_spec, r);
 	else if (c->pcmd_id == pd->pd_camp.pca_id && c->pcmd_id != 0)

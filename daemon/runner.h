@@ -36,4 +36,14 @@ struct probed_reply;
 void	runner_command(struct probed *pd, const struct probed_cmd *c,
 	    struct probed_reply *r);
 
+/*
+ * Latch a safety stop: remember it in the store (it survives a restart),
+ * pause the running campaign, and refuse inward motion until an operator
+ * acknowledges it and resumes.  Idempotent.
+ */
+void	runner_latch(struct probed *pd, int64_t trial_id, const char *reason);
+
+/* At start-up: restore a safety stop left latched by an earlier run. */
+void	runner_restore_latch(struct probed *pd);
+
 #endif /* RUNNER_H */

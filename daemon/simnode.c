@@ -121,7 +121,7 @@ struct simnode {
 	int			 sn_fired[SIMNODE_MAX_FAULTS];
 	int			 sn_stuck_seg;		/* -1: none */
 	int			 sn_silent;
-	int			 sn_gone;
+	volatile sig_atomic_t	 sn_gone;	/* read by simnode_stop() */
 	volatile sig_atomic_t	 sn_stop_flag;	/* simnode_stop(), also when gone */
 };
 
@@ -437,10 +437,25 @@ simnode_do_stop(struct simnode *sn, uint64_t cmd_id)
 
 	model_stop_all(sn->sn_model);
 	for (s = 0; s < MODEL_NSEG; s++) {
-		sn->sn_active[s] = 0;
-		sn->sn_completed[s] = cmd_id;
+		/*
+		 * A stop-all command completes what it ended; a stop the rig
+		 * makes by itself (cmd_id 0: interlock, watchdog, fault) does
+		 * not pretend any move reached its target.
+		 */
+		if (cmd_id != 0) {
+			sn->sn_active[s] = 0;
+			sn->sn_completed[s] = cmd_id;
+		} else if (sn->sn_active[s] != 0) {
+			double	pos, vel;
+
+			(void)model_segment(sn->sn_model, s, &pos, &vel);
+			sn->sn_target_mm[s] = pos * 1e3;	/* held here */
+			sn->sn_active[s] = 0;
+		}
 		sn->sn_v_mm_s[s] = 0;
 	}
+	if (cmd_id == 0)
+		sn->sn_qhead = sn->sn_qlen = 0;	/* queued moves are void too */
 }
 
 static void
@@ -490,10 +505,11 @@ simnode_execute(struct simnode *sn)
 		} else if (c->kind == probe_CMD_NEW_SAMPLE) {
 			simnode_do_new_sample(sn);
 			changed = 1;
-		} else if (c->kind == probe_CMD_ACK_SAFETY && sn->sn_latched) {
+		} else if (c->kind == probe_CMD_ACK_SAFETY) {
+			if (sn->sn_latched)
+				log_info("simnode: safety latch acknowledged");
 			sn->sn_latched = 0;
 			sn->sn_fault[0] = '\0';
-			log_info("simnode: safety latch acknowledged");
 			changed = 1;
 		}
 		sn->sn_last_cmd_id = c->cmd_id;
@@ -523,6 +539,9 @@ simnode_session(struct simnode *sn, uint64_t session)
 		sn->sn_active[s] = sn->sn_completed[s] = 0;
 	sn->sn_grant_ns = sn->sn_now_ns;
 	sn->sn_announce = 1;	/* tell the new daemon where the clock is */
+	/* A watchdog or model fault was the old daemon's; a latch is not. */
+	if (!sn->sn_latched)
+		sn->sn_fault[0] = '\0';
 }
 
 /* Take every command and heartbeat waiting. */
@@ -776,7 +795,7 @@ simnode_faults_sample(struct simnode *sn, uint32_t i)
 	}
 	if (!sn->sn_latched && isfinite(fs->force_n) &&
 	    fs->force_n > sn->sn_cfg.sc_force_limit_n) {
-		simnode_do_stop(sn, sn->sn_last_cmd_id);
+		simnode_do_stop(sn, 0);
 		sn->sn_latched = 1;
 		snprintf(sn->sn_fault, sizeof(sn->sn_fault), "safety: force "
 		    "%.3f N above the rig's %.3f N limit", fs->force_n,
@@ -801,7 +820,7 @@ simnode_watchdog(struct simnode *sn)
 	quiet = simnode_wall_ns() - sn->sn_hb_wall_ns;
 	if (!moving || quiet <= (int64_t)sn->sn_watchdog_ms * 1000000)
 		return;
-	simnode_do_stop(sn, sn->sn_last_cmd_id);
+	simnode_do_stop(sn, 0);
 	snprintf(sn->sn_fault, sizeof(sn->sn_fault), "watchdog: no heartbeat "
 	    "for %lld ms: stopped", (long long)(quiet / 1000000));
 	log_warnx("simnode: %s", sn->sn_fault);
@@ -851,7 +870,7 @@ simnode_advance(struct simnode *sn)
 			snprintf(sn->sn_fault, sizeof(sn->sn_fault),
 			    "model integration failed");
 			log_warnx("simnode: %s", sn->sn_fault);
-			simnode_do_stop(sn, sn->sn_last_cmd_id);
+			simnode_do_stop(sn, 0);
 			(void)simnode_publish_status(sn);
 		}
 		for (k = 0; k < n; k++) {

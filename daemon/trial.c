@@ -35,6 +35,7 @@
 #include "log.h"
 #include "probed.h"
 #include "rig.h"
+#include "runner.h"
 #include "store.h"
 #include "trial.h"
 
@@ -60,6 +61,7 @@ enum trial_action {
 	TRIAL_A_ABORT,
 	TRIAL_A_FAULT,
 	TRIAL_A_SAFETY,
+	TRIAL_A_ABORT_IDLE,
 	TRIAL_A_N
 };
 
@@ -83,7 +85,8 @@ static const struct trial_transition {
 	{ M(TRIAL_S_INSERT),	TRIAL_EV_INSERT_DONE,	TRIAL_A_HOLD,		TRIAL_S_HOLD },
 	{ M(TRIAL_S_HOLD),	TRIAL_EV_HOLD_DONE,	TRIAL_A_RETRACT,	TRIAL_S_RETRACT },
 	{ M(TRIAL_S_RETRACT),	TRIAL_EV_RETRACT_DONE,	TRIAL_A_FINISH,		TRIAL_S_DONE },
-	{ M(TRIAL_S_LOADING) | M(TRIAL_S_TARE) | M(TRIAL_S_INSERT) | M(TRIAL_S_HOLD),
+	{ M(TRIAL_S_LOADING),	TRIAL_EV_ABORT,		TRIAL_A_ABORT_IDLE,	TRIAL_S_DONE },
+	{ M(TRIAL_S_TARE) | M(TRIAL_S_INSERT) | M(TRIAL_S_HOLD),
 				TRIAL_EV_ABORT,		TRIAL_A_ABORT,		TRIAL_S_RETRACT },
 	{ M(TRIAL_S_TARE) | M(TRIAL_S_INSERT) | M(TRIAL_S_HOLD),
 				TRIAL_EV_SAFETY,	TRIAL_A_SAFETY,		TRIAL_S_RETRACT },
@@ -192,20 +195,35 @@ trial_phase(struct probed *pd, struct trial *t, const char *phase,
 	trial_event(pd, t, t_ns, "phase", phase);
 }
 
-/* Has move i completed, given each segment's last completed command? */
+/*
+ * Has move i completed, given each segment's last completed command and
+ * position?  A move the rig counts as done but whose segment is not at
+ * its target was stopped short (a rig-side stop): *short_seg says which.
+ * @retval 1 completed, 0 not yet, -1 stopped short
+ */
 static int
-trial_move_completed(const struct trial *t, int i, const uint64_t done[4])
+trial_move_completed(const struct trial *t, int i, const uint64_t done[4],
+    const double pos_mm[4], int *short_seg)
 {
 	struct plan_move	mv;
 	int			s;
 
 	if (plan_move(&t->tr_plan, i, &mv) == -1)
 		return 0;
-	if (mv.pm_seg != PLAN_ALL)
-		return done[mv.pm_seg] >= t->tr_cmd[i];
-	for (s = 0; s < PLAN_NSEG; s++)
+	for (s = 0; s < PLAN_NSEG; s++) {
+		if (mv.pm_seg != PLAN_ALL && mv.pm_seg != s)
+			continue;
 		if (done[s] < t->tr_cmd[i])
 			return 0;
+	}
+	for (s = 0; s < PLAN_NSEG; s++) {
+		if (mv.pm_seg != PLAN_ALL && mv.pm_seg != s)
+			continue;
+		if (fabs(pos_mm[s] - mv.pm_target_mm) > TRIAL_AT_TARGET_MM) {
+			*short_seg = s;
+			return -1;
+		}
+	}
 	return 1;
 }
 
@@ -463,18 +481,24 @@ trial_act_abort(struct probed *pd, struct trial *t, int64_t t_ns)
 	snprintf(t->tr_end_status, sizeof(t->tr_end_status), "aborted");
 	if (rig_stop_all(pd->pd_rig) == 0)
 		return -1;
-	if (t->tr_t_start_ns == 0 && t->tr_recording == 0) {
-		/* Aborted before a sample: nothing moved; end at once. */
-		t->tr_t_start_ns = t_ns;
-	}
 	return trial_act_retract(pd, t, t_ns);
+}
+
+/* Aborted while waiting for its sample: nothing moved; stop and end now. */
+static int
+trial_act_abort_idle(struct probed *pd, struct trial *t, int64_t t_ns)
+{
+	snprintf(t->tr_end_status, sizeof(t->tr_end_status), "aborted");
+	(void)rig_stop_all(pd->pd_rig);
+	return trial_act_finish(pd, t, t_ns);
 }
 
 static int
 trial_act_fault(struct probed *pd, struct trial *t, int64_t t_ns)
 {
 	(void)rig_stop_all(pd->pd_rig);
-	snprintf(t->tr_end_status, sizeof(t->tr_end_status), "faulted");
+	if (strcmp(t->tr_end_status, "aborted_safety") != 0)
+		snprintf(t->tr_end_status, sizeof(t->tr_end_status), "faulted");
 	if (t->tr_reason[0] == '\0')
 		snprintf(t->tr_reason, sizeof(t->tr_reason), "fault");
 	trial_event(pd, t, t_ns, "fault", t->tr_reason);
@@ -484,17 +508,16 @@ trial_act_fault(struct probed *pd, struct trial *t, int64_t t_ns)
 static int
 trial_act_safety(struct probed *pd, struct trial *t, int64_t t_ns)
 {
-	/* Stop first, within this control period; then retract. */
-	if (rig_stop_all(pd->pd_rig) == 0)
-		return -1;
+	/*
+	 * Latch (and pause, in the store) before anything else can fail;
+	 * then stop, within this control period; then retract.
+	 */
 	snprintf(t->tr_end_status, sizeof(t->tr_end_status), "aborted_safety");
 	t->tr_pause_campaign = 1;
-	pd->pd_safety_latched = 1;
-	snprintf(pd->pd_safety_reason, sizeof(pd->pd_safety_reason), "%s",
-	    t->tr_reason);
+	runner_latch(pd, t->tr_row.st_id, t->tr_reason);
 	trial_event(pd, t, t_ns, "safety_stop", t->tr_reason);
-	log_warnx("trial %" PRId64 ": SAFETY STOP: %s", t->tr_row.st_id,
-	    t->tr_reason);
+	if (rig_stop_all(pd->pd_rig) == 0)
+		return -1;
 	return trial_act_retract(pd, t, t_ns);
 }
 
@@ -510,6 +533,7 @@ static int (*const trial_actions[TRIAL_A_N])(struct probed *, struct trial *,
 	[TRIAL_A_ABORT] = trial_act_abort,
 	[TRIAL_A_FAULT] = trial_act_fault,
 	[TRIAL_A_SAFETY] = trial_act_safety,
+	[TRIAL_A_ABORT_IDLE] = trial_act_abort_idle,
 };
 
 int
@@ -535,6 +559,8 @@ trial_fsm(struct probed *pd, struct trial *t, enum trial_event ev,
 	}
 	if (tt->to != TRIAL_STAY)
 		t->tr_state = tt->to;
+	if (t->tr_state != TRIAL_S_TARE)
+		t->tr_preflight[0] = '\0';	/* it gates the tare only */
 	t->tr_transitions++;
 	log_debug("trial %" PRId64 ": %s --%s--> %s", t->tr_row.st_id,
 	    trial_state_names[from], trial_event_names[ev],
@@ -542,8 +568,9 @@ trial_fsm(struct probed *pd, struct trial *t, enum trial_event ev,
 	if (trial_actions[tt->action](pd, t, t_ns) == -1) {
 		if (ev == TRIAL_EV_FAULT)
 			return -1;
-		snprintf(t->tr_reason, sizeof(t->tr_reason), "action for %s "
-		    "failed", trial_event_names[ev]);
+		if (t->tr_reason[0] == '\0')
+			snprintf(t->tr_reason, sizeof(t->tr_reason), "action "
+			    "for %s failed", trial_event_names[ev]);
 		(void)trial_fsm(pd, t, TRIAL_EV_FAULT, t_ns);
 		return -1;
 	}
@@ -576,7 +603,9 @@ trial_start(struct probed *pd, struct trial *t, const struct store_trial *row)
 		log_warnx("trial %" PRId64 ": invalid plan", row->st_id);
 		return -1;
 	}
-	return trial_fsm(pd, t, TRIAL_EV_START, pd->pd_complete_ns);
+	/* From here the state machine answers for the trial, faults included. */
+	(void)trial_fsm(pd, t, TRIAL_EV_START, pd->pd_complete_ns);
+	return 0;
 }
 
 /* --- what the rig sends ---------------------------------------------------------- */
@@ -687,13 +716,24 @@ trial_on_force(struct probed *pd, struct trial *t, uint64_t seq, int64_t t_ns,
 	if (k == INTERLOCK_S_NAN) {
 		/* Refused, so it is missing from the series: a gap of one. */
 		trial_note(pd, t, k, seq, t_ns, force_n);
-		if (!first && seq > t->tr_last_seq + 1)
-			trial_add_gap(t, t->tr_last_seq + 1, seq - 1);
-		trial_add_gap(t, seq, seq);
-		t->tr_last_seq = seq;
-		t->tr_last_t_ns = t_ns;
+		if (first || seq > t->tr_last_seq) {
+			if (!first && seq > t->tr_last_seq + 1)
+				trial_add_gap(t, t->tr_last_seq + 1, seq - 1);
+			trial_add_gap(t, seq, seq);
+			t->tr_last_seq = seq;
+			t->tr_last_t_ns = t_ns;
+		}
+		/* A sensor that reads nothing blinds the force interlock. */
+		if (++t->tr_nan_run >= TRIAL_NAN_RUN &&
+		    (t->tr_state == TRIAL_S_INSERT ||
+		    t->tr_state == TRIAL_S_HOLD)) {
+			trial_rig_fault(pd, t, t_ns, "force sensor: no finite "
+			    "reading for 10 samples (the force interlock is "
+			    "blind)");
+		}
 		return;
 	}
+	t->tr_nan_run = 0;
 	t->tr_last_seq = seq;
 	t->tr_last_t_ns = t_ns;
 	if (t->tr_nrows == TRIAL_ROWS || (t->tr_nrows > 0 &&
@@ -764,32 +804,50 @@ trial_on_state(struct probed *pd, struct trial *t, int64_t t_ns,
 	if (!t->tr_recording || t_ns <= t->tr_t_start_ns)
 		return;
 	if (trial_tx(pd) == -1 || store_segment_state(pd->pd_store,
-	    t->tr_row.st_id, t_ns, pos_mm, vel_mm_s) == -1)
+	    t->tr_row.st_id, t_ns, pos_mm, vel_mm_s) == -1) {
 		log_warnx("trial %" PRId64 ": record state: %s",
 		    t->tr_row.st_id, store_errmsg(pd->pd_store));
+		trial_store_failed(pd);
+	}
 	if (t->tr_state == TRIAL_S_INSERT || t->tr_state == TRIAL_S_HOLD)
 		(void)trial_series_add(&t->tr_probe, t_ns, (pos_mm[0] +
 		    pos_mm[1] + pos_mm[2] + pos_mm[3]) / 4);
 	if (t->tr_state == TRIAL_S_INSERT) {
-		int n = 0;
+		char	why[128];
+		int	n = 0, rc = 0, seg = -1;
 
-		while (t->tr_done < t->tr_sent &&
-		    trial_move_completed(t, t->tr_done, completed)) {
+		while (t->tr_done < t->tr_sent && (rc = trial_move_completed(t,
+		    t->tr_done, completed, pos_mm, &seg)) == 1) {
 			t->tr_done++;
 			n++;
 		}
-		if (t->tr_done == t->tr_nmoves)
+		if (rc == -1) {
+			snprintf(why, sizeof(why), "segment %d stopped at %.3f mm, "
+			    "short of its move (a stop by the rig)", seg,
+			    pos_mm[seg]);
+			trial_rig_fault(pd, t, t_ns, why);
+		} else if (t->tr_done == t->tr_nmoves)
 			(void)trial_fsm(pd, t, TRIAL_EV_INSERT_DONE, t_ns);
 		else if (n > 0)
 			(void)trial_fsm(pd, t, TRIAL_EV_MOVE_DONE, t_ns);
 	} else if (t->tr_state == TRIAL_S_RETRACT && t->tr_retract_cmd != 0) {
-		int s, all = 1;
+		char	why[128];
+		int	s, all = 1, out = 1;
 
-		for (s = 0; s < 4; s++)
+		for (s = 0; s < 4; s++) {
 			if (completed[s] < t->tr_retract_cmd)
 				all = 0;
-		if (all)
+			if (fabs(pos_mm[s]) > TRIAL_SURFACE_MM)
+				out = 0;
+		}
+		if (all && out)
 			(void)trial_fsm(pd, t, TRIAL_EV_RETRACT_DONE, t_ns);
+		else if (all) {
+			snprintf(why, sizeof(why), "the retraction stopped short: "
+			    "segments at %.2f/%.2f/%.2f/%.2f mm", pos_mm[0],
+			    pos_mm[1], pos_mm[2], pos_mm[3]);
+			trial_rig_fault(pd, t, t_ns, why);
+		}
 	}
 }
 

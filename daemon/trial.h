@@ -11,7 +11,8 @@
  *                     RETRACT_DONE             HOLD_DONE  v
  *  DONE <------------------------- RETRACT <---------- HOLD
  *
- *  ABORT in LOADING..HOLD: stop all, retract, end "aborted".
+ *  ABORT in LOADING: stop all, end "aborted" at once (nothing moved).
+ *  ABORT in TARE..HOLD: stop all, retract, end "aborted".
  *  SAFETY (over-force) in TARE..HOLD: stop all, retract, end
  *  "aborted_safety"; the daemon latches until an operator acknowledges.
  *  FAULT in any state but IDLE/DONE: stop all, end "faulted".
@@ -21,7 +22,8 @@
  * trial_act_load, SAMPLE_READY -> trial_act_tare, TARE_DONE ->
  * trial_act_insert, MOVE_DONE -> trial_act_next_move, INSERT_DONE ->
  * trial_act_hold, HOLD_DONE -> trial_act_retract, RETRACT_DONE ->
- * trial_act_finish, ABORT -> trial_act_abort, SAFETY -> trial_act_safety,
+ * trial_act_finish, ABORT -> trial_act_abort (trial_act_abort_idle in
+ * LOADING), SAFETY -> trial_act_safety,
  * FAULT -> trial_act_fault.
  */
 #ifndef TRIAL_H
@@ -41,6 +43,8 @@
 #define TRIAL_ROWS		1024			/* force rows buffered */
 #define TRIAL_TARE_MAX_N	1.0			/* a plausible baseline at rest */
 #define TRIAL_SURFACE_MM	0.5			/* "at the surface" */
+#define TRIAL_AT_TARGET_MM	0.05			/* a move reached its target */
+#define TRIAL_NAN_RUN		10			/* non-finite readings in a row: blind */
 
 /* What a trial's data showed: trial.tr_flags, stored in trials.flags. */
 #define TRIAL_F_NAN		0x01	/* NaN or infinite force refused */
@@ -119,6 +123,7 @@ struct trial {
 	int			 tr_pause_campaign;	/* a rig fault or safety stop */
 	char			 tr_preflight[160];	/* "": passed or not yet; else what failed */
 	int64_t			 tr_preflight_wall;	/* when it failed (wall ns) */
+	int			 tr_nan_run;		/* non-finite readings in a row */
 	struct interlock	 tr_il;
 	double			 tr_cmd_mm[4];		/* commanded positions */
 	int64_t			 tr_move_start_ns;	/* the head move began */

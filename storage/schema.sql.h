@@ -126,7 +126,16 @@ static const char *const schema_migrations[] = {
 	"ALTER TABLE trials ADD COLUMN expected_samples INTEGER;"
 	"ALTER TABLE trials ADD COLUMN complete INTEGER;"
 	"ALTER TABLE trials ADD COLUMN gaps TEXT;"
-	"ALTER TABLE trials ADD COLUMN sha256 TEXT;"
+	"ALTER TABLE trials ADD COLUMN sha256 TEXT;",
+	/* 4: safety stops, latched until an operator acknowledges them */
+	"CREATE TABLE safety_stops ("
+	"  id INTEGER PRIMARY KEY,"
+	"  at TEXT NOT NULL DEFAULT " NOW ","
+	"  campaign_id INTEGER REFERENCES campaigns(id) ON DELETE SET NULL,"
+	"  trial_id INTEGER REFERENCES trials(id) ON DELETE SET NULL,"
+	"  reason TEXT NOT NULL,"
+	"  acked_at TEXT,"
+	"  acked_by TEXT);"
 };
 
 #endif /* SCHEMA_SQL_H */

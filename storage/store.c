@@ -32,6 +32,9 @@ enum store_stmt {
 	SQL_CAMPAIGN_GET_STATUS,
 	SQL_CAMPAIGN_DELETE,
 	SQL_AUDIT,
+	SQL_LATCH_SET,
+	SQL_LATCH_GET,
+	SQL_LATCH_ACK,
 	SQL_SAMPLE_INSERT,
 	SQL_SAMPLE_EXISTS,
 	SQL_TRIAL_INSERT,
@@ -94,6 +97,15 @@ static const char *const store_sql[SQL_N] = {
 	[SQL_AUDIT] =
 	    "INSERT INTO audit (actor, action, campaign_id, trial_id, note,"
 	    " result) VALUES (?1, ?2, nullif(?3, 0), nullif(?4, 0), ?5, ?6)",
+	[SQL_LATCH_SET] =
+	    "INSERT INTO safety_stops (campaign_id, trial_id, reason)"
+	    " VALUES (nullif(?1, 0), nullif(?2, 0), ?3)",
+	[SQL_LATCH_GET] =
+	    "SELECT reason FROM safety_stops WHERE acked_at IS NULL"
+	    " ORDER BY id DESC LIMIT 1",
+	[SQL_LATCH_ACK] =
+	    "UPDATE safety_stops SET acked_at = " NOW ", acked_by = ?1"
+	    " WHERE acked_at IS NULL",
 	[SQL_SAMPLE_INSERT] =
 	    "INSERT INTO samples (id, rig_id, source, properties, loaded_t_ns)"
 	    " VALUES (?1, ?2, ?3, ?4, ?5) ON CONFLICT (id) DO NOTHING",
@@ -160,8 +172,9 @@ static const char *const store_sql[SQL_N] = {
 	    " (?,?,?,?,?," Q10 "," Q10 "," Q10 "," Q10 "," Q10 "," Q10 ")"
 	    " ON CONFLICT (trial_id, seq) DO NOTHING",
 	[SQL_STATE] =
-	    "INSERT INTO segment_states VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7,"
-	    " ?8, ?9, ?10)",
+	    "INSERT INTO segment_states (trial_id, t_ns, pos_0_mm, pos_1_mm,"
+	    " pos_2_mm, pos_3_mm, vel_0_mm_s, vel_1_mm_s, vel_2_mm_s,"
+	    " vel_3_mm_s) VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10)",
 	[SQL_EVENT] =
 	    "INSERT INTO events (t_ns, campaign_id, trial_id, kind, detail)"
 	    " VALUES (?1, nullif(?2, 0), nullif(?3, 0), ?4, ?5)",
@@ -522,6 +535,43 @@ store_audit(struct store *st, const char *actor, const char *action,
 	sqlite3_bind_int64(s, 4, trial_id);
 	store_bind_text(s, 5, note != NULL && *note ? note : NULL);
 	store_bind_text(s, 6, result);
+	return store_exec_stmt(s);
+}
+
+/* --- safety stops -------------------------------------------------------------- */
+
+int
+store_latch_set(struct store *st, int64_t campaign_id, int64_t trial_id,
+    const char *reason)
+{
+	sqlite3_stmt	*s = store_stmt(st, SQL_LATCH_SET);
+
+	sqlite3_bind_int64(s, 1, campaign_id);
+	sqlite3_bind_int64(s, 2, trial_id);
+	store_bind_text(s, 3, reason);
+	return store_exec_stmt(s);
+}
+
+int
+store_latch_get(struct store *st, char *reason, size_t len)
+{
+	sqlite3_stmt	*s = store_stmt(st, SQL_LATCH_GET);
+	int		 rc;
+
+	rc = sqlite3_step(s);
+	if (rc == SQLITE_ROW)
+		snprintf(reason, len, "%s", (const char *)sqlite3_column_text(s,
+		    0));
+	sqlite3_reset(s);
+	return rc == SQLITE_ROW ? 1 : rc == SQLITE_DONE ? 0 : -1;
+}
+
+int
+store_latch_ack(struct store *st, const char *actor)
+{
+	sqlite3_stmt	*s = store_stmt(st, SQL_LATCH_ACK);
+
+	store_bind_text(s, 1, actor);
 	return store_exec_stmt(s);
 }
 

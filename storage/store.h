@@ -13,7 +13,7 @@
 #include <stddef.h>
 #include <stdint.h>
 
-#define STORE_SCHEMA_VERSION	3
+#define STORE_SCHEMA_VERSION	4
 #define STORE_ERR_LEN		1024
 #define STORE_NGRID		30	/* PIV points, [axial 1..5] x [row 1..6] */
 
@@ -151,6 +151,25 @@ int	store_campaign_delete_queued(struct store *st, int64_t id);
 int	store_audit(struct store *st, const char *actor, const char *action,
 	    int64_t campaign_id, int64_t trial_id, const char *note,
 	    const char *result);
+
+/* --- safety stops --------------------------------------------------------- */
+
+/*
+ * Latch a safety stop: it stays until store_latch_ack(), across restarts.
+ * @retval 0 / -1
+ */
+int	store_latch_set(struct store *st, int64_t campaign_id, int64_t trial_id,
+	    const char *reason);
+
+/*
+ * The safety stop still latched, if any.
+ * @param[out] reason  its reason (at least 160 bytes)
+ * @retval 1 latched, 0 none, -1 error
+ */
+int	store_latch_get(struct store *st, char *reason, size_t len);
+
+/* Acknowledge every latched stop, by actor.  @retval 0 / -1 */
+int	store_latch_ack(struct store *st, const char *actor);
 
 /* --- samples ------------------------------------------------------------- */
 

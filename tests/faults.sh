@@ -52,6 +52,13 @@ trip=$(q "SELECT min(t_ns) FROM events WHERE kind = 'safety_stop' AND trial_id =
     a.t_ns >= $trip AND b.pos_0_mm > a.pos_0_mm + 1e-9")" = 0 ] ||
 	fail "moved inward after the safety stop"
 intact
+# The latch survives the daemon: killed and started again, nothing moves.
+kill -9 "$DAEMON"; wait "$DAEMON" 2>/dev/null || true
+start_daemon
+wait_status 10 '"state":"safety_stop"'
+sleep 1
+[ "$(q "SELECT count(*) FROM trials WHERE status = 'running'")" = 0 ] ||
+	fail "a trial started while the safety stop was latched"
 api POST "/campaigns/$(campaign_id)/resume" >/dev/null
 [ "$CODE" = 409 ] || fail "resume before acknowledging: $CODE"
 api POST /safety/ack >/dev/null
@@ -134,6 +141,11 @@ sleep 1
 [ "$(q "SELECT phase FROM trials WHERE status = 'running'")" = tare ] ||
 	fail "the trial left its tare"
 intact
+# Abort while the check fails: the trial ends aborted, nothing hangs.
+api POST "/campaigns/$(campaign_id)/abort" >/dev/null
+wait_for 10 "SELECT status FROM campaigns" aborted
+[ "$(q "SELECT status FROM trials WHERE id = 1")" = aborted ] ||
+	fail "trial after an abort in a failing pre-flight check: $(q "SELECT status FROM trials WHERE id = 1")"
 
 # --- a hardware-like rig: no trial before an operator confirms a new sample --
 scenario hardware
@@ -143,6 +155,8 @@ wait_status 20 '"kind":"hardware"'
 sleep 1
 [ "$(q "SELECT count(*) FROM trials WHERE status = 'running'")" = 0 ] ||
 	fail "a trial started without a confirmed sample"
+api POST "/campaigns/$(campaign_id)/pause" >/dev/null
+api POST "/campaigns/$(campaign_id)/resume" >/dev/null
 api POST /samples '{"id":"G6-0001","recipe":"gelatin 6%, Al2O3 0.1 g",
     "cast_at":"2026-12-12T08:00","rest_h":2}' >/dev/null
 [ "$CODE" = 201 ] || fail "confirm a sample: $CODE"
@@ -218,7 +232,11 @@ wait_status 20 '"phase":"insert"'
 locker=$!
 wait_status 15 '"state":"paused"'
 kill -0 "$DAEMON" || fail "probed died on a locked database"
-grep -q "database $DB" "$T/probed.log" || fail "the error does not name the file"
+# Whichever stopped it first (the database error, or the silence while the
+# loop waited on the lock), a database error must name the file.
+if grep -q "database is locked" "$T/probed.log"; then
+	grep -q "database $DB" "$T/probed.log" || fail "the error does not name the file"
+fi
 wait "$locker" || true
 api POST "/campaigns/$(campaign_id)/resume" >/dev/null
 [ "$CODE" = 200 ] || fail "resume after the lock: $CODE"
