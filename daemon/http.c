@@ -16,6 +16,15 @@
  *     larger than HTTP_BODY_MAX is drained and answered with 413.
  * (4) Each MHD thread borrows a read-only connection from the pool for the
  *     length of a handler (or of a streamed reply) and gives it back.
+ * (5) Query arguments are admitted by http_query_add() (http_route.c):
+ *     a duplicate, an overlong or non-UTF-8 one is answered 400 before any
+ *     handler sees it.
+ * (6) Limits against a shared network (the numbers are in http_int.h):
+ *     MHD caps connections in total and per address, the memory of one
+ *     connection (so the header size: 431) and idle time; http_guard.c
+ *     drops a connection that does not finish its request line and headers
+ *     in time (slowloris), and answers 429 to an address that failed the
+ *     token too often, without comparing the token at all.
  */
 #include <sys/socket.h>
 #include <netinet/in.h>
@@ -70,79 +79,15 @@ const struct http_route http_routes[] = {
 	{ NULL,		NULL,					NULL,				0 },
 };
 
-/*
- * Match url against pattern; fills rq_id / rq_sid.
- * @retval 1 matched
- * @retval 0 not
- * @retval -1 the shape matched but {id} is not a valid id (404)
- */
-static int
-http_match(const char *pat, const char *url, struct http_req *rq)
-{
-	const char	*p = pat, *u = url, *e;
-	char		*end;
-	size_t		 n;
-	long long	 v;
-	int		 bad = 0;
-
-	while (*p != '\0' && *u != '\0') {
-		if (strncmp(p, "{id}", 4) == 0 || strncmp(p, "{sid}", 5) == 0) {
-			e = strchr(u, '/');
-			n = e != NULL ? (size_t)(e - u) : strlen(u);
-			if (n == 0)
-				return 0;
-			if (p[1] == 'i') {
-				errno = 0;
-				v = strtoll(u, &end, 10);
-				if (end != u + n || errno != 0 || v <= 0 ||
-				    *u == '+' || *u == '-' || *u == ' ')
-					bad = 1;
-				else
-					rq->rq_id = v;
-				p += 4;
-			} else {
-				if (n >= sizeof(rq->rq_sid))
-					bad = 1;
-				else {
-					memcpy(rq->rq_sid, u, n);
-					rq->rq_sid[n] = '\0';
-				}
-				p += 5;
-			}
-			u += n;
-			continue;
-		}
-		if (*p != *u)
-			return 0;
-		p++;
-		u++;
-	}
-	if (*p != '\0' || *u != '\0')
-		return 0;
-	return bad ? -1 : 1;
-}
-
 static enum MHD_Result
 http_reply_405(struct http_req *rq, struct MHD_Connection *c,
     const char *url, const char *method)
 {
 	struct MHD_Response	*r;
-	struct http_req		 tmp;
 	json_t			*v;
-	char			 allow[64] = "", body[256], *s;
-	size_t			 n;
-	int			 i;
+	char			 allow[64], body[256], *s;
 
-	for (i = 0; http_routes[i].hr_path != NULL; i++) {
-		memset(&tmp, 0, sizeof(tmp));
-		if (http_match(http_routes[i].hr_path, url, &tmp) == 0)
-			continue;
-		if (strstr(allow, http_routes[i].hr_method) != NULL)
-			continue;
-		n = strlen(allow);
-		snprintf(allow + n, sizeof(allow) - n, "%s%s",
-		    n > 0 ? ", " : "", http_routes[i].hr_method);
-	}
+	http_route_allow(url, allow, sizeof(allow));
 	snprintf(body, sizeof(body), "%s not allowed here; allowed: %s", method,
 	    allow);
 	v = json_pack("{s:s, s:s}", "error", "method_not_allowed", "detail",
@@ -162,29 +107,13 @@ http_reply_405(struct http_req *rq, struct MHD_Connection *c,
 	return http_queue(rq, c, MHD_HTTP_METHOD_NOT_ALLOWED, r);
 }
 
-/* (2): find the route; -1 and *known when only the method is wrong. */
-static int
-http_route_find(struct http_req *rq, const char *url, const char *method,
-    int *known, int *badid)
+/* (5): collect the query arguments; the first problem stops the walk. */
+static enum MHD_Result
+http_query_each(void *cls, enum MHD_ValueKind kind, const char *key,
+    const char *value)
 {
-	int	i, m;
-
-	*known = *badid = 0;
-	for (i = 0; http_routes[i].hr_path != NULL; i++) {
-		rq->rq_id = 0;
-		rq->rq_sid[0] = '\0';
-		if ((m = http_match(http_routes[i].hr_path, url, rq)) == 0)
-			continue;
-		*known = 1;
-		if (strcmp(method, http_routes[i].hr_method) != 0)
-			continue;
-		if (m == -1) {
-			*badid = 1;
-			continue;
-		}
-		return i;
-	}
-	return -1;
+	(void)kind;
+	return http_query_add(cls, key, value) == 0 ? MHD_YES : MHD_NO;
 }
 
 static enum MHD_Result
@@ -203,13 +132,22 @@ http_dispatch(void *cls, struct MHD_Connection *c, const char *url,
 		if ((rq = calloc(1, sizeof(*rq))) == NULL)
 			return MHD_NO;
 		rq->rq_h = h;
-		rq->rq_route = http_route_find(rq, url, method, &known, &badid);
+		http_guard_busy(h, c, 1);
+		rq->rq_route = http_route_find(url, method, &rq->rq_id,
+		    rq->rq_sid, sizeof(rq->rq_sid), &known, &badid);
 		if (rq->rq_route == -1 && badid)
 			rq->rq_route = -2;
 		else if (rq->rq_route == -1 && known)
 			rq->rq_route = -3;
-		if (rq->rq_route >= 0 && http_routes[rq->rq_route].hr_auth)
-			rq->rq_authed = http_auth_check(h, c);
+		if (rq->rq_route >= 0 && http_routes[rq->rq_route].hr_auth) {
+			/* (6) */
+			if (http_guard_auth_allowed(h, c) == 0)
+				rq->rq_limited = 1;
+			else if ((rq->rq_authed = http_auth_check(h, c)) == 0)
+				http_guard_auth_failed(h, c);
+		}
+		MHD_get_connection_values(c, MHD_GET_ARGUMENT_KIND,
+		    http_query_each, &rq->rq_query);
 		*req_cls = rq;
 		return MHD_YES;
 	}
@@ -238,6 +176,21 @@ http_dispatch(void *cls, struct MHD_Connection *c, const char *url,
 	if (rq->rq_route < 0)
 		return http_reply_error(rq, c, MHD_HTTP_NOT_FOUND, "not_found",
 		    rq->rq_route == -2 ? "no such id" : "no such path");
+	if (rq->rq_limited) {
+		struct MHD_Response	*r;
+		static const char	 body[] = "{\"error\":\"too_many_requests\","
+		    "\"detail\":\"too many failed authorizations from this "
+		    "address; try again later\"}";
+
+		r = MHD_create_response_from_buffer(sizeof(body) - 1,
+		    (void *)(uintptr_t)body, MHD_RESPMEM_PERSISTENT);
+		if (r == NULL)
+			return MHD_NO;
+		MHD_add_response_header(r, MHD_HTTP_HEADER_CONTENT_TYPE,
+		    "application/json");
+		MHD_add_response_header(r, MHD_HTTP_HEADER_RETRY_AFTER, "10");
+		return http_queue(rq, c, MHD_HTTP_TOO_MANY_REQUESTS, r);
+	}
 	if (http_routes[rq->rq_route].hr_auth && !rq->rq_authed) {
 		struct MHD_Response	*r;
 		static const char	 body[] = "{\"error\":\"unauthorized\","
@@ -262,6 +215,9 @@ http_dispatch(void *cls, struct MHD_Connection *c, const char *url,
 		return http_reply_error(rq, c, MHD_HTTP_CONTENT_TOO_LARGE,
 		    "payload_too_large", detail);
 	}
+	if (rq->rq_query.hq_err != NULL)
+		return http_reply_error(rq, c, MHD_HTTP_BAD_REQUEST,
+		    "bad_request", rq->rq_query.hq_err);
 	return http_routes[rq->rq_route].hr_fn(rq, c);
 }
 
@@ -274,9 +230,9 @@ http_completed(void *cls, struct MHD_Connection *c, void **req_cls,
 	struct http_req	*rq = *req_cls;
 	int		 route;
 
-	(void)c;
 	if (rq == NULL)
 		return;
+	http_guard_busy(h, c, 0);
 	route = rq->rq_route >= 0 ? rq->rq_route : HTTP_NROUTES_MAX;
 	/* the path only: headers (and so the token) are never logged */
 	log_debug("http: %s %s: %d%s", rq->rq_route >= 0 ?
@@ -371,16 +327,22 @@ http_open(struct http **out, struct probed *pd, const char *addr, int port,
 		snprintf(err, errlen, "http: cannot start the event feed");
 		goto fail;
 	}
+	if (http_guard_open(h) == -1) {
+		snprintf(err, errlen, "http: cannot start the connection guard");
+		goto fail;
+	}
 	h->h_mhd = MHD_start_daemon(MHD_USE_INTERNAL_POLLING_THREAD |
 	    MHD_USE_EPOLL_LINUX_ONLY | MHD_ALLOW_SUSPEND_RESUME,
 	    (uint16_t)port, NULL, NULL, http_dispatch, h,
 	    MHD_OPTION_SOCK_ADDR, (struct sockaddr *)&sin,
 	    MHD_OPTION_LISTENING_ADDRESS_REUSE, (unsigned int)1,
 	    MHD_OPTION_THREAD_POOL_SIZE, (unsigned int)HTTP_THREADS,
-	    MHD_OPTION_CONNECTION_TIMEOUT, (unsigned int)30,
-	    MHD_OPTION_CONNECTION_LIMIT, (unsigned int)1000,
-	    MHD_OPTION_CONNECTION_MEMORY_LIMIT, (size_t)128 * 1024,
+	    MHD_OPTION_CONNECTION_TIMEOUT, (unsigned int)HTTP_IDLE_S,
+	    MHD_OPTION_CONNECTION_LIMIT, (unsigned int)HTTP_CONN_MAX,
+	    MHD_OPTION_PER_IP_CONNECTION_LIMIT, (unsigned int)HTTP_CONN_PER_IP,
+	    MHD_OPTION_CONNECTION_MEMORY_LIMIT, (size_t)HTTP_CONN_MEMORY,
 	    MHD_OPTION_NOTIFY_COMPLETED, http_completed, h,
+	    MHD_OPTION_NOTIFY_CONNECTION, http_guard_notify, h,
 	    MHD_OPTION_END);
 	if (h->h_mhd == NULL) {
 		snprintf(err, errlen, "http: cannot listen on %s:%d (in use?)",
@@ -392,6 +354,7 @@ http_open(struct http **out, struct probed *pd, const char *addr, int port,
 	*out = h;
 	return 0;
 fail:
+	http_guard_close(h);
 	http_sse_close(h);
 	if (have_last)
 		pthread_mutex_destroy(&h->h_last_mtx);
@@ -413,6 +376,7 @@ http_close(struct http *h)
 	http_sse_shutdown(h);
 	if (h->h_mhd != NULL)
 		MHD_stop_daemon(h->h_mhd);
+	http_guard_close(h);
 	http_sse_close(h);
 	for (i = 0; i < h->h_db.hd_nidle; i++)
 		query_close(h->h_db.hd_idle[i]);

@@ -22,12 +22,25 @@
 #define HTTP_CALL_MS		5000		/* wait for the main loop */
 #define HTTP_LIST_MAX		1000		/* ?limit= ceiling */
 #define HTTP_NROUTES_MAX	40
+/* Limits against a shared network: see http.c (6). */
+#define HTTP_CONN_MAX		256		/* connections in total */
+#define HTTP_CONN_PER_IP	32		/* connections from one address */
+#define HTTP_CONN_MEMORY	(32 * 1024)	/* per connection: headers fit */
+#define HTTP_IDLE_S		30		/* MHD drops an idle connection */
+#define HTTP_HEADER_S		10		/* to send a request's headers */
+#define HTTP_AUTH_BURST		20		/* failed tokens before 429 */
+#define HTTP_AUTH_REFILL_S	2		/* one more failure allowed per */
+#define HTTP_SID_LEN		80		/* {sid}: under this many bytes */
+#define HTTP_QUERY_MAX		16		/* query arguments per request */
+#define HTTP_QUERY_KEY_MAX	32		/* bytes of an argument's name */
+#define HTTP_QUERY_VALUE_MAX	1024		/* bytes of an argument's value */
 
 /* Status codes counted per route for GET /metrics. */
 #define HTTP_NCODES		17
 
 struct probed;
 struct http_sse;
+struct http_guard;
 
 /* One slot of the read-only connection pool. */
 struct http_db {
@@ -43,12 +56,20 @@ struct http {
 	char			 h_token[HTTP_TOKEN_LEN + 1];
 	struct http_db		 h_db;
 	struct http_sse		*h_sse;
+	struct http_guard	*h_guard;
 	/* the last ended campaign, looked up once per status version */
 	pthread_mutex_t		 h_last_mtx;
 	uint64_t		 h_last_version;	/* 0: not looked up */
 	char			 h_last_json[512];
 	/* GET /metrics: requests by route and status */
 	atomic_uint_fast64_t	 h_nreq[HTTP_NROUTES_MAX + 1][HTTP_NCODES];
+};
+
+/* The query arguments seen so far, for http_query_add(). */
+struct http_query {
+	char		 hq_key[HTTP_QUERY_MAX][HTTP_QUERY_KEY_MAX + 1];
+	int		 hq_n;
+	const char	*hq_err;	/* the first problem; static text */
 };
 
 /* The per-request context: allocated on the first call, freed on completion. */
@@ -58,10 +79,12 @@ struct http_req {
 	int		 rq_status;	/* the status replied, for metrics */
 	int		 rq_authed;	/* a valid bearer token came */
 	int64_t		 rq_id;		/* {id} in the path */
-	char		 rq_sid[80];	/* {sid} in the path (a sample id) */
+	char		 rq_sid[HTTP_SID_LEN];	/* {sid} in the path (a sample id) */
 	char		*rq_body;	/* NUL-terminated, malloc'ed */
 	size_t		 rq_len;
 	int		 rq_too_large;
+	int		 rq_limited;	/* 429: too many failed tokens */
+	struct http_query rq_query;	/* the query arguments, checked */
 };
 
 typedef enum MHD_Result (*http_handler)(struct http_req *,
@@ -75,6 +98,56 @@ struct http_route {
 };
 
 extern const struct http_route http_routes[];
+
+/* --- the request line (http_route.c): pure, shared with the fuzzer ------ */
+
+/*
+ * Match url against one route's pattern.
+ * @param[out] id   {id}: a positive decimal integer without sign or spaces
+ * @param[out] sid  {sid}: a word (A-Z a-z 0-9 - _ . :) under sidlen bytes
+ * @retval 1 matched
+ * @retval 0 not
+ * @retval -1 the shape matched but {id} or {sid} is not valid (404)
+ */
+int	http_route_match(const char *pat, const char *url, int64_t *id,
+	    char *sid, size_t sidlen);
+
+/*
+ * Find the route for method and url in http_routes[].
+ * @param[out] known  1 if some route's path matches (so: 405, not 404)
+ * @param[out] badid  1 if the path matched but its id is not valid
+ * @retval the route's index, or -1
+ */
+int	http_route_find(const char *url, const char *method, int64_t *id,
+	    char *sid, size_t sidlen, int *known, int *badid);
+
+/* The methods url allows, as "GET, POST" in allow (len bytes). */
+void	http_route_allow(const char *url, char *allow, size_t len);
+
+/* @retval 1 if s[0..n) is a non-empty word (A-Z a-z 0-9 - _ . :), else 0 */
+int	http_word_ok(const char *s, size_t n);
+
+/* @retval 1 if s[0..n) is valid UTF-8 without NUL, overlongs, surrogates */
+int	http_utf8_ok(const char *s, size_t n);
+
+
+/*
+ * Admit one query argument: a word for a name, a bounded UTF-8 value, no
+ * name twice, at most HTTP_QUERY_MAX.  Zero hq before the first call.
+ * @retval 0 admitted
+ * @retval -1 refused; hq_err says why (the request gets 400)
+ */
+int	http_query_add(struct http_query *hq, const char *key,
+	    const char *value);
+
+/*
+ * Parse a strict decimal integer in [min, max] (no sign '+', no spaces).
+ * @retval 0 *out set / -1 not one
+ */
+int	http_parse_int(const char *s, int64_t min, int64_t max, int64_t *out);
+
+/* Parse a strict finite number.  @retval 0 *out set / -1 not one */
+int	http_parse_real(const char *s, double *out);
 
 /* --- replies (http_reply.c) -------------------------------------------- */
 
@@ -209,6 +282,25 @@ enum MHD_Result	http_get_campaign_disp_svg(struct http_req *,
 /* http_assets.c */
 enum MHD_Result	http_get_root(struct http_req *, struct MHD_Connection *);
 enum MHD_Result	http_get_openapi(struct http_req *, struct MHD_Connection *);
+
+/* http_guard.c: the connection guard, see http.c (6) */
+
+/* Start / stop the guard's reaper thread.  Close accepts a half-built state. */
+int	http_guard_open(struct http *h);
+void	http_guard_close(struct http *h);
+
+/* MHD_OPTION_NOTIFY_CONNECTION: track a connection from accept to close. */
+void	http_guard_notify(void *cls, struct MHD_Connection *c,
+	    void **socket_context, enum MHD_ConnectionNotificationCode toe);
+
+/* A request's headers have arrived (busy 1) or its reply is done (0). */
+void	http_guard_busy(struct http *h, struct MHD_Connection *c, int busy);
+
+/* @retval 1 if the client may try the token now, 0 if it gets 429 */
+int	http_guard_auth_allowed(struct http *h, struct MHD_Connection *c);
+
+/* Count a failed token against the client's address. */
+void	http_guard_auth_failed(struct http *h, struct MHD_Connection *c);
 
 /* http_auth.c */
 

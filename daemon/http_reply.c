@@ -213,18 +213,13 @@ http_arg_int(struct MHD_Connection *c, const char *name, int64_t min,
     int64_t max, int64_t def, int64_t *out)
 {
 	const char	*s;
-	char		*end;
-	long long	 v;
+	int64_t		 v;
 
 	*out = def;
 	s = MHD_lookup_connection_value(c, MHD_GET_ARGUMENT_KIND, name);
 	if (s == NULL)
 		return 0;
-	if (*s == '\0' || *s == ' ' || *s == '+')
-		return -1;
-	errno = 0;
-	v = strtoll(s, &end, 10);
-	if (*end != '\0' || errno != 0 || v < min || v > max)
+	if (http_parse_int(s, min, max, &v) == -1)
 		return -1;
 	*out = v;
 	return 0;
@@ -235,7 +230,6 @@ http_arg_real(struct MHD_Connection *c, const char *name, double def,
     double *out, int *present)
 {
 	const char	*s;
-	char		*end;
 	double		 v;
 
 	*out = def;
@@ -244,11 +238,7 @@ http_arg_real(struct MHD_Connection *c, const char *name, double def,
 	s = MHD_lookup_connection_value(c, MHD_GET_ARGUMENT_KIND, name);
 	if (s == NULL)
 		return 0;
-	if (*s == '\0' || *s == ' ')
-		return -1;
-	errno = 0;
-	v = strtod(s, &end);
-	if (*end != '\0' || errno != 0 || !isfinite(v))
+	if (http_parse_real(s, &v) == -1)
 		return -1;
 	*out = v;
 	if (present != NULL)
