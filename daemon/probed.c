@@ -31,6 +31,7 @@
 #include "simnode.h"
 #include "store.h"
 #include "timeline.h"
+#include "topics.h"
 
 /* Set by the signal handler; read by the main loop (see loop.c). */
 static volatile sig_atomic_t probed_stop;
@@ -38,7 +39,8 @@ static volatile sig_atomic_t probed_stop;
 enum probed_opt_id {
 	OPT_SIM = 1, OPT_DB, OPT_HTTP, OPT_SEED, OPT_PACE, OPT_REALTIME,
 	OPT_CAMPAIGN, OPT_ONCE, OPT_DOMAIN, OPT_RIG, OPT_RIG_TIMEOUT,
-	OPT_TOKEN_FILE, OPT_FORCE_LIMIT, OPT_LEASE, OPT_MIN_FREE, OPT_VERBOSE, OPT_HELP, OPT_VERSION
+	OPT_TOKEN_FILE, OPT_FORCE_LIMIT, OPT_LEASE, OPT_MIN_FREE, OPT_VERBOSE, OPT_HELP, OPT_VERSION,
+	OPT_DDS_SECURITY
 };
 
 static const struct probed_opt {
@@ -58,6 +60,7 @@ static const struct probed_opt {
 	{ "once",	 0, OPT_ONCE,	     NULL,	"queue the paper's campaign if nothing is unfinished, run the queue dry, print the tables, exit" },
 	{ "domain",	 1, OPT_DOMAIN,	     "N",	"DDS domain id (default 0)" },
 	{ "rig",	 1, OPT_RIG,	     "ID",	"command the rig with this id (default: the first that reports)" },
+	{ "dds-security", 1, OPT_DDS_SECURITY, "DIR",	"secure DDS: authenticate, check permissions, encrypt, with DIR from protocol-defs/security/mkcerts" },
 	{ "rig-timeout", 1, OPT_RIG_TIMEOUT, "S",	"give up when no rig reports within S seconds (default 30)" },
 	{ "token-file",	 1, OPT_TOKEN_FILE,	     "PATH",	"bearer token for changes over HTTP (default: probed.token beside the db; created 0600)" },
 	{ "force-limit", 1, OPT_FORCE_LIMIT, "N",	"safety stop above this tared force (default 5 N, at most 14.7)" },
@@ -114,6 +117,7 @@ static void
 probed_parse_args(struct probed_config *pc, int argc, char **argv)
 {
 	struct option	 lo[sizeof(probed_opts) / sizeof(probed_opts[0])];
+	char		 err[1200];
 	size_t		 i;
 	int		 c;
 
@@ -169,6 +173,10 @@ probed_parse_args(struct probed_config *pc, int argc, char **argv)
 			snprintf(pc->pc_rig_id, sizeof(pc->pc_rig_id), "%s",
 			    optarg);
 			break;
+		case OPT_DDS_SECURITY:
+			if (topics_security(optarg, err, sizeof(err)) == -1)
+				args_die("probed", "--dds-security: %s", err);
+			break;
 		case OPT_RIG_TIMEOUT:
 			pc->pc_rig_timeout_s = args_pos("probed", "rig-timeout",
 			    optarg);
@@ -212,6 +220,10 @@ probed_parse_args(struct probed_config *pc, int argc, char **argv)
 			args_die("probed", "unknown option %s", argv[optind - 1]);
 		}
 	}
+	if (pc->pc_sim && topics_sec_qos(TOPICS_SIDE_RIG) != NULL)
+		args_die("probed", "--dds-security with --sim: Cyclone 0.10 "
+		    "refuses the in-process simulator's endpoints; run it as "
+		    "probesim --dds-security DIR");
 	if (optind < argc)
 		args_die("probed", "unexpected argument \"%s\"", argv[optind]);
 }

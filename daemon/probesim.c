@@ -16,6 +16,7 @@
 #include "args.h"
 #include "log.h"
 #include "simnode.h"
+#include "topics.h"
 
 /* The node, for the signal handler's simnode_stop() (a guard condition). */
 static struct simnode *probesim_node;
@@ -39,6 +40,8 @@ probesim_usage(FILE *out)
 	    "  --realtime      the same as --pace 1\n"
 	    "  --domain N      DDS domain id (default 0)\n"
 	    "  --rig ID        this rig's id (default sim0)\n"
+	    "  --dds-security DIR  secure DDS with the rig identity in DIR/rig\n"
+	    "                  (see protocol-defs/security/mkcerts)\n"
 	    "  --hardware-like behave as a real rig: report RIG_HARDWARE, run in\n"
 	    "                  real time (x --pace) ignoring time grants, limit\n"
 	    "                  acceleration (50 mm/s^2), 20 ms command lag, 0.01 mm\n"
@@ -63,6 +66,7 @@ main(int argc, char **argv)
 		{ "realtime", no_argument, NULL, 'r' },
 		{ "domain", required_argument, NULL, 'd' },
 		{ "rig", required_argument, NULL, 'i' },
+		{ "dds-security", required_argument, NULL, 'S' },
 		{ "hardware-like", no_argument, NULL, 'H' },
 		{ "force-limit", required_argument, NULL, 'F' },
 		{ "max-travel", required_argument, NULL, 'T' },
@@ -100,6 +104,10 @@ main(int argc, char **argv)
 			if (strlen(optarg) >= sizeof(sc.sc_rig_id) || !*optarg)
 				args_die("probesim", "--rig: bad id");
 			snprintf(sc.sc_rig_id, sizeof(sc.sc_rig_id), "%s", optarg);
+			break;
+		case 'S':
+			if (topics_security(optarg, err, sizeof(err)) == -1)
+				args_die("probesim", "--dds-security: %s", err);
 			break;
 		case 'H':
 			sc.sc_hardware_like = 1;

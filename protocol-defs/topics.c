@@ -54,7 +54,7 @@ const struct topics_ent topics_tbl[TOPIC_N] = {
 				TOPICS_TO_DAEMON,	0,	1,	1,	250,	0 },
 };
 
-static dds_qos_t *
+dds_qos_t *
 topics_qos(const struct topics_ent *te)
 {
 	dds_qos_t	*q;
@@ -142,8 +142,7 @@ topics_security(const char *dir, char *err, size_t errlen)
 	return 0;
 }
 
-/* The participant QoS of a side in secure mode; NULL when not secure. */
-static dds_qos_t *
+dds_qos_t *
 topics_sec_qos(enum topics_side side)
 {
 	static const char *const libs[][4] = {

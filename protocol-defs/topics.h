@@ -115,6 +115,16 @@ int	topics_cdr_check(const dds_topic_descriptor_t *desc, void *buf,
  */
 int	topics_security(const char *dir, char *err, size_t errlen);
 
+/* A topic's reader and writer QoS, from its row; NULL: out of memory. */
+dds_qos_t	*topics_qos(const struct topics_ent *te);
+
+/*
+ * The participant QoS of side in secure mode (its identity, the CA, the
+ * signed documents, the plugins); NULL when not secure or out of memory.
+ * The caller deletes it.
+ */
+dds_qos_t	*topics_sec_qos(enum topics_side side);
+
 /* Delete the participant and everything under it.  Safe on a zeroed set. */
 void	topics_close(struct topics_set *ts);
 
