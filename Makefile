@@ -4,6 +4,10 @@
 #   make run        install missing Debian packages, build, run the default
 #                   campaign on the built-in simulator, print the tables
 #   make test       install, build, run the unit and integration tests
+#   make fuzz       build the libFuzzer harnesses (clang) under build/fuzz
+#                   and run each for FUZZ_TIME seconds (default 20)
+#   make asan       build everything under build/asan with AddressSanitizer
+#                   and UndefinedBehaviorSanitizer (make test runs its suite)
 #   make calibrate  fit the model's parameters to the paper's tables
 #   make clean
 #
@@ -49,6 +53,8 @@ PROTO_SRC	:= $(wildcard protocol-defs/*.c)
 DAEMON_MAINS	:= daemon/probed.c daemon/probesim.c daemon/probectl.c
 DAEMON_SRC	:= $(filter-out $(DAEMON_MAINS),$(wildcard daemon/*.c))
 TEST_SRC	:= $(wildcard tests/test_*.c)
+TOOL_SRC	:= $(wildcard tests/tools/*.c)
+FUZZ_SRC	:= $(wildcard tests/fuzz/fuzz_*.c)
 BENCH_SRC	:= $(wildcard tests/bench/*.c)
 
 obj = $(patsubst %.c,$(BUILD)/obj/%.o,$(1))
@@ -60,10 +66,13 @@ LIBS		:= $(DAEMON_LIB) $(STORE_LIB) $(MODEL_LIB)
 
 PROGS		:= $(BUILD)/probed $(BUILD)/probesim \
 		   $(if $(wildcard daemon/probectl.c),$(BUILD)/probectl)
-TESTS		:= $(patsubst tests/%.c,$(BUILD)/tests/%,$(TEST_SRC))
+TESTS		:= $(patsubst tests/%.c,$(BUILD)/tests/%,$(TEST_SRC)) \
+		   $(patsubst tests/tools/%.c,$(BUILD)/tools/%,$(TOOL_SRC))
+FUZZERS		:= $(patsubst tests/fuzz/%.c,$(BUILD)/fuzz/%,$(FUZZ_SRC))
 BENCHES		:= $(patsubst tests/bench/%.c,$(BUILD)/bench/%,$(BENCH_SRC))
 
-.PHONY: all run test calibrate bench deps deps-test deps-bench clean valgrind
+.PHONY: all run test calibrate bench deps deps-test deps-bench clean valgrind \
+	fuzz fuzzers asan test-asan
 .SECONDARY:
 all: $(PROGS)
 
@@ -125,6 +134,19 @@ $(BUILD)/tests/%: $(call obj,tests/%.c) $(LIBS)
 	$(call say,LD,$@)
 	$(Q)mkdir -p $(dir $@) && $(CC) $(CFLAGS) -o $@ $^ $(LDLIBS_ALL) $(TEST_LIBS) $(CURL_LIBS)
 
+$(BUILD)/tools/%: $(call obj,tests/tools/%.c) $(LIBS)
+	$(call say,LD,$@)
+	$(Q)mkdir -p $(dir $@) && $(CC) $(CFLAGS) -o $@ $^ $(LDLIBS_ALL)
+
+# A harness links libFuzzer's main; its objects are built with CFLAGS
+# carrying -fsanitize=fuzzer-no-link (see `fuzz` below).
+# Cyclone's CDR stream header uses GNU asm: that harness is gnu11.
+$(BUILD)/obj/tests/fuzz/fuzz_rig_topics.o: ALL_CFLAGS += -std=gnu11
+
+$(BUILD)/fuzz/%: $(call obj,tests/fuzz/%.c) $(LIBS)
+	$(call say,LD,$@)
+	$(Q)mkdir -p $(dir $@) && $(CC) $(CFLAGS) -fsanitize=fuzzer -o $@ $^ $(LDLIBS_ALL)
+
 # Assets the HTTP server embeds with .incbin: -MMD cannot see them.
 $(BUILD)/obj/daemon/http_assets.o: $(wildcard daemon/web/index.html daemon/openapi.json)
 
@@ -152,6 +174,37 @@ run: deps
 test: deps-test
 	$(Q)$(MAKE) --no-print-directory all $(TESTS)
 	$(Q)tests/run-tests $(BUILD)
+	$(Q)$(MAKE) --no-print-directory test-asan
+
+# --- sanitizers and fuzzing (clang) -------------------------------------------
+SAN_CFLAGS	:= -O1 -g -fsanitize=address,undefined -fno-omit-frame-pointer \
+		   -fno-sanitize-recover=undefined
+FUZZ_CFLAGS	:= $(SAN_CFLAGS) -fsanitize=fuzzer-no-link
+FUZZ_TIME	?= 20
+
+asan:
+	$(Q)$(MAKE) --no-print-directory BUILD=$(BUILD)/asan CC=clang \
+	    CFLAGS="$(SAN_CFLAGS)" all $(patsubst $(BUILD)/%,$(BUILD)/asan/%,$(TESTS))
+
+# The whole suite again, under ASan + UBSan + LSan.  Every process a test
+# starts writes any report into $(SAN_LOGS); one report fails the target.
+SAN_LOGS	= $(abspath $(BUILD)/asan/sanitizer-reports)
+test-asan: asan
+	$(Q)echo "sanitizer suite ($(BUILD)/asan):"
+	$(Q)rm -rf $(SAN_LOGS) && mkdir -p $(SAN_LOGS) && rc=0; \
+	ASAN_OPTIONS=detect_leaks=1:abort_on_error=1:log_path=$(SAN_LOGS)/asan \
+	UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1:log_path=$(SAN_LOGS)/ubsan \
+	LSAN_OPTIONS=suppressions=$(abspath tests/lsan.supp):print_suppressions=0 \
+	    tests/run-tests $(BUILD)/asan || rc=1; \
+	for r in $(SAN_LOGS)/*; do [ -f "$$r" ] || continue; rc=1; \
+	    echo "--- sanitizer report $$r"; head -n 40 "$$r"; done; exit $$rc
+
+fuzzers: $(FUZZERS)
+
+fuzz: deps-test
+	$(Q)$(MAKE) --no-print-directory BUILD=$(BUILD)/fuzz CC=clang \
+	    CFLAGS="$(FUZZ_CFLAGS)" fuzzers
+	$(Q)tests/fuzz/run-fuzz $(BUILD)/fuzz $(FUZZ_TIME)
 
 bench: deps-bench
 	$(Q)$(MAKE) --no-print-directory all $(BENCHES)
