@@ -25,7 +25,8 @@ TEST_PKGS	:= cmocka
 WARN	:= -Wall -Wextra -Wshadow -Wstrict-prototypes -Wmissing-prototypes \
 	   -Wmissing-declarations -Wpointer-arith -Wcast-qual -Wsign-compare
 CFLAGS	?= -O2 -g
-ALL_CFLAGS = -std=c11 -D_POSIX_C_SOURCE=200809L -D_DEFAULT_SOURCE $(WARN) \
+STD	:= c11
+ALL_CFLAGS = -std=$(STD) -D_POSIX_C_SOURCE=200809L -D_DEFAULT_SOURCE $(WARN) \
 	     $(CFLAGS) -MMD -MP -I$(BUILD)/gen -Iprotocol-defs -Imodel \
 	     -Istorage -Idaemon \
 	     $(shell $(PKG_CONFIG) --cflags $(PKGS) 2>/dev/null)
@@ -94,6 +95,10 @@ $(BUILD)/gen/ddsconf.h: protocol-defs/cyclonedds.xml
 	    printf ';\n'; } > $@
 
 # --- objects ------------------------------------------------------------------
+# rig.c takes samples in their serialized form to check them before they are
+# decoded (see rig_take_topic()); Cyclone's ddsi_serdata.h needs GNU C (asm).
+$(BUILD)/obj/daemon/rig.o: STD := gnu11
+
 $(BUILD)/obj/%.o: %.c $(FLAGS_STAMP) | $(GEN_H) $(BUILD)/gen/ddsconf.h
 	$(call say,CC,$<)
 	$(Q)mkdir -p $(dir $@) && $(CC) $(ALL_CFLAGS) -c -o $@ $<

@@ -320,6 +320,21 @@ loop_on_status(void *arg, const probe_RigStatus *s)
 	    s->sample_id);
 }
 
+static void
+loop_on_invalid(void *arg, const char *topic, const char *why, uint64_t count)
+{
+	struct probed	*pd = arg;
+	char		 detail[128];
+
+	snprintf(detail, sizeof(detail), "a %s sample on %.40s refused (%llu "
+	    "so far)", why, topic, (unsigned long long)count);
+	if (store_begin(pd->pd_store) == 0) {
+		pd->pd_dirty = 1;
+		(void)store_event(pd->pd_store, pd->pd_camp.pca_id,
+		    pd->pd_trial.tr_row.st_id, -1, "invalid_sample", detail);
+	}
+}
+
 /* A free-running rig missed a deadline: it went quiet mid-trial. */
 static void
 loop_on_deadline(void *arg, const char *topic)
@@ -344,6 +359,7 @@ static const struct rig_cb loop_cb = {
 	.rc_liveliness = loop_on_liveliness,
 	.rc_foreign = loop_on_foreign,
 	.rc_deadline = loop_on_deadline,
+	.rc_invalid = loop_on_invalid,
 };
 
 /* Rig seconds one trial of method m takes: tare, insert, hold, retract. */

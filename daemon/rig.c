@@ -13,6 +13,7 @@
 #include <unistd.h>
 
 #include <dds/dds.h>
+#include <dds/ddsi/ddsi_serdata.h>
 
 #include "ids.h"
 #include "log.h"
@@ -43,6 +44,8 @@ struct rig {
 	unsigned int		rg_nwriters;	/* total ever cached (ring) */
 	unsigned int		rg_alive;	/* alive writers of SegmentState */
 	uint64_t		rg_foreign[TOPIC_N];	/* samples refused, per topic */
+	uint64_t		rg_invalid[TOPIC_N];	/* malformed samples refused */
+	unsigned char		rg_cdr[65536];		/* a sample's CDR, for checking */
 	char			rg_foreign_id[TOPIC_N][33];	/* the last refused id */
 };
 
@@ -135,6 +138,21 @@ rig_wake(struct rig *rg)
 	(void)dds_set_guardcondition(rg->rg_gc, true);
 }
 
+/* A sample that failed its check: refused, and said once per 1000. */
+static void
+rig_invalid(struct rig *rg, enum topics_id t, const char *why,
+    const struct rig_cb *cb, void *arg)
+{
+	uint64_t	n = ++rg->rg_invalid[t];
+
+	if (n % 1000 != 1)
+		return;
+	log_warnx("rig: a %s sample on %s refused (%llu so far)", why,
+	    topics_tbl[t].te_name, (unsigned long long)n);
+	if (cb->rc_invalid != NULL)
+		cb->rc_invalid(arg, topics_tbl[t].te_name, why, n);
+}
+
 /*
  * Is this sample from our rig?  Learns the id from the first status.  A
  * sample of another rig is refused, and said (rc_foreign).
@@ -187,81 +205,110 @@ rig_writer_guid(struct rig *rg, dds_entity_t reader, dds_instance_handle_t h)
 	return w->rw_guid;
 }
 
-/* Take and dispatch everything on one topic. */
+/* Hand one valid, decoded sample to its callback. */
+static void
+rig_dispatch(struct rig *rg, enum topics_id t, const void *sample,
+    const dds_sample_info_t *info, const struct rig_cb *cb, void *arg,
+    struct rig_src *src)
+{
+	switch (t) {
+	case TOPIC_FORCE: {
+		const probe_ForceBatch *fb = sample;
+
+		if (!rig_ours(rg, fb->rig_id, t, cb, arg) || cb->rc_force == NULL)
+			break;
+		src->rs_rig_id = fb->rig_id;
+		src->rs_writer = rig_writer_guid(rg, rg->rg_ts.ts_reader[t],
+		    info->publication_handle);
+		cb->rc_force(arg, fb->samples._buffer, fb->samples._length, src);
+		break;
+	}
+	case TOPIC_DISP: {
+		const probe_DisplacementField *df = sample;
+
+		if (!rig_ours(rg, df->rig_id, t, cb, arg) || cb->rc_disp == NULL)
+			break;
+		src->rs_rig_id = df->rig_id;
+		src->rs_writer = rig_writer_guid(rg, rg->rg_ts.ts_reader[t],
+		    info->publication_handle);
+		cb->rc_disp(arg, df, src);
+		break;
+	}
+	case TOPIC_STATE: {
+		const probe_SegmentState *ss = sample;
+
+		if (rig_ours(rg, ss->rig_id, t, cb, arg) && cb->rc_state != NULL)
+			cb->rc_state(arg, ss);
+		break;
+	}
+	case TOPIC_STATUS: {
+		const probe_RigStatus *rs = sample;
+
+		if (rig_ours(rg, rs->rig_id, t, cb, arg) && cb->rc_status != NULL)
+			cb->rc_status(arg, rs);
+		break;
+	}
+	default:
+		break;
+	}
+}
+
+/*
+ * Take and dispatch everything on one topic.  Samples are taken in their
+ * serialized form and checked (topics_cdr_check(): Cyclone 0.10.2's own
+ * check lets a short XCDR2 sample through, whose decoding then reads past
+ * the received data) before they are decoded; a sample that fails is
+ * refused and said (rc_invalid).
+ */
 static int
 rig_take_topic(struct rig *rg, enum topics_id t, const struct rig_cb *cb,
     void *arg)
 {
-	void			*ptrs[RIG_TAKE_MAX];
-	dds_sample_info_t	 info[RIG_TAKE_MAX];
-	struct rig_src		 src;
-	int			 n, i, total = 0;
+	const dds_topic_descriptor_t	*desc = topics_tbl[t].te_desc;
+	struct ddsi_serdata		*sd[RIG_TAKE_MAX];
+	dds_sample_info_t		 info[RIG_TAKE_MAX];
+	struct rig_src			 src;
+	uint32_t			 size;
+	void				*sample;
+	int				 n, i, total = 0;
 
 	src.rs_rx_ns = dds_time();
+	if ((sample = calloc(1, desc->m_size)) == NULL)
+		return -1;
 	do {
-		ptrs[0] = NULL;
-		n = dds_take(rg->rg_rc[t], ptrs, info, RIG_TAKE_MAX,
-		    RIG_TAKE_MAX);
+		n = dds_takecdr(rg->rg_rc[t], sd, RIG_TAKE_MAX, info,
+		    DDS_ANY_STATE);
 		if (n < 0) {
 			log_warnx("rig: take %s: %s", topics_tbl[t].te_name,
 			    dds_strretcode(n));
+			free(sample);
 			return -1;
 		}
 		for (i = 0; i < n; i++) {
-			if (!info[i].valid_data)
+			if (!info[i].valid_data) {
+				ddsi_serdata_unref(sd[i]);
 				continue;
-			switch (t) {
-			case TOPIC_FORCE: {
-				const probe_ForceBatch *fb = ptrs[i];
-
-				if (!rig_ours(rg, fb->rig_id, t, cb, arg) ||
-				    cb->rc_force == NULL)
-					break;
-				src.rs_rig_id = fb->rig_id;
-				src.rs_writer = rig_writer_guid(rg,
-				    rg->rg_ts.ts_reader[t],
-				    info[i].publication_handle);
-				cb->rc_force(arg, fb->samples._buffer,
-				    fb->samples._length, &src);
-				break;
 			}
-			case TOPIC_DISP: {
-				const probe_DisplacementField *df = ptrs[i];
-
-				if (!rig_ours(rg, df->rig_id, t, cb, arg) ||
-				    cb->rc_disp == NULL)
-					break;
-				src.rs_rig_id = df->rig_id;
-				src.rs_writer = rig_writer_guid(rg,
-				    rg->rg_ts.ts_reader[t],
-				    info[i].publication_handle);
-				cb->rc_disp(arg, df, &src);
-				break;
+			size = ddsi_serdata_size(sd[i]);
+			if (size > sizeof(rg->rg_cdr)) {
+				rig_invalid(rg, t, "too large", cb, arg);
+				ddsi_serdata_unref(sd[i]);
+				continue;
 			}
-			case TOPIC_STATE: {
-				const probe_SegmentState *ss = ptrs[i];
-
-				if (rig_ours(rg, ss->rig_id, t, cb, arg) &&
-				    cb->rc_state != NULL)
-					cb->rc_state(arg, ss);
-				break;
+			ddsi_serdata_to_ser(sd[i], 0, size, rg->rg_cdr);
+			if (topics_cdr_check(desc, rg->rg_cdr, size) == -1 ||
+			    !ddsi_serdata_to_sample(sd[i], sample, NULL, NULL)) {
+				rig_invalid(rg, t, "malformed", cb, arg);
+				ddsi_serdata_unref(sd[i]);
+				continue;
 			}
-			case TOPIC_STATUS: {
-				const probe_RigStatus *rs = ptrs[i];
-
-				if (rig_ours(rg, rs->rig_id, t, cb, arg) &&
-				    cb->rc_status != NULL)
-					cb->rc_status(arg, rs);
-				break;
-			}
-			default:
-				break;
-			}
+			rig_dispatch(rg, t, sample, &info[i], cb, arg, &src);
+			dds_sample_free(sample, desc, DDS_FREE_CONTENTS);
+			ddsi_serdata_unref(sd[i]);
 			total++;
 		}
-		if (n > 0)
-			dds_return_loan(rg->rg_rc[t], ptrs, n);
 	} while (n == RIG_TAKE_MAX);
+	free(sample);
 	return total;
 }
 

@@ -37,6 +37,9 @@ struct rig_cb {
 	 */
 	void	(*rc_foreign)(void *arg, const char *topic, const char *rig_id,
 		    uint64_t count);
+	/* A malformed sample was refused (told once per 1000). */
+	void	(*rc_invalid)(void *arg, const char *topic, const char *why,
+		    uint64_t count);
 	/* The requested deadline of a rig topic was missed (DDS says so). */
 	void	(*rc_deadline)(void *arg, const char *topic);
 };
