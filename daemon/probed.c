@@ -394,8 +394,12 @@ main(int argc, char **argv)
 	if (store_commit(pd->pd_store) == -1)
 		goto out;
 
-	if (loop_run(pd) == -1)
+	if (loop_run(pd) == -1) {
+		/* A DDS or store failure ended the loop: leave the rig at rest. */
+		(void)rig_stop_all(pd->pd_rig);
+		(void)store_commit(pd->pd_store);
 		goto out;
+	}
 	rc = pd->pd_failed ? 1 : 0;
 	if (pd->pd_cfg.pc_once) {
 		for (i = 0; i < pd->pd_nran; i++)
