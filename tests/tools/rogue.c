@@ -14,6 +14,7 @@
 #include <getopt.h>
 #include <inttypes.h>
 #include <stdio.h>
+#include <unistd.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -77,6 +78,7 @@ main(int argc, char **argv)
 	uint32_t		 domain = 0;
 	dds_time_t		 until;
 
+	setvbuf(stdout, NULL, _IOLBF, 0);	/* every line out at once */
 	while ((c = getopt_long(argc, argv, "", lo, NULL)) != -1) {
 		switch (c) {
 		case 'd':
@@ -182,6 +184,10 @@ main(int argc, char **argv)
 	}
 	printf("rogue: heartbeats %d commands %d samples %d denied %d\n", nhb,
 	    ncmd, nsmp, denied);
-	topics_close(&ts);
-	return 0;
+	/*
+	 * What the test reads is out; Cyclone 0.10.2 can crash while it
+	 * unloads the security plugins at teardown, so leave without it.
+	 */
+	fflush(stdout);
+	_exit(0);
 }
