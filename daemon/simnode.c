@@ -885,7 +885,14 @@ simnode_advance(struct simnode *sn)
 				return -1;
 		}
 		sn->sn_now_ns = model_time_ns(sn->sn_model);
-		if (sn->sn_cfg.sc_pace > 0 && simnode_flush_force(sn) == -1)
+		/*
+		 * Paced, say where the clock is every SIM_PACED_MS too, so a
+		 * daemon can release and commit samples without waiting for
+		 * the 100 ms state (it records states at 10 Hz all the same).
+		 */
+		if (sn->sn_cfg.sc_pace > 0 && (simnode_flush_force(sn) == -1 ||
+		    (sn->sn_now_ns % SIM_PERIOD_NS != 0 &&
+		    simnode_publish_state(sn) == -1)))
 			return -1;
 		/* (3): the period's data first, then any state. */
 		if (sn->sn_now_ns % SIM_PERIOD_NS == 0 &&

@@ -801,8 +801,22 @@ trial_on_state(struct probed *pd, struct trial *t, int64_t t_ns,
     const double pos_mm[4], const double vel_mm_s[4],
     const uint64_t completed[4])
 {
+	int	changed = memcmp(completed, t->tr_state_done,
+		    sizeof(t->tr_state_done)) != 0;
+
+	memcpy(t->tr_state_done, completed, sizeof(t->tr_state_done));
 	if (!t->tr_recording || t_ns <= t->tr_t_start_ns)
 		return;
+	/*
+	 * States are recorded (and feed the probe advance) at 10 Hz of rig
+	 * time and at every completion, however often the rig sends them: on
+	 * the 100 ms marks, when a command completed, or 100 ms after the
+	 * last one recorded (a rig whose clock is not on the marks).
+	 */
+	if (!changed && t_ns % TRIAL_STATE_NS != 0 &&
+	    t_ns - t->tr_state_rec_ns < TRIAL_STATE_NS)
+		goto acks;
+	t->tr_state_rec_ns = t_ns;
 	if (trial_tx(pd) == -1 || store_segment_state(pd->pd_store,
 	    t->tr_row.st_id, t_ns, pos_mm, vel_mm_s) == -1) {
 		log_warnx("trial %" PRId64 ": record state: %s",
@@ -812,6 +826,7 @@ trial_on_state(struct probed *pd, struct trial *t, int64_t t_ns,
 	if (t->tr_state == TRIAL_S_INSERT || t->tr_state == TRIAL_S_HOLD)
 		(void)trial_series_add(&t->tr_probe, t_ns, (pos_mm[0] +
 		    pos_mm[1] + pos_mm[2] + pos_mm[3]) / 4);
+acks:
 	if (t->tr_state == TRIAL_S_INSERT) {
 		char	why[128];
 		int	n = 0, rc = 0, seg = -1;

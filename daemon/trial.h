@@ -45,6 +45,7 @@
 #define TRIAL_SURFACE_MM	0.5			/* "at the surface" */
 #define TRIAL_AT_TARGET_MM	0.05			/* a move reached its target */
 #define TRIAL_NAN_RUN		10			/* non-finite readings in a row: blind */
+#define TRIAL_STATE_NS		INT64_C(100000000)	/* states recorded at 10 Hz */
 
 /* What a trial's data showed: trial.tr_flags, stored in trials.flags. */
 #define TRIAL_F_NAN		0x01	/* NaN or infinite force refused */
@@ -124,6 +125,8 @@ struct trial {
 	char			 tr_preflight[160];	/* "": passed or not yet; else what failed */
 	int64_t			 tr_preflight_wall;	/* when it failed (wall ns) */
 	int			 tr_nan_run;		/* non-finite readings in a row */
+	uint64_t		 tr_state_done[4];	/* completed ids of the last state */
+	int64_t			 tr_state_rec_ns;	/* last state recorded */
 	struct interlock	 tr_il;
 	double			 tr_cmd_mm[4];		/* commanded positions */
 	int64_t			 tr_move_start_ns;	/* the head move began */
