@@ -205,6 +205,23 @@ http_paging(struct http_req *rq, struct MHD_Connection *c, int64_t *limit,
 	return 0;
 }
 
+/*
+ * Reply a page of a list: {"total", "limit", "offset", key: rows}; takes
+ * ownership of rows (NULL, or total < 0: the query failed, 500).
+ */
+static enum MHD_Result
+http_reply_page(struct http_req *rq, struct MHD_Connection *c, json_t *rows,
+    int64_t total, int64_t limit, int64_t offset, const char *key)
+{
+	if (rows == NULL || total < 0) {
+		json_decref(rows);
+		return http_reply_json(rq, c, 500, NULL);
+	}
+	return http_reply_json(rq, c, MHD_HTTP_OK, json_pack("{s:I, s:I, s:I, "
+	    "s:o}", "total", (json_int_t)total, "limit", (json_int_t)limit,
+	    "offset", (json_int_t)offset, key, rows));
+}
+
 enum MHD_Result
 http_get_campaigns(struct http_req *rq, struct MHD_Connection *c)
 {
@@ -233,13 +250,7 @@ http_get_campaigns(struct http_req *rq, struct MHD_Connection *c)
 		a = http_rows_json(q, QUERY_CAMPAIGNS, args, 3);
 	}
 	http_db_put(rq->rq_h, q);
-	if (a == NULL || total < 0) {
-		json_decref(a);
-		return http_reply_json(rq, c, 500, NULL);
-	}
-	return http_reply_json(rq, c, MHD_HTTP_OK, json_pack("{s:I, s:I, s:I, "
-	    "s:o}", "total", (json_int_t)total, "limit", (json_int_t)limit,
-	    "offset", (json_int_t)offset, "campaigns", a));
+	return http_reply_page(rq, c, a, total, limit, offset, "campaigns");
 }
 
 enum MHD_Result
@@ -454,13 +465,7 @@ http_get_trials(struct http_req *rq, struct MHD_Connection *c)
 		a = http_rows_json(q, QUERY_TRIALS, args, 5);
 	}
 	http_db_put(rq->rq_h, q);
-	if (a == NULL || total < 0) {
-		json_decref(a);
-		return http_reply_json(rq, c, 500, NULL);
-	}
-	return http_reply_json(rq, c, MHD_HTTP_OK, json_pack("{s:I, s:I, s:I, "
-	    "s:o}", "total", (json_int_t)total, "limit", (json_int_t)limit,
-	    "offset", (json_int_t)offset, "trials", a));
+	return http_reply_page(rq, c, a, total, limit, offset, "trials");
 }
 
 /* One row by key, or 404 with what. */

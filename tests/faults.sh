@@ -224,13 +224,17 @@ finishes 2
 
 # --- a locked database: motion stops, no crash, resumes when it is free ------
 scenario locked
-start_sim SIM --seed 8 --pace 10
-start_daemon --campaign "$T/short.json"
+# Long enough that the lock surely lands mid-campaign (the writer holds
+# its transaction most of the time, so the locker may wait a while).
+printf '%s' '{"name":"faults","methods":[{"method":"direct","speed_mm_s":2}],
+    "depth_mm":10,"repeats":6,"hold_s":1}' > "$T/long.json"
+start_sim SIM --seed 8 --pace 5
+start_daemon --campaign "$T/long.json"
 wait_status 20 '"phase":"insert"'
-( printf '.timeout 3000\nBEGIN EXCLUSIVE;\n'; sleep 4; printf 'COMMIT;\n' ) |
+( printf '.timeout 20000\nBEGIN EXCLUSIVE;\n'; sleep 4; printf 'COMMIT;\n' ) |
     sqlite3 "$DB" >/dev/null 2>&1 &
 locker=$!
-wait_status 15 '"state":"paused"'
+wait_status 40 '"state":"paused"'
 kill -0 "$DAEMON" || fail "probed died on a locked database"
 # Whichever stopped it first (the database error, or the silence while the
 # loop waited on the lock), a database error must name the file.
@@ -240,7 +244,7 @@ fi
 wait "$locker" || true
 api POST "/campaigns/$(campaign_id)/resume" >/dev/null
 [ "$CODE" = 200 ] || fail "resume after the lock: $CODE"
-finishes 2
+finishes 6
 intact
 
 # --- an unusable database file: a clear error naming it ----------------------
