@@ -107,11 +107,7 @@ static int
 setup(void **state)
 {
 	(void)state;
-	if (th_start(&td, TEST_PORT, TEST_DOMAIN, NULL) == -1) {
-		fprintf(stderr, "cannot start the daemon (see %s)\n", td.td_dir);
-		return -1;
-	}
-	return 0;
+	return th_group_start(&td, TEST_PORT, TEST_DOMAIN, NULL);
 }
 
 static int

@@ -60,13 +60,9 @@ static int
 setup(void **state)
 {
 	(void)state;
-	if (th_start(&td, TEST_PORT, TEST_DOMAIN,
+	return th_group_start(&td, TEST_PORT, TEST_DOMAIN,
 	    "{\"name\":\"ctl test\",\"repeats\":1,\"hold_s\":2,"
-	    "\"depth_mm\":10}") == -1) {
-		fprintf(stderr, "cannot start the daemon (see %s)\n", td.td_dir);
-		return -1;
-	}
-	return 0;
+	    "\"depth_mm\":10}");
 }
 
 static int

@@ -357,6 +357,20 @@ th_start(struct th_daemon *d, int port, int domain, const char *campaign)
 	return 0;
 }
 
+/*
+ * A test group's setup: th_start(), saying where to look when it fails.
+ * @retval 0 / -1 (as cmocka's group setup wants)
+ */
+static inline int
+th_group_start(struct th_daemon *d, int port, int domain, const char *campaign)
+{
+	if (th_start(d, port, domain, campaign) == -1) {
+		fprintf(stderr, "cannot start the daemon (see %s)\n", d->td_dir);
+		return -1;
+	}
+	return 0;
+}
+
 /* Stop the daemon (SIGTERM, then SIGKILL) and remove its directory. */
 static inline void
 th_stop(struct th_daemon *d)
