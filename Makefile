@@ -28,7 +28,7 @@ CFLAGS	?= -O2 -g
 STD	:= c11
 ALL_CFLAGS = -std=$(STD) -D_POSIX_C_SOURCE=200809L -D_DEFAULT_SOURCE $(WARN) \
 	     $(CFLAGS) -MMD -MP -I$(BUILD)/gen -Iprotocol-defs -Imodel \
-	     -Istorage -Idaemon \
+	     -Istorage -Idaemon -Idaemon/core \
 	     $(shell $(PKG_CONFIG) --cflags $(PKGS) 2>/dev/null)
 LDLIBS_ALL = $(shell $(PKG_CONFIG) --libs $(PKGS) 2>/dev/null || \
 	     echo -lddsc -lsqlite3 -lmicrohttpd -ljansson) -lpthread -lm
@@ -52,7 +52,8 @@ MODEL_SRC	:= $(filter-out model/calibrate.c,$(wildcard model/*.c))
 STORE_SRC	:= $(wildcard storage/*.c)
 PROTO_SRC	:= $(wildcard protocol-defs/*.c)
 DAEMON_MAINS	:= daemon/probed.c daemon/probesim.c daemon/probectl.c
-DAEMON_SRC	:= $(filter-out $(DAEMON_MAINS),$(wildcard daemon/*.c))
+CORE_SRC	:= $(wildcard daemon/core/*.c)
+DAEMON_SRC	:= $(filter-out $(DAEMON_MAINS),$(wildcard daemon/*.c)) $(CORE_SRC)
 TEST_SRC	:= $(wildcard tests/test_*.c)
 TOOL_SRC	:= $(wildcard tests/tools/*.c)
 FUZZ_SRC	:= $(wildcard tests/fuzz/fuzz_*.c)

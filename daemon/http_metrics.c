@@ -20,7 +20,8 @@
 #include "http_int.h"
 #include "probed.h"
 #include "status.h"
-#include "trial.h"
+#include "core.h"
+#include "vocab.h"
 
 static void
 http_family(struct http_buf *b, const char *name, const char *type,
@@ -38,10 +39,6 @@ http_finite(double v)
 enum MHD_Result
 http_get_metrics(struct http_req *rq, struct MHD_Connection *c)
 {
-	static const char *const states[] = {
-		"starting", "waiting_rig", "idle", "running", "paused",
-		"stopping", NULL
-	};
 	struct http		*h = rq->rq_h;
 	struct status_snap	 s;
 	struct http_buf		 b;
@@ -60,20 +57,21 @@ http_get_metrics(struct http_req *rq, struct MHD_Connection *c)
 	http_buf_add(&b, "probed_info{version=\"%s\"} 1\n", PROBED_VERSION);
 	http_family(&b, "probed_state", "gauge",
 	    "The daemon's state (1 for the current one).");
-	for (i = 0; states[i] != NULL; i++)
-		http_buf_add(&b, "probed_state{state=\"%s\"} %d\n", states[i],
-		    strcmp(s.ss_state, states[i]) == 0);
+	for (i = 0; i < VOCAB_STATE_N; i++)
+		http_buf_add(&b, "probed_state{state=\"%s\"} %d\n",
+		    vocab_state_names[i], strcmp(s.ss_state,
+		    vocab_state_names[i]) == 0);
 	http_family(&b, "probed_state_changes_total", "counter",
 	    "State changes published since start-up (the /status ETag).");
 	http_buf_add(&b, "probed_state_changes_total %" PRIu64 "\n",
 	    s.ss_version);
 	http_family(&b, "probed_phase", "gauge",
 	    "The running trial's phase (1 for the current one; idle: none).");
-	for (i = 0; i < TRIAL_S_N; i++)
+	for (i = 0; i < CORE_T_N; i++)
 		http_buf_add(&b, "probed_phase{phase=\"%s\"} %d\n",
-		    trial_state_names[i], s.ss_trial_id != 0 ?
-		    strcmp(s.ss_phase, trial_state_names[i]) == 0 :
-		    i == TRIAL_S_IDLE);
+		    core_trial_state_names[i], s.ss_trial_id != 0 ?
+		    strcmp(s.ss_phase, core_trial_state_names[i]) == 0 :
+		    i == CORE_T_IDLE);
 	http_family(&b, "probed_force_newtons", "gauge",
 	    "The last force sample, tare subtracted (N).");
 	http_buf_add(&b, "probed_force_newtons %.9g\n",

@@ -20,6 +20,7 @@
 #include <microhttpd.h>
 
 #include "analysis.h"
+#include "campaign.h"
 #include "http_int.h"
 #include "log.h"
 #include "probed.h"

@@ -20,7 +20,7 @@
 #include <jansson.h>
 #include <microhttpd.h>
 
-#include "campaign.h"
+#include "campaign_doc.h"
 #include "http_int.h"
 #include "log.h"
 #include "probed.h"

@@ -1,26 +1,30 @@
 /*
- * loop.c -- the main loop: wait on the rig's waitset, dispatch what the rig
- * sent to the running trial, advance rig time, grant the simulator its next
- * window, commit, publish the status snapshot.
+ * loop.c -- the main loop and the core's adapter: wait on the rig's
+ * waitset, turn what the rig sent into the core's events in rig time,
+ * carry the core's effects out to the rig link and the store, advance rig
+ * time, grant the simulator its next window, commit, publish the status.
  *
- * Owns nothing; runs the daemon context.  Design notes:
+ * Owns struct probed_link; runs the daemon context.  Design notes:
  * (1) Rig time is "complete" up to the newest SegmentState whose
  *     force_seq_next and disp_seq_next the daemon has received: then every
  *     sample up to that time is in, and decisions taken now are the same in
- *     every run (simnode.c (1)).  Timers (trial_tick) run on that time only.
+ *     every run (simnode.c (1)).  The core's timers run on that time only.
  * (2) A simulated rig gets time in grants of PROBED_GRANT_NS, cut short at
  *     the trial's next deadline, and only while a trial needs it; while the
  *     daemon is idle the simulator's clock stands still.  A hardware rig
- *     runs free (grant -1) and gets a heartbeat every 50 ms of wall time.
- * (3) Writes are batched in one transaction that is committed 20 ms of
- *     wall time after it began, and at once on every change of state (a
+ *     runs free (grant -1) and gets a heartbeat every 50 ms.
+ * (3) Writes are batched in one transaction that is committed 20 ms after
+ *     it began (monotonic time), and at once on every change of state (a
  *     trial's phase, an operator command), when the rig is quiet, and at
  *     the end: a sample is committed within ~20 ms of its arrival, and a
  *     fast simulation does not pay a commit per 100 ms window.
+ * (4) Effects are carried out after each call into the core, in the order
+ *     the core made them; the core never waits for one.
  */
+#include <sys/statvfs.h>
+
 #include <inttypes.h>
 #include <math.h>
-#include <pthread.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -28,83 +32,351 @@
 
 #include <dds/dds.h>
 
+#include "cmdq.h"
+#include "control.h"
+#include "core.h"
 #include "feed.h"
 #include "log.h"
 #include "loop.h"
-#include "plan.h"
 #include "probed.h"
 #include "rig.h"
-#include "runner.h"
 #include "store.h"
 #include "timeline.h"
 #include "topics.h"
-#include "trial.h"
 
 #define LOOP_WAIT		DDS_MSECS(50)
-#define LOOP_HEARTBEAT_NS	DDS_MSECS(50)
+#define LOOP_HEARTBEAT_NS	INT64_C(50000000)
 #define LOOP_FEED_FORCE_NS	INT64_C(50000000)	/* live force: 20 Hz of rig time */
-#define LOOP_COMMIT_NS		DDS_MSECS(20)		/* see (3) */
+#define LOOP_COMMIT_NS		INT64_C(20000000)	/* see (3) */
+#define LOOP_DISK_NS		INT64_C(1000000000)	/* free disk, checked each second */
 
-static int
-loop_trial_active(const struct probed *pd)
+int64_t
+loop_mono_ns(void)
 {
-	enum trial_state	s = pd->pd_trial.tr_state;
+	struct timespec	ts;
 
-	return s != TRIAL_S_IDLE && s != TRIAL_S_DONE;
+	clock_gettime(CLOCK_MONOTONIC, &ts);
+	return (int64_t)ts.tv_sec * INT64_C(1000000000) + ts.tv_nsec;
 }
+
+int64_t
+loop_trial_id(const struct probed *pd)
+{
+	const struct core	*c = pd->pd_core;
+	const struct probed_link *lk = &pd->pd_link;
+	int			 seq = c->co_trial.tr_seq;
+
+	if (c->co_trial.tr_state == CORE_T_IDLE || c->co_camp.cp_id == 0 ||
+	    c->co_camp.cp_id != lk->lk_camp_id || seq < 0 ||
+	    seq >= lk->lk_ntrial_ids)
+		return 0;
+	return lk->lk_trial_ids[seq];
+}
+
+/* The store's id of trial seq of campaign id (0: unknown). */
+static int64_t
+loop_trial_of(const struct probed *pd, int64_t campaign, int seq)
+{
+	const struct probed_link *lk = &pd->pd_link;
+
+	if (campaign == 0 || campaign != lk->lk_camp_id || seq < 0 ||
+	    seq >= lk->lk_ntrial_ids)
+		return 0;
+	return lk->lk_trial_ids[seq];
+}
+
+/* A write failed: remember SQLite's words for loop_store_failed(). */
+static void
+loop_write_failed(struct probed *pd, const char *what)
+{
+	log_warnx("store: %s: %s", what, store_errmsg(pd->pd_store));
+	if (!pd->pd_store_failed)
+		snprintf(pd->pd_store_errmsg, sizeof(pd->pd_store_errmsg), "%s",
+		    store_errmsg(pd->pd_store));
+	pd->pd_store_failed = 1;
+}
+
+int
+loop_tx(struct probed *pd)
+{
+	if (store_begin(pd->pd_store) == -1) {
+		loop_write_failed(pd, "begin");
+		return -1;
+	}
+	pd->pd_dirty = 1;
+	return 0;
+}
+
+/* An event the adapter itself records (about the rig, not the trial). */
+static void
+loop_event(struct probed *pd, int64_t t_ns, enum vocab_event kind,
+    const char *detail)
+{
+	if (loop_tx(pd) == 0 && store_event(pd->pd_store,
+	    pd->pd_core->co_camp.cp_id, loop_trial_id(pd), t_ns,
+	    vocab_event_names[kind], detail) == -1)
+		loop_write_failed(pd, "event");
+}
+
+/* --- effects ------------------------------------------------------------ */
+
+static void
+loop_fx_trial_insert(struct probed *pd, const struct core_fx *fx)
+{
+	struct probed_link	*lk = &pd->pd_link;
+	struct store_trial	 tr;
+	int64_t			*ids;
+
+	memset(&tr, 0, sizeof(tr));
+	tr.st_campaign_id = fx->fx_campaign;
+	tr.st_seq = fx->fx_seq;
+	tr.st_method_idx = fx->fx_method_idx;
+	snprintf(tr.st_method, sizeof(tr.st_method), "%s",
+	    campaign_method_name(fx->fx_plan.ps_method));
+	tr.st_speed_mm_s = fx->fx_plan.ps_speed_mm_s;
+	tr.st_stroke_mm = fx->fx_plan.ps_stroke_mm;
+	tr.st_depth_mm = fx->fx_plan.ps_depth_mm;
+	tr.st_hold_s = fx->fx_hold_s;
+	if (store_trial_insert(pd->pd_store, &tr) == -1) {
+		loop_write_failed(pd, "schedule a trial");
+		return;
+	}
+	if (lk->lk_camp_id != fx->fx_campaign) {
+		lk->lk_camp_id = fx->fx_campaign;
+		lk->lk_ntrial_ids = 0;
+	}
+	if (fx->fx_seq != lk->lk_ntrial_ids)
+		log_warnx("store: trial seq %d scheduled out of order", fx->fx_seq);
+	if ((ids = realloc(lk->lk_trial_ids, (size_t)(fx->fx_seq + 1) *
+	    sizeof(*ids))) == NULL) {
+		loop_write_failed(pd, "out of memory");
+		return;
+	}
+	lk->lk_trial_ids = ids;
+	ids[fx->fx_seq] = tr.st_id;
+	lk->lk_ntrial_ids = fx->fx_seq + 1;
+}
+
+static void
+loop_fx_finish(struct probed *pd, const struct core_fx *fx, int64_t trial)
+{
+	struct store_trial_result	 res;
+	const struct core_trial_result	*cr = fx->fx_result;
+
+	if (cr != NULL) {
+		memset(&res, 0, sizeof(res));
+		res.tr_n_force = cr->cr_n_force;
+		res.tr_peak_force_n = cr->cr_peak_force_n;
+		res.tr_work_mj = cr->cr_work_mj;
+		res.tr_x53_peak_mm = cr->cr_x53_peak_mm;
+		res.tr_x53_relax_mm = cr->cr_x53_relax_mm;
+		res.tr_x53_plateau_mm = cr->cr_x53_plateau_mm;
+		res.tr_cut_start_ns = cr->cr_cut_start_ns;
+		res.tr_relax_start_ns = cr->cr_relax_start_ns;
+		res.tr_expected = cr->cr_expected;
+		res.tr_complete = cr->cr_complete;
+		snprintf(res.tr_gaps, sizeof(res.tr_gaps), "%s", cr->cr_gaps);
+		snprintf(res.tr_sha256, sizeof(res.tr_sha256), "%s",
+		    cr->cr_sha256);
+		snprintf(res.tr_flags, sizeof(res.tr_flags), "%s", cr->cr_flags);
+	}
+	if (store_trial_finish(pd->pd_store, trial, fx->fx_text,
+	    fx->fx_reason[0] ? fx->fx_reason : NULL, fx->fx_t_ns,
+	    cr != NULL ? &res : NULL) == -1)
+		loop_write_failed(pd, "finish a trial");
+}
+
+/* One store effect; the transaction is open. */
+static void
+loop_fx_store(struct probed *pd, const struct core_fx *fx)
+{
+	struct store	*st = pd->pd_store;
+	int64_t		 trial = loop_trial_of(pd, fx->fx_campaign, fx->fx_seq);
+	const char	*reason = fx->fx_reason[0] ? fx->fx_reason : NULL;
+	int		 rc = 0, n;
+
+	switch (fx->fx_kind) {
+	case CORE_FX_TRIAL_INSERT:
+		loop_fx_trial_insert(pd, fx);
+		return;
+	case CORE_FX_TRIAL_START:
+		rc = store_trial_start(st, trial, rig_id(pd->pd_rig), fx->fx_text,
+		    fx->fx_t_ns);
+		break;
+	case CORE_FX_TRIAL_TARE:
+		rc = store_trial_tare(st, trial, fx->fx_value);
+		break;
+	case CORE_FX_TRIAL_PHASE:
+		rc = store_trial_phase(st, trial, fx->fx_text, fx->fx_t_ns);
+		break;
+	case CORE_FX_TRIAL_FINISH:
+		loop_fx_finish(pd, fx, trial);
+		return;
+	case CORE_FX_TRIAL_FAIL_RUNNING:
+		rc = store_trial_mark_running(st, fx->fx_campaign, fx->fx_text,
+		    reason) < 0 ? -1 : 0;
+		break;
+	case CORE_FX_EVENT:
+		rc = store_event(st, fx->fx_campaign, trial, fx->fx_t_ns,
+		    fx->fx_text, reason);
+		break;
+	case CORE_FX_SAMPLE_INSERT:
+		if ((n = store_sample_insert(st, fx->fx_text, rig_id(pd->pd_rig),
+		    fx->fx_origin, fx->fx_reason, fx->fx_t_ns)) == 1)
+			log_warnx("store: sample %s was recorded already",
+			    fx->fx_text);
+		rc = n == -1 ? -1 : 0;
+		break;
+	case CORE_FX_FORCE_ROWS:
+		n = store_force_rows(st, trial, fx->fx_src,
+		    (const struct store_force_row *)(const void *)fx->fx_rows,
+		    fx->fx_nrows);
+		if (n >= 0 && (size_t)n != fx->fx_nrows)
+			log_warnx("trial %" PRId64 ": %zu force samples were "
+			    "recorded already", trial, fx->fx_nrows - (size_t)n);
+		rc = n == -1 ? -1 : 0;
+		break;
+	case CORE_FX_DISP_ROW:
+		rc = store_displacement(st, trial, fx->fx_disp->cd_seq,
+		    fx->fx_disp->cd_t_ns, fx->fx_disp->cd_x_mm,
+		    fx->fx_disp->cd_y_mm, fx->fx_disp->cd_rx_ns,
+		    fx->fx_disp->cd_src);
+		break;
+	case CORE_FX_STATE_ROW:
+		rc = store_segment_state(st, trial, fx->fx_t_ns, fx->fx_pos,
+		    fx->fx_vel);
+		break;
+	case CORE_FX_CAMPAIGN_STATUS:
+		rc = store_campaign_status(st, fx->fx_campaign, fx->fx_text,
+		    reason);
+		break;
+	case CORE_FX_LATCH_SET:
+		rc = store_latch_set(st, fx->fx_campaign, trial, fx->fx_reason);
+		break;
+	case CORE_FX_LATCH_ACK:
+		rc = store_latch_ack(st, fx->fx_text);
+		break;
+	default:
+		return;
+	}
+	if (rc == -1)
+		loop_write_failed(pd, fx->fx_kind == CORE_FX_EVENT ? fx->fx_text :
+		    "record");
+}
+
+/* The layouts of a force row must agree for the cast in loop_fx_store(). */
+_Static_assert(sizeof(struct core_force_row) == sizeof(struct store_force_row),
+    "core and store force rows differ");
+
+static int	loop_commit_now;
+
+void
+loop_effects(struct probed *pd)
+{
+	const struct core_fx	*fx;
+	enum core_fx_kind	 kind;
+	size_t			 i, n;
+	uint64_t		 id = 0, cmd;
+
+	for (i = 0;; i++) {
+		fx = core_effects(pd->pd_core, &n);
+		if (i >= n)
+			break;
+		fx += i;
+		kind = fx->fx_kind;
+		cmd = fx->fx_cmd_id;	/* fx may move: loading appends */
+		switch (fx->fx_kind) {
+		case CORE_FX_MOVE:
+			id = rig_move(pd->pd_rig, fx->fx_cmd_id, fx->fx_seg,
+			    fx->fx_mm, fx->fx_speed, fx->fx_after);
+			break;
+		case CORE_FX_STOP_ALL:
+			id = rig_stop_all(pd->pd_rig, fx->fx_cmd_id);
+			break;
+		case CORE_FX_NEW_SAMPLE:
+			id = rig_new_sample(pd->pd_rig, fx->fx_cmd_id);
+			break;
+		case CORE_FX_ACK_SAFETY:
+			id = rig_ack_safety(pd->pd_rig, fx->fx_cmd_id);
+			break;
+		case CORE_FX_CAMPAIGN_END:
+			if (pd->pd_nran < PROBED_MAX_RAN)
+				pd->pd_ran[pd->pd_nran++] = fx->fx_campaign;
+			break;
+		case CORE_FX_LOAD_CAMPAIGN:
+			if (control_load(pd) == -1)
+				loop_write_failed(pd, "load the next campaign");
+			break;
+		case CORE_FX_COMMIT:
+			loop_commit_now = 1;
+			break;
+		case CORE_FX_LOG:
+			if (fx->fx_level == 1)
+				log_warnx("%s", fx->fx_reason);
+			else if (fx->fx_level == 2)
+				log_debug("%s", fx->fx_reason);
+			else
+				log_info("%s", fx->fx_reason);
+			break;
+		default:
+			if (loop_tx(pd) == 0)
+				loop_fx_store(pd, fx);
+			break;
+		}
+		if (kind <= CORE_FX_ACK_SAFETY && id == 0)
+			log_warnx("rig: command %" PRIu64 " not sent", cmd);
+	}
+	core_effects_clear(pd->pd_core);
+}
+
+/* --- arrival: counters now, the core later (see timeline.h) ------------ */
 
 /* The store's id for a sample's source, cached for the last writer. */
 static int64_t
 loop_source(struct probed *pd, const struct rig_src *src)
 {
-	if (strcmp(src->rs_writer, pd->pd_src_writer) == 0 && pd->pd_src_id > 0)
-		return pd->pd_src_id;
-	if (store_begin(pd->pd_store) == -1)
+	struct probed_link	*lk = &pd->pd_link;
+
+	if (strcmp(src->rs_writer, lk->lk_src_writer) == 0 && lk->lk_src_id > 0)
+		return lk->lk_src_id;
+	if (loop_tx(pd) == -1)
 		return 0;
-	pd->pd_dirty = 1;
-	if ((pd->pd_src_id = store_source(pd->pd_store, src->rs_rig_id,
+	if ((lk->lk_src_id = store_source(pd->pd_store, src->rs_rig_id,
 	    src->rs_writer)) <= 0) {
-		pd->pd_src_id = 0;
+		lk->lk_src_id = 0;
 		return 0;
 	}
-	snprintf(pd->pd_src_writer, sizeof(pd->pd_src_writer), "%s",
+	snprintf(lk->lk_src_writer, sizeof(lk->lk_src_writer), "%s",
 	    src->rs_writer);
-	return pd->pd_src_id;
+	return lk->lk_src_id;
 }
-
-/* --- arrival: counters now, the trial later (see timeline.h) ----------- */
 
 static void
 loop_on_force(void *arg, const probe_ForceSample *s, size_t n,
     const struct rig_src *src)
 {
-	struct probed	*pd = arg;
-	char		 detail[96];
-	int64_t		 sid = loop_source(pd, src);
-	size_t		 i;
+	struct probed		*pd = arg;
+	struct probed_link	*lk = &pd->pd_link;
+	char			 detail[96];
+	int64_t			 sid = loop_source(pd, src);
+	size_t			 i;
 
 	if (n > 0)
-		pd->pd_last_rx_wall = src->rs_rx_ns;
+		lk->lk_last_rx_mono = loop_mono_ns();
 	for (i = 0; i < n; i++) {
-		if (pd->pd_force_next != 0 && s[i].seq > pd->pd_force_next)
-			pd->pd_force_lost += (int64_t)(s[i].seq -
-			    pd->pd_force_next);
-		if (pd->pd_force_next != 0 && s[i].seq != pd->pd_force_next &&
-		    !loop_trial_active(pd)) {
+		if (lk->lk_force_next != 0 && s[i].seq > lk->lk_force_next)
+			lk->lk_force_lost += (int64_t)(s[i].seq -
+			    lk->lk_force_next);
+		if (lk->lk_force_next != 0 && s[i].seq != lk->lk_force_next &&
+		    !core_trial_active(pd->pd_core)) {
 			snprintf(detail, sizeof(detail), "expected seq %" PRIu64
-			    ", got %" PRIu64, pd->pd_force_next, s[i].seq);
+			    ", got %" PRIu64, lk->lk_force_next, s[i].seq);
 			log_warnx("rig: force sequence gap: %s", detail);
-			if (store_begin(pd->pd_store) == 0) {
-				pd->pd_dirty = 1;
-				(void)store_event(pd->pd_store,
-				    pd->pd_camp.pca_id,
-				    pd->pd_trial.tr_row.st_id, s[i].t_ns,
-				    "force_gap", detail);
-			}
+			loop_event(pd, s[i].t_ns, VOCAB_EV_FORCE_GAP, detail);
 		}
-		pd->pd_force_next = s[i].seq + 1;
+		lk->lk_force_next = s[i].seq + 1;
 	}
-	pd->pd_nforce += (int64_t)n;
+	lk->lk_nforce += (int64_t)n;
 	if (timeline_force(pd->pd_timeline, s, n, src->rs_rx_ns, sid) == -1)
 		log_warnx("rig: out of memory holding force samples");
 }
@@ -115,59 +387,68 @@ loop_on_disp(void *arg, const probe_DisplacementField *f,
 {
 	struct probed	*pd = arg;
 
-	pd->pd_disp_next = f->seq + 1;
+	pd->pd_link.lk_disp_next = f->seq + 1;
 	if (timeline_disp(pd->pd_timeline, f, src->rs_rx_ns,
 	    loop_source(pd, src)) == -1)
 		log_warnx("rig: out of memory holding displacement fields");
 }
 
-/* --- release: what the trial sees, in time order ------------------------ */
+/* --- release: what the core sees, in time order ------------------------ */
 
 static void
 loop_do_force(void *arg, const probe_ForceSample *s, int64_t rx_ns,
     int64_t sid)
 {
-	struct probed	*pd = arg;
-	char		 detail[96];
+	struct probed		*pd = arg;
+	struct probed_link	*lk = &pd->pd_link;
+	char			 detail[96];
 
-	if (s->t_ns - pd->pd_feed_force_t_ns >= LOOP_FEED_FORCE_NS &&
-	    loop_trial_active(pd) && isfinite(s->force_n)) {
+	if (s->t_ns - lk->lk_feed_force_t_ns >= LOOP_FEED_FORCE_NS &&
+	    core_trial_active(pd->pd_core) && isfinite(s->force_n)) {
 		snprintf(detail, sizeof(detail), "{\"trial_id\":%" PRId64
 		    ",\"t_ns\":%" PRId64 ",\"force_n\":%.5f}",
-		    pd->pd_trial.tr_row.st_id, s->t_ns, s->force_n -
-		    pd->pd_trial.tr_tare_n_value);
+		    loop_trial_id(pd), s->t_ns, s->force_n -
+		    pd->pd_core->co_trial.tr_tare_n_value);
 		(void)feed_push(pd->pd_feed, "force", detail);
-		pd->pd_feed_force_t_ns = s->t_ns;
+		lk->lk_feed_force_t_ns = s->t_ns;
 	}
-	pd->pd_last_force_t_ns = s->t_ns;
-	pd->pd_last_force_n = s->force_n;
-	trial_on_force(pd, &pd->pd_trial, s->seq, s->t_ns, s->force_n, rx_ns,
-	    sid);
+	core_on_force(pd->pd_core, s->seq, s->t_ns, s->force_n, rx_ns, sid);
+	loop_effects(pd);
 }
 
 static void
 loop_do_disp(void *arg, const probe_DisplacementField *f, int64_t rx_ns,
     int64_t sid)
 {
-	struct probed	*pd = arg;
+	struct probed		*pd = arg;
+	struct core_disp	 d;
 
-	trial_flush(pd, &pd->pd_trial);
-	trial_on_disp(pd, &pd->pd_trial, f->seq, f->t_ns, &f->x_mm[0][0],
-	    &f->y_mm[0][0], rx_ns, sid);
+	d.cd_seq = f->seq;
+	d.cd_t_ns = f->t_ns;
+	memcpy(d.cd_x_mm, &f->x_mm[0][0], sizeof(d.cd_x_mm));
+	memcpy(d.cd_y_mm, &f->y_mm[0][0], sizeof(d.cd_y_mm));
+	d.cd_rx_ns = rx_ns;
+	d.cd_src = sid;
+	core_on_disp(pd->pd_core, &d);
+	loop_effects(pd);
 }
 
 static void
 loop_do_state(void *arg, const probe_SegmentState *s)
 {
-	static const uint64_t	 none[4];
 	struct probed		*pd = arg;
+	struct core_state_ev	 ev;
 
-	memcpy(pd->pd_pos_mm, s->position_mm, sizeof(pd->pd_pos_mm));
-	trial_flush(pd, &pd->pd_trial);
+	memset(&ev, 0, sizeof(ev));
+	ev.te_t_ns = s->t_ns;
+	memcpy(ev.te_pos_mm, s->position_mm, sizeof(ev.te_pos_mm));
+	memcpy(ev.te_vel_mm_s, s->velocity_mm_s, sizeof(ev.te_vel_mm_s));
 	/* A state counting another daemon's commands: time only, no acks. */
-	trial_on_state(pd, &pd->pd_trial, s->t_ns, s->position_mm,
-	    s->velocity_mm_s, s->session == rig_session(pd->pd_rig) ?
-	    s->completed_cmd_id : none);
+	if (s->session == rig_session(pd->pd_rig))
+		memcpy(ev.te_completed, s->completed_cmd_id,
+		    sizeof(ev.te_completed));
+	core_on_state(pd->pd_core, &ev);
+	loop_effects(pd);
 }
 
 static void
@@ -175,7 +456,8 @@ loop_do_batch_end(void *arg)
 {
 	struct probed	*pd = arg;
 
-	trial_flush(pd, &pd->pd_trial);
+	core_on_batch_end(pd->pd_core);
+	loop_effects(pd);
 }
 
 static const struct timeline_cb loop_tl_cb = {
@@ -190,34 +472,31 @@ loop_on_liveliness(void *arg, unsigned int alive)
 {
 	struct probed	*pd = arg;
 
-	pd->pd_rig_alive = alive;
-	log_info("rig: %u live writer(s) of segment state", alive);
-	if (alive == 0 && loop_trial_active(pd))
-		trial_rig_fault(pd, &pd->pd_trial, pd->pd_complete_ns,
-		    "rig lost: its liveliness lapsed (vanished or hung)");
+	core_on_liveliness(pd->pd_core, alive);
+	loop_effects(pd);
 }
 
 static void
 loop_on_state(void *arg, const probe_SegmentState *s)
 {
-	struct probed	*pd = arg;
+	struct probed		*pd = arg;
+	struct probed_link	*lk = &pd->pd_link;
 
-	pd->pd_state_t_ns = s->t_ns;
-	if (!pd->pd_seq_synced) {
+	if (!lk->lk_seq_synced) {
 		/*
 		 * The first state since this rig appeared: what it published
 		 * before we joined is not ours to wait for.
 		 */
-		pd->pd_seq_synced = 1;
-		if (pd->pd_force_next < s->force_seq_next)
-			pd->pd_force_next = s->force_seq_next;
-		if (pd->pd_disp_next < s->disp_seq_next)
-			pd->pd_disp_next = s->disp_seq_next;
+		lk->lk_seq_synced = 1;
+		if (lk->lk_force_next < s->force_seq_next)
+			lk->lk_force_next = s->force_seq_next;
+		if (lk->lk_disp_next < s->disp_seq_next)
+			lk->lk_disp_next = s->disp_seq_next;
 	}
 	/* (1): this state completes time only once its data is in. */
-	pd->pd_pend_t_ns = s->t_ns;
-	pd->pd_pend_force = s->force_seq_next;
-	pd->pd_pend_disp = s->disp_seq_next;
+	lk->lk_pend_t_ns = s->t_ns;
+	lk->lk_pend_force = s->force_seq_next;
+	lk->lk_pend_disp = s->disp_seq_next;
 	if (timeline_state(pd->pd_timeline, s) == -1)
 		log_warnx("rig: out of memory holding segment states");
 }
@@ -233,91 +512,64 @@ loop_on_foreign(void *arg, const char *topic, const char *id,
 	    "(\"%.32s\"): refused (%llu so far)", topic, id,
 	    rig_id(pd->pd_rig), (unsigned long long)count);
 	log_warnx("rig: %s", detail);
-	if (store_begin(pd->pd_store) == 0) {
-		pd->pd_dirty = 1;
-		(void)store_event(pd->pd_store, pd->pd_camp.pca_id,
-		    pd->pd_trial.tr_row.st_id, -1, "foreign_rig", detail);
-	}
+	loop_event(pd, -1, VOCAB_EV_FOREIGN_RIG, detail);
 }
 
 static void
 loop_on_status(void *arg, const probe_RigStatus *s)
 {
-	struct probed	*pd = arg;
+	struct probed		*pd = arg;
+	struct probed_link	*lk = &pd->pd_link;
+	struct core_status_ev	 ev;
+	char			 src[16];
 
-	if (pd->pd_rig_seen && s->incarnation != pd->pd_rig_incarnation) {
+	if (lk->lk_rig_seen && s->incarnation != lk->lk_incarnation) {
 		/* Another incarnation: the rig restarted.  A new session. */
-		log_warnx("rig: a new incarnation of the rig (it restarted)");
-		if (loop_trial_active(pd))
-			trial_rig_fault(pd, &pd->pd_trial, pd->pd_complete_ns,
-			    "rig restarted during the trial");
-		pd->pd_rig_seen = 0;
-		pd->pd_force_next = pd->pd_disp_next = 0;
-		pd->pd_state_t_ns = 0;
-		pd->pd_seq_synced = 0;
+		core_on_rig_restart(pd->pd_core);
+		loop_effects(pd);
+		lk->lk_rig_seen = 0;
+		lk->lk_force_next = lk->lk_disp_next = 0;
+		lk->lk_seq_synced = 0;
 		timeline_clear(pd->pd_timeline);
 	}
-	pd->pd_rig_incarnation = s->incarnation;
+	lk->lk_incarnation = s->incarnation;
 	rig_set_incarnation(pd->pd_rig, s->incarnation);
-	if (!pd->pd_rig_seen) {
-		pd->pd_rig_seen = 1;
-		pd->pd_complete_ns = pd->pd_granted_ns = s->t_ns;
-		pd->pd_pend_t_ns = -1;
+	if (!lk->lk_rig_seen) {
+		lk->lk_rig_seen = 1;
+		lk->lk_complete_ns = lk->lk_granted_ns = s->t_ns;
+		lk->lk_pend_t_ns = -1;
+		core_on_rig_seen(pd->pd_core, s->t_ns,
+		    s->kind == probe_RIG_HARDWARE);
 		log_info("rig: %s rig, clock at %.3f s",
 		    s->kind == probe_RIG_HARDWARE ? "hardware" : "simulated",
 		    (double)s->t_ns * 1e-9);
 	}
-	pd->pd_rig_hardware = s->kind == probe_RIG_HARDWARE;
-	pd->pd_sample_loaded = s->sample_loaded;
-	pd->pd_status_cmd_id = s->last_cmd_id;
-	if (s->safety_latched && !pd->pd_safety_latched) {
-		char	why[160];
-
-		/* The rig's own interlock tripped: a safety stop here too. */
-		snprintf(why, sizeof(why), "rig: %.150s", s->fault);
-		if (!loop_trial_active(pd) ||
-		    pd->pd_trial.tr_state == TRIAL_S_RETRACT ||
-		    pd->pd_trial.tr_state == TRIAL_S_LOADING)
-			runner_latch(pd, pd->pd_trial.tr_row.st_id, why);
-		if (loop_trial_active(pd) &&
-		    pd->pd_trial.tr_state != TRIAL_S_RETRACT &&
-		    pd->pd_trial.tr_state != TRIAL_S_LOADING) {
-			snprintf(pd->pd_trial.tr_reason,
-			    sizeof(pd->pd_trial.tr_reason), "rig safety stop: "
-			    "%.120s", s->fault);
-			(void)trial_fsm(pd, &pd->pd_trial, TRIAL_EV_SAFETY,
-			    s->t_ns);
-		}
-	} else if (s->fault[0] != '\0' && !s->safety_latched &&
-	    loop_trial_active(pd)) {
-		char	why[160];
-
-		snprintf(why, sizeof(why), "rig fault: %.140s", s->fault);
-		trial_rig_fault(pd, &pd->pd_trial, s->t_ns, why);
+	lk->lk_rig_hardware = s->kind == probe_RIG_HARDWARE;
+	memset(&ev, 0, sizeof(ev));
+	ev.se_t_ns = s->t_ns;
+	ev.se_hardware = lk->lk_rig_hardware;
+	ev.se_ours = s->session == rig_session(pd->pd_rig);
+	ev.se_sample_loaded = s->sample_loaded;
+	snprintf(ev.se_sample_id, sizeof(ev.se_sample_id), "%s", s->sample_id);
+	ev.se_last_cmd_id = s->last_cmd_id;
+	ev.se_safety_latched = s->safety_latched;
+	snprintf(ev.se_fault, sizeof(ev.se_fault), "%s", s->fault);
+	/* Has the store seen this sample?  Asked once per sample id. */
+	if (ev.se_sample_loaded && ev.se_sample_id[0] != '\0' &&
+	    strcmp(ev.se_sample_id, lk->lk_known_sample) != 0) {
+		snprintf(lk->lk_known_sample, sizeof(lk->lk_known_sample), "%s",
+		    ev.se_sample_id);
+		lk->lk_known = store_sample_exists(pd->pd_store,
+		    ev.se_sample_id, src) != 0;
 	}
-	if (s->sample_loaded && s->session == rig_session(pd->pd_rig))
-		trial_on_sample(pd, &pd->pd_trial, s->sample_id, s->last_cmd_id,
-		    s->t_ns);
-	/* A simulator that now holds another sample than the trial's. */
-	if (!pd->pd_rig_hardware && loop_trial_active(pd) &&
-	    pd->pd_trial.tr_state != TRIAL_S_LOADING &&
-	    s->session == rig_session(pd->pd_rig) &&
-	    strcmp(s->sample_id, pd->pd_trial.tr_sample_id) != 0) {
-		char	why[160];
-
-		snprintf(why, sizeof(why), "the rig reports sample \"%.40s\", "
-		    "not the trial's \"%.40s\"", s->sample_id,
-		    pd->pd_trial.tr_sample_id);
-		if (store_begin(pd->pd_store) == 0) {
-			pd->pd_dirty = 1;
-			(void)store_event(pd->pd_store, pd->pd_camp.pca_id,
-			    pd->pd_trial.tr_row.st_id, s->t_ns, "foreign_sample",
-			    why);
-		}
-		trial_rig_fault(pd, &pd->pd_trial, s->t_ns, why);
-	}
-	snprintf(pd->pd_sample_id, sizeof(pd->pd_sample_id), "%s",
-	    s->sample_id);
+	ev.se_sample_known = strcmp(ev.se_sample_id, lk->lk_known_sample) == 0 &&
+	    lk->lk_known;
+	core_on_status(pd->pd_core, &ev);
+	loop_effects(pd);
+	/* A sample the core took is the store's now. */
+	if (strcmp(pd->pd_core->co_trial.tr_sample_id, ev.se_sample_id) == 0 &&
+	    ev.se_sample_id[0] != '\0')
+		lk->lk_known = 1;
 }
 
 static void
@@ -328,27 +580,17 @@ loop_on_invalid(void *arg, const char *topic, const char *why, uint64_t count)
 
 	snprintf(detail, sizeof(detail), "a %s sample on %.40s refused (%llu "
 	    "so far)", why, topic, (unsigned long long)count);
-	if (store_begin(pd->pd_store) == 0) {
-		pd->pd_dirty = 1;
-		(void)store_event(pd->pd_store, pd->pd_camp.pca_id,
-		    pd->pd_trial.tr_row.st_id, -1, "invalid_sample", detail);
-	}
+	loop_event(pd, -1, VOCAB_EV_INVALID_SAMPLE, detail);
 }
 
-/* A free-running rig missed a deadline: it went quiet mid-trial. */
 static void
 loop_on_deadline(void *arg, const char *topic)
 {
 	struct probed	*pd = arg;
-	char		 why[128];
 
-	if (!pd->pd_rig_hardware || !loop_trial_active(pd) ||
-	    pd->pd_trial.tr_state == TRIAL_S_LOADING ||
-	    pd->pd_trial.tr_preflight[0] != '\0')
-		return;
-	snprintf(why, sizeof(why), "rig silent: the %.40s deadline (%d ms) "
-	    "was missed", topic, topics_tbl[TOPIC_FORCE].te_deadline_ms);
-	trial_rig_fault(pd, &pd->pd_trial, pd->pd_complete_ns, why);
+	core_on_deadline(pd->pd_core, topic,
+	    topics_tbl[TOPIC_FORCE].te_deadline_ms);
+	loop_effects(pd);
 }
 
 static const struct rig_cb loop_cb = {
@@ -362,110 +604,68 @@ static const struct rig_cb loop_cb = {
 	.rc_invalid = loop_on_invalid,
 };
 
-/* Rig seconds one trial of method m takes: tare, insert, hold, retract. */
-static double
-loop_trial_s(const struct campaign_spec *cs, int m)
-{
-	struct plan_spec	ps;
+/* --- the status snapshot ----------------------------------------------- */
 
-	campaign_plan(cs, m, &ps);
-	return (double)TRIAL_TARE_NS * 1e-9 + plan_duration_s(&ps) +
-	    cs->cs_hold_s + cs->cs_depth_mm / TRIAL_RETRACT_MM_S;
-}
-
-/* Rig seconds left in the campaign: the trials still to do, and this one. */
-static void
-loop_eta(const struct probed *pd, double *eta_s, double *trial_frac)
-{
-	const struct probed_campaign	*pc = &pd->pd_camp;
-	const struct trial		*t = &pd->pd_trial;
-	double				 left = 0, dur, el;
-	int				 m, n;
-
-	*eta_s = -1;
-	*trial_frac = 0;
-	if (pc->pca_id == 0)
-		return;
-	for (m = 0; m < pc->pca_spec.cs_nmethods; m++) {
-		n = pc->pca_spec.cs_repeats - pc->pca_done_of[m];
-		if (t->tr_state != TRIAL_S_IDLE && t->tr_state != TRIAL_S_DONE &&
-		    t->tr_row.st_method_idx == m)
-			n--;
-		if (n > 0)
-			left += n * loop_trial_s(&pc->pca_spec, m);
-	}
-	if (t->tr_state != TRIAL_S_IDLE && t->tr_state != TRIAL_S_DONE) {
-		dur = loop_trial_s(&pc->pca_spec, t->tr_row.st_method_idx);
-		el = t->tr_state > TRIAL_S_LOADING ? (double)(pd->pd_complete_ns -
-		    t->tr_t_start_ns) * 1e-9 : 0;
-		if (el > dur)
-			el = dur;
-		*trial_frac = dur > 0 ? el / dur : 0;
-		left += dur - el;
-	}
-	*eta_s = left;
-}
-
-/* Build and publish the status snapshot; feed a change to /events. */
 static void
 loop_publish(struct probed *pd)
 {
-	const struct trial	*t = &pd->pd_trial;
-	const struct probed_campaign *pc = &pd->pd_camp;
+	const struct core	*c = pd->pd_core;
+	const struct core_trial	*t = &c->co_trial;
+	const struct core_campaign *cp = &c->co_camp;
+	struct probed_link	*lk = &pd->pd_link;
 	struct status_snap	 s;
 	char			 ev[FEED_DATA_LEN];
+	int			 s4;
 
 	memset(&s, 0, sizeof(s));
-	snprintf(s.ss_state, sizeof(s.ss_state), "%s", !pd->pd_rig_seen ?
-	    "waiting_rig" : pc->pca_id == 0 ? "idle" : pc->pca_paused ?
-	    "paused" : "running");
+	snprintf(s.ss_state, sizeof(s.ss_state), "%s",
+	    vocab_state_names[core_state(c)]);
+	core_reason(c, s.ss_reason, sizeof(s.ss_reason), s.ss_action,
+	    sizeof(s.ss_action));
 	snprintf(s.ss_rig_id, sizeof(s.ss_rig_id), "%s", rig_id(pd->pd_rig));
-	if (pd->pd_rig_seen)
+	if (lk->lk_rig_seen)
 		snprintf(s.ss_rig_kind, sizeof(s.ss_rig_kind), "%s",
-		    pd->pd_rig_hardware ? "hardware" : "simulated");
-	s.ss_campaign_id = pc->pca_id;
+		    lk->lk_rig_hardware ? "hardware" : "simulated");
+	s.ss_campaign_id = cp->cp_id;
 	if (s.ss_campaign_id != 0) {
 		snprintf(s.ss_campaign_name, sizeof(s.ss_campaign_name), "%s",
-		    pc->pca_spec.cs_name);
+		    cp->cp_spec.cs_name);
 		snprintf(s.ss_campaign_status, sizeof(s.ss_campaign_status),
-		    "%s", pc->pca_paused ? "paused" : "running");
-		s.ss_trials_done = pc->pca_done;
-		s.ss_trials_total = pc->pca_total;
+		    "%s", cp->cp_state == CORE_C_PAUSED ? "paused" : "running");
+		s.ss_trials_done = cp->cp_done;
+		s.ss_trials_total = cp->cp_total;
 	}
-	if (t->tr_state != TRIAL_S_IDLE) {
-		s.ss_trial_id = t->tr_row.st_id;
-		s.ss_trial_seq = t->tr_row.st_seq;
+	if (t->tr_state != CORE_T_IDLE) {
+		s.ss_trial_id = loop_trial_id(pd);
+		s.ss_trial_seq = t->tr_seq;
 		snprintf(s.ss_method, sizeof(s.ss_method), "%s",
-		    t->tr_row.st_method);
-		s.ss_speed_mm_s = t->tr_row.st_speed_mm_s;
-		s.ss_stroke_mm = t->tr_row.st_stroke_mm;
+		    campaign_method_name(t->tr_plan.ps_method));
+		s.ss_speed_mm_s = t->tr_plan.ps_speed_mm_s;
+		s.ss_stroke_mm = t->tr_plan.ps_method == PLAN_RECIPROCAL ?
+		    t->tr_plan.ps_stroke_mm : 0;
 		snprintf(s.ss_phase, sizeof(s.ss_phase), "%s",
-		    trial_state_names[t->tr_state]);
+		    core_trial_state_names[t->tr_state]);
 		snprintf(s.ss_sample_id, sizeof(s.ss_sample_id), "%s",
 		    t->tr_sample_id);
 	}
-	s.ss_last_force_n = pd->pd_last_force_n - t->tr_tare_n_value;
-	s.ss_sensor_t_ns = pd->pd_last_force_t_ns;
-	s.ss_probe_mm = (pd->pd_pos_mm[0] + pd->pd_pos_mm[1] +
-	    pd->pd_pos_mm[2] + pd->pd_pos_mm[3]) / 4;
-	s.ss_force_samples = pd->pd_nforce;
-	s.ss_force_lost = pd->pd_force_lost;
-	s.ss_safety_latched = pd->pd_safety_latched;
-	snprintf(s.ss_error, sizeof(s.ss_error), "%.159s", pd->pd_error);
-	if (t->tr_preflight[0] != '\0') {
-		snprintf(s.ss_state, sizeof(s.ss_state), "preflight_failed");
+	s.ss_last_force_n = c->co_last_force_n - t->tr_tare_n_value;
+	s.ss_sensor_t_ns = c->co_last_force_t_ns;
+	for (s4 = 0; s4 < CORE_NSEG; s4++)
+		s.ss_probe_mm += c->co_pos_mm[s4] / CORE_NSEG;
+	s.ss_force_samples = lk->lk_nforce;
+	s.ss_force_lost = lk->lk_force_lost;
+	s.ss_safety_latched = c->co_latched;
+	s.ss_campaigns_queued = pd->pd_queued;
+	snprintf(s.ss_error, sizeof(s.ss_error), "%.159s", c->co_error);
+	if (t->tr_state == CORE_T_PREFLIGHT)
 		snprintf(s.ss_error, sizeof(s.ss_error), "pre-flight: %.140s",
 		    t->tr_preflight);
-	}
-	if (pd->pd_safety_latched)
-		snprintf(s.ss_state, sizeof(s.ss_state), "safety_stop");
-	loop_eta(pd, &s.ss_eta_s, &s.ss_trial_progress);
-	/* The ETA moves with time: keep it out of the state's identity. */
+	core_eta(c, &s.ss_eta_s, &s.ss_trial_progress);
 	status_publish(&pd->pd_status, &s);
 	status_read(&pd->pd_status, &s);
-	if (s.ss_version == pd->pd_feed_version)
+	if (s.ss_version == lk->lk_feed_version)
 		return;
-	pd->pd_feed_version = s.ss_version;
+	lk->lk_feed_version = s.ss_version;
 	snprintf(ev, sizeof(ev), "{\"version\":%" PRIu64 ",\"state\":\"%s\","
 	    "\"campaign_id\":%" PRId64 ",\"trial_id\":%" PRId64 ","
 	    "\"method\":\"%s\",\"phase\":\"%s\",\"done\":%d,\"total\":%d,"
@@ -475,57 +675,20 @@ loop_publish(struct probed *pd)
 	(void)feed_push(pd->pd_feed, "status", ev);
 }
 
+/* --- commands, commits, grants ---------------------------------------- */
+
 static void	loop_commit(struct probed *, int);
 
-/*
- * A pending probed_call(): shared by the caller and the main loop, freed by
- * whichever lets go last, so a caller that timed out never leaves the loop
- * writing into freed memory.
- */
-struct probed_call {
-	pthread_mutex_t		pc_mtx;
-	pthread_cond_t		pc_cond;
-	int			pc_done;
-	int			pc_refs;
-	struct probed_reply	pc_reply;
-};
-
-static void
-loop_call_release(struct probed_call *call)
-{
-	int	last;
-
-	pthread_mutex_lock(&call->pc_mtx);
-	last = --call->pc_refs == 0;
-	pthread_mutex_unlock(&call->pc_mtx);
-	if (!last)
-		return;
-	pthread_cond_destroy(&call->pc_cond);
-	pthread_mutex_destroy(&call->pc_mtx);
-	free(call);
-}
-
-/* Take the commands other threads posted; answer the calls.  @retval how many */
+/* Take the commands other threads posted; answer them.  @retval how many */
 static int
 loop_drain_commands(struct probed *pd)
 {
-	struct probed_cmdq	*q = &pd->pd_cmdq;
-	struct probed_reply	 r;
-	struct probed_cmd	 c;
-	int			 n = 0;
+	struct probed_reply	r;
+	struct probed_cmd	c;
+	int			n = 0;
 
-	for (;; n++) {
-		pthread_mutex_lock(&q->cq_mtx);
-		if (q->cq_len == 0) {
-			pthread_mutex_unlock(&q->cq_mtx);
-			return n;
-		}
-		c = q->cq_ring[q->cq_head];
-		q->cq_head = (q->cq_head + 1) % PROBED_CMDQ_LEN;
-		q->cq_len--;
-		pthread_mutex_unlock(&q->cq_mtx);
-		c.pcmd_actor[sizeof(c.pcmd_actor) - 1] = '\0';
-		c.pcmd_note[sizeof(c.pcmd_note) - 1] = '\0';
+	while (cmdq_take(&pd->pd_cmdq, &c) == 1) {
+		n++;
 		memset(&r, 0, sizeof(r));
 		r.pr_status = 200;
 		switch (c.pcmd_type) {
@@ -536,134 +699,62 @@ loop_drain_commands(struct probed *pd)
 		case PROBED_CMD_NONE:
 			break;
 		default:
-			runner_command(pd, &c, &r);
+			control_command(pd, &c, &r);
+			loop_effects(pd);
+			pd->pd_queued = control_queued(pd);
 			/* Read your writes: the answer leaves once committed. */
 			loop_commit(pd, 1);
 			break;
 		}
 		free(c.pcmd_spec);
-		if (c.pcmd_call != NULL) {
-			pthread_mutex_lock(&c.pcmd_call->pc_mtx);
-			c.pcmd_call->pc_reply = r;
-			c.pcmd_call->pc_done = 1;
-			pthread_cond_signal(&c.pcmd_call->pc_cond);
-			pthread_mutex_unlock(&c.pcmd_call->pc_mtx);
-			loop_call_release(c.pcmd_call);
-		}
+		cmdq_answer(&c, &r);
 	}
-}
-
-int
-probed_post(struct probed *pd, const struct probed_cmd *cmd)
-{
-	struct probed_cmdq	*q = &pd->pd_cmdq;
-	int			 rc = -1;
-
-	pthread_mutex_lock(&q->cq_mtx);
-	if (q->cq_len < PROBED_CMDQ_LEN) {
-		q->cq_ring[(q->cq_head + q->cq_len) % PROBED_CMDQ_LEN] = *cmd;
-		q->cq_len++;
-		rc = 0;
-	}
-	pthread_mutex_unlock(&q->cq_mtx);
-	if (rc == 0)
-		rig_wake(pd->pd_rig);
-	else
-		free(cmd->pcmd_spec);
-	return rc;
-}
-
-int
-probed_call(struct probed *pd, struct probed_cmd *cmd,
-    struct probed_reply *reply, int timeout_ms)
-{
-	struct probed_call	*call;
-	struct timespec		 until;
-	int			 rc = 0;
-
-	memset(reply, 0, sizeof(*reply));
-	reply->pr_status = 503;
-	snprintf(reply->pr_error, sizeof(reply->pr_error), "unavailable");
-	if ((call = calloc(1, sizeof(*call))) == NULL) {
-		free(cmd->pcmd_spec);
-		snprintf(reply->pr_detail, sizeof(reply->pr_detail),
-		    "out of memory");
-		return -1;
-	}
-	pthread_mutex_init(&call->pc_mtx, NULL);
-	pthread_cond_init(&call->pc_cond, NULL);
-	call->pc_refs = 2;	/* the caller and the main loop */
-	cmd->pcmd_call = call;
-	if (probed_post(pd, cmd) == -1) {
-		call->pc_refs = 1;
-		loop_call_release(call);
-		snprintf(reply->pr_detail, sizeof(reply->pr_detail),
-		    "the command queue is full");
-		return -1;
-	}
-	clock_gettime(CLOCK_REALTIME, &until);
-	until.tv_sec += timeout_ms / 1000;
-	until.tv_nsec += (long)(timeout_ms % 1000) * 1000000L;
-	if (until.tv_nsec >= 1000000000L) {
-		until.tv_sec++;
-		until.tv_nsec -= 1000000000L;
-	}
-	pthread_mutex_lock(&call->pc_mtx);
-	while (!call->pc_done && rc == 0)
-		rc = pthread_cond_timedwait(&call->pc_cond, &call->pc_mtx,
-		    &until);
-	if (call->pc_done)
-		*reply = call->pc_reply;
-	else
-		snprintf(reply->pr_detail, sizeof(reply->pr_detail),
-		    "the main loop did not answer in %d ms", timeout_ms);
-	rc = call->pc_done ? 0 : -1;
-	pthread_mutex_unlock(&call->pc_mtx);
-	loop_call_release(call);
-	return rc;
+	return n;
 }
 
 /* (2): grant the simulator its next window once it used the last. */
 static int
-loop_grant(struct probed *pd, int64_t *last_hb_wall)
+loop_grant(struct probed *pd, int64_t *last_hb)
 {
-	int64_t	next, dl, now = dds_time();
+	struct probed_link	*lk = &pd->pd_link;
+	int64_t			 next, dl, now = loop_mono_ns();
 
-	if (pd->pd_rig_hardware) {
-		if (now - *last_hb_wall < LOOP_HEARTBEAT_NS)
+	if (lk->lk_rig_hardware) {
+		if (now - *last_hb < LOOP_HEARTBEAT_NS)
 			return 0;
-		*last_hb_wall = now;
+		*last_hb = now;
 		return rig_heartbeat(pd->pd_rig, -1);
 	}
 	/*
-	 * No time while a trial waits for its sample: the simulator would
-	 * run on and send samples before the trial could start recording.
+	 * No time while a trial waits for its sample or its pre-flight
+	 * check: the simulator would run on and send samples before the
+	 * trial could use them.
 	 */
-	if (loop_trial_active(pd) && pd->pd_trial.tr_state != TRIAL_S_LOADING &&
-	    pd->pd_trial.tr_preflight[0] == '\0' &&
-	    pd->pd_complete_ns >= pd->pd_granted_ns) {
+	if (core_wants_time(pd->pd_core) && lk->lk_complete_ns >=
+	    lk->lk_granted_ns) {
 		/* The rig's clock may be ahead of our last grant (a rig that
 		 * served another daemon before): grant from where it is. */
-		next = pd->pd_complete_ns + PROBED_GRANT_NS;
+		next = lk->lk_complete_ns + PROBED_GRANT_NS;
 		next -= next % PROBED_GRANT_NS;
-		dl = trial_next_deadline(&pd->pd_trial);
-		if (dl > pd->pd_complete_ns && dl < next)
+		dl = core_next_deadline(pd->pd_core);
+		if (dl > lk->lk_complete_ns && dl < next)
 			next = dl;
-		pd->pd_granted_ns = next;
-		*last_hb_wall = now;
-		pd->pd_grant_wall = now;
+		lk->lk_granted_ns = next;
+		*last_hb = now;
+		lk->lk_grant_mono = now;
 		return rig_heartbeat(pd->pd_rig, next);
 	}
-	if (now - *last_hb_wall >= LOOP_HEARTBEAT_NS) {
-		*last_hb_wall = now;
-		return rig_heartbeat(pd->pd_rig, pd->pd_granted_ns);
+	if (now - *last_hb >= LOOP_HEARTBEAT_NS) {
+		*last_hb = now;
+		return rig_heartbeat(pd->pd_rig, lk->lk_granted_ns);
 	}
 	return 0;
 }
 
 /*
- * The database refused a write: stop motion, fault the trial (what is
- * committed stays), pause the campaign, keep serving.  Never a crash.
+ * The database refused a write: the core stops motion, faults the trial
+ * (what is committed stays) and pauses the campaign; the daemon keeps
+ * serving.  Never a crash.
  */
 static void
 loop_store_failed(struct probed *pd, const char *what)
@@ -673,103 +764,80 @@ loop_store_failed(struct probed *pd, const char *what)
 	snprintf(why, sizeof(why), "database %.160s: %s: %.100s",
 	    pd->pd_cfg.pc_db, what, pd->pd_store_failed ?
 	    pd->pd_store_errmsg : store_errmsg(pd->pd_store));
-	log_warnx("%s; motion stopped", why);
-	(void)rig_stop_all(pd->pd_rig);
-	if (loop_trial_active(pd))
-		trial_rig_fault(pd, &pd->pd_trial, pd->pd_complete_ns, why);
-	pd->pd_camp.pca_paused = 1;
-	snprintf(pd->pd_camp.pca_reason, sizeof(pd->pd_camp.pca_reason),
-	    "%.150s", why);
-	snprintf(pd->pd_error, sizeof(pd->pd_error), "%s", why);
 	pd->pd_store_failed = 0;
+	core_on_store_failed(pd->pd_core, why);
+	loop_effects(pd);
+	pd->pd_store_failed = 0;	/* what the effects wrote fails again */
 }
 
-/*
- * (3): commit what this turn wrote once the transaction is LOOP_COMMIT_NS
- * of wall time old, or at once when force is set (a state change, an
- * operator command, an idle turn, the end).
- */
 /* How long to wait for the rig: no longer than the open transaction may. */
 static dds_duration_t
 loop_timeout(const struct probed *pd)
 {
 	int64_t	left;
 
-	if (!pd->pd_dirty || pd->pd_tx_wall == 0)
+	if (!pd->pd_dirty || pd->pd_tx_mono == 0)
 		return LOOP_WAIT;
-	left = pd->pd_tx_wall + LOOP_COMMIT_NS - dds_time();
+	left = pd->pd_tx_mono + LOOP_COMMIT_NS - loop_mono_ns();
 	if (left < DDS_MSECS(1))
 		left = DDS_MSECS(1);
 	return left < LOOP_WAIT ? left : LOOP_WAIT;
 }
 
+/* (3): commit once the transaction is old enough, or now when forced. */
 static void
 loop_commit(struct probed *pd, int force)
 {
-	int64_t	now = dds_time();
+	int64_t	now = loop_mono_ns();
 
 	if (pd->pd_store_failed)
 		loop_store_failed(pd, "write");
 	if (!pd->pd_dirty)
 		return;
-	if (pd->pd_tx_wall == 0)
-		pd->pd_tx_wall = now;
-	if (!force && now - pd->pd_tx_wall < LOOP_COMMIT_NS)
+	if (pd->pd_tx_mono == 0)
+		pd->pd_tx_mono = now;
+	if (!force && now - pd->pd_tx_mono < LOOP_COMMIT_NS)
 		return;
 	pd->pd_dirty = 0;
-	pd->pd_tx_wall = 0;
+	pd->pd_tx_mono = 0;
 	if (store_commit(pd->pd_store) == -1)
 		loop_store_failed(pd, "commit");
 }
 
-/*
- * A rig that stopped sending, or never started: DDS liveliness does not
- * fire for a writer that never appeared, so watch the force stream itself
- * (wall time: lease in real time, 5 x lease while the daemon grants).
- */
-static void
-loop_watch_silence(struct probed *pd)
+/* Free disk beside the database (MiB), for the pre-flight check. */
+static double
+loop_free_mb(const struct probed *pd)
 {
-	const struct trial	*t = &pd->pd_trial;
-	int64_t			 now = dds_time(), lease;
-	char			 why[128];
+	struct statvfs	sv;
+	char		dir[512], *slash;
 
-	if (t->tr_state != TRIAL_S_TARE && t->tr_state != TRIAL_S_INSERT &&
-	    t->tr_state != TRIAL_S_HOLD && t->tr_state != TRIAL_S_RETRACT)
-		return;
-	if (t->tr_preflight[0] != '\0')
-		return;		/* waiting, not granting: nothing is due */
-	lease = (int64_t)(pd->pd_cfg.pc_lease_s * 1e9);
-	if (!pd->pd_rig_hardware)
-		lease *= 5;
-	/* Silence counts from the trial's start, and from our last grant. */
-	if (pd->pd_last_rx_wall == 0 || pd->pd_last_rx_wall < pd->pd_trial_wall)
-		pd->pd_last_rx_wall = pd->pd_trial_wall;
-	if (!pd->pd_rig_hardware && pd->pd_last_rx_wall < pd->pd_grant_wall)
-		pd->pd_last_rx_wall = pd->pd_grant_wall;
-	if (now - pd->pd_last_rx_wall <= lease)
-		return;
-	snprintf(why, sizeof(why), "rig silent: no force sample for %.0f ms%s",
-	    (double)(now - pd->pd_last_rx_wall) * 1e-6, t->tr_nforce == 0 ?
-	    " (the stream never started)" : "");
-	trial_rig_fault(pd, &pd->pd_trial, pd->pd_complete_ns, why);
+	snprintf(dir, sizeof(dir), "%s", pd->pd_cfg.pc_db);
+	if ((slash = strrchr(dir, '/')) != NULL)
+		*slash = '\0';
+	else
+		snprintf(dir, sizeof(dir), ".");
+	if (statvfs(dir, &sv) == -1)
+		return 0;	/* cannot tell: the check refuses */
+	return (double)sv.f_bavail * (double)sv.f_frsize / 1048576.0;
 }
 
 /*
- * Wait for a rig to report and to match our writers.
+ * Wait for a rig to report and to match our writers, answering commands
+ * meanwhile (the core refuses what needs a rig).
  * @retval 0 there, 1 a stop was asked for first, -1 none came in time
  */
 static int
 loop_wait_rig(struct probed *pd)
 {
-	int64_t	until = dds_time() + (int64_t)(pd->pd_cfg.pc_rig_timeout_s * 1e9);
+	int64_t	until = loop_mono_ns() + (int64_t)(pd->pd_cfg.pc_rig_timeout_s *
+		    1e9);
 
 	log_info("waiting for a rig%s%s%s", pd->pd_cfg.pc_rig_id[0] ? " \"" : "",
 	    pd->pd_cfg.pc_rig_id, pd->pd_cfg.pc_rig_id[0] ? "\"" : "");
-	while (!pd->pd_rig_seen) {
+	while (!pd->pd_link.lk_rig_seen) {
 		if (*pd->pd_stop)
 			return 1;	/* asked to stop before a rig came */
-		if (dds_time() > until) {
+		if (loop_mono_ns() > until) {
 			log_warnx("no rig reported within %.0f s",
 			    pd->pd_cfg.pc_rig_timeout_s);
 			return -1;
@@ -777,9 +845,9 @@ loop_wait_rig(struct probed *pd)
 		loop_publish(pd);
 		if (rig_wait(pd->pd_rig, LOOP_WAIT, &loop_cb, pd) == -1)
 			return -1;
+		(void)loop_drain_commands(pd);
 	}
-	pd->pd_rig_alive = 1;
-	if (rig_wait_matched(pd->pd_rig, until - dds_time()) == -1) {
+	if (rig_wait_matched(pd->pd_rig, until - loop_mono_ns()) == -1) {
 		log_warnx("the rig does not subscribe to our commands");
 		return -1;
 	}
@@ -789,11 +857,16 @@ loop_wait_rig(struct probed *pd)
 int
 loop_run(struct probed *pd)
 {
-	int64_t		last_hb = 0, prev_complete, prev_trial;
-	unsigned int	prev_transitions;
-	int		n, ncmd;
+	struct probed_link	*lk = &pd->pd_link;
+	struct core_tick	 tk;
+	int64_t			 last_hb = 0, prev_camp, disk_mono = 0;
+	unsigned int		 prev_transitions;
+	int			 prev_seq, n, ncmd, prev_trial_state;
 
-	runner_restore_latch(pd);
+	lk->lk_pend_t_ns = -1;
+	control_restore_latch(pd);
+	loop_effects(pd);
+	pd->pd_queued = control_queued(pd);
 	switch (loop_wait_rig(pd)) {
 	case -1:
 		return -1;
@@ -802,64 +875,59 @@ loop_run(struct probed *pd)
 	default:
 		break;
 	}
+	memset(&tk, 0, sizeof(tk));
+	tk.tk_free_mb = loop_free_mb(pd);
 	for (;;) {
 		if (*pd->pd_stop)
 			break;
-		prev_complete = pd->pd_complete_ns;
-		prev_trial = pd->pd_trial.tr_row.st_id;
-		prev_transitions = pd->pd_trial.tr_transitions;
+		prev_camp = pd->pd_core->co_camp.cp_id;
+		prev_seq = pd->pd_core->co_trial.tr_seq;
+		prev_trial_state = pd->pd_core->co_trial.tr_state;
+		prev_transitions = pd->pd_core->co_trial.tr_transitions;
+		loop_commit_now = 0;
 		if ((n = rig_wait(pd->pd_rig, loop_timeout(pd), &loop_cb,
 		    pd)) == -1)
 			return -1;
 		ncmd = loop_drain_commands(pd);
 		/* (1) */
-		if (pd->pd_pend_t_ns > pd->pd_complete_ns &&
-		    pd->pd_force_next >= pd->pd_pend_force &&
-		    pd->pd_disp_next >= pd->pd_pend_disp)
-			pd->pd_complete_ns = pd->pd_pend_t_ns;
+		if (lk->lk_pend_t_ns > lk->lk_complete_ns &&
+		    lk->lk_force_next >= lk->lk_pend_force &&
+		    lk->lk_disp_next >= lk->lk_pend_disp)
+			lk->lk_complete_ns = lk->lk_pend_t_ns;
 		/*
-		 * A simulated rig's data goes to the trial in time order up to
+		 * A simulated rig's data goes to the core in time order up to
 		 * complete time; a hardware rig's at once (real time: waiting
 		 * for the next state would add up to 100 ms of latency).
 		 */
-		timeline_release(pd->pd_timeline, pd->pd_rig_hardware ?
-		    INT64_MAX : pd->pd_complete_ns, &loop_tl_cb, pd);
-		if (pd->pd_complete_ns > prev_complete)
-			trial_tick(pd, &pd->pd_trial, pd->pd_complete_ns);
-		loop_watch_silence(pd);
-		trial_preflight_retry(pd, &pd->pd_trial);
-		if (runner_step(pd) == -1)
-			loop_store_failed(pd, "runner");
-		loop_commit(pd, n == 0 || ncmd > 0 ||
-		    pd->pd_trial.tr_row.st_id != prev_trial ||
-		    pd->pd_trial.tr_transitions != prev_transitions);
+		timeline_release(pd->pd_timeline, lk->lk_rig_hardware ?
+		    INT64_MAX : lk->lk_complete_ns, &loop_tl_cb, pd);
+		tk.tk_complete_ns = lk->lk_complete_ns;
+		tk.tk_mono_ns = loop_mono_ns();
+		if (tk.tk_mono_ns - disk_mono >= LOOP_DISK_NS) {
+			tk.tk_free_mb = loop_free_mb(pd);
+			disk_mono = tk.tk_mono_ns;
+		}
+		tk.tk_last_rx_mono_ns = lk->lk_last_rx_mono;
+		tk.tk_grant_mono_ns = lk->lk_grant_mono;
+		core_on_tick(pd->pd_core, &tk);
+		loop_effects(pd);
+		if (pd->pd_core->co_camp.cp_id != prev_camp)
+			pd->pd_queued = control_queued(pd);
+		loop_commit(pd, n == 0 || ncmd > 0 || loop_commit_now ||
+		    pd->pd_core->co_camp.cp_id != prev_camp ||
+		    pd->pd_core->co_trial.tr_seq != prev_seq ||
+		    (int)pd->pd_core->co_trial.tr_state != prev_trial_state ||
+		    pd->pd_core->co_trial.tr_transitions != prev_transitions);
 		if (loop_grant(pd, &last_hb) == -1)
 			return -1;
 		loop_publish(pd);
-		if (pd->pd_cfg.pc_once && pd->pd_queue_empty)
+		if (pd->pd_cfg.pc_once && pd->pd_core->co_queue_empty &&
+		    pd->pd_core->co_camp.cp_id == 0)
 			break;
 	}
-	/*
-	 * Leave the rig at rest; say why the trial did not finish (one still
-	 * waiting for its sample has not started: it stays pending).
-	 */
-	if (loop_trial_active(pd) && pd->pd_trial.tr_state == TRIAL_S_LOADING)
-		(void)rig_stop_all(pd->pd_rig);
-	else if (loop_trial_active(pd)) {
-		(void)rig_stop_all(pd->pd_rig);
-		if (store_begin(pd->pd_store) == 0) {
-			(void)store_trial_finish(pd->pd_store,
-			    pd->pd_trial.tr_row.st_id, "interrupted",
-			    "the daemon was stopped by a signal",
-			    pd->pd_complete_ns, NULL);
-			(void)store_event(pd->pd_store, pd->pd_camp.pca_id,
-			    pd->pd_trial.tr_row.st_id, pd->pd_complete_ns,
-			    "trial_interrupted", "signal");
-			pd->pd_dirty = 1;
-		}
-		log_info("trial %" PRId64 ": interrupted; motion stopped",
-		    pd->pd_trial.tr_row.st_id);
-	}
+	/* Leave the rig at rest; say why the trial did not finish. */
+	core_on_shutdown(pd->pd_core);
+	loop_effects(pd);
 	loop_commit(pd, 1);
 	return 0;
 }

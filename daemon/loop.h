@@ -1,8 +1,11 @@
 /*
- * loop.h -- the main loop: the one thread that owns the experiment.
+ * loop.h -- the main loop: the one thread that owns the experiment, and
+ * the adapter between the rig link, the store and the core (core/core.h).
  */
 #ifndef LOOP_H
 #define LOOP_H
+
+#include <stdint.h>
 
 struct probed;
 
@@ -13,5 +16,21 @@ struct probed;
  * @retval -1 no rig, or a DDS or store failure (logged)
  */
 int	loop_run(struct probed *pd);
+
+/*
+ * Carry out the core's effects, in order, then clear them (main loop
+ * thread; also after a command).  Effects that load a campaign may append
+ * more: they are carried out too.
+ */
+void	loop_effects(struct probed *pd);
+
+/* Open the writer's transaction (lazily).  @retval 0 / -1 (noted) */
+int	loop_tx(struct probed *pd);
+
+/* The store's id of the core's current trial, or 0. */
+int64_t	loop_trial_id(const struct probed *pd);
+
+/* CLOCK_MONOTONIC in ns. */
+int64_t	loop_mono_ns(void);
 
 #endif /* LOOP_H */

@@ -18,7 +18,10 @@
 #include <unistd.h>
 
 #include "args.h"
-#include "campaign.h"
+#include "campaign_doc.h"
+#include "cmdq.h"
+#include "control.h"
+#include "core.h"
 #include "feed.h"
 #include "http.h"
 #include "interlock.h"
@@ -27,7 +30,6 @@
 #include "probed.h"
 #include "report.h"
 #include "rig.h"
-#include "runner.h"
 #include "simnode.h"
 #include "store.h"
 #include "timeline.h"
@@ -281,7 +283,7 @@ probed_queue_file(struct probed *pd, const char *path)
 		log_warnx("campaign %s: %s", path, err);
 		goto done;
 	}
-	rc = runner_queue(pd, &cs) == -1 ? -1 : 0;
+	rc = control_queue(pd, &cs) == -1 ? -1 : 0;
 done:
 	free(buf);
 	fclose(f);
@@ -303,7 +305,7 @@ probed_queue_default(struct probed *pd)
 	if (rc == 1)
 		return 0;
 	campaign_spec_default(&cs);
-	return runner_queue(pd, &cs) == -1 ? -1 : 0;
+	return control_queue(pd, &cs) == -1 ? -1 : 0;
 }
 
 int
@@ -311,6 +313,7 @@ main(int argc, char **argv)
 {
 	struct probed		*pd;
 	struct simnode_config	 sc;
+	struct core_config	 cf;
 	struct sigaction	 sa;
 	char			 err[STORE_ERR_LEN];
 	int			 i, rc = 1;
@@ -333,7 +336,14 @@ main(int argc, char **argv)
 		probed_default_token(&pd->pd_cfg);
 	log_init(pd->pd_cfg.pc_verbose ? LOG_L_DEBUG : LOG_L_INFO, "probed");
 	pd->pd_stop = &probed_stop;
-	pd->pd_pend_t_ns = -1;
+	cf.cf_force_limit_n = pd->pd_cfg.pc_force_limit_n;
+	cf.cf_min_free_mb = pd->pd_cfg.pc_min_free_mb;
+	cf.cf_lease_ns = (int64_t)(pd->pd_cfg.pc_lease_s * 1e9);
+	if ((pd->pd_core = calloc(1, sizeof(*pd->pd_core))) == NULL ||
+	    core_init(pd->pd_core, &cf) == -1) {
+		log_warnx("out of memory");
+		goto out;
+	}
 
 	memset(&sa, 0, sizeof(sa));
 	sa.sa_handler = probed_on_signal;
@@ -343,7 +353,7 @@ main(int argc, char **argv)
 	signal(SIGPIPE, SIG_IGN);
 
 	if (status_init(&pd->pd_status) == -1 ||
-	    pthread_mutex_init(&pd->pd_cmdq.cq_mtx, NULL) != 0) {
+	    cmdq_init(&pd->pd_cmdq) == -1) {
 		log_warnx("cannot initialise mutexes");
 		goto out;
 	}
@@ -396,11 +406,11 @@ main(int argc, char **argv)
 
 	if (loop_run(pd) == -1) {
 		/* A DDS or store failure ended the loop: leave the rig at rest. */
-		(void)rig_stop_all(pd->pd_rig);
+		(void)rig_stop_all(pd->pd_rig, 0);
 		(void)store_commit(pd->pd_store);
 		goto out;
 	}
-	rc = pd->pd_failed ? 1 : 0;
+	rc = pd->pd_core->co_failed ? 1 : 0;
 	if (pd->pd_cfg.pc_once) {
 		for (i = 0; i < pd->pd_nran; i++)
 			(void)report_campaign(pd->pd_store, pd->pd_ran[i],
@@ -414,11 +424,13 @@ out:
 	simnode_close(pd->pd_sim);
 	rig_close(pd->pd_rig);
 	store_close(pd->pd_store);
-	trial_reset(&pd->pd_trial);
+	core_free(pd->pd_core);
+	free(pd->pd_core);
+	free(pd->pd_link.lk_trial_ids);
 	feed_close(pd->pd_feed);
 	timeline_close(pd->pd_timeline);
 	status_destroy(&pd->pd_status);
-	pthread_mutex_destroy(&pd->pd_cmdq.cq_mtx);
+	cmdq_destroy(&pd->pd_cmdq);
 	free(pd);
 	return rc;
 }

@@ -1,7 +1,9 @@
 /*
- * probed.h -- the daemon context: configuration, the rig link, the store,
- * the HTTP server, the status snapshot and the experiment's state, in one
- * struct probed created in main() and passed to every module.
+ * probed.h -- the daemon context: configuration, handles (the rig link,
+ * the store, the HTTP server, the status snapshot, the command queue) and
+ * the rig's core instance, in one struct probed created in main() and
+ * passed to every module.  The experiment's state is the core's
+ * (core/core.h); this struct holds none of it.
  *
  * Threads: the main loop owns everything here except pd_status (shared with
  * HTTP under its own mutex) and pd_cmdq (the queue HTTP posts commands to).
@@ -14,9 +16,7 @@
 #include <stddef.h>
 #include <stdint.h>
 
-#include "campaign.h"
 #include "status.h"
-#include "trial.h"
 
 #define PROBED_VERSION		"0.1.0"
 #define PROBED_MAX_RAN		64
@@ -95,23 +95,43 @@ struct probed_cmdq {
 	unsigned int		cq_head, cq_len;
 };
 
-/* The campaign being run. */
-struct probed_campaign {
-	int64_t			pca_id;		/* 0: none */
-	struct campaign_spec	pca_spec;
-	int			pca_total;	/* trials it needs: methods x repeats */
-	int			pca_done;	/* completed trials */
-	int			pca_retries;	/* replacement trials scheduled */
-	int			pca_done_of[CAMPAIGN_MAX_METHODS]; /* completed, per method */
-	int			pca_pause_req;	/* pause after the current trial */
-	int			pca_paused;
-	int			pca_stop_req;	/* end "stopped" after the current trial */
-	int			pca_abort_req;	/* end "aborted" once the trial retracted */
-	char			pca_reason[160];
+/*
+ * The rig link's bookkeeping (loop.c): what the adapter needs to turn DDS
+ * samples into the core's events in rig time.  No experiment state: that
+ * is the core's (core/core.h).
+ */
+struct probed_link {
+	int		 lk_rig_seen;		/* a RigStatus arrived */
+	int		 lk_rig_hardware;
+	uint64_t	 lk_incarnation;	/* RigStatus.incarnation */
+	int64_t		 lk_complete_ns;	/* all data up to here is in */
+	int64_t		 lk_granted_ns;		/* granted up to here */
+	uint64_t	 lk_force_next;		/* next force seq expected */
+	uint64_t	 lk_disp_next;
+	int		 lk_seq_synced;		/* the counters follow this rig */
+	int64_t		 lk_pend_t_ns;		/* a state waiting for its data */
+	uint64_t	 lk_pend_force, lk_pend_disp;
+	int64_t		 lk_nforce;		/* received since start-up */
+	int64_t		 lk_force_lost;		/* seqs missing, since start-up */
+	int64_t		 lk_last_rx_mono;	/* monotonic ns of the last force batch */
+	int64_t		 lk_grant_mono;		/* monotonic ns of the last grant */
+	int64_t		 lk_src_id;		/* store source of lk_src_writer */
+	char		 lk_src_writer[33];
+	char		 lk_known_sample[65];	/* last sample id looked up */
+	int		 lk_known;		/* ... and whether the store has it */
+	int64_t		 lk_feed_force_t_ns;	/* last force pushed to the feed */
+	uint64_t	 lk_feed_version;	/* last status version pushed */
+	/* the store's ids of the current campaign's trials, by seq */
+	int64_t		 lk_camp_id;
+	int64_t		*lk_trial_ids;
+	int		 lk_ntrial_ids;
 };
+
+struct core;
 
 struct probed {
 	struct probed_config	 pd_cfg;
+	/* handles */
 	struct rig		*pd_rig;
 	struct store		*pd_store;
 	struct http		*pd_http;
@@ -121,51 +141,18 @@ struct probed {
 	struct timeline		*pd_timeline;	/* the rig's data, held until complete */
 	struct probed_cmdq	 pd_cmdq;
 	volatile sig_atomic_t	*pd_stop;	/* set by the signal handler */
-
-	/* rig time, see rig.h and simnode.c (1) */
-	int			 pd_rig_seen;		/* a RigStatus arrived */
-	int			 pd_rig_hardware;
-	uint64_t		 pd_rig_incarnation;	/* RigStatus.incarnation */
-	int64_t			 pd_complete_ns;	/* all data up to here is in */
-	int64_t			 pd_granted_ns;		/* granted up to here */
-	uint64_t		 pd_force_next;		/* next force seq expected */
-	uint64_t		 pd_disp_next;
-	int			 pd_seq_synced;		/* the counters follow this rig */
-	int64_t			 pd_state_t_ns;		/* last state's time */
-	double			 pd_pos_mm[4];		/* last state's positions */
-	int64_t			 pd_last_force_t_ns;
-	double			 pd_last_force_n;	/* raw */
-	int64_t			 pd_nforce;
-	int64_t			 pd_force_lost;		/* seqs missing, since start-up */
-	char			 pd_sample_id[65];	/* the rig's current sample */
-	int			 pd_sample_loaded;
-	uint64_t		 pd_status_cmd_id;	/* RigStatus.last_cmd_id */
-	int			 pd_dirty;		/* uncommitted writes */
-	int64_t			 pd_tx_wall;		/* wall ns the open transaction began */
-	int			 pd_store_failed;	/* a write failed: stop, pause */
-	char			 pd_store_errmsg[128];	/* SQLite's words for it */
-	int			 pd_safety_latched;	/* an over-force stop, until acknowledged */
-	char			 pd_safety_reason[160];
-	unsigned int		 pd_rig_alive;		/* live writers of the rig's state */
-	int64_t			 pd_last_rx_wall;	/* wall ns of the last force sample */
-	int64_t			 pd_grant_wall;		/* wall ns of the last time grant */
-	int64_t			 pd_src_id;		/* store source of pd_src_writer */
-	char			 pd_src_writer[33];
-	int64_t			 pd_trial_wall;		/* wall ns the trial began expecting data */
-	char			 pd_error[300];		/* the last fault the daemon could not fix */
-	char			 pd_pending_sample[65];	/* operator-confirmed, not yet used */
-	char			 pd_pending_props[1024];
-
-	struct probed_campaign	 pd_camp;
-	struct trial		 pd_trial;
-	int			 pd_queue_empty;	/* no unfinished campaign */
-	int			 pd_failed;		/* a campaign did not complete */
-	int64_t			 pd_ran[PROBED_MAX_RAN];	/* campaigns ended this run */
+	/* the experiment of the rig: one core instance per rig */
+	struct core		*pd_core;
+	struct probed_link	 pd_link;
+	/* the writer's transaction (loop.c (3)) */
+	int			 pd_dirty;	/* uncommitted writes */
+	int64_t			 pd_tx_mono;	/* monotonic ns the transaction began */
+	int			 pd_store_failed; /* a write failed: stop, pause */
+	char			 pd_store_errmsg[128];
+	/* campaigns ended in this run, for the --once report */
+	int64_t			 pd_ran[PROBED_MAX_RAN];
 	int			 pd_nran;
-	int64_t			 pd_feed_force_t_ns;	/* last force pushed to the feed */
-	uint64_t		 pd_feed_version;	/* last status version pushed */
-	int64_t			 pd_pend_t_ns;		/* a state waiting for its data */
-	uint64_t		 pd_pend_force, pd_pend_disp;
+	int			 pd_queued;	/* queued campaigns, for /status */
 };
 
 /*

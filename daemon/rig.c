@@ -359,26 +359,28 @@ rig_wait(struct rig *rg, dds_duration_t timeout, const struct rig_cb *cb,
 	return total;
 }
 
+/* Send c with id cmd_id (0: the next after the last one sent). */
 static uint64_t
-rig_send(struct rig *rg, probe_SegmentCommand *c)
+rig_send(struct rig *rg, probe_SegmentCommand *c, uint64_t cmd_id)
 {
 	dds_return_t	rc;
 
 	snprintf(c->rig_id, sizeof(c->rig_id), "%s", rg->rg_id);
 	c->session = rg->rg_session;
 	c->rig_incarnation = rg->rg_incarnation;
-	c->cmd_id = rg->rg_cmd_id + 1;
+	c->cmd_id = cmd_id != 0 ? cmd_id : rg->rg_cmd_id + 1;
 	if ((rc = dds_write(rg->rg_ts.ts_writer[TOPIC_COMMAND], c)) < 0) {
 		log_warnx("rig: write command: %s", dds_strretcode(rc));
 		return 0;
 	}
-	rg->rg_cmd_id = c->cmd_id;
+	if (c->cmd_id > rg->rg_cmd_id)
+		rg->rg_cmd_id = c->cmd_id;
 	return c->cmd_id;
 }
 
 uint64_t
-rig_move(struct rig *rg, int seg, double target_mm, double speed_mm_s,
-    uint64_t after_cmd_id)
+rig_move(struct rig *rg, uint64_t cmd_id, int seg, double target_mm,
+    double speed_mm_s, uint64_t after_cmd_id)
 {
 	probe_SegmentCommand	c;
 
@@ -388,37 +390,37 @@ rig_move(struct rig *rg, int seg, double target_mm, double speed_mm_s,
 	c.target_mm = target_mm;
 	c.speed_mm_s = speed_mm_s;
 	c.after_cmd_id = after_cmd_id;
-	return rig_send(rg, &c);
+	return rig_send(rg, &c, cmd_id);
 }
 
 /* A command with no move in it: stop-all, new sample, acknowledge. */
 static uint64_t
-rig_plain(struct rig *rg, probe_CommandKind kind)
+rig_plain(struct rig *rg, uint64_t cmd_id, probe_CommandKind kind)
 {
 	probe_SegmentCommand	c;
 
 	memset(&c, 0, sizeof(c));
 	c.kind = kind;
 	c.segment = probe_SEG_ALL;
-	return rig_send(rg, &c);
+	return rig_send(rg, &c, cmd_id);
 }
 
 uint64_t
-rig_stop_all(struct rig *rg)
+rig_stop_all(struct rig *rg, uint64_t cmd_id)
 {
-	return rig_plain(rg, probe_CMD_STOP_ALL);
+	return rig_plain(rg, cmd_id, probe_CMD_STOP_ALL);
 }
 
 uint64_t
-rig_ack_safety(struct rig *rg)
+rig_ack_safety(struct rig *rg, uint64_t cmd_id)
 {
-	return rig_plain(rg, probe_CMD_ACK_SAFETY);
+	return rig_plain(rg, cmd_id, probe_CMD_ACK_SAFETY);
 }
 
 uint64_t
-rig_new_sample(struct rig *rg)
+rig_new_sample(struct rig *rg, uint64_t cmd_id)
 {
-	return rig_plain(rg, probe_CMD_NEW_SAMPLE);
+	return rig_plain(rg, cmd_id, probe_CMD_NEW_SAMPLE);
 }
 
 int

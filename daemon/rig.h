@@ -75,21 +75,23 @@ void	rig_wake(struct rig *rg);
 
 /*
  * Command segment seg (0..3 or probe_SEG_ALL) to target_mm at speed_mm_s,
- * starting when command after_cmd_id has completed (0: at once).
+ * starting when command after_cmd_id has completed (0: at once).  Every
+ * command carries cmd_id, which the experiment core gave it (ids rise in
+ * a session); 0 takes the next after the last one sent.
  * @retval the command's id (> 0)
  * @retval 0 not sent (DDS failure, logged)
  */
-uint64_t rig_move(struct rig *rg, int seg, double target_mm,
+uint64_t rig_move(struct rig *rg, uint64_t cmd_id, int seg, double target_mm,
 	    double speed_mm_s, uint64_t after_cmd_id);
 
 /* Stop every segment now.  @retval the command id, 0 on failure. */
-uint64_t rig_stop_all(struct rig *rg);
+uint64_t rig_stop_all(struct rig *rg, uint64_t cmd_id);
 
 /* Clear a rig-side safety latch.  @retval the command id, or 0. */
-uint64_t rig_ack_safety(struct rig *rg);
+uint64_t rig_ack_safety(struct rig *rg, uint64_t cmd_id);
 
 /* Ask the simulator for a fresh sample.  @retval the command id, or 0. */
-uint64_t rig_new_sample(struct rig *rg);
+uint64_t rig_new_sample(struct rig *rg, uint64_t cmd_id);
 
 /*
  * Send a heartbeat granting the rig time up to grant_until_ns (-1: free

@@ -11,7 +11,9 @@
 
 struct status_snap {
 	uint64_t	ss_version;		/* +1 on every change */
-	char		ss_state[24];		/* daemon: starting, waiting_rig, idle, running, paused, stopping */
+	char		ss_state[24];		/* daemon: vocab_state_names (core/vocab.h) */
+	char		ss_reason[200];		/* why not running ("" when running) */
+	char		ss_action[200];		/* what clears it, the next step */
 	char		ss_rig_id[33];
 	char		ss_rig_kind[16];	/* simulated | hardware | "" */
 	int64_t		ss_campaign_id;		/* 0: none */
@@ -22,7 +24,7 @@ struct status_snap {
 	char		ss_method[16];
 	double		ss_speed_mm_s;
 	double		ss_stroke_mm;
-	char		ss_phase[16];		/* loading, tare, insert, hold, retract, done */
+	char		ss_phase[16];		/* core_trial_state_names (core/core.h) */
 	char		ss_sample_id[65];
 	int		ss_trials_done;		/* completed trials of the campaign */
 	int		ss_trials_total;	/* trials the campaign needs */

@@ -60,6 +60,8 @@ enum store_stmt {
 	SQL_SERIES_PROBE,
 	SQL_SERIES_X53,
 	SQL_TRIAL_RESULTS,
+	SQL_TRIAL_LIST,
+	SQL_CAMPAIGN_QUEUED,
 	SQL_N
 };
 
@@ -199,6 +201,11 @@ static const char *const store_sql[SQL_N] = {
 	    " peak_force_n, work_mj, x53_peak_mm, x53_relax_mm, x53_plateau_mm"
 	    " FROM trials WHERE campaign_id = ?1 AND status = 'completed'"
 	    " ORDER BY seq",
+	[SQL_TRIAL_LIST] =
+	    "SELECT id, seq, method_idx, status FROM trials"
+	    " WHERE campaign_id = ?1 ORDER BY seq",
+	[SQL_CAMPAIGN_QUEUED] =
+	    "SELECT count(*) FROM campaigns WHERE status = 'queued'"
 };
 
 struct store {
@@ -1036,4 +1043,38 @@ store_trial_results(struct store *st, int64_t campaign_id,
 	}
 	sqlite3_reset(s);
 	return rc == SQLITE_DONE ? 0 : -1;
+}
+
+int
+store_trial_list(struct store *st, int64_t campaign_id,
+    int (*cb)(void *arg, int64_t id, int seq, int method_idx,
+    const char *status), void *arg)
+{
+	sqlite3_stmt	*s = store_stmt(st, SQL_TRIAL_LIST);
+	int		 rc, n = 0;
+
+	sqlite3_bind_int64(s, 1, campaign_id);
+	while ((rc = sqlite3_step(s)) == SQLITE_ROW) {
+		if (cb(arg, sqlite3_column_int64(s, 0), sqlite3_column_int(s, 1),
+		    sqlite3_column_int(s, 2),
+		    (const char *)sqlite3_column_text(s, 3)) == -1) {
+			rc = SQLITE_ERROR;
+			break;
+		}
+		n++;
+	}
+	sqlite3_reset(s);
+	return rc == SQLITE_DONE ? n : -1;
+}
+
+int
+store_campaign_queued(struct store *st)
+{
+	sqlite3_stmt	*s = store_stmt(st, SQL_CAMPAIGN_QUEUED);
+	int		 n = -1;
+
+	if (sqlite3_step(s) == SQLITE_ROW)
+		n = sqlite3_column_int(s, 0);
+	sqlite3_reset(s);
+	return n;
 }

@@ -366,4 +366,16 @@ struct store_trial_row {
 int	store_trial_results(struct store *st, int64_t campaign_id,
 	    void (*fn)(const struct store_trial_row *, void *), void *arg);
 
+/*
+ * Every trial row of a campaign, in seq order: cb(arg, id, seq,
+ * method_idx, status) for each; a cb returning -1 stops the walk.
+ * @retval the number of rows, or -1
+ */
+int	store_trial_list(struct store *st, int64_t campaign_id,
+	    int (*cb)(void *arg, int64_t id, int seq, int method_idx,
+	    const char *status), void *arg);
+
+/* The number of queued campaigns, or -1. */
+int	store_campaign_queued(struct store *st);
+
 #endif /* STORE_H */

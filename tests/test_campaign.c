@@ -12,7 +12,7 @@
 
 #include <cmocka.h>
 
-#include "campaign.h"
+#include "campaign_doc.h"
 
 static void
 test_campaign_empty_is_paper(void **state)

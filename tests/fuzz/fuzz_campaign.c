@@ -14,7 +14,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "campaign.h"
+#include "campaign_doc.h"
 #include "plan.h"
 
 int	LLVMFuzzerTestOneInput(const uint8_t *data, size_t size);

@@ -1,6 +1,6 @@
 /*
- * campaign.h -- a campaign: methods x repeats on fresh samples, and the
- * JSON document that describes it.  Every field defaults to the paper's
+ * campaign.h -- a campaign: methods x repeats on fresh samples (its JSON
+ * document is campaign_doc.h's).  Every field defaults to the paper's
  * protocol (section II.F), so "{}" is the paper's campaign.
  */
 #ifndef CAMPAIGN_H
@@ -51,23 +51,6 @@ struct campaign_spec {
 
 /* The paper's campaign. */
 void	campaign_spec_default(struct campaign_spec *cs);
-
-/*
- * Parse and validate a campaign document; absent fields take the defaults.
- *
- * @param[in]  json    the document (need not be NUL-terminated)
- * @param[in]  len     its length
- * @param[out] cs      the campaign, on success
- * @param[out] err     a one-line reason, on failure
- * @retval 0 valid
- * @retval 400 malformed JSON or a field of the wrong type or unknown
- * @retval 422 a value out of range
- */
-int	campaign_spec_parse(const char *json, size_t len,
-	    struct campaign_spec *cs, char err[CAMPAIGN_ERR_LEN]);
-
-/* The normalised document (every field explicit), malloc'ed, or NULL. */
-char	*campaign_spec_dump(const struct campaign_spec *cs);
 
 /* The method's name as stored: "direct" | "reciprocal". */
 const char *campaign_method_name(enum plan_method m);

@@ -1,0 +1,201 @@
+/*
+ * cmdq.c -- the command queue of cmdq.h and probed_post()/probed_call().
+ *
+ * Owns struct probed_cmdq and every struct probed_call.  A call is shared
+ * by its caller and the main loop and freed by whichever lets go last, so
+ * a caller that timed out never leaves the loop writing into freed memory.
+ * A call moves PENDING -> TAKEN -> DONE, or PENDING -> CANCELLED (the
+ * caller gave up first: the loop skips it).
+ */
+#include <pthread.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+
+#include "cmdq.h"
+#include "rig.h"
+
+enum cmdq_call_state {
+	CMDQ_PENDING = 0,
+	CMDQ_TAKEN,
+	CMDQ_DONE,
+	CMDQ_CANCELLED
+};
+
+struct probed_call {
+	pthread_mutex_t		pc_mtx;
+	pthread_cond_t		pc_cond;	/* on CLOCK_MONOTONIC */
+	enum cmdq_call_state	pc_state;
+	int			pc_refs;
+	struct probed_reply	pc_reply;
+};
+
+int
+cmdq_init(struct probed_cmdq *q)
+{
+	memset(q, 0, sizeof(*q));
+	return pthread_mutex_init(&q->cq_mtx, NULL) == 0 ? 0 : -1;
+}
+
+void
+cmdq_destroy(struct probed_cmdq *q)
+{
+	struct probed_cmd	c;
+	struct probed_reply	r;
+
+	memset(&r, 0, sizeof(r));
+	r.pr_status = 503;
+	snprintf(r.pr_error, sizeof(r.pr_error), "unavailable");
+	snprintf(r.pr_detail, sizeof(r.pr_detail), "the daemon is stopping");
+	while (cmdq_take(q, &c) == 1) {
+		free(c.pcmd_spec);
+		cmdq_answer(&c, &r);
+	}
+	pthread_mutex_destroy(&q->cq_mtx);
+}
+
+static void
+cmdq_release(struct probed_call *call)
+{
+	int	last;
+
+	pthread_mutex_lock(&call->pc_mtx);
+	last = --call->pc_refs == 0;
+	pthread_mutex_unlock(&call->pc_mtx);
+	if (!last)
+		return;
+	pthread_cond_destroy(&call->pc_cond);
+	pthread_mutex_destroy(&call->pc_mtx);
+	free(call);
+}
+
+int
+cmdq_take(struct probed_cmdq *q, struct probed_cmd *out)
+{
+	struct probed_call	*call;
+	int			 cancelled;
+
+	for (;;) {
+		pthread_mutex_lock(&q->cq_mtx);
+		if (q->cq_len == 0) {
+			pthread_mutex_unlock(&q->cq_mtx);
+			return 0;
+		}
+		*out = q->cq_ring[q->cq_head];
+		q->cq_head = (q->cq_head + 1) % PROBED_CMDQ_LEN;
+		q->cq_len--;
+		pthread_mutex_unlock(&q->cq_mtx);
+		out->pcmd_actor[sizeof(out->pcmd_actor) - 1] = '\0';
+		out->pcmd_note[sizeof(out->pcmd_note) - 1] = '\0';
+		if ((call = out->pcmd_call) == NULL)
+			return 1;
+		pthread_mutex_lock(&call->pc_mtx);
+		cancelled = call->pc_state == CMDQ_CANCELLED;
+		if (!cancelled)
+			call->pc_state = CMDQ_TAKEN;
+		pthread_mutex_unlock(&call->pc_mtx);
+		if (!cancelled)
+			return 1;
+		/* Its caller gave up before we took it: never carried out. */
+		free(out->pcmd_spec);
+		cmdq_release(call);
+	}
+}
+
+void
+cmdq_answer(struct probed_cmd *c, const struct probed_reply *r)
+{
+	struct probed_call	*call = c->pcmd_call;
+
+	if (call == NULL)
+		return;
+	pthread_mutex_lock(&call->pc_mtx);
+	call->pc_reply = *r;
+	call->pc_state = CMDQ_DONE;
+	pthread_cond_broadcast(&call->pc_cond);
+	pthread_mutex_unlock(&call->pc_mtx);
+	cmdq_release(call);
+	c->pcmd_call = NULL;
+}
+
+int
+probed_post(struct probed *pd, const struct probed_cmd *cmd)
+{
+	struct probed_cmdq	*q = &pd->pd_cmdq;
+	int			 rc = -1;
+
+	pthread_mutex_lock(&q->cq_mtx);
+	if (q->cq_len < PROBED_CMDQ_LEN) {
+		q->cq_ring[(q->cq_head + q->cq_len) % PROBED_CMDQ_LEN] = *cmd;
+		q->cq_len++;
+		rc = 0;
+	}
+	pthread_mutex_unlock(&q->cq_mtx);
+	if (rc == 0)
+		rig_wake(pd->pd_rig);
+	else
+		free(cmd->pcmd_spec);
+	return rc;
+}
+
+int
+probed_call(struct probed *pd, struct probed_cmd *cmd,
+    struct probed_reply *reply, int timeout_ms)
+{
+	struct probed_call	*call;
+	pthread_condattr_t	 ca;
+	struct timespec		 until;
+	int			 rc = 0;
+
+	memset(reply, 0, sizeof(*reply));
+	reply->pr_status = 503;
+	snprintf(reply->pr_error, sizeof(reply->pr_error), "unavailable");
+	if ((call = calloc(1, sizeof(*call))) == NULL) {
+		free(cmd->pcmd_spec);
+		snprintf(reply->pr_detail, sizeof(reply->pr_detail),
+		    "out of memory");
+		return -1;
+	}
+	pthread_mutex_init(&call->pc_mtx, NULL);
+	pthread_condattr_init(&ca);
+	pthread_condattr_setclock(&ca, CLOCK_MONOTONIC);
+	pthread_cond_init(&call->pc_cond, &ca);
+	pthread_condattr_destroy(&ca);
+	call->pc_refs = 2;	/* the caller and the main loop */
+	cmd->pcmd_call = call;
+	if (probed_post(pd, cmd) == -1) {
+		call->pc_refs = 1;
+		cmdq_release(call);
+		snprintf(reply->pr_detail, sizeof(reply->pr_detail),
+		    "the command queue is full; not carried out");
+		return -1;
+	}
+	clock_gettime(CLOCK_MONOTONIC, &until);
+	until.tv_sec += timeout_ms / 1000;
+	until.tv_nsec += (long)(timeout_ms % 1000) * 1000000L;
+	if (until.tv_nsec >= 1000000000L) {
+		until.tv_sec++;
+		until.tv_nsec -= 1000000000L;
+	}
+	pthread_mutex_lock(&call->pc_mtx);
+	while (call->pc_state == CMDQ_PENDING && rc == 0)
+		rc = pthread_cond_timedwait(&call->pc_cond, &call->pc_mtx,
+		    &until);
+	if (call->pc_state == CMDQ_PENDING) {
+		/* Not taken in time: cancelled, never carried out. */
+		call->pc_state = CMDQ_CANCELLED;
+		snprintf(reply->pr_detail, sizeof(reply->pr_detail),
+		    "the main loop did not take the command in %d ms; it was "
+		    "cancelled and not carried out", timeout_ms);
+	} else {
+		/* Taken: it is carried out once; wait for its answer. */
+		while (call->pc_state == CMDQ_TAKEN)
+			pthread_cond_wait(&call->pc_cond, &call->pc_mtx);
+		*reply = call->pc_reply;
+	}
+	rc = call->pc_state == CMDQ_DONE ? 0 : -1;
+	pthread_mutex_unlock(&call->pc_mtx);
+	cmdq_release(call);
+	return rc;
+}

@@ -1,0 +1,28 @@
+/*
+ * cmdq.h -- the command queue between HTTP threads and the main loop:
+ * bounded, and exactly once or not at all.  A caller that waits for its
+ * answer (probed_call(), probed.h) and gives up in time cancels the
+ * command if the loop has not taken it yet, and is told so; once taken, a
+ * command is carried out and answered, and the caller waits for that.
+ * Deadlines are on CLOCK_MONOTONIC.
+ */
+#ifndef CMDQ_H
+#define CMDQ_H
+
+#include "probed.h"
+
+/* Set up q.  @retval 0 / -1 */
+int	cmdq_init(struct probed_cmdq *q);
+void	cmdq_destroy(struct probed_cmdq *q);
+
+/*
+ * Take the oldest command that was not cancelled (the main loop).
+ * @param[out] out  the command; its pcmd_spec is now the taker's
+ * @retval 1 taken, 0 the queue is empty
+ */
+int	cmdq_take(struct probed_cmdq *q, struct probed_cmd *out);
+
+/* Answer a taken command (wakes its caller, if any) and release it. */
+void	cmdq_answer(struct probed_cmd *c, const struct probed_reply *r);
+
+#endif /* CMDQ_H */

@@ -1,0 +1,440 @@
+/*
+ * control.c -- the campaign queue in the store, and operator commands:
+ * what the core is not (documents, the store's queue, commands on
+ * campaigns the core does not run, the audit log, HTTP statuses).
+ *
+ * Borrows the daemon context.  Invariants:
+ * (1) Every operator action is audited, accepted or refused.
+ * (2) The core never sees JSON: a campaign reaches it parsed
+ *     (struct campaign_spec), a sample as fixed fields.
+ */
+#include <inttypes.h>
+#include <stdarg.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include <jansson.h>
+
+#include "campaign_doc.h"
+#include "control.h"
+#include "core.h"
+#include "log.h"
+#include "loop.h"
+#include "probed.h"
+#include "store.h"
+
+static void
+control_reply(struct probed_reply *r, int status, const char *error,
+    const char *fmt, ...) __attribute__((format(printf, 4, 5)));
+
+static void
+control_reply(struct probed_reply *r, int status, const char *error,
+    const char *fmt, ...)
+{
+	va_list	ap;
+
+	r->pr_status = status;
+	snprintf(r->pr_error, sizeof(r->pr_error), "%s", error);
+	va_start(ap, fmt);
+	vsnprintf(r->pr_detail, sizeof(r->pr_detail), fmt, ap);
+	va_end(ap);
+}
+
+int
+control_queued(struct probed *pd)
+{
+	int	n = store_campaign_queued(pd->pd_store);
+
+	return n < 0 ? 0 : n;
+}
+
+int64_t
+control_queue(struct probed *pd, const struct campaign_spec *cs)
+{
+	int64_t	 id;
+	char	*spec;
+
+	if ((spec = campaign_spec_dump(cs)) == NULL)
+		return -1;
+	if (loop_tx(pd) == -1) {
+		free(spec);
+		return -1;
+	}
+	id = store_campaign_insert(pd->pd_store, cs->cs_name,
+	    cs->cs_operator[0] ? cs->cs_operator : NULL, spec);
+	free(spec);
+	if (id == -1) {
+		log_warnx("control: queue campaign: %s",
+		    store_errmsg(pd->pd_store));
+		return -1;
+	}
+	(void)store_event(pd->pd_store, id, 0, -1,
+	    vocab_event_names[VOCAB_EV_CAMPAIGN_QUEUED], cs->cs_name);
+	log_info("campaign %" PRId64 " \"%s\" queued", id, cs->cs_name);
+	core_on_wake(pd->pd_core);
+	return id;
+}
+
+/* --- loading a campaign for the core ----------------------------------- */
+
+struct control_rows {
+	struct core_trial_row	*cr_rows;
+	int64_t			*cr_ids;
+	int			 cr_n, cr_cap;
+};
+
+static int
+control_row(void *arg, int64_t id, int seq, int method_idx,
+    const char *status)
+{
+	struct control_rows	*cr = arg;
+	int			 st;
+
+	if (seq != cr->cr_n)
+		return -1;	/* seqs are 0.. without holes */
+	if (cr->cr_n == cr->cr_cap) {
+		int			 n = cr->cr_cap ? cr->cr_cap * 2 : 64;
+		struct core_trial_row	*r;
+		int64_t			*ids;
+
+		if ((r = realloc(cr->cr_rows, (size_t)n * sizeof(*r))) == NULL)
+			return -1;
+		cr->cr_rows = r;
+		if ((ids = realloc(cr->cr_ids, (size_t)n * sizeof(*ids))) == NULL)
+			return -1;
+		cr->cr_ids = ids;
+		cr->cr_cap = n;
+	}
+	if ((st = vocab_find(vocab_trial_status_names, VOCAB_TRIAL_N,
+	    status)) == -1)
+		return -1;
+	cr->cr_rows[cr->cr_n].ctr_seq = seq;
+	cr->cr_rows[cr->cr_n].ctr_method_idx = method_idx;
+	cr->cr_rows[cr->cr_n].ctr_status = (enum vocab_trial_status)st;
+	cr->cr_ids[cr->cr_n++] = id;
+	return 0;
+}
+
+int
+control_load(struct probed *pd)
+{
+	struct core_campaign_ev	 ev;
+	struct control_rows	 cr;
+	struct probed_link	*lk = &pd->pd_link;
+	char			*spec = NULL, status[16], err[CAMPAIGN_ERR_LEN];
+	int64_t			 id;
+	int			 rc, st;
+
+	memset(&cr, 0, sizeof(cr));
+	if (loop_tx(pd) == -1)
+		return -1;
+	for (;;) {
+		if ((rc = store_campaign_next(pd->pd_store, &id, &spec,
+		    status)) == -1)
+			return -1;
+		if (rc == 0) {
+			core_on_campaign(pd->pd_core, NULL);
+			return 0;
+		}
+		memset(&ev, 0, sizeof(ev));
+		if (campaign_spec_parse(spec, strlen(spec), &ev.ce_spec,
+		    err) == 0)
+			break;
+		log_warnx("campaign %" PRId64 ": stored document invalid: %s",
+		    id, err);
+		free(spec);
+		spec = NULL;
+		if (store_campaign_status(pd->pd_store, id, "failed",
+		    "stored document invalid") == -1)
+			return -1;
+	}
+	free(spec);
+	st = vocab_find(vocab_campaign_status_names, VOCAB_CAMPAIGN_N, status);
+	ev.ce_id = id;
+	ev.ce_status = st < 0 ? VOCAB_CAMPAIGN_QUEUED :
+	    (enum vocab_campaign_status)st;
+	if (ev.ce_status != VOCAB_CAMPAIGN_QUEUED &&
+	    (ev.ce_interrupted = store_trial_mark_interrupted(pd->pd_store,
+	    id)) == -1)
+		return -1;
+	if (store_trial_list(pd->pd_store, id, control_row, &cr) == -1) {
+		log_warnx("campaign %" PRId64 ": cannot read its trials: %s", id,
+		    store_errmsg(pd->pd_store));
+		free(cr.cr_rows);
+		free(cr.cr_ids);
+		return -1;
+	}
+	free(lk->lk_trial_ids);
+	lk->lk_camp_id = id;
+	lk->lk_trial_ids = cr.cr_ids;
+	lk->lk_ntrial_ids = cr.cr_n;
+	ev.ce_trials = cr.cr_rows;
+	ev.ce_ntrials = cr.cr_n;
+	core_on_campaign(pd->pd_core, &ev);
+	free(cr.cr_rows);
+	return 0;
+}
+
+void
+control_restore_latch(struct probed *pd)
+{
+	char	reason[160];
+
+	if (store_latch_get(pd->pd_store, reason, sizeof(reason)) == 1)
+		core_restore_latch(pd->pd_core, reason);
+}
+
+/* --- operator commands ------------------------------------------------- */
+
+static const char *const control_cmd_names[PROBED_CMD_N] = {
+	[PROBED_CMD_SUBMIT] = "submit", [PROBED_CMD_PAUSE] = "pause",
+	[PROBED_CMD_RESUME] = "resume", [PROBED_CMD_STOP] = "stop",
+	[PROBED_CMD_ABORT] = "abort", [PROBED_CMD_DELETE] = "delete",
+	[PROBED_CMD_ACK_SAFETY] = "ack_safety", [PROBED_CMD_SAMPLE] = "sample",
+};
+
+/* SUBMIT: the document was validated by the caller; check it again. */
+static void
+control_submit(struct probed *pd, const struct probed_cmd *c,
+    struct probed_reply *r)
+{
+	struct campaign_spec	cs;
+	char			err[CAMPAIGN_ERR_LEN];
+	int			rc;
+	int64_t			id;
+
+	if (c->pcmd_spec == NULL) {
+		control_reply(r, 400, "bad_request", "no campaign document");
+		return;
+	}
+	if ((rc = campaign_spec_parse(c->pcmd_spec, strlen(c->pcmd_spec), &cs,
+	    err)) != 0) {
+		control_reply(r, rc, rc == 400 ? "bad_request" : "out_of_range",
+		    "%s", err);
+		return;
+	}
+	if ((id = control_queue(pd, &cs)) == -1) {
+		control_reply(r, 500, "internal", "cannot queue: %s",
+		    store_errmsg(pd->pd_store));
+		return;
+	}
+	r->pr_id = id;
+	control_reply(r, 201, "", "queued");
+}
+
+/* A command on a campaign that is not the one running. */
+static void
+control_other(struct probed *pd, const struct probed_cmd *c,
+    const char *status, struct probed_reply *r)
+{
+	int	queued = strcmp(status, "queued") == 0;
+
+	switch (c->pcmd_type) {
+	case PROBED_CMD_DELETE:
+		if (!queued)
+			control_reply(r, 409, "conflict", "campaign %" PRId64 " is"
+			    " %s; only a queued campaign can be deleted",
+			    c->pcmd_id, status);
+		else if (store_campaign_delete_queued(pd->pd_store,
+		    c->pcmd_id) != 1)
+			control_reply(r, 500, "internal", "delete failed: %s",
+			    store_errmsg(pd->pd_store));
+		else
+			control_reply(r, 200, "", "deleted");
+		return;
+	case PROBED_CMD_ABORT:
+	case PROBED_CMD_STOP:
+		if (!queued)
+			control_reply(r, 409, "conflict", "campaign %" PRId64
+			    " is %s", c->pcmd_id, status);
+		else if (store_campaign_status(pd->pd_store, c->pcmd_id,
+		    c->pcmd_type == PROBED_CMD_ABORT ? "aborted" : "stopped",
+		    "ended by an operator before it started") == -1)
+			control_reply(r, 500, "internal", "%s",
+			    store_errmsg(pd->pd_store));
+		else
+			control_reply(r, 200, "", "ended before it started");
+		return;
+	default:
+		control_reply(r, 409, "conflict", "campaign %" PRId64 " is %s, "
+		    "not the running campaign", c->pcmd_id, status);
+		return;
+	}
+}
+
+/* SAMPLE: parse the operator's document into the core's fixed fields. */
+static int
+control_sample_doc(struct probed *pd, const char *doc, struct core_cmd *cc,
+    struct probed_reply *r)
+{
+	static const char *const keys[] = {
+		"id", "recipe", "cast_at", "rest_h", "notes", NULL
+	};
+	json_error_t	 je;
+	json_t		*root = NULL, *v;
+	const char	*k, *const *p;
+	char		*props = NULL, status[16];
+	int		 rc = -1;
+
+	if (doc == NULL ||
+	    (root = json_loads(doc, JSON_REJECT_DUPLICATES, &je)) == NULL ||
+	    !json_is_object(root)) {
+		control_reply(r, 400, "bad_request", "a sample is a JSON object");
+		goto done;
+	}
+	json_object_foreach(root, k, v) {
+		for (p = keys; *p != NULL && strcmp(*p, k) != 0; p++)
+			;
+		if (*p == NULL) {
+			control_reply(r, 400, "bad_request", "unknown field "
+			    "\"%.40s\"", k);
+			goto done;
+		}
+	}
+	v = json_object_get(root, "id");
+	if (!json_is_string(v) || json_string_length(v) < 1 ||
+	    json_string_length(v) > 64) {
+		control_reply(r, json_is_string(v) ? 422 : 400,
+		    json_is_string(v) ? "out_of_range" : "bad_request",
+		    "id: a string of 1..64");
+		goto done;
+	}
+	snprintf(cc->cc_sample_id, sizeof(cc->cc_sample_id), "%s",
+	    json_string_value(v));
+	if ((v = json_object_get(root, "rest_h")) != NULL &&
+	    (!json_is_number(v) || json_number_value(v) < 0 ||
+	    json_number_value(v) > 1000)) {
+		control_reply(r, json_is_number(v) ? 422 : 400,
+		    json_is_number(v) ? "out_of_range" : "bad_request",
+		    "rest_h: hours, 0..1000");
+		goto done;
+	}
+	if ((props = json_dumps(root, JSON_COMPACT)) == NULL ||
+	    strlen(props) >= sizeof(cc->cc_sample_props)) {
+		control_reply(r, 422, "out_of_range", "sample document too long");
+		goto done;
+	}
+	snprintf(cc->cc_sample_props, sizeof(cc->cc_sample_props), "%s", props);
+	cc->cc_sample_known = store_sample_exists(pd->pd_store, cc->cc_sample_id,
+	    status) != 0;
+	rc = 0;
+done:
+	free(props);
+	json_decref(root);
+	return rc;
+}
+
+/* Ask the core; its result as an HTTP status. */
+static void
+control_core(struct probed *pd, const struct probed_cmd *c,
+    enum core_cmd_kind kind, struct probed_reply *r)
+{
+	static const int http[CORE_R_N] = {
+		[CORE_R_DONE] = 200, [CORE_R_ACCEPTED] = 202,
+		[CORE_R_CONFLICT] = 409, [CORE_R_NOT_RUNNING] = 409,
+		[CORE_R_SAFETY_LATCHED] = 409, [CORE_R_RIG_UNAVAILABLE] = 409,
+		[CORE_R_SAMPLE_USED] = 409,
+	};
+	static const char *const err[CORE_R_N] = {
+		[CORE_R_DONE] = "", [CORE_R_ACCEPTED] = "",
+		[CORE_R_CONFLICT] = "conflict", [CORE_R_NOT_RUNNING] = "conflict",
+		[CORE_R_SAFETY_LATCHED] = "safety_latched",
+		[CORE_R_RIG_UNAVAILABLE] = "rig_unavailable",
+		[CORE_R_SAMPLE_USED] = "sample_used",
+	};
+	struct core_cmd		cc;
+	enum core_result	res;
+	char			detail[256];
+
+	memset(&cc, 0, sizeof(cc));
+	cc.cc_kind = kind;
+	cc.cc_campaign = c->pcmd_id;
+	snprintf(cc.cc_actor, sizeof(cc.cc_actor), "%s",
+	    c->pcmd_actor[0] ? c->pcmd_actor : "api");
+	if (kind == CORE_CMD_SAMPLE &&
+	    control_sample_doc(pd, c->pcmd_spec, &cc, r) == -1)
+		return;
+	res = core_command(pd->pd_core, &cc, detail, sizeof(detail));
+	control_reply(r, http[res], err[res], "%s", detail);
+	/* A sample taken now starts the trial: 201, as a resource made. */
+	if (kind == CORE_CMD_SAMPLE && res == CORE_R_DONE)
+		r->pr_status = 201;
+}
+
+void
+control_command(struct probed *pd, const struct probed_cmd *c,
+    struct probed_reply *r)
+{
+	const struct core	*co = pd->pd_core;
+	char			 status[16] = "", result[300];
+	int			 rc, current;
+
+	memset(r, 0, sizeof(*r));
+	if (c->pcmd_type <= PROBED_CMD_QUIT || c->pcmd_type >= PROBED_CMD_N) {
+		control_reply(r, 400, "bad_request", "unknown command %d",
+		    (int)c->pcmd_type);
+		return;
+	}
+	if (loop_tx(pd) == -1) {
+		control_reply(r, 503, "store_failed", "%s",
+		    store_errmsg(pd->pd_store));
+		return;
+	}
+	current = c->pcmd_id != 0 && c->pcmd_id == co->co_camp.cp_id;
+	switch (c->pcmd_type) {
+	case PROBED_CMD_SUBMIT:
+		control_submit(pd, c, r);
+		break;
+	case PROBED_CMD_ACK_SAFETY:
+		control_core(pd, c, CORE_CMD_ACK_SAFETY, r);
+		break;
+	case PROBED_CMD_SAMPLE:
+		control_core(pd, c, CORE_CMD_SAMPLE, r);
+		break;
+	case PROBED_CMD_PAUSE:
+	case PROBED_CMD_RESUME:
+	case PROBED_CMD_STOP:
+	case PROBED_CMD_ABORT:
+		if (current) {
+			control_core(pd, c, c->pcmd_type == PROBED_CMD_PAUSE ?
+			    CORE_CMD_PAUSE : c->pcmd_type == PROBED_CMD_RESUME ?
+			    CORE_CMD_RESUME : c->pcmd_type == PROBED_CMD_STOP ?
+			    CORE_CMD_STOP : CORE_CMD_ABORT, r);
+			break;
+		}
+		/* FALLTHROUGH */
+	default:
+		if (current && c->pcmd_type == PROBED_CMD_DELETE)
+			control_reply(r, 409, "conflict", "campaign %" PRId64
+			    " is running; abort it first", c->pcmd_id);
+		else if ((rc = store_campaign_get_status(pd->pd_store,
+		    c->pcmd_id, status)) == -1)
+			control_reply(r, 500, "internal", "%s",
+			    store_errmsg(pd->pd_store));
+		else if (rc == 0)
+			control_reply(r, 404, "not_found", "no campaign %" PRId64,
+			    c->pcmd_id);
+		else
+			control_other(pd, c, status, r);
+		break;
+	}
+	/* (1) */
+	snprintf(result, sizeof(result), "%d %s%s%s", r->pr_status,
+	    r->pr_error[0] ? r->pr_error : "ok", r->pr_detail[0] ? ": " : "",
+	    r->pr_detail);
+	/* A deleted campaign is gone: its id stays in the result text. */
+	if (c->pcmd_type == PROBED_CMD_DELETE && r->pr_status == 200)
+		snprintf(result, sizeof(result), "200 ok: campaign %" PRId64
+		    " deleted", c->pcmd_id);
+	if (store_audit(pd->pd_store, c->pcmd_actor[0] ? c->pcmd_actor : "api",
+	    control_cmd_names[c->pcmd_type], c->pcmd_type == PROBED_CMD_SUBMIT ?
+	    r->pr_id : (c->pcmd_type == PROBED_CMD_DELETE &&
+	    r->pr_status == 200) || r->pr_status == 404 ? 0 : c->pcmd_id,
+	    current ? loop_trial_id(pd) : 0, c->pcmd_note, result) == -1)
+		log_warnx("control: audit: %s", store_errmsg(pd->pd_store));
+	log_info("operator %s: %s campaign %" PRId64 ": %s",
+	    c->pcmd_actor[0] ? c->pcmd_actor : "api",
+	    control_cmd_names[c->pcmd_type], c->pcmd_type == PROBED_CMD_SUBMIT ?
+	    r->pr_id : c->pcmd_id, result);
+}

@@ -1,0 +1,765 @@
+/*
+ * core.c -- the core's front: the rig as last reported, the events that
+ * come from it and from time, operator commands, the effects list, and
+ * what the core shows (state, reason and next step, ETA).  The two state
+ * machines live in core_trial.c and core_campaign.c.
+ *
+ * Owns struct core.  Pure: no I/O, no clock; see core.h.
+ * Invariants:
+ * (1) The campaign machine is stepped (CORE_CE_IDLE) once per tick and
+ *     after a campaign is loaded, never in the middle of a batch of
+ *     samples: a trial that ends on a state sees the rest of its batch
+ *     before the next one starts, the same in every run.
+ * (2) Nothing moves inward while a safety stop is latched or a store write
+ *     failed: the pre-flight check refuses it, and resume is refused.
+ */
+#include <inttypes.h>
+#include <math.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "core_int.h"
+
+const char *const core_result_names[CORE_R_N] = {
+	"done", "accepted", "conflict", "not_running", "safety_latched",
+	"rig_unavailable", "sample_used"
+};
+
+/* --- effects -------------------------------------------------------------- */
+
+struct core_fx *
+core_fx_add(struct core *c, enum core_fx_kind k)
+{
+	struct core_fx	*fx;
+
+	if (c->co_nfx == c->co_fxcap) {
+		size_t	n = c->co_fxcap ? c->co_fxcap * 2 : 64;
+
+		if ((fx = realloc(c->co_fx, n * sizeof(*fx))) == NULL) {
+			c->co_oom = 1;
+			return NULL;
+		}
+		c->co_fx = fx;
+		c->co_fxcap = n;
+	}
+	fx = &c->co_fx[c->co_nfx++];
+	memset(fx, 0, offsetof(struct core_fx, fx_reason));
+	fx->fx_reason[0] = '\0';
+	fx->fx_plan = (struct plan_spec){ 0 };
+	fx->fx_hold_s = 0;
+	fx->fx_method_idx = 0;
+	fx->fx_result = NULL;
+	fx->fx_rows = NULL;
+	fx->fx_nrows = 0;
+	fx->fx_src = 0;
+	fx->fx_disp = NULL;
+	fx->fx_kind = k;
+	fx->fx_seq = -1;
+	fx->fx_t_ns = -1;
+	return fx;
+}
+
+struct core_fx *
+core_fx_trial(struct core *c, enum core_fx_kind k)
+{
+	struct core_fx	*fx;
+
+	if ((fx = core_fx_add(c, k)) != NULL) {
+		fx->fx_campaign = c->co_camp.cp_id;
+		fx->fx_seq = c->co_trial.tr_seq;
+	}
+	return fx;
+}
+
+const struct core_fx *
+core_effects(const struct core *c, size_t *n)
+{
+	*n = c->co_nfx;
+	return c->co_fx;
+}
+
+void
+core_effects_clear(struct core *c)
+{
+	c->co_nfx = 0;
+	c->co_narena = 0;
+	c->co_ndisp = 0;
+	c->co_nresults = 0;
+}
+
+void
+core_log(struct core *c, int level, const char *fmt, ...)
+{
+	struct core_fx	*fx;
+	va_list		 ap;
+
+	if ((fx = core_fx_add(c, CORE_FX_LOG)) == NULL)
+		return;
+	fx->fx_level = level;
+	va_start(ap, fmt);
+	vsnprintf(fx->fx_reason, sizeof(fx->fx_reason), fmt, ap);
+	va_end(ap);
+}
+
+void
+core_event(struct core *c, int64_t t_ns, enum vocab_event kind,
+    const char *detail)
+{
+	struct core_fx	*fx;
+
+	if ((fx = core_fx_add(c, CORE_FX_EVENT)) == NULL)
+		return;
+	fx->fx_campaign = c->co_camp.cp_id;
+	fx->fx_seq = CORE_T_IS_ACTIVE(c->co_trial.tr_state) ||
+	    c->co_trial.tr_state == CORE_T_DONE ? c->co_trial.tr_seq : -1;
+	fx->fx_t_ns = t_ns;
+	snprintf(fx->fx_text, sizeof(fx->fx_text), "%s", vocab_event_names[kind]);
+	if (detail != NULL)
+		snprintf(fx->fx_reason, sizeof(fx->fx_reason), "%s", detail);
+}
+
+uint64_t
+core_rig_move(struct core *c, int seg, double target_mm, double speed_mm_s,
+    uint64_t after)
+{
+	struct core_fx	*fx;
+
+	if ((fx = core_fx_add(c, CORE_FX_MOVE)) == NULL)
+		return 0;
+	fx->fx_cmd_id = ++c->co_cmd_id;
+	fx->fx_seg = seg;
+	fx->fx_mm = target_mm;
+	fx->fx_speed = speed_mm_s;
+	fx->fx_after = after;
+	return fx->fx_cmd_id;
+}
+
+uint64_t
+core_rig_plain(struct core *c, enum core_fx_kind k)
+{
+	struct core_fx	*fx;
+
+	if ((fx = core_fx_add(c, k)) == NULL)
+		return 0;
+	fx->fx_cmd_id = ++c->co_cmd_id;
+	return fx->fx_cmd_id;
+}
+
+/* --- lifecycle ---------------------------------------------------------- */
+
+int
+core_init(struct core *c, const struct core_config *cfg)
+{
+	memset(c, 0, sizeof(*c));
+	c->co_cfg = *cfg;
+	c->co_free_mb = -1;
+	core_trial_reset(&c->co_trial);
+	return 0;
+}
+
+void
+core_free(struct core *c)
+{
+	core_trial_reset(&c->co_trial);
+	free(c->co_camp.cp_trials);
+	free(c->co_fx);
+	free(c->co_arena);
+	free(c->co_disp);
+	free(c->co_results);
+	memset(c, 0, sizeof(*c));
+}
+
+void
+core_restore_latch(struct core *c, const char *reason)
+{
+	c->co_latched = 1;
+	snprintf(c->co_latch_reason, sizeof(c->co_latch_reason), "%s", reason);
+	core_log(c, 1, "a safety stop is still latched (%s): nothing moves "
+	    "inward until it is acknowledged (POST /safety/ack) and the "
+	    "campaign resumed", reason);
+}
+
+int
+core_trial_active(const struct core *c)
+{
+	return CORE_T_IS_ACTIVE(c->co_trial.tr_state);
+}
+
+/* (1): a finished trial is counted, then the campaign decides. */
+static void
+core_step(struct core *c)
+{
+	struct core_trial	*t = &c->co_trial;
+	struct core_campaign	*cp = &c->co_camp;
+	enum core_camp_state	 before;
+	int			 n;
+
+	if (core_trial_active(c) || !c->co_rig_seen)
+		return;
+	if (t->tr_state == CORE_T_DONE) {
+		if (cp->cp_id != 0 && t->tr_seq < cp->cp_ntrials)
+			cp->cp_trials[t->tr_seq].ctr_status = t->tr_end_status;
+		if (t->tr_pause_campaign && cp->cp_id != 0 &&
+		    cp->cp_state != CORE_C_STOPPING &&
+		    cp->cp_state != CORE_C_ABORTING) {
+			/* A rig fault or safety stop: an operator decides. */
+			snprintf(cp->cp_reason, sizeof(cp->cp_reason), "%s",
+			    t->tr_reason);
+			(void)core_camp_fsm(c, CORE_CE_HALT);
+		}
+		core_trial_reset(t);
+	}
+	for (n = 0; n < 4 && !core_trial_active(c); n++) {
+		before = cp->cp_state;
+		if (core_camp_fsm(c, CORE_CE_IDLE) == -1 ||
+		    cp->cp_state == before)
+			break;
+	}
+}
+
+/* --- the rig ---------------------------------------------------------- */
+
+void
+core_on_rig_seen(struct core *c, int64_t t_ns, int hardware)
+{
+	c->co_rig_seen = 1;
+	c->co_rig_hardware = hardware;
+	c->co_complete_ns = t_ns;
+	if (c->co_rig_alive == 0)
+		c->co_rig_alive = 1;
+}
+
+void
+core_on_rig_restart(struct core *c)
+{
+	core_log(c, 1, "rig: a new incarnation of the rig (it restarted)");
+	if (core_trial_active(c))
+		core_trial_fault(c, c->co_complete_ns, "rig restarted during the "
+		    "trial");
+	c->co_rig_seen = 0;
+}
+
+void
+core_on_status(struct core *c, const struct core_status_ev *ev)
+{
+	struct core_trial	*t = &c->co_trial;
+	char			 why[200];
+
+	c->co_rig_hardware = ev->se_hardware;
+	if (ev->se_safety_latched && !c->co_latched) {
+		/* The rig's own interlock tripped: a safety stop here too. */
+		snprintf(why, sizeof(why), "rig: %.150s", ev->se_fault);
+		if (!core_trial_active(c) || t->tr_state == CORE_T_RETRACT ||
+		    t->tr_state == CORE_T_LOADING)
+			core_latch(c, why);
+		else {
+			snprintf(t->tr_reason, sizeof(t->tr_reason), "rig safety "
+			    "stop: %.120s", ev->se_fault);
+			(void)core_trial_fsm(c, CORE_TE_SAFETY, ev->se_t_ns);
+		}
+	} else if (ev->se_fault[0] != '\0' && !ev->se_safety_latched &&
+	    core_trial_active(c)) {
+		snprintf(why, sizeof(why), "rig fault: %.140s", ev->se_fault);
+		core_trial_fault(c, ev->se_t_ns, why);
+	}
+	if (ev->se_sample_loaded && ev->se_ours)
+		core_trial_on_sample(c, ev);
+	/* A simulator that now holds another sample than the trial's. */
+	if (!c->co_rig_hardware && core_trial_active(c) &&
+	    t->tr_state != CORE_T_LOADING && ev->se_ours &&
+	    strcmp(ev->se_sample_id, t->tr_sample_id) != 0) {
+		snprintf(why, sizeof(why), "the rig reports sample \"%.40s\", "
+		    "not the trial's \"%.40s\"", ev->se_sample_id,
+		    t->tr_sample_id);
+		core_event(c, ev->se_t_ns, VOCAB_EV_FOREIGN_SAMPLE, why);
+		core_trial_fault(c, ev->se_t_ns, why);
+	}
+	snprintf(c->co_sample_id, sizeof(c->co_sample_id), "%s",
+	    ev->se_sample_id);
+}
+
+void
+core_on_state(struct core *c, const struct core_state_ev *ev)
+{
+	memcpy(c->co_pos_mm, ev->te_pos_mm, sizeof(c->co_pos_mm));
+	core_trial_flush(c);
+	core_trial_on_state(c, ev);
+}
+
+void
+core_on_batch_end(struct core *c)
+{
+	core_trial_flush(c);
+}
+
+void
+core_on_liveliness(struct core *c, unsigned int alive)
+{
+	c->co_rig_alive = alive;
+	core_log(c, 0, "rig: %u live writer(s) of segment state", alive);
+	if (alive == 0 && core_trial_active(c))
+		core_trial_fault(c, c->co_complete_ns, "rig lost: its liveliness "
+		    "lapsed (vanished or hung)");
+}
+
+void
+core_on_deadline(struct core *c, const char *topic, int deadline_ms)
+{
+	char	why[128];
+
+	if (!c->co_rig_hardware || !core_trial_active(c) ||
+	    c->co_trial.tr_state == CORE_T_LOADING ||
+	    c->co_trial.tr_state == CORE_T_PREFLIGHT)
+		return;
+	snprintf(why, sizeof(why), "rig silent: the %.40s deadline (%d ms) "
+	    "was missed", topic, deadline_ms);
+	core_trial_fault(c, c->co_complete_ns, why);
+}
+
+void
+core_on_store_failed(struct core *c, const char *why)
+{
+	struct core_campaign	*cp = &c->co_camp;
+
+	core_log(c, 1, "%s; motion stopped", why);
+	snprintf(c->co_error, sizeof(c->co_error), "%s", why);
+	(void)core_rig_plain(c, CORE_FX_STOP_ALL);
+	if (core_trial_active(c))
+		core_trial_fault(c, c->co_complete_ns, why);
+	if (cp->cp_id != 0) {
+		snprintf(cp->cp_reason, sizeof(cp->cp_reason), "%.150s", why);
+		(void)core_camp_fsm(c, CORE_CE_HALT);
+	}
+}
+
+/*
+ * A rig that stopped sending, or never started: DDS liveliness does not
+ * fire for a writer that never appeared, so watch the force stream itself
+ * (monotonic time: the lease for a free-running rig, 5 x lease while the
+ * daemon grants time).
+ */
+static void
+core_watch_silence(struct core *c, const struct core_tick *tk)
+{
+	const struct core_trial	*t = &c->co_trial;
+	int64_t			 lease = c->co_cfg.cf_lease_ns, last;
+	char			 why[128];
+
+	if (t->tr_state != CORE_T_TARE && t->tr_state != CORE_T_INSERT &&
+	    t->tr_state != CORE_T_HOLD && t->tr_state != CORE_T_RETRACT)
+		return;
+	if (!c->co_rig_hardware)
+		lease *= 5;
+	/* Silence counts from the trial's start, and from our last grant. */
+	last = tk->tk_last_rx_mono_ns;
+	if (last < t->tr_start_mono_ns)
+		last = t->tr_start_mono_ns;
+	if (!c->co_rig_hardware && last < tk->tk_grant_mono_ns)
+		last = tk->tk_grant_mono_ns;
+	if (tk->tk_mono_ns - last <= lease)
+		return;
+	snprintf(why, sizeof(why), "rig silent: no force sample for %.0f ms%s",
+	    (double)(tk->tk_mono_ns - last) * 1e-6, t->tr_nforce == 0 ?
+	    " (the stream never started)" : "");
+	core_trial_fault(c, c->co_complete_ns, why);
+}
+
+void
+core_on_tick(struct core *c, const struct core_tick *tk)
+{
+	int	advanced = tk->tk_complete_ns > c->co_complete_ns;
+
+	if (advanced)
+		c->co_complete_ns = tk->tk_complete_ns;
+	c->co_mono_ns = tk->tk_mono_ns;
+	c->co_free_mb = tk->tk_free_mb;
+	if (c->co_trial.tr_state != CORE_T_PREFLIGHT)
+		core_trial_tick(c, advanced);
+	core_watch_silence(c, tk);
+	if (c->co_trial.tr_state == CORE_T_PREFLIGHT)
+		core_trial_tick(c, advanced);
+	core_step(c);
+	if (c->co_oom && core_trial_active(c)) {
+		c->co_oom = 0;
+		core_trial_fault(c, c->co_complete_ns, "out of memory: a record "
+		    "was lost");
+	}
+}
+
+void
+core_on_campaign(struct core *c, const struct core_campaign_ev *ev)
+{
+	struct core_campaign	*cp = &c->co_camp;
+	int			 i;
+
+	c->co_loading = 0;
+	if (ev == NULL) {
+		c->co_queue_empty = 1;
+		return;
+	}
+	c->co_queue_empty = 0;
+	free(cp->cp_trials);
+	memset(cp, 0, sizeof(*cp));
+	cp->cp_id = ev->ce_id;
+	cp->cp_spec = ev->ce_spec;
+	if (ev->ce_ntrials > 0) {
+		if ((cp->cp_trials = calloc((size_t)ev->ce_ntrials,
+		    sizeof(*cp->cp_trials))) == NULL) {
+			core_log(c, 1, "campaign %" PRId64 ": out of memory",
+			    ev->ce_id);
+			memset(cp, 0, sizeof(*cp));
+			return;
+		}
+		cp->cp_cap = ev->ce_ntrials;
+		for (i = 0; i < ev->ce_ntrials; i++) {
+			cp->cp_trials[i] = ev->ce_trials[i];
+			cp->cp_trials[i].ctr_seq = i;
+		}
+		cp->cp_ntrials = ev->ce_ntrials;
+	}
+	if (ev->ce_interrupted > 0) {
+		core_log(c, 0, "campaign %" PRId64 ": %d trial(s) interrupted by "
+		    "the last stop", ev->ce_id, ev->ce_interrupted);
+		core_event(c, -1, VOCAB_EV_TRIAL_INTERRUPTED, "the daemon stopped "
+		    "during the trial");
+	}
+	(void)core_camp_fsm(c, ev->ce_status == VOCAB_CAMPAIGN_PAUSED ?
+	    CORE_CE_LOAD_PAUSED : CORE_CE_LOAD_RUNNING);
+	core_step(c);
+}
+
+void
+core_on_wake(struct core *c)
+{
+	c->co_queue_empty = 0;
+	if (c->co_camp.cp_id == 0 && !core_trial_active(c))
+		core_step(c);
+}
+
+void
+core_on_shutdown(struct core *c)
+{
+	struct core_trial	*t = &c->co_trial;
+	struct core_fx		*fx;
+
+	if (!core_trial_active(c))
+		return;
+	(void)core_rig_plain(c, CORE_FX_STOP_ALL);
+	if (t->tr_state == CORE_T_LOADING)
+		return;		/* not started: it stays pending */
+	core_trial_flush(c);
+	if ((fx = core_fx_trial(c, CORE_FX_TRIAL_FINISH)) != NULL) {
+		snprintf(fx->fx_text, sizeof(fx->fx_text), "%s",
+		    vocab_trial_status_names[VOCAB_TRIAL_INTERRUPTED]);
+		snprintf(fx->fx_reason, sizeof(fx->fx_reason), "the daemon was "
+		    "stopped by a signal");
+		fx->fx_t_ns = c->co_complete_ns;
+	}
+	core_event(c, c->co_complete_ns, VOCAB_EV_TRIAL_INTERRUPTED, "signal");
+	core_log(c, 0, "campaign %" PRId64 " trial %d: interrupted; motion "
+	    "stopped", c->co_camp.cp_id, t->tr_seq + 1);
+}
+
+/* --- operator commands ------------------------------------------------ */
+
+static enum core_result
+cmd_campaign(struct core *c, const struct core_cmd *cmd, char *d, size_t dl)
+{
+	struct core_campaign	*cp = &c->co_camp;
+	enum core_camp_state	 s = cp->cp_state;
+	int			 active = core_trial_active(c);
+
+	if (cp->cp_id == 0 || cmd->cc_campaign != cp->cp_id) {
+		snprintf(d, dl, "campaign %" PRId64 " is not the running "
+		    "campaign", cmd->cc_campaign);
+		return CORE_R_NOT_RUNNING;
+	}
+	switch (cmd->cc_kind) {
+	case CORE_CMD_PAUSE:
+		if (s == CORE_C_PAUSED || s == CORE_C_PAUSING) {
+			snprintf(d, dl, "already paused");
+			return CORE_R_CONFLICT;
+		}
+		if (core_camp_fsm(c, CORE_CE_PAUSE) == -1) {
+			snprintf(d, dl, "the campaign is ending");
+			return CORE_R_CONFLICT;
+		}
+		snprintf(d, dl, active ? "pausing after the current trial" :
+		    "paused");
+		return active ? CORE_R_ACCEPTED : CORE_R_DONE;
+	case CORE_CMD_RESUME:
+		if (s != CORE_C_PAUSED && s != CORE_C_PAUSING) {
+			snprintf(d, dl, "not paused");
+			return CORE_R_CONFLICT;
+		}
+		if (c->co_latched) {
+			snprintf(d, dl, "acknowledge the safety stop first (%s)",
+			    c->co_latch_reason);
+			return CORE_R_SAFETY_LATCHED;
+		}
+		if (c->co_rig_alive == 0 || !c->co_rig_seen) {
+			snprintf(d, dl, "the rig is not there; resume once it "
+			    "is back");
+			return CORE_R_RIG_UNAVAILABLE;
+		}
+		if (c->co_error[0] != '\0') {
+			/* A trial whose end could not be written ends now. */
+			struct core_fx *fx = core_fx_add(c,
+			    CORE_FX_TRIAL_FAIL_RUNNING);
+
+			if (fx != NULL) {
+				fx->fx_campaign = cp->cp_id;
+				snprintf(fx->fx_text, sizeof(fx->fx_text), "%s",
+				    vocab_trial_status_names[VOCAB_TRIAL_FAULTED]);
+				snprintf(fx->fx_reason, sizeof(fx->fx_reason),
+				    "%s", c->co_error);
+			}
+			for (int i = 0; i < cp->cp_ntrials; i++)
+				if (cp->cp_trials[i].ctr_status ==
+				    VOCAB_TRIAL_RUNNING && (!active ||
+				    i != c->co_trial.tr_seq))
+					cp->cp_trials[i].ctr_status =
+					    VOCAB_TRIAL_FAULTED;
+			c->co_error[0] = '\0';
+		}
+		(void)core_camp_fsm(c, CORE_CE_RESUME);
+		snprintf(d, dl, "resumed");
+		return CORE_R_DONE;
+	case CORE_CMD_STOP:
+		if (s == CORE_C_STOPPING || s == CORE_C_ABORTING) {
+			snprintf(d, dl, "already ending");
+			return CORE_R_CONFLICT;
+		}
+		snprintf(cp->cp_reason, sizeof(cp->cp_reason), "stopped by %s",
+		    cmd->cc_actor);
+		(void)core_camp_fsm(c, CORE_CE_STOP);
+		snprintf(d, dl, active ? "stopping after the current trial" :
+		    "stopped");
+		return active ? CORE_R_ACCEPTED : CORE_R_DONE;
+	case CORE_CMD_ABORT:
+		if (s == CORE_C_ABORTING) {
+			snprintf(d, dl, "already aborting");
+			return CORE_R_CONFLICT;
+		}
+		snprintf(cp->cp_reason, sizeof(cp->cp_reason), "aborted by %s",
+		    cmd->cc_actor);
+		(void)core_camp_fsm(c, CORE_CE_ABORT);
+		snprintf(d, dl, active ? "stopping motion, retracting" :
+		    "aborted");
+		return active ? CORE_R_ACCEPTED : CORE_R_DONE;
+	default:
+		snprintf(d, dl, "unknown command");
+		return CORE_R_CONFLICT;
+	}
+}
+
+static enum core_result
+cmd_sample(struct core *c, const struct core_cmd *cmd, char *d, size_t dl)
+{
+	int	s;
+
+	if (!c->co_rig_hardware) {
+		snprintf(d, dl, "the simulator loads its own samples");
+		return CORE_R_CONFLICT;
+	}
+	if (c->co_pending_sample[0] != '\0') {
+		snprintf(d, dl, "a confirmed sample already waits for the next "
+		    "trial");
+		return CORE_R_CONFLICT;
+	}
+	if (cmd->cc_sample_known) {
+		snprintf(d, dl, "this sample id was recorded before; a sample "
+		    "is never used twice");
+		return CORE_R_SAMPLE_USED;
+	}
+	for (s = 0; s < CORE_NSEG; s++)
+		if (fabs(c->co_pos_mm[s]) > VOCAB_SURFACE_MM) {
+			snprintf(d, dl, "the probe is not at the surface (segment "
+			    "%d at %.2f mm): retract it first", s,
+			    c->co_pos_mm[s]);
+			return CORE_R_CONFLICT;
+		}
+	snprintf(c->co_pending_sample, sizeof(c->co_pending_sample), "%s",
+	    cmd->cc_sample_id);
+	snprintf(c->co_pending_props, sizeof(c->co_pending_props), "%s",
+	    cmd->cc_sample_props);
+	if (c->co_trial.tr_state == CORE_T_LOADING) {
+		core_trial_use_pending(c);
+		snprintf(d, dl, "sample confirmed; the trial starts");
+		return CORE_R_DONE;
+	}
+	snprintf(d, dl, "sample confirmed for the next trial");
+	return CORE_R_ACCEPTED;
+}
+
+enum core_result
+core_command(struct core *c, const struct core_cmd *cmd, char *d, size_t dl)
+{
+	struct core_fx	*fx;
+
+	switch (cmd->cc_kind) {
+	case CORE_CMD_PAUSE:
+	case CORE_CMD_RESUME:
+	case CORE_CMD_STOP:
+	case CORE_CMD_ABORT:
+		return cmd_campaign(c, cmd, d, dl);
+	case CORE_CMD_ACK_SAFETY:
+		if (!c->co_latched) {
+			snprintf(d, dl, "no safety stop to acknowledge");
+			return CORE_R_CONFLICT;
+		}
+		(void)core_rig_plain(c, CORE_FX_ACK_SAFETY);
+		if ((fx = core_fx_add(c, CORE_FX_LATCH_ACK)) != NULL)
+			snprintf(fx->fx_text, sizeof(fx->fx_text), "%s",
+			    cmd->cc_actor);
+		c->co_latched = 0;
+		snprintf(d, dl, "safety stop acknowledged (%s); resume the "
+		    "campaign to carry on", c->co_latch_reason);
+		c->co_latch_reason[0] = '\0';
+		return CORE_R_DONE;
+	case CORE_CMD_SAMPLE:
+		return cmd_sample(c, cmd, d, dl);
+	default:
+		snprintf(d, dl, "unknown command %d", (int)cmd->cc_kind);
+		return CORE_R_CONFLICT;
+	}
+}
+
+/* --- what the core shows ---------------------------------------------- */
+
+enum vocab_daemon_state
+core_state(const struct core *c)
+{
+	if (!c->co_rig_seen)
+		return VOCAB_STATE_WAITING_RIG;
+	if (c->co_latched)
+		return VOCAB_STATE_SAFETY_STOP;
+	if (c->co_trial.tr_state == CORE_T_PREFLIGHT)
+		return VOCAB_STATE_PREFLIGHT_FAILED;
+	switch (c->co_camp.cp_state) {
+	case CORE_C_RUNNING:
+		return VOCAB_STATE_RUNNING;
+	case CORE_C_PAUSING:
+		return VOCAB_STATE_PAUSING;
+	case CORE_C_PAUSED:
+		return VOCAB_STATE_PAUSED;
+	case CORE_C_STOPPING:
+	case CORE_C_ABORTING:
+		return VOCAB_STATE_STOPPING;
+	default:
+		return VOCAB_STATE_IDLE;
+	}
+}
+
+void
+core_reason(const struct core *c, char *r, size_t rl, char *a, size_t al)
+{
+	const struct core_campaign *cp = &c->co_camp;
+
+	r[0] = a[0] = '\0';
+	switch (core_state(c)) {
+	case VOCAB_STATE_WAITING_RIG:
+		snprintf(r, rl, "no rig has reported on the DDS domain");
+		snprintf(a, al, "start the rig's bridge (or probesim) on this "
+		    "domain with the shipped DDS configuration");
+		break;
+	case VOCAB_STATE_SAFETY_STOP:
+		snprintf(r, rl, "safety stop: %s", c->co_latch_reason);
+		snprintf(a, al, "acknowledge it (probectl safety ack, POST "
+		    "/safety/ack or the page), then resume the campaign");
+		break;
+	case VOCAB_STATE_PREFLIGHT_FAILED:
+		snprintf(r, rl, "pre-flight: %s", c->co_trial.tr_preflight);
+		snprintf(a, al, "fix what the check names: it is checked again "
+		    "every second, and the trial tares afresh once it passes");
+		break;
+	case VOCAB_STATE_PAUSED:
+		snprintf(r, rl, "%s", c->co_error[0] ? c->co_error :
+		    cp->cp_reason[0] ? cp->cp_reason : "paused by an operator");
+		snprintf(a, al, "resume campaign %" PRId64 " (probectl campaign "
+		    "resume %" PRId64 ")", cp->cp_id, cp->cp_id);
+		break;
+	case VOCAB_STATE_PAUSING:
+		snprintf(r, rl, "pausing after the current trial");
+		snprintf(a, al, "wait for the trial to end; resume cancels the "
+		    "pause");
+		break;
+	case VOCAB_STATE_STOPPING:
+		snprintf(r, rl, "%s", cp->cp_reason);
+		snprintf(a, al, "wait: the campaign ends %s",
+		    cp->cp_state == CORE_C_ABORTING ? "once the probe is "
+		    "retracted" : "after the current trial");
+		break;
+	case VOCAB_STATE_IDLE:
+		snprintf(r, rl, "%s", c->co_error[0] ? c->co_error :
+		    "no campaign queued");
+		snprintf(a, al, "submit a campaign (probectl campaign submit)");
+		break;
+	default:
+		break;
+	}
+}
+
+int64_t
+core_next_deadline(const struct core *c)
+{
+	const struct core_trial	*t = &c->co_trial;
+
+	if (t->tr_state == CORE_T_TARE)
+		return t->tr_t_start_ns + CORE_TARE_NS;
+	if (t->tr_state == CORE_T_HOLD)
+		return t->tr_t_hold_ns + (int64_t)llround(t->tr_hold_s * 1e9);
+	return INT64_MAX;
+}
+
+int
+core_wants_time(const struct core *c)
+{
+	return core_trial_active(c) && c->co_trial.tr_state != CORE_T_LOADING &&
+	    c->co_trial.tr_state != CORE_T_PREFLIGHT;
+}
+
+/* Rig seconds one trial of method m takes: tare, insert, hold, retract. */
+static double
+core_trial_s(const struct campaign_spec *cs, int m)
+{
+	struct plan_spec	ps;
+
+	campaign_plan(cs, m, &ps);
+	return (double)CORE_TARE_NS * 1e-9 + plan_duration_s(&ps) +
+	    cs->cs_hold_s + cs->cs_depth_mm / CORE_RETRACT_MM_S;
+}
+
+void
+core_eta(const struct core *c, double *eta_s, double *trial_frac)
+{
+	const struct core_campaign *cp = &c->co_camp;
+	const struct core_trial	*t = &c->co_trial;
+	double			 left = 0, dur, el;
+	int			 m, n, active = core_trial_active(c);
+
+	*eta_s = -1;
+	*trial_frac = 0;
+	if (cp->cp_id == 0)
+		return;
+	for (m = 0; m < cp->cp_spec.cs_nmethods; m++) {
+		n = cp->cp_spec.cs_repeats - cp->cp_done_of[m];
+		if (active && t->tr_method_idx == m)
+			n--;
+		if (n > 0)
+			left += n * core_trial_s(&cp->cp_spec, m);
+	}
+	if (active) {
+		dur = core_trial_s(&cp->cp_spec, t->tr_method_idx);
+		el = t->tr_state > CORE_T_LOADING ? (double)(c->co_complete_ns -
+		    t->tr_t_start_ns) * 1e-9 : 0;
+		if (el > dur)
+			el = dur;
+		*trial_frac = dur > 0 ? el / dur : 0;
+		left += dur - el;
+	}
+	*eta_s = left;
+}
