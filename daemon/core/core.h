@@ -69,6 +69,8 @@
  *  ABORT in LOADING or PREFLIGHT: stop all, end "aborted" (nothing moved).
  *  ABORT in TARE..HOLD: stop all, retract, end "aborted".
  *  SAFETY (over-force) in TARE..HOLD: stop all, retract, "aborted_safety".
+ *  ABORT or SAFETY in RETRACT: the retraction goes on (a safety stop is
+ *  latched); nothing ever stops a probe on its way out.
  *  FAULT in any active state: stop all, end "faulted".
  *  Any other (state, event) pair is unexpected: logged, and a FAULT.
  */

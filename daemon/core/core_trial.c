@@ -57,6 +57,8 @@ enum trial_action {
 	TA_ABORT_IDLE,
 	TA_FAULT,
 	TA_SAFETY,
+	TA_KEEP,
+	TA_LATCH,
 	TA_N
 };
 
@@ -84,6 +86,8 @@ static const struct trial_transition {
 	{ M(CORE_T_LOADING),	CORE_TE_ABORT,		TA_ABORT_IDLE,	CORE_T_DONE },
 	{ T_RUNNING,		CORE_TE_ABORT,		TA_ABORT,	CORE_T_RETRACT },
 	{ T_RUNNING,		CORE_TE_SAFETY,		TA_SAFETY,	CORE_T_RETRACT },
+	{ M(CORE_T_RETRACT),	CORE_TE_ABORT,		TA_KEEP,	CORE_T_RETRACT },
+	{ M(CORE_T_RETRACT),	CORE_TE_SAFETY,		TA_LATCH,	CORE_T_RETRACT },
 	{ CORE_T_ACTIVE_MASK,	CORE_TE_FAULT,		TA_FAULT,	CORE_T_DONE },
 	{ 0,			0,			0,		0 }
 };
@@ -528,6 +532,27 @@ act_safety(struct core *c, int64_t t_ns)
 	return act_retract(c, t_ns);
 }
 
+/* Aborted while retracting: the retraction goes on, and ends the trial. */
+static int
+act_keep(struct core *c, int64_t t_ns)
+{
+	(void)c;
+	(void)t_ns;
+	return 0;
+}
+
+/* Over-force while retracting: latch, and keep retracting (outward). */
+static int
+act_latch(struct core *c, int64_t t_ns)
+{
+	struct core_trial	*t = &c->co_trial;
+
+	t->tr_pause_campaign = 1;
+	core_latch(c, t->tr_reason);
+	core_event(c, t_ns, VOCAB_EV_SAFETY_STOP, t->tr_reason);
+	return 0;
+}
+
 static int (*const trial_actions[TA_N])(struct core *, int64_t) = {
 	[TA_LOAD] = act_load,
 	[TA_TARE] = act_tare,
@@ -542,6 +567,8 @@ static int (*const trial_actions[TA_N])(struct core *, int64_t) = {
 	[TA_ABORT_IDLE] = act_abort_idle,
 	[TA_FAULT] = act_fault,
 	[TA_SAFETY] = act_safety,
+	[TA_KEEP] = act_keep,
+	[TA_LATCH] = act_latch,
 };
 
 int
@@ -568,6 +595,12 @@ core_trial_fsm(struct core *c, enum core_trial_event ev, int64_t t_ns)
 	}
 	t->tr_state = tt->to;
 	t->tr_transitions++;
+	/*
+	 * Leaving a state in which the rig is given no time: the silence
+	 * watch counts from now, not from the last sample before the wait.
+	 */
+	if (from == CORE_T_LOADING || from == CORE_T_PREFLIGHT)
+		t->tr_start_mono_ns = c->co_mono_ns;
 	core_log(c, 2, "trial %d: %s --%s--> %s", t->tr_seq + 1,
 	    core_trial_state_names[from], core_trial_event_names[ev],
 	    core_trial_state_names[t->tr_state]);
