@@ -105,11 +105,11 @@ http_get_status(struct http_req *rq, struct MHD_Connection *c)
 	struct MHD_Response	*r;
 	struct status_snap	 s;
 	const char		*inm;
-	char			 etag[32], tag[28], body[3072], camp[512];
+	char			 etag[32], tag[28], body[4096], camp[512];
 	char			 trial[768], last[512], eta[32], frac[32];
 	char			 force[32], probe[32], tp[32];
 	char			 e1[300], e2[80], e3[40], e4[80], e5[40], e6[40];
-	char			 e7[40];
+	char			 e7[40], why[420], next[420], err[340];
 	int			 n;
 
 	status_read(&h->h_pd->pd_status, &s);
@@ -162,16 +162,20 @@ http_get_status(struct http_req *rq, struct MHD_Connection *c)
 	    http_json_str(e1, sizeof(e1), s.ss_rig_id) == -1 ||
 	    http_json_str(e7, sizeof(e7), s.ss_rig_kind) == -1 ||
 	    http_json_str(e5, sizeof(e5), s.ss_trial_id != 0 ? s.ss_phase :
-	    "") == -1)
+	    "") == -1 ||
+	    http_json_str(why, sizeof(why), s.ss_reason) == -1 ||
+	    http_json_str(next, sizeof(next), s.ss_action) == -1 ||
+	    http_json_str(err, sizeof(err), s.ss_error) == -1)
 		return http_reply_error(rq, c, 500, "internal", "status");
 	n = snprintf(body, sizeof(body), "{\"version\":\"" PROBED_VERSION "\","
-	    "\"state\":%s,\"state_version\":%" PRIu64 ",\"campaign\":%s,"
+	    "\"state\":%s,\"reason\":%s,\"next_action\":%s,\"error\":%s,"
+	    "\"state_version\":%" PRIu64 ",\"campaign\":%s,"
 	    "\"trial\":%s,\"phase\":%s,\"progress\":{\"done\":%d,\"total\":%d,"
 	    "\"fraction\":%s},\"eta_s\":%s,\"last_force_n\":%s,"
 	    "\"sensor_t_ns\":%" PRId64 ",\"probe_mm\":%s,\"rig\":{\"id\":%s,"
 	    "\"kind\":%s},\"force_samples\":%" PRId64 ",\"campaigns_queued\":%d,"
 	    "\"last_campaign\":%s}",
-	    e6, s.ss_version, camp, trial, e5, s.ss_trials_done,
+	    e6, why, next, err, s.ss_version, camp, trial, e5, s.ss_trials_done,
 	    s.ss_trials_total, frac, eta, force, s.ss_sensor_t_ns, probe, e1,
 	    e7, s.ss_force_samples, s.ss_campaigns_queued, last);
 	if (n < 0 || (size_t)n >= sizeof(body))

@@ -642,7 +642,15 @@ simnode_ms_to_completion(const struct simnode *sn)
 	return best < 1 ? 1 : (int64_t)best;
 }
 
-/* Pace: sleep until the wall clock has caught up with simulated time. */
+/*
+ * Pace: sleep until the wall clock has caught up with simulated time.
+ * Time spent waiting (no grant, a daemon that idled or paused) is not
+ * banked: a simulator more than SIM_PACE_SLACK_NS behind the wall clock
+ * takes the wall clock as its new origin, so that motion after an idle
+ * spell runs at the pace again instead of flat out.
+ */
+#define SIM_PACE_SLACK_NS	INT64_C(50000000)
+
 static void
 simnode_pace(struct simnode *sn)
 {
@@ -653,6 +661,11 @@ simnode_pace(struct simnode *sn)
 	due = sn->sn_wall0_ns + (int64_t)((double)(sn->sn_now_ns -
 	    sn->sn_sim0_ns) / sn->sn_cfg.sc_pace);
 	now = simnode_wall_ns();
+	if (due < now - SIM_PACE_SLACK_NS) {
+		sn->sn_wall0_ns = now;
+		sn->sn_sim0_ns = sn->sn_now_ns;
+		return;
+	}
 	if (due > now)
 		dds_sleepfor(due - now);
 }

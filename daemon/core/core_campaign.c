@@ -404,6 +404,9 @@ core_camp_fsm(struct core *c, enum core_camp_event ev)
 	const struct camp_transition	*tt;
 	enum core_camp_state		 from = c->co_camp.cp_state, to;
 
+	/* IDLE says that no trial runs: with one running it is refused. */
+	if (ev == CORE_CE_IDLE && core_trial_active(c))
+		return -1;
 	for (tt = camp_tbl; tt->from != 0; tt++)
 		if ((tt->from & M(from)) && tt->event == ev)
 			break;

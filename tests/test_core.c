@@ -1,0 +1,516 @@
+/*
+ * test_core.c -- the experiment core alone (daemon/core/): no DDS, no
+ * SQLite, no clock.  Walks every (state, event) pair of the trial and the
+ * campaign tables against an expectation written here from the diagrams
+ * in core.h, and drives whole trials by events, reading the effects.
+ */
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include <cmocka.h>
+
+#include "core_int.h"
+
+/* --- helpers ----------------------------------------------------------- */
+
+static struct core *
+tc_new(void)
+{
+	struct core		*c = calloc(1, sizeof(*c));
+	struct core_config	 cf = { 5.0, 0, INT64_C(250000000) };
+
+	assert_non_null(c);
+	assert_int_equal(core_init(c, &cf), 0);
+	core_on_rig_seen(c, 0, 0);
+	core_on_liveliness(c, 1);
+	core_effects_clear(c);
+	return c;
+}
+
+static void
+tc_free(struct core *c)
+{
+	core_free(c);
+	free(c);
+}
+
+/* Does the effects list hold an effect of kind k (with text, if given)? */
+static int
+tc_has(const struct core *c, enum core_fx_kind k, const char *text)
+{
+	const struct core_fx	*fx;
+	size_t			 i, n;
+
+	fx = core_effects(c, &n);
+	for (i = 0; i < n; i++)
+		if (fx[i].fx_kind == k && (text == NULL ||
+		    strcmp(fx[i].fx_text, text) == 0))
+			return 1;
+	return 0;
+}
+
+static size_t
+tc_count(const struct core *c, enum core_fx_kind k)
+{
+	const struct core_fx	*fx;
+	size_t			 i, n, m = 0;
+
+	fx = core_effects(c, &n);
+	for (i = 0; i < n; i++)
+		m += fx[i].fx_kind == k;
+	return m;
+}
+
+/* Load a campaign of one direct trial (depth mm) into c. */
+static void
+tc_campaign(struct core *c, double depth_mm, enum vocab_campaign_status st)
+{
+	struct core_campaign_ev	ev;
+
+	memset(&ev, 0, sizeof(ev));
+	ev.ce_id = 7;
+	campaign_spec_default(&ev.ce_spec);
+	ev.ce_spec.cs_nmethods = 1;
+	ev.ce_spec.cs_repeats = 1;
+	ev.ce_spec.cs_depth_mm = depth_mm;
+	ev.ce_spec.cs_hold_s = 1;
+	ev.ce_spec.cs_methods[0].cm_speed_mm_s = 5;
+	ev.ce_status = st;
+	c->co_loading = 1;
+	core_on_campaign(c, &ev);
+}
+
+/* A core whose trial is in state s (reached by the table itself). */
+static struct core *
+tc_trial_in(enum core_trial_state s)
+{
+	struct core	*c = tc_new();
+
+	if (s == CORE_T_IDLE)
+		return c;
+	tc_campaign(c, 10, VOCAB_CAMPAIGN_RUNNING);
+	assert_int_equal(c->co_trial.tr_state, CORE_T_LOADING);
+	if (s == CORE_T_DONE) {
+		assert_int_equal(core_trial_fsm(c, CORE_TE_ABORT, 0), 0);
+		assert_int_equal(c->co_trial.tr_state, CORE_T_DONE);
+	} else if (s != CORE_T_LOADING) {
+		/* the table's own way there, then the state itself */
+		snprintf(c->co_trial.tr_sample_id, 65, "s-1");
+		assert_int_equal(core_trial_fsm(c, CORE_TE_SAMPLE_READY, 0), 0);
+		if (s == CORE_T_PREFLIGHT) {
+			snprintf(c->co_trial.tr_preflight, 160, "test");
+			assert_int_equal(core_trial_fsm(c,
+			    CORE_TE_PREFLIGHT_FAIL, 0), 0);
+		} else if (s != CORE_T_TARE) {
+			assert_int_equal(core_trial_fsm(c, CORE_TE_TARE_DONE,
+			    0), 0);
+			if (s == CORE_T_HOLD || s == CORE_T_RETRACT)
+				assert_int_equal(core_trial_fsm(c,
+				    CORE_TE_INSERT_DONE, 0), 0);
+			if (s == CORE_T_RETRACT)
+				assert_int_equal(core_trial_fsm(c,
+				    CORE_TE_HOLD_DONE, 0), 0);
+		}
+	}
+	assert_int_equal(c->co_trial.tr_state, s);
+	core_effects_clear(c);
+	return c;
+}
+
+/* --- the trial table --------------------------------------------------- */
+
+#define X	CORE_T_N	/* refused: -1, the state stays */
+#define F	(CORE_T_N + 1)	/* unexpected: faulted, DONE */
+
+/* The expectation, from the diagram in core.h. */
+static const int trial_expect[CORE_T_N][CORE_TE_N] = {
+	/* START SREADY SUSED TDONE PFAIL  POK  MDONE IDONE HDONE RDONE ABORT FAULT SAFETY */
+	[CORE_T_IDLE] = { CORE_T_LOADING, X, X, X, X, X, X, X, X, X, X, X, X },
+	[CORE_T_LOADING] = { F, CORE_T_TARE, CORE_T_LOADING, F, F, F, F, F, F,
+	    F, CORE_T_DONE, CORE_T_DONE, F },
+	[CORE_T_TARE] = { F, F, F, CORE_T_INSERT, CORE_T_PREFLIGHT, F, F, F,
+	    F, F, CORE_T_RETRACT, CORE_T_DONE, CORE_T_RETRACT },
+	[CORE_T_PREFLIGHT] = { F, F, F, F, F, CORE_T_TARE, F, F, F, F,
+	    CORE_T_RETRACT, CORE_T_DONE, CORE_T_RETRACT },
+	[CORE_T_INSERT] = { F, F, F, F, F, F, CORE_T_INSERT, CORE_T_HOLD, F,
+	    F, CORE_T_RETRACT, CORE_T_DONE, CORE_T_RETRACT },
+	[CORE_T_HOLD] = { F, F, F, F, F, F, F, F, CORE_T_RETRACT, F,
+	    CORE_T_RETRACT, CORE_T_DONE, CORE_T_RETRACT },
+	[CORE_T_RETRACT] = { F, F, F, F, F, F, F, F, F, CORE_T_DONE,
+	    CORE_T_RETRACT, CORE_T_DONE, CORE_T_RETRACT },
+	[CORE_T_DONE] = { X, X, X, X, X, X, X, X, X, X, X, X, X },
+};
+
+static void
+test_trial_every_pair(void **state)
+{
+	int	s, e, rc, want;
+
+	(void)state;
+	for (s = 0; s < CORE_T_N; s++)
+		for (e = 0; e < CORE_TE_N; e++) {
+			struct core	*c = tc_trial_in((enum core_trial_state)s);
+
+			if (e == CORE_TE_PREFLIGHT_FAIL)
+				snprintf(c->co_trial.tr_preflight, 160, "why");
+			want = trial_expect[s][e];
+			rc = core_trial_fsm(c, (enum core_trial_event)e, 1000);
+			if (want == X) {
+				assert_int_equal(rc, -1);
+				assert_int_equal(c->co_trial.tr_state, s);
+				assert_int_equal(core_effects(c, &(size_t){0}) ==
+				    NULL || tc_count(c, CORE_FX_MOVE) == 0, 1);
+			} else if (want == F) {
+				/* unexpected in an active state: a fault */
+				assert_int_equal(c->co_trial.tr_state,
+				    CORE_T_DONE);
+				assert_true(tc_has(c, CORE_FX_STOP_ALL, NULL));
+				assert_true(tc_has(c, CORE_FX_TRIAL_FINISH,
+				    "faulted"));
+			} else {
+				if ((int)c->co_trial.tr_state != want)
+					fail_msg("%s --%s--> %s, want %s",
+					    core_trial_state_names[s],
+					    core_trial_event_names[e],
+					    core_trial_state_names[
+					    c->co_trial.tr_state],
+					    core_trial_state_names[want]);
+				assert_int_equal(rc, 0);
+			}
+			/* Effects the diagram promises. */
+			if (e == CORE_TE_ABORT && want == CORE_T_RETRACT &&
+			    s != CORE_T_RETRACT) {
+				assert_true(tc_has(c, CORE_FX_STOP_ALL, NULL));
+				assert_int_equal(tc_count(c, CORE_FX_MOVE), 1);
+			}
+			if (e == CORE_TE_ABORT && s == CORE_T_RETRACT)
+				assert_false(tc_has(c, CORE_FX_STOP_ALL, NULL));
+			if (e == CORE_TE_SAFETY && want == CORE_T_RETRACT) {
+				assert_true(c->co_latched);
+				assert_true(tc_has(c, CORE_FX_LATCH_SET, NULL));
+				assert_int_equal(tc_has(c, CORE_FX_STOP_ALL,
+				    NULL), s != CORE_T_RETRACT);
+			}
+			if (e == CORE_TE_FAULT && want == CORE_T_DONE)
+				assert_true(tc_has(c, CORE_FX_TRIAL_FINISH,
+				    s == CORE_T_LOADING ? "faulted" : NULL));
+			if (e == CORE_TE_TARE_DONE && want == CORE_T_INSERT)
+				assert_true(tc_count(c, CORE_FX_MOVE) >= 1);
+			if (e == CORE_TE_START && want == CORE_T_LOADING)
+				assert_true(tc_has(c, CORE_FX_NEW_SAMPLE, NULL));
+			tc_free(c);
+		}
+}
+
+/* IDLE + START needs a trial row: it is walked through core_trial_start. */
+static void
+test_trial_start(void **state)
+{
+	struct core	*c = tc_new();
+
+	(void)state;
+	tc_campaign(c, 10, VOCAB_CAMPAIGN_RUNNING);
+	assert_int_equal(c->co_trial.tr_state, CORE_T_LOADING);
+	assert_true(tc_has(c, CORE_FX_TRIAL_INSERT, NULL));
+	assert_true(tc_has(c, CORE_FX_NEW_SAMPLE, NULL));
+	assert_true(tc_has(c, CORE_FX_CAMPAIGN_STATUS, "running"));
+	tc_free(c);
+}
+
+/* --- the campaign table ------------------------------------------------ */
+
+#define CX	CORE_C_N	/* refused */
+
+static const int camp_expect[CORE_C_N][CORE_CE_N] = {
+	/* LOAD_RUN  LOAD_PAUSED  PAUSE  RESUME  STOP  ABORT  HALT  IDLE */
+	[CORE_C_NONE] = { CORE_C_RUNNING, CORE_C_PAUSED, CX, CX, CX, CX, CX,
+	    CORE_C_NONE },
+	[CORE_C_RUNNING] = { CX, CX, CORE_C_PAUSING, CX, CORE_C_STOPPING,
+	    CORE_C_ABORTING, CORE_C_PAUSED, CORE_C_RUNNING },
+	[CORE_C_PAUSING] = { CX, CX, CX, CORE_C_RUNNING, CORE_C_STOPPING,
+	    CORE_C_ABORTING, CORE_C_PAUSED, CORE_C_PAUSED },
+	[CORE_C_PAUSED] = { CX, CX, CX, CORE_C_RUNNING, CORE_C_STOPPING,
+	    CORE_C_ABORTING, CORE_C_PAUSED, CORE_C_PAUSED },
+	[CORE_C_STOPPING] = { CX, CX, CX, CX, CX, CORE_C_ABORTING,
+	    CORE_C_STOPPING, CORE_C_NONE },
+	[CORE_C_ABORTING] = { CX, CX, CX, CX, CX, CX, CORE_C_ABORTING,
+	    CORE_C_NONE },
+};
+
+/* A core whose campaign is in state s, with its trial running (LOADING). */
+static struct core *
+tc_camp_in(enum core_camp_state s)
+{
+	struct core	*c = tc_new();
+
+	if (s == CORE_C_NONE) {
+		c->co_camp.cp_id = 0;
+		return c;
+	}
+	tc_campaign(c, 10, VOCAB_CAMPAIGN_RUNNING);
+	assert_int_equal(c->co_camp.cp_state, CORE_C_RUNNING);
+	if (s != CORE_C_RUNNING)
+		c->co_camp.cp_state = s;	/* the state under test */
+	core_effects_clear(c);
+	return c;
+}
+
+static void
+test_campaign_every_pair(void **state)
+{
+	int	s, e, rc, want;
+
+	(void)state;
+	for (s = 0; s < CORE_C_N; s++)
+		for (e = 0; e < CORE_CE_N; e++) {
+			struct core	*c = tc_camp_in((enum core_camp_state)s);
+
+			if (s == CORE_C_NONE && (e == CORE_CE_LOAD_RUNNING ||
+			    e == CORE_CE_LOAD_PAUSED)) {
+				/* what core_on_campaign sets before the event */
+				c->co_camp.cp_id = 9;
+				campaign_spec_default(&c->co_camp.cp_spec);
+			}
+			if (e == CORE_CE_IDLE && s != CORE_C_NONE) {
+				/* IDLE claims no trial runs: make it so */
+				assert_int_equal(core_camp_fsm(c, e), -1);
+				core_trial_reset(&c->co_trial);
+				c->co_camp.cp_trials[0].ctr_status =
+				    VOCAB_TRIAL_FAULTED;
+				core_effects_clear(c);
+			}
+			want = camp_expect[s][e];
+			rc = core_camp_fsm(c, (enum core_camp_event)e);
+			if (want == CX) {
+				assert_int_equal(rc, -1);
+				assert_int_equal(c->co_camp.cp_state, s);
+				assert_int_equal(core_effects(c, &(size_t){0}) ==
+				    NULL || tc_count(c, CORE_FX_CAMPAIGN_STATUS) ==
+				    0, 1);
+			} else {
+				assert_int_equal(rc, 0);
+				if ((int)c->co_camp.cp_state != want)
+					fail_msg("%s --%s--> %s, want %s",
+					    core_camp_state_names[s],
+					    core_camp_event_names[e],
+					    core_camp_state_names[
+					    c->co_camp.cp_state],
+					    core_camp_state_names[want]);
+			}
+			if (e == CORE_CE_HALT && want == CORE_C_PAUSED)
+				assert_true(tc_has(c, CORE_FX_CAMPAIGN_STATUS,
+				    "paused"));
+			if (e == CORE_CE_IDLE && s == CORE_C_STOPPING)
+				assert_true(tc_has(c, CORE_FX_CAMPAIGN_END,
+				    "stopped"));
+			if (e == CORE_CE_IDLE && s == CORE_C_ABORTING)
+				assert_true(tc_has(c, CORE_FX_CAMPAIGN_END,
+				    "aborted"));
+			if (e == CORE_CE_IDLE && s == CORE_C_NONE)
+				assert_true(tc_has(c, CORE_FX_LOAD_CAMPAIGN,
+				    NULL));
+			if (e == CORE_CE_ABORT && want == CORE_C_ABORTING)
+				/* the trial (LOADING) ends at once */
+				assert_true(tc_has(c, CORE_FX_TRIAL_FINISH,
+				    "aborted"));
+			tc_free(c);
+		}
+}
+
+/* --- whole trials, by events ------------------------------------------- */
+
+/* Feed the rig's side: a state every 10 ms, 10 force samples between. */
+struct tc_rig {
+	int64_t		t_ns;
+	uint64_t	seq;
+	double		pos[4];
+	uint64_t	done[4];
+	double		force_n;
+};
+
+static void
+tc_advance(struct core *c, struct tc_rig *r, int64_t until_ns)
+{
+	const struct core_fx	*fx;
+	struct core_state_ev	 st;
+	struct core_tick	 tk;
+	size_t			 i, n;
+	int			 k, s;
+
+	while (r->t_ns < until_ns) {
+		for (k = 0; k < 10; k++) {
+			r->t_ns += 1000000;
+			core_on_force(c, r->seq++, r->t_ns, r->force_n, 0, 1);
+		}
+		/* the rig: each move completes at once, at its target */
+		fx = core_effects(c, &n);
+		for (i = 0; i < n; i++)
+			if (fx[i].fx_kind == CORE_FX_MOVE)
+				for (s = 0; s < 4; s++)
+					if (fx[i].fx_seg == PLAN_ALL ||
+					    fx[i].fx_seg == s) {
+						r->pos[s] = fx[i].fx_mm;
+						r->done[s] = fx[i].fx_cmd_id;
+					}
+		core_effects_clear(c);
+		memset(&st, 0, sizeof(st));
+		st.te_t_ns = r->t_ns;
+		memcpy(st.te_pos_mm, r->pos, sizeof(st.te_pos_mm));
+		memcpy(st.te_completed, r->done, sizeof(st.te_completed));
+		core_on_state(c, &st);
+		memset(&tk, 0, sizeof(tk));
+		tk.tk_complete_ns = r->t_ns;
+		tk.tk_mono_ns = r->t_ns;
+		tk.tk_last_rx_mono_ns = r->t_ns;
+		tk.tk_free_mb = 1e6;
+		core_on_tick(c, &tk);
+	}
+}
+
+static void
+tc_sample(struct core *c, int64_t t_ns, const char *id, int known)
+{
+	struct core_status_ev	ev;
+
+	memset(&ev, 0, sizeof(ev));
+	ev.se_t_ns = t_ns;
+	ev.se_ours = 1;
+	ev.se_sample_loaded = 1;
+	ev.se_sample_known = known;
+	ev.se_last_cmd_id = c->co_cmd_id;
+	snprintf(ev.se_sample_id, sizeof(ev.se_sample_id), "%s", id);
+	core_on_status(c, &ev);
+}
+
+static void
+test_trial_completes(void **state)
+{
+	struct core	*c = tc_new();
+	struct tc_rig	 r = { 0 };
+
+	(void)state;
+	tc_campaign(c, 2, VOCAB_CAMPAIGN_RUNNING);
+	tc_sample(c, 0, "old", 1);		/* used before: ask again */
+	assert_true(tc_has(c, CORE_FX_EVENT, "sample_refused"));
+	assert_int_equal(c->co_trial.tr_state, CORE_T_LOADING);
+	tc_sample(c, 0, "fresh", 0);
+	assert_int_equal(c->co_trial.tr_state, CORE_T_TARE);
+	assert_true(tc_has(c, CORE_FX_SAMPLE_INSERT, "fresh"));
+	core_effects_clear(c);
+	tc_advance(c, &r, CORE_TARE_NS + 20000000);
+	assert_true(c->co_trial.tr_state == CORE_T_INSERT ||
+	    c->co_trial.tr_state == CORE_T_HOLD);
+	tc_advance(c, &r, 3000000000);
+	/* retracted and done: the campaign completes, nothing left */
+	assert_int_equal(c->co_camp.cp_id, 0);
+	assert_int_equal(c->co_camp.cp_end, VOCAB_CAMPAIGN_COMPLETED);
+	assert_false(c->co_failed);
+	tc_free(c);
+}
+
+static void
+test_over_force_latches(void **state)
+{
+	struct core		*c = tc_new();
+	struct tc_rig		 r = { 0 };
+	struct core_cmd		 cmd;
+	char			 d[256];
+
+	(void)state;
+	tc_campaign(c, 10, VOCAB_CAMPAIGN_RUNNING);
+	tc_sample(c, 0, "s1", 0);
+	tc_advance(c, &r, CORE_TARE_NS + 100000000);
+	assert_true(c->co_trial.tr_state == CORE_T_INSERT ||
+	    c->co_trial.tr_state == CORE_T_HOLD);
+	r.force_n = 9.0;			/* over the 5 N limit */
+	tc_advance(c, &r, r.t_ns + 20000000);
+	assert_true(c->co_latched);
+	assert_int_equal(core_state(c), VOCAB_STATE_SAFETY_STOP);
+	/* resume is refused until acknowledged */
+	memset(&cmd, 0, sizeof(cmd));
+	cmd.cc_kind = CORE_CMD_RESUME;
+	cmd.cc_campaign = 7;
+	tc_advance(c, &r, r.t_ns + 2000000000);
+	assert_int_equal(core_command(c, &cmd, d, sizeof(d)),
+	    CORE_R_SAFETY_LATCHED);
+	cmd.cc_kind = CORE_CMD_ACK_SAFETY;
+	assert_int_equal(core_command(c, &cmd, d, sizeof(d)), CORE_R_DONE);
+	assert_true(tc_has(c, CORE_FX_ACK_SAFETY, NULL));
+	cmd.cc_kind = CORE_CMD_RESUME;
+	assert_int_equal(core_command(c, &cmd, d, sizeof(d)), CORE_R_DONE);
+	assert_int_equal(c->co_camp.cp_state, CORE_C_RUNNING);
+	tc_free(c);
+}
+
+static void
+test_pause_is_pausing(void **state)
+{
+	struct core	*c = tc_new();
+	struct core_cmd	 cmd;
+	char		 d[256], r[200], a[200];
+
+	(void)state;
+	tc_campaign(c, 10, VOCAB_CAMPAIGN_RUNNING);
+	memset(&cmd, 0, sizeof(cmd));
+	cmd.cc_kind = CORE_CMD_PAUSE;
+	cmd.cc_campaign = 7;
+	assert_int_equal(core_command(c, &cmd, d, sizeof(d)), CORE_R_ACCEPTED);
+	assert_int_equal(core_state(c), VOCAB_STATE_PAUSING);
+	core_reason(c, r, sizeof(r), a, sizeof(a));
+	assert_non_null(strstr(r, "pausing"));
+	assert_int_equal(core_command(c, &cmd, d, sizeof(d)), CORE_R_CONFLICT);
+	cmd.cc_campaign = 8;
+	assert_int_equal(core_command(c, &cmd, d, sizeof(d)),
+	    CORE_R_NOT_RUNNING);
+	tc_free(c);
+}
+
+/* A hardware rig: a sample confirmed with the probe inside is refused. */
+static void
+test_sample_refused_inside(void **state)
+{
+	struct core		*c = tc_new();
+	struct core_state_ev	 st;
+	struct core_cmd		 cmd;
+	char			 d[256];
+
+	(void)state;
+	c->co_rig_hardware = 1;
+	memset(&st, 0, sizeof(st));
+	st.te_pos_mm[2] = 12.0;
+	core_on_state(c, &st);
+	memset(&cmd, 0, sizeof(cmd));
+	cmd.cc_kind = CORE_CMD_SAMPLE;
+	snprintf(cmd.cc_sample_id, sizeof(cmd.cc_sample_id), "G1");
+	assert_int_equal(core_command(c, &cmd, d, sizeof(d)), CORE_R_CONFLICT);
+	assert_non_null(strstr(d, "not at the surface"));
+	st.te_pos_mm[2] = 0.0;
+	core_on_state(c, &st);
+	assert_int_equal(core_command(c, &cmd, d, sizeof(d)), CORE_R_ACCEPTED);
+	cmd.cc_sample_known = 1;
+	c->co_pending_sample[0] = '\0';
+	assert_int_equal(core_command(c, &cmd, d, sizeof(d)),
+	    CORE_R_SAMPLE_USED);
+	tc_free(c);
+}
+
+int
+main(void)
+{
+	const struct CMUnitTest tests[] = {
+		cmocka_unit_test(test_trial_every_pair),
+		cmocka_unit_test(test_trial_start),
+		cmocka_unit_test(test_campaign_every_pair),
+		cmocka_unit_test(test_trial_completes),
+		cmocka_unit_test(test_over_force_latches),
+		cmocka_unit_test(test_pause_is_pausing),
+		cmocka_unit_test(test_sample_refused_inside),
+	};
+
+	return cmocka_run_group_tests(tests, NULL, NULL);
+}
