@@ -194,27 +194,18 @@ static const char *const control_cmd_names[PROBED_CMD_N] = {
 	[PROBED_CMD_ACK_SAFETY] = "ack_safety", [PROBED_CMD_SAMPLE] = "sample",
 };
 
-/* SUBMIT: the document was validated by the caller; check it again. */
+/* SUBMIT: the document was parsed and validated once, by the caller. */
 static void
 control_submit(struct probed *pd, const struct probed_cmd *c,
     struct probed_reply *r)
 {
-	struct campaign_spec	cs;
-	char			err[CAMPAIGN_ERR_LEN];
-	int			rc;
 	int64_t			id;
 
-	if (c->pcmd_spec == NULL) {
+	if (c->pcmd_campaign == NULL) {
 		control_reply(r, 400, "bad_request", "no campaign document");
 		return;
 	}
-	if ((rc = campaign_spec_parse(c->pcmd_spec, strlen(c->pcmd_spec), &cs,
-	    err)) != 0) {
-		control_reply(r, rc, rc == 400 ? "bad_request" : "out_of_range",
-		    "%s", err);
-		return;
-	}
-	if ((id = control_queue(pd, &cs)) == -1) {
+	if ((id = control_queue(pd, c->pcmd_campaign)) == -1) {
 		control_reply(r, 500, "internal", "cannot queue: %s",
 		    store_errmsg(pd->pd_store));
 		return;

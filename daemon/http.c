@@ -171,6 +171,8 @@ http_dispatch(void *cls, struct MHD_Connection *c, const char *url,
 		*upload_data_size = 0;
 		return MHD_YES;
 	}
+	if (rq->rq_call != NULL)
+		return http_call_finish(rq, c);	/* a write, answered */
 	if (rq->rq_route == -3)
 		return http_reply_405(rq, c, url, method);
 	if (rq->rq_route < 0)
@@ -233,6 +235,7 @@ http_completed(void *cls, struct MHD_Connection *c, void **req_cls,
 	if (rq == NULL)
 		return;
 	http_guard_busy(h, c, 0);
+	probed_call_release(rq->rq_call);
 	route = rq->rq_route >= 0 ? rq->rq_route : HTTP_NROUTES_MAX;
 	/* the path only: headers (and so the token) are never logged */
 	log_debug("http: %s %s: %d%s", rq->rq_route >= 0 ?

@@ -85,7 +85,19 @@ struct http_req {
 	int		 rq_too_large;
 	int		 rq_limited;	/* 429: too many failed tokens */
 	struct http_query rq_query;	/* the query arguments, checked */
+	/* a write waiting for the main loop, its connection suspended */
+	struct probed_call *rq_call;
+	struct MHD_Connection *rq_conn;
+	int		 rq_cmd_type;	/* enum probed_cmd_type */
+	int64_t		 rq_cmd_id;
+	const char	*rq_what;
 };
+
+/*
+ * The main loop answered (or the command was cancelled): reply now.  Called
+ * by the dispatcher when a suspended write is resumed (http_write.c).
+ */
+enum MHD_Result http_call_finish(struct http_req *rq, struct MHD_Connection *c);
 
 typedef enum MHD_Result (*http_handler)(struct http_req *,
     struct MHD_Connection *);

@@ -27,6 +27,7 @@
 
 #include <microhttpd.h>
 
+#include "cmdq.h"
 #include "feed.h"
 #include "http_int.h"
 #include "log.h"
@@ -53,6 +54,7 @@ struct http_sse {
 	int			 hs_thr_ok;
 	int			 hs_closing;
 	struct feed		*hs_feed;
+	struct probed_cmdq	*hs_cmdq;	/* its expired calls, cancelled each tick */
 	struct http_sse_conn	*hs_list;
 };
 
@@ -93,6 +95,8 @@ http_sse_ticker(void *arg)
 		pthread_mutex_unlock(&hs->hs_mtx);
 		if (closing)
 			return NULL;
+		/* Writes the main loop did not take in time: cancelled. */
+		(void)cmdq_expire(hs->hs_cmdq);
 	}
 }
 
@@ -108,6 +112,7 @@ http_sse_open(struct http *h)
 		return -1;
 	}
 	hs->hs_feed = h->h_pd->pd_feed;
+	hs->hs_cmdq = &h->h_pd->pd_cmdq;
 	h->h_sse = hs;
 	if (hs->hs_feed == NULL)
 		return 0;	/* no feed: GET /events answers 503 */

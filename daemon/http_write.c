@@ -93,27 +93,63 @@ out:
 	return rc;
 }
 
-/* Post cmd and turn the main loop's reply into ours. */
+/* The main loop answered a suspended write, or it was cancelled: resume. */
+static void
+http_call_done(void *arg)
+{
+	MHD_resume_connection(arg);
+}
+
+/*
+ * Post cmd and suspend the connection: no HTTP thread waits for the main
+ * loop.  The reply is made by http_call_finish() once the loop answered
+ * (after its commit), or once the command was cancelled for not being
+ * taken in HTTP_CALL_MS: exactly once, or not at all, and the reply says
+ * which.
+ */
 static enum MHD_Result
 http_call(struct http_req *rq, struct MHD_Connection *c,
     struct probed_cmd *cmd, const char *what)
+{
+	rq->rq_cmd_type = (int)cmd->pcmd_type;
+	rq->rq_cmd_id = cmd->pcmd_id;
+	rq->rq_what = what;
+	rq->rq_conn = c;
+	MHD_suspend_connection(c);
+	if (probed_call_async(rq->rq_h->h_pd, cmd, http_call_done, c,
+	    HTTP_CALL_MS, &rq->rq_call) == -1) {
+		MHD_resume_connection(c);
+		return http_reply_error(rq, c, 503, "unavailable", "the command "
+		    "queue is full; not carried out");
+	}
+	return MHD_YES;
+}
+
+enum MHD_Result
+http_call_finish(struct http_req *rq, struct MHD_Connection *c)
 {
 	struct probed_reply	 r;
 	struct MHD_Response	*resp;
 	json_t			*o;
 	char			 loc[64], *s;
 
-	(void)probed_call(rq->rq_h->h_pd, cmd, &r, HTTP_CALL_MS);
+	if (probed_call_result(rq->rq_call, &r) == 1) {
+		/* resumed before its answer (cannot happen): wait again */
+		MHD_suspend_connection(c);
+		return MHD_YES;
+	}
+	probed_call_release(rq->rq_call);
+	rq->rq_call = NULL;
 	if (r.pr_status < 200 || r.pr_status > 299)
 		return http_reply_error(rq, c, (unsigned int)r.pr_status,
 		    r.pr_error[0] != '\0' ? r.pr_error : "error", r.pr_detail);
-	if (cmd->pcmd_type == PROBED_CMD_SUBMIT) {
+	if (rq->rq_cmd_type == PROBED_CMD_SUBMIT) {
 		snprintf(loc, sizeof(loc), "/campaigns/%" PRId64, r.pr_id);
 		o = json_pack("{s:I, s:s, s:s}", "id", (json_int_t)r.pr_id,
 		    "status", "queued", "location", loc);
 	} else
-		o = json_pack("{s:I, s:s, s:s}", "id", (json_int_t)cmd->pcmd_id,
-		    "action", what, "detail", r.pr_detail);
+		o = json_pack("{s:I, s:s, s:s}", "id", (json_int_t)rq->rq_cmd_id,
+		    "action", rq->rq_what, "detail", r.pr_detail);
 	s = o != NULL ? json_dumps(o, JSON_COMPACT) : NULL;
 	json_decref(o);
 	if (s == NULL)
@@ -126,7 +162,7 @@ http_call(struct http_req *rq, struct MHD_Connection *c,
 	}
 	MHD_add_response_header(resp, MHD_HTTP_HEADER_CONTENT_TYPE,
 	    "application/json");
-	if (cmd->pcmd_type == PROBED_CMD_SUBMIT)
+	if (rq->rq_cmd_type == PROBED_CMD_SUBMIT)
 		MHD_add_response_header(resp, MHD_HTTP_HEADER_LOCATION, loc);
 	return http_queue(rq, c, (unsigned int)r.pr_status, resp);
 }
@@ -156,8 +192,9 @@ http_post_campaigns(struct http_req *rq, struct MHD_Connection *c)
 		snprintf(cs.cs_operator, sizeof(cs.cs_operator), "%s",
 		    cmd.pcmd_actor);
 	cmd.pcmd_type = PROBED_CMD_SUBMIT;
-	if ((cmd.pcmd_spec = campaign_spec_dump(&cs)) == NULL)
+	if ((cmd.pcmd_campaign = malloc(sizeof(cs))) == NULL)
 		return http_reply_json(rq, c, 500, NULL);
+	*cmd.pcmd_campaign = cs;	/* parsed once; the loop dumps it once */
 	return http_call(rq, c, &cmd, "submit");
 }
 

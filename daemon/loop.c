@@ -707,6 +707,7 @@ loop_drain_commands(struct probed *pd)
 			break;
 		}
 		free(c.pcmd_spec);
+		free(c.pcmd_campaign);
 		cmdq_answer(&c, &r);
 	}
 	return n;

@@ -420,6 +420,7 @@ main(int argc, char **argv)
 			rc = 1;
 	}
 out:
+	cmdq_close(&pd->pd_cmdq);	/* no write waits for a loop that is gone */
 	http_close(pd->pd_http);
 	simnode_close(pd->pd_sim);
 	rig_close(pd->pd_rig);

@@ -57,7 +57,7 @@ enum probed_cmd_type {
 	PROBED_CMD_NONE = 0,
 	PROBED_CMD_WAKE,	/* re-read the campaign queue */
 	PROBED_CMD_QUIT,
-	PROBED_CMD_SUBMIT,	/* queue pcmd_spec (normalised JSON); reply id */
+	PROBED_CMD_SUBMIT,	/* queue pcmd_campaign (parsed once); reply id */
 	PROBED_CMD_PAUSE,	/* campaign pcmd_id: finish the trial, then wait */
 	PROBED_CMD_RESUME,	/* campaign pcmd_id: carry on */
 	PROBED_CMD_STOP,	/* campaign pcmd_id: end after the current trial */
@@ -76,14 +76,16 @@ struct probed_reply {
 	int64_t		pr_id;		/* SUBMIT: the new campaign's id */
 };
 
-struct probed_call;		/* private to loop.c: a pending probed_call() */
+struct probed_call;		/* private to cmdq.c: a pending probed_call() */
+struct campaign_spec;
 
 struct probed_cmd {
 	enum probed_cmd_type	 pcmd_type;
 	int64_t			 pcmd_id;	/* campaign id */
 	char			 pcmd_actor[64];	/* who, for the audit log */
 	char			 pcmd_note[256];	/* optional operator note */
-	char			*pcmd_spec;	/* SUBMIT: malloc'ed; the loop frees it */
+	char			*pcmd_spec;	/* SAMPLE: malloc'ed; the loop frees it */
+	struct campaign_spec	*pcmd_campaign;	/* SUBMIT: malloc'ed, validated; likewise */
 	struct probed_call	*pcmd_call;	/* set by probed_call(); NULL otherwise */
 };
 
@@ -93,6 +95,7 @@ struct probed_cmdq {
 	pthread_mutex_t		cq_mtx;
 	struct probed_cmd	cq_ring[PROBED_CMDQ_LEN];
 	unsigned int		cq_head, cq_len;
+	int			cq_closed;	/* the main loop is gone */
 };
 
 /*
@@ -157,7 +160,8 @@ struct probed {
 
 /*
  * Post a command to the main loop and wake it; any thread.  Ownership of
- * cmd->pcmd_spec passes to the loop, even on failure.
+ * cmd->pcmd_spec and cmd->pcmd_campaign passes to the loop, even on
+ * failure.
  * @retval 0 posted
  * @retval -1 the queue is full
  */
@@ -174,5 +178,30 @@ int	probed_post(struct probed *pd, const struct probed_cmd *cmd);
  */
 int	probed_call(struct probed *pd, struct probed_cmd *cmd,
 	    struct probed_reply *reply, int timeout_ms);
+
+/*
+ * Post a command without waiting (any thread but the main loop's): done(arg)
+ * is called once, from the main loop's thread when the command was carried
+ * out and answered, or from cmdq_expire() when it was not taken within
+ * timeout_ms and so was cancelled, never carried out.  Then read the
+ * answer with probed_call_result(); always probed_call_release() it.
+ * @param[out] out  the call
+ * @retval 0 posted
+ * @retval -1 queue full or out of memory (not carried out; no done())
+ */
+int	probed_call_async(struct probed *pd, struct probed_cmd *cmd,
+	    void (*done)(void *arg), void *arg, int timeout_ms,
+	    struct probed_call **out);
+
+/*
+ * The answer of an asynchronous call.
+ * @retval 0 answered (*reply filled)
+ * @retval 1 not yet
+ * @retval -1 cancelled, not carried out (*reply: 503, saying so)
+ */
+int	probed_call_result(struct probed_call *call, struct probed_reply *reply);
+
+/* Let go of an asynchronous call; a pending one is cancelled.  NULL is fine. */
+void	probed_call_release(struct probed_call *call);
 
 #endif /* PROBED_H */

@@ -19,13 +19,14 @@
 #include "topics.h"
 
 /* The node, for the signal handler's simnode_stop() (a guard condition). */
-static struct simnode *probesim_node;
+/* Set by the signal handler, polled by simnode_run(); the only static. */
+static volatile sig_atomic_t probesim_signalled;
 
 static void
 probesim_on_signal(int sig)
 {
 	(void)sig;
-	simnode_stop(probesim_node);
+	probesim_signalled = 1;		/* simnode_run() polls it */
 }
 
 static void
@@ -77,6 +78,7 @@ main(int argc, char **argv)
 	};
 	struct simnode_config	 sc;
 	struct sigaction	 sa;
+	struct simnode		*node = NULL;
 	char			 err[256];
 	int			 c, rc;
 
@@ -145,7 +147,8 @@ main(int argc, char **argv)
 	if (optind < argc)
 		args_die("probesim", "unexpected argument \"%s\"", argv[optind]);
 	log_init(sc.sc_verbose ? LOG_L_DEBUG : LOG_L_INFO, "probesim");
-	if (simnode_open(&probesim_node, &sc, err, sizeof(err)) == -1) {
+	sc.sc_stop_signal = &probesim_signalled;
+	if (simnode_open(&node, &sc, err, sizeof(err)) == -1) {
 		log_warnx("%s", err);
 		return 1;
 	}
@@ -156,7 +159,7 @@ main(int argc, char **argv)
 	sigaction(SIGTERM, &sa, NULL);
 	log_info("rig \"%s\" on DDS domain %u, seed %" PRIu64, sc.sc_rig_id,
 	    sc.sc_domain, sc.sc_seed);
-	rc = simnode_run(probesim_node) == 0 ? 0 : 1;
-	simnode_close(probesim_node);
+	rc = simnode_run(node) == 0 ? 0 : 1;
+	simnode_close(node);
 	return rc;
 }

@@ -121,8 +121,8 @@ struct simnode {
 	int			 sn_fired[SIMNODE_MAX_FAULTS];
 	int			 sn_stuck_seg;		/* -1: none */
 	int			 sn_silent;
-	volatile sig_atomic_t	 sn_gone;	/* read by simnode_stop() */
-	volatile sig_atomic_t	 sn_stop_flag;	/* simnode_stop(), also when gone */
+	_Atomic int		 sn_gone;	/* read by simnode_stop() */
+	_Atomic int		 sn_stop_flag;	/* simnode_stop(), also when gone */
 };
 
 void
@@ -949,7 +949,8 @@ simnode_run(struct simnode *sn)
 		if (sn->sn_gone) {
 			/* Dropout: leave the domain, wait to be stopped. */
 			topics_close(&sn->sn_ts);
-			while (!sn->sn_stop_flag)
+			while (!sn->sn_stop_flag && (sn->sn_cfg.sc_stop_signal ==
+			    NULL || !*sn->sn_cfg.sc_stop_signal))
 				dds_sleepfor(DDS_MSECS(20));
 			return 0;
 		}
@@ -960,7 +961,8 @@ simnode_run(struct simnode *sn)
 			return -1;
 		}
 		(void)dds_read_guardcondition(sn->sn_gc_stop, &stop);
-		if (stop || sn->sn_stop_flag)
+		if (stop || sn->sn_stop_flag || (sn->sn_cfg.sc_stop_signal !=
+		    NULL && *sn->sn_cfg.sc_stop_signal))
 			return 0;
 		if (simnode_take(sn) == -1)
 			return -1;

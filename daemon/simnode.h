@@ -7,6 +7,7 @@
 #define SIMNODE_H
 
 #include <stddef.h>
+#include <signal.h>
 #include <stdint.h>
 
 /* Faults on demand, for tests (probesim --fault KIND@S[:ARG]). */
@@ -54,6 +55,12 @@ struct simnode_config {
 	double		sc_max_lead_mm;		/* no segment ahead by more */
 	struct simnode_fault sc_faults[SIMNODE_MAX_FAULTS];
 	int		sc_nfaults;
+	/*
+	 * Polled on every turn (at least every 100 ms): non-zero stops
+	 * simnode_run().  For a signal handler, which may only set a
+	 * sig_atomic_t (simnode_stop() is not async-signal-safe).  May be NULL.
+	 */
+	const volatile sig_atomic_t *sc_stop_signal;
 };
 
 /* Defaults for everything but domain, seed and rig id. */
