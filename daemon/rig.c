@@ -135,7 +135,8 @@ rig_id(const struct rig *rg)
 void
 rig_wake(struct rig *rg)
 {
-	(void)dds_set_guardcondition(rg->rg_gc, true);
+	if (rg != NULL)		/* no rig link yet: the loop polls */
+		(void)dds_set_guardcondition(rg->rg_gc, true);
 }
 
 /* A sample that failed its check: refused, and said once per 1000. */
