@@ -1,9 +1,15 @@
 #!/bin/sh
-# test-page.sh -- the monitoring page in headless Chromium against a real
-# daemon (tests/api/page.mjs, playwright-core driving /usr/bin/chromium):
-# the finished campaign's plots and summary have data, and the live force
-# plot fills from GET /events while a campaign runs.  DDS domain 48, port
-# 18148.  PAGE_SHOT=file.png keeps a screenshot.
+# test-page.sh -- the operator console in headless Chromium against real
+# daemons (playwright-core driving /usr/bin/chromium):
+#  - tests/api/page.mjs: the finished campaign's plots and summary have
+#    data, and the live force plot fills from GET /events while a campaign
+#    runs (DDS domain 48, port 18148);
+#  - tests/api/console.mjs: a campaign submitted, paused, resumed, a safety
+#    stop acknowledged and the campaign aborted, all by clicks in the page,
+#    on a second daemon running the simulator in real time with a 0.08 N
+#    force limit that the direct trial exceeds (DDS domain 58, port 18158).
+# PAGE_SHOT=prefix keeps screenshots (prefix.png, prefix-alarm.png,
+# prefix-end.png).
 set -eu
 . "$(dirname "$0")/api/daemon.sh"
 
@@ -13,5 +19,22 @@ api_start 18148 48
 cd "$API_TOP/tests/api"
 # shellcheck disable=SC2086
 node page.mjs --url "$API_URL" --token-file "$API_TOKEN_FILE" \
-    ${PAGE_SHOT:+--shot "$PAGE_SHOT"} || api_fail "the page"
+    ${PAGE_SHOT:+--shot "$PAGE_SHOT.png"} || api_fail "the page"
+
+# The console: its own daemon, paced, with a low force limit.
+C="$API_DIR/console"
+mkdir -p "$C"
+"$BUILD/probed" --sim --realtime --force-limit 0.08 --db "$C/p.db" \
+    --http 127.0.0.1:18158 --domain 58 --token-file "$C/token" \
+    > "$C/probed.log" 2>&1 &
+API_PIDS="$API_PIDS $!"
+i=0
+while ! curl -fs http://127.0.0.1:18158/status 2>/dev/null | grep -q '"idle"'; do
+	i=$((i + 1))
+	[ $i -gt 100 ] && api_fail "the console's daemon did not come up (see $C/probed.log)"
+	sleep 0.1
+done
+# shellcheck disable=SC2086
+node console.mjs --url http://127.0.0.1:18158 --token-file "$C/token" \
+    ${PAGE_SHOT:+--shot "$PAGE_SHOT"} || api_fail "the console (see $C/probed.log)"
 echo "ok"

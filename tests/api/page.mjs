@@ -16,7 +16,7 @@ const fail = (m) => { fails.push(m); console.log("FAIL " + m); };
 
 const browser = await chromium.launch({
 	executablePath: process.env.CHROMIUM || "/usr/bin/chromium",
-	args: ["--headless", "--no-sandbox", "--disable-gpu", "--disable-background-networking",
+	args: ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--disable-background-networking",
 		"--disable-component-update", "--disable-sync", "--no-first-run"],
 });
 try {
@@ -39,7 +39,7 @@ try {
 	if (state !== "idle") fail("state: " + state);
 
 	// seeded from the last trial's record
-	await page.waitForFunction(() => Number(document.getElementById("live-line").dataset.points) > 100, null, { timeout: 10000 })
+	await page.waitForFunction(() => Number(document.getElementById("live-plot").dataset.points) > 100, null, { timeout: 10000 })
 		.catch(() => fail("live plot not seeded"));
 
 	// a campaign while the page watches: the live plot follows /events
@@ -48,8 +48,8 @@ try {
 	if (r.status !== 201) fail("submit: " + r.status);
 	await page.waitForFunction(() => Number(document.getElementById("live-plot").dataset.sse) >= 20, null, { timeout: 20000 })
 		.catch(() => fail("no live force from /events"));
-	await page.waitForFunction(() => Number(document.getElementById("live-line").dataset.points) >= 20 &&
-		document.getElementById("live-line").getAttribute("points").split(" ").length >= 20, null, { timeout: 5000 })
+	await page.waitForFunction(() => Number(document.getElementById("live-plot").dataset.points) >= 20 &&
+		document.querySelector("#live-plot polyline.series").getAttribute("points").split(" ").length >= 20, null, { timeout: 5000 })
 		.catch(() => fail("live line has few points"));
 	await page.waitForFunction(() => document.getElementById("done-title").textContent.includes("campaign 2"), null, { timeout: 20000 })
 		.catch(() => fail("the finished campaign 2 not shown"));
