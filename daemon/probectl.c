@@ -9,16 +9,32 @@
  * (2) The exit status says what went wrong (see probectl_usage()): the
  *     HTTP status classes map to distinct codes so scripts can branch.
  * (3) The token comes from --token-file, else $PROBED_TOKEN, else
- *     ./probed.token; it is only sent, never printed.
+ *     ./probed.token, else /var/lib/probed/probed.token (the systemd
+ *     service's); it is only sent, never printed.  A 401 says where it
+ *     looked (pctl_token_tried()).
  * (4) status --watch polls /status with If-None-Match, so an unchanged
  *     daemon costs a 304; on a terminal it redraws a progress bar, else it
  *     prints one line per state change.
+ * (5) The ETA in /status is rig seconds.  It is shown as wall time only at
+ *     a known pace: /status's "pace" (rig seconds per wall second) when the
+ *     daemon states it, else, in --watch, the pace measured between two
+ *     snapshots (sensor_t_ns against the wall clock); otherwise it is
+ *     printed as "rig-s", never as plain seconds.
+ * (6) One numbering of trials: a trial is named by its id (what `trial
+ *     show` takes) and placed by its 1-based position in the campaign
+ *     ("trial 14, 3 of 18"), as the daemon's log does; the API's "seq" is
+ *     that position minus one.
+ * (7) /status's "reason", "next_action" and "pausing" are printed when the
+ *     daemon sends them; without them a state that needs the operator
+ *     (safety_stop, preflight_failed, paused, a hardware rig's loading)
+ *     gets the command that clears it.
  */
 #include <sys/ioctl.h>
 
 #include <ctype.h>
 #include <errno.h>
 #include <inttypes.h>
+#include <limits.h>
 #include <math.h>
 #include <stdarg.h>
 #include <stddef.h>
@@ -44,6 +60,10 @@
 #define PCTL_MAXPOS	8
 #define PCTL_MAXPROPS	16
 
+#define PCTL_URL_DEFAULT	"http://127.0.0.1:8080"
+#define PCTL_TOKEN_LOCAL	"./probed.token"
+#define PCTL_TOKEN_SERVICE	"/var/lib/probed/probed.token"
+
 struct pctl {
 	const char	*pc_url;
 	const char	*pc_token_file;
@@ -60,11 +80,17 @@ struct pctl {
 	int		 pc_watch;
 	int		 pc_verbose;
 	char		 pc_token[128];
+	char		 pc_token_from[PATH_MAX + 32];	/* where it came from */
+	char		 pc_token_tried[3 * PATH_MAX];	/* (3) where it looked */
+	double		 pc_pace_seen;	/* (5) measured rig s per wall s; 0 */
+	double		 pc_last_wall;	/* wall clock of the last snapshot */
+	int64_t		 pc_last_rig_ns;	/* its sensor_t_ns */
 	char		*pc_pos[PCTL_MAXPOS];
 	int		 pc_npos;
 };
 
 struct pctl_resp {
+	const struct pctl *pr_pc;	/* who asked: for a 401's explanation */
 	long	 pr_status;
 	char	*pr_body;
 	size_t	 pr_len;
@@ -81,10 +107,10 @@ static const struct pctl_opt {
 	size_t			 po_off;
 	const char		*po_help;
 } pctl_opts[] = {
-	{ "url",	PO_STR,	 offsetof(struct pctl, pc_url),	"URL of the daemon (default http://127.0.0.1:8080)" },
-	{ "token-file",	PO_STR,	 offsetof(struct pctl, pc_token_file), "bearer token file (else $PROBED_TOKEN, else ./probed.token)" },
+	{ "url",	PO_STR,	 offsetof(struct pctl, pc_url),	"URL of the daemon (else $PROBED_URL, else " PCTL_URL_DEFAULT ")" },
+	{ "token-file",	PO_STR,	 offsetof(struct pctl, pc_token_file), "bearer token file (see \"token\" below)" },
 	{ "operator",	PO_STR,	 offsetof(struct pctl, pc_operator), "who is acting (X-Operator, for the audit log)" },
-	{ "note",	PO_STR,	 offsetof(struct pctl, pc_note), "a note for the audit log (pause, resume, stop, abort, delete); a sample's notes" },
+	{ "note",	PO_STR,	 offsetof(struct pctl, pc_note), "a note for the audit log (pause, resume, stop, abort, delete, safety ack, rig retract); a sample's notes" },
 	{ "out",	PO_STR,	 offsetof(struct pctl, pc_out),	"write an export to this file (default stdout)" },
 	{ "campaign",	PO_STR,	 offsetof(struct pctl, pc_campaign), "trials list, audit: only this campaign" },
 	{ "method",	PO_STR,	 offsetof(struct pctl, pc_method), "trials list: direct | reciprocal" },
@@ -117,6 +143,9 @@ static int	pctl_summary(struct pctl *);
 static int	pctl_sample_confirm(struct pctl *);
 static int	pctl_sample_list(struct pctl *);
 static int	pctl_audit(struct pctl *);
+static int	pctl_safety_ack(struct pctl *);
+static int	pctl_rig_retract(struct pctl *);
+static int	pctl_rigs(struct pctl *);
 
 static const struct pctl_cmd {
 	const char	*cc_w1, *cc_w2;	/* command words (w2 NULL: one word) */
@@ -140,6 +169,9 @@ static const struct pctl_cmd {
 	{ "sample",	"confirm", 1, pctl_sample_confirm, "sample confirm SAMPLE_ID [--prop K=V]... [--note TEXT]" },
 	{ "sample",	"list",	  0, pctl_sample_list,	   "sample list" },
 	{ "audit",	NULL,	  0, pctl_audit,	   "audit [--campaign ID]" },
+	{ "safety",	"ack",	  0, pctl_safety_ack,	   "safety ack [--note TEXT]   acknowledge a safety stop (then resume)" },
+	{ "rig",	"retract", 0, pctl_rig_retract,	   "rig retract [--note TEXT]  pull the probe out (POST /rig/retract)" },
+	{ "rigs",	NULL,	  0, pctl_rigs,		   "rigs                       the rigs the daemon sees (GET /rigs)" },
 	{ NULL,		NULL,	  0, NULL,		   NULL }
 };
 
@@ -160,12 +192,29 @@ pctl_usage(FILE *out)
 		fprintf(out, "  %-18s %s\n", lhs, o->po_help);
 	}
 	fprintf(out, "  %-18s %s\n", "--help", "print this help");
+	fprintf(out, "\nenvironment:\n"
+	    "  PROBED_URL    the daemon's URL when --url is not given (default "
+	    PCTL_URL_DEFAULT ")\n"
+	    "  PROBED_TOKEN  the bearer token itself, when --token-file is not "
+	    "given\n"
+	    "\ntoken (sent only with commands that change something), the first "
+	    "found of:\n"
+	    "  1. --token-file FILE\n"
+	    "  2. $PROBED_TOKEN\n"
+	    "  3. " PCTL_TOKEN_LOCAL " (probed's default: beside its database, "
+	    "run from there)\n"
+	    "  4. " PCTL_TOKEN_SERVICE " (the systemd service's)\n"
+	    "\ntrials are named by id (trial show ID) and placed by position "
+	    "in their campaign, 1-based (\"3 of 18\").\n"
+	    "ETA: wall seconds at the daemon's current pace when it is known, "
+	    "else rig seconds (\"rig-s\").\n");
 	fprintf(out, "\nexit status:\n"
 	    "  0  done\n"
 	    "  1  bad command line\n"
 	    "  2  no answer from the daemon (not running? --url?)\n"
 	    "  3  the daemon refused the input (400, 413, 422)\n"
-	    "  4  no such campaign, trial or sample (404)\n"
+	    "  4  no such campaign, trial or sample, or the daemon lacks the "
+	    "route (404)\n"
 	    "  5  not in this state (409), e.g. deleting a running campaign\n"
 	    "  6  not authorised (401): no or wrong token\n"
 	    "  7  the daemon failed (5xx)\n"
@@ -259,6 +308,7 @@ pctl_http(struct pctl *pc, const char *method, const char *path, int auth,
 	CURLcode		 rc;
 
 	memset(r, 0, sizeof(*r));
+	r->pr_pc = pc;
 	r->pr_out = out;
 	if ((c = curl_easy_init()) == NULL)
 		return -1;
@@ -323,6 +373,16 @@ pctl_report(const struct pctl_resp *r)
 	else
 		fprintf(stderr, "probectl: HTTP %ld\n", r->pr_status);
 	json_decref(v);
+	/* (3) */
+	if (r->pr_status == 401 && r->pr_pc != NULL) {
+		if (r->pr_pc->pc_token[0] == '\0')
+			fprintf(stderr, "probectl: no token found; looked at %s\n",
+			    r->pr_pc->pc_token_tried);
+		else
+			fprintf(stderr, "probectl: the token from %s was refused "
+			    "(see probectl --help, \"token\")\n",
+			    r->pr_pc->pc_token_from);
+	}
 	return pctl_exit_of(r->pr_status);
 }
 
@@ -382,8 +442,117 @@ pctl_num(json_t *o, const char *k, int prec, char *buf, size_t len)
 
 /* --- status ------------------------------------------------------------- */
 
+static double
+pctl_wall(void)
+{
+	struct timespec	ts;
+
+	clock_gettime(CLOCK_MONOTONIC, &ts);
+	return (double)ts.tv_sec + (double)ts.tv_nsec * 1e-9;
+}
+
+/*
+ * (5) Measure the pace from two snapshots at least a second apart while a
+ * campaign runs: rig nanoseconds against wall seconds.
+ */
 static void
-pctl_status_line(json_t *s, int bar, FILE *out)
+pctl_pace_note(struct pctl *pc, json_t *s)
+{
+	json_t	*t = json_object_get(s, "sensor_t_ns");
+	double	 now = pctl_wall(), dw;
+	int64_t	 rig;
+
+	if (!json_is_integer(t) || strcmp(pctl_str(s, "state"), "running") != 0) {
+		pc->pc_last_wall = 0;
+		return;
+	}
+	rig = json_integer_value(t);
+	if (pc->pc_last_wall == 0 || rig < pc->pc_last_rig_ns) {
+		pc->pc_last_wall = now;
+		pc->pc_last_rig_ns = rig;
+		return;
+	}
+	if ((dw = now - pc->pc_last_wall) < 1.0)
+		return;
+	pc->pc_pace_seen = (double)(rig - pc->pc_last_rig_ns) / 1e9 / dw;
+	pc->pc_last_wall = now;
+	pc->pc_last_rig_ns = rig;
+}
+
+/* (5) " eta ..." into buf: wall seconds at a known pace, else rig-s. */
+static void
+pctl_eta(const struct pctl *pc, json_t *s, char *buf, size_t len)
+{
+	json_t	*e = json_object_get(s, "eta_s"), *p = json_object_get(s, "pace");
+	double	 rig, pace = 0;
+
+	buf[0] = '\0';
+	if (!json_is_number(e))
+		return;
+	rig = json_number_value(e);
+	if (json_is_number(p) && json_number_value(p) > 0)
+		pace = json_number_value(p);
+	else if (pc->pc_pace_seen > 0.01)
+		pace = pc->pc_pace_seen;
+	if (pace > 0)
+		snprintf(buf, len, " eta %.0f s (%.0f rig-s at pace %.3g)",
+		    rig / pace, rig, pace);
+	else
+		snprintf(buf, len, " eta %.0f rig-s", rig);
+}
+
+/*
+ * (7) The reason for a state that is not plain running, and the action
+ * that clears it: the daemon's "reason"/"next_action" when it sends them,
+ * else what probectl knows of the state.  Empty strings when none applies.
+ */
+static void
+pctl_why(json_t *s, char *why, size_t wlen, char *next, size_t nlen)
+{
+	const char	*st = pctl_str(s, "state");
+	json_t		*camp = json_object_get(s, "campaign");
+	json_t		*trial = json_object_get(s, "trial");
+	json_t		*rig = json_object_get(s, "rig");
+	json_int_t	 cid = json_integer_value(json_object_get(camp, "id"));
+	const char	*r = json_string_value(json_object_get(s, "reason"));
+	const char	*n = json_string_value(json_object_get(s,
+			    "next_action"));
+
+	why[0] = next[0] = '\0';
+	if (strcmp(st, "safety_stop") == 0) {
+		snprintf(why, wlen, "a safety stop is latched (force over the "
+		    "limit)");
+		snprintf(next, nlen, "probectl safety ack, then probectl "
+		    "campaign resume %" JSON_INTEGER_FORMAT, cid);
+	} else if (strcmp(st, "preflight_failed") == 0) {
+		snprintf(why, wlen, "a pre-flight check failed (the daemon's "
+		    "log names it)");
+		snprintf(next, nlen, "fix the cause: the check is retried "
+		    "every second");
+	} else if (strcmp(st, "paused") == 0) {
+		snprintf(why, wlen, "paused by an operator or after a fault");
+		snprintf(next, nlen, "probectl campaign resume %"
+		    JSON_INTEGER_FORMAT, cid);
+	} else if (strcmp(st, "waiting_rig") == 0) {
+		snprintf(why, wlen, "no rig reports on the DDS domain");
+		snprintf(next, nlen, "start the rig (probesim or the hardware "
+		    "bridge) on the daemon's domain");
+	} else if (strcmp(pctl_str(trial, "phase"), "loading") == 0 &&
+	    strcmp(pctl_str(rig, "kind"), "hardware") == 0) {
+		snprintf(why, wlen, "trial %" JSON_INTEGER_FORMAT " waits for "
+		    "a new sample", json_integer_value(json_object_get(trial,
+		    "id")));
+		snprintf(next, nlen, "put a fresh sample in the box, then "
+		    "probectl sample confirm SAMPLE_ID [--prop recipe=...]");
+	}
+	if (r != NULL && *r != '\0')
+		snprintf(why, wlen, "%s", r);
+	if (n != NULL && *n != '\0')
+		snprintf(next, nlen, "%s", n);
+}
+
+static void
+pctl_status_line(struct pctl *pc, json_t *s, int bar, FILE *out)
 {
 	json_t		*camp = json_object_get(s, "campaign");
 	json_t		*trial = json_object_get(s, "trial");
@@ -392,25 +561,37 @@ pctl_status_line(json_t *s, int bar, FILE *out)
 	json_int_t	 done = json_integer_value(json_object_get(prog, "done"));
 	json_int_t	 total = json_integer_value(json_object_get(prog,
 			    "total"));
-	char		 eta[32] = "", trialbuf[96] = "", hashes[41];
-	double		 f, e;
+	char		 eta[96], trialbuf[128] = "", hashes[41], state[48];
+	char		 why[256], next[256], tail[560] = "";
+	double		 f;
 	int		 i, n;
 
-	e = json_number_value(json_object_get(s, "eta_s"));
-	if (json_is_number(json_object_get(s, "eta_s")))
-		snprintf(eta, sizeof(eta), " eta %.0f s", e);
+	pctl_eta(pc, s, eta, sizeof(eta));
+	snprintf(state, sizeof(state), "%s%s", pctl_str(s, "state"),
+	    json_is_true(json_object_get(s, "pausing")) ?
+	    " (pausing after this trial)" : "");
+	/* (6) */
 	if (json_is_object(trial))
-		snprintf(trialbuf, sizeof(trialbuf), " trial %" JSON_INTEGER_FORMAT
-		    " %s %s", json_integer_value(json_object_get(trial, "id")),
-		    pctl_str(trial, "method"), pctl_str(trial, "phase"));
+		snprintf(trialbuf, sizeof(trialbuf), " trial %"
+		    JSON_INTEGER_FORMAT ", %" JSON_INTEGER_FORMAT " of %"
+		    JSON_INTEGER_FORMAT " %s %s",
+		    json_integer_value(json_object_get(trial, "id")),
+		    json_integer_value(json_object_get(trial, "seq")) + 1,
+		    total, pctl_str(trial, "method"),
+		    pctl_str(trial, "phase"));
+	pctl_why(s, why, sizeof(why), next, sizeof(next));
+	if (why[0] != '\0' || next[0] != '\0')
+		snprintf(tail, sizeof(tail), bar ? " -- %s%s%s" :
+		    "\n  why: %s%s%s", why, next[0] != '\0' ? bar ? "; " :
+		    "\n  next: " : "", next);
 	if (!json_is_object(camp)) {
-		fprintf(out, "%s%s", bar ? "\r" : "", pctl_str(s, "state"));
+		fprintf(out, "%s%s", bar ? "\r" : "", state);
 		if (json_is_object(last))
 			fprintf(out, "; last campaign %" JSON_INTEGER_FORMAT
 			    " \"%s\" %s", json_integer_value(json_object_get(
 			    last, "id")), pctl_str(last, "name"),
 			    pctl_str(last, "status"));
-		fprintf(out, bar ? "\033[K" : "\n");
+		fprintf(out, "%s%s", tail, bar ? "\033[K" : "\n");
 		return;
 	}
 	f = total > 0 ? (double)done / (double)total : 0;
@@ -420,15 +601,15 @@ pctl_status_line(json_t *s, int bar, FILE *out)
 			hashes[i] = i < n ? '#' : '.';
 		hashes[40] = '\0';
 		fprintf(out, "\r%s campaign %" JSON_INTEGER_FORMAT " [%s] %"
-		    JSON_INTEGER_FORMAT "/%" JSON_INTEGER_FORMAT "%s%s\033[K",
-		    pctl_str(s, "state"), json_integer_value(json_object_get(
-		    camp, "id")), hashes, done, total, trialbuf, eta);
+		    JSON_INTEGER_FORMAT "/%" JSON_INTEGER_FORMAT " done%s%s%s"
+		    "\033[K", state, json_integer_value(json_object_get(camp,
+		    "id")), hashes, done, total, trialbuf, eta, tail);
 	} else
 		fprintf(out, "%s campaign %" JSON_INTEGER_FORMAT " \"%s\" %"
-		    JSON_INTEGER_FORMAT "/%" JSON_INTEGER_FORMAT " trials%s%s\n",
-		    pctl_str(s, "state"), json_integer_value(json_object_get(
-		    camp, "id")), pctl_str(camp, "name"), done, total, trialbuf,
-		    eta);
+		    JSON_INTEGER_FORMAT "/%" JSON_INTEGER_FORMAT " trials done"
+		    "%s%s%s\n", state, json_integer_value(json_object_get(camp,
+		    "id")), pctl_str(camp, "name"), done, total, trialbuf, eta,
+		    tail);
 }
 
 static int
@@ -458,8 +639,9 @@ pctl_status(struct pctl *pc)
 		free(r.pr_body);
 		if (s == NULL)
 			return PCTL_SERVER;
+		pctl_pace_note(pc, s);
 		if (!pc->pc_json || pc->pc_watch)
-			pctl_status_line(s, tty && pc->pc_watch, stdout);
+			pctl_status_line(pc, s, tty && pc->pc_watch, stdout);
 		fflush(stdout);
 		idle = strcmp(pctl_str(s, "state"), "idle") == 0 &&
 		    json_integer_value(json_object_get(s,
@@ -565,29 +747,35 @@ pctl_campaign_list(struct pctl *pc)
 	return PCTL_OK;
 }
 
+/*
+ * One row of a trial table, or its header.  Every cell has its own buffer:
+ * pctl_num() returns the buffer it was given, and two cells sharing one
+ * printed the stroke in the X53 column.  "#" is the 1-based position in the
+ * campaign (6).
+ */
 static void
 pctl_trial_row(json_t *o, int header)
 {
-	char	b1[32], b2[32], b3[32];
+	char	stroke[32], peak[32], work[32], x53[32], speed[32];
 
 	if (header) {
-		printf("%-5s %-5s %-4s %-10s %6s %6s %-10s %9s %9s %9s\n", "id",
-		    "camp", "seq", "method", "mm/s", "stroke", "status",
+		printf("%-5s %-5s %-4s %-10s %6s %6s %-14s %9s %9s %9s\n", "id",
+		    "camp", "#", "method", "mm/s", "stroke", "status",
 		    "peak N", "work mJ", "X53 mm");
 		return;
 	}
 	printf("%-5" JSON_INTEGER_FORMAT " %-5" JSON_INTEGER_FORMAT " %-4"
-	    JSON_INTEGER_FORMAT " %-10s %6.2f %6s %-10s %9s %9s %9s\n",
+	    JSON_INTEGER_FORMAT " %-10s %6s %6s %-14s %9s %9s %9s\n",
 	    json_integer_value(json_object_get(o, "id")),
 	    json_integer_value(json_object_get(o, "campaign_id")),
-	    json_integer_value(json_object_get(o, "seq")),
+	    json_integer_value(json_object_get(o, "seq")) + 1,
 	    pctl_str(o, "method"),
-	    json_number_value(json_object_get(o, "speed_mm_s")),
-	    pctl_num(o, "stroke_mm", 1, b1, sizeof(b1)),
+	    pctl_num(o, "speed_mm_s", 2, speed, sizeof(speed)),
+	    pctl_num(o, "stroke_mm", 1, stroke, sizeof(stroke)),
 	    pctl_str(o, "status"),
-	    pctl_num(o, "peak_force_n", 4, b2, sizeof(b2)),
-	    pctl_num(o, "work_mj", 3, b3, sizeof(b3)),
-	    pctl_num(o, "x53_peak_mm", 3, b1, sizeof(b1)));
+	    pctl_num(o, "peak_force_n", 4, peak, sizeof(peak)),
+	    pctl_num(o, "work_mj", 3, work, sizeof(work)),
+	    pctl_num(o, "x53_peak_mm", 3, x53, sizeof(x53)));
 }
 
 static int
@@ -953,34 +1141,185 @@ pctl_audit(struct pctl *pc)
 	return PCTL_OK;
 }
 
+/* --- safety and the rig ------------------------------------------------ */
+
+/*
+ * POST path with the --note as the body; print the daemon's detail or
+ * "what: done".  missing: a line for a 404, which here means the daemon
+ * has no such route (NULL: the usual report).  @retval the exit status
+ */
+static int
+pctl_action(struct pctl *pc, const char *path, const char *what,
+    const char *missing)
+{
+	struct pctl_resp	 r;
+	json_t			*body, *v;
+	char			*b = NULL;
+	int			 rc;
+
+	if (pc->pc_note != NULL) {
+		body = json_pack("{s:s}", "note", pc->pc_note);
+		b = json_dumps(body, JSON_COMPACT);
+		json_decref(body);
+	}
+	pctl_http(pc, "POST", path, 1, b, NULL, NULL, &r);
+	free(b);
+	if (r.pr_status == 404 && missing != NULL) {
+		fprintf(stderr, "probectl: %s\n", missing);
+		free(r.pr_body);
+		return PCTL_NOTFOUND;
+	}
+	if ((rc = pctl_report(&r)) == PCTL_OK) {
+		if (pc->pc_json)
+			printf("%s\n", r.pr_body != NULL ? r.pr_body : "");
+		else {
+			v = r.pr_body != NULL ? json_loads(r.pr_body, 0, NULL) :
+			    NULL;
+			printf("%s: %s\n", what, v != NULL &&
+			    json_is_string(json_object_get(v, "detail")) ?
+			    pctl_str(v, "detail") : "done");
+			json_decref(v);
+		}
+	}
+	free(r.pr_body);
+	return rc;
+}
+
+static int
+pctl_safety_ack(struct pctl *pc)
+{
+	int	rc;
+
+	if ((rc = pctl_action(pc, "/safety/ack", "safety stop acknowledged",
+	    NULL)) == PCTL_OK && !pc->pc_json)
+		printf("next: probectl campaign resume ID (the paused "
+		    "campaign)\n");
+	return rc;
+}
+
+static int
+pctl_rig_retract(struct pctl *pc)
+{
+	return pctl_action(pc, "/rig/retract", "rig retract", "this daemon "
+	    "has no POST /rig/retract (an older probed); `probectl campaign "
+	    "abort ID` stops motion and retracts");
+}
+
+static int
+pctl_rigs(struct pctl *pc)
+{
+	struct pctl_resp	 r;
+	json_t			*v, *a, *o, *rig;
+	size_t			 i;
+	int			 rc;
+
+	pctl_http(pc, "GET", "/rigs", 0, NULL, NULL, NULL, &r);
+	if (r.pr_status == 404) {
+		/* an older daemon: the one rig it commands, from /status */
+		free(r.pr_body);
+		if ((rc = pctl_get_json(pc, "/status", &v)) != PCTL_OK ||
+		    pc->pc_json) {
+			json_decref(v);
+			return rc;
+		}
+		rig = json_object_get(v, "rig");
+		fprintf(stderr, "probectl: this daemon has no GET /rigs; the "
+		    "rig from /status:\n");
+		printf("%-16s %-10s\n", "id", "kind");
+		if (json_is_string(json_object_get(rig, "id")) &&
+		    *pctl_str(rig, "id") != '\0')
+			printf("%-16s %-10s\n", pctl_str(rig, "id"),
+			    pctl_str(rig, "kind"));
+		json_decref(v);
+		return PCTL_OK;
+	}
+	if ((rc = pctl_report(&r)) != PCTL_OK || pc->pc_json) {
+		if (rc == PCTL_OK)
+			printf("%s\n", r.pr_body != NULL ? r.pr_body : "");
+		free(r.pr_body);
+		return rc;
+	}
+	v = json_loads(r.pr_body != NULL ? r.pr_body : "", 0, NULL);
+	free(r.pr_body);
+	if (v == NULL)
+		return PCTL_SERVER;
+	a = json_is_array(v) ? v : json_object_get(v, "rigs");
+	printf("%-16s %-10s %s\n", "id", "kind", "state");
+	json_array_foreach(a, i, o)
+		printf("%-16s %-10s %s\n", pctl_str(o, "id"),
+		    pctl_str(o, "kind"), json_is_string(json_object_get(o,
+		    "state")) ? pctl_str(o, "state") : "-");
+	json_decref(v);
+	return PCTL_OK;
+}
+
 /* --- main --------------------------------------------------------------- */
 
-/* (3) */
-static int
-pctl_load_token(struct pctl *pc)
+/* Note one place looked at for the token, and what was there. */
+static void
+pctl_token_tried(struct pctl *pc, const char *where, const char *what)
 {
-	const char	*env = getenv("PROBED_TOKEN"), *path = pc->pc_token_file;
-	FILE		*f;
+	size_t	n = strlen(pc->pc_token_tried);
 
-	if (path == NULL && env != NULL && *env != '\0') {
-		snprintf(pc->pc_token, sizeof(pc->pc_token), "%s", env);
-		return 0;
-	}
-	if (path == NULL)
-		path = "probed.token";
-	if ((f = fopen(path, "r")) == NULL) {
-		if (pc->pc_token_file != NULL) {
-			fprintf(stderr, "probectl: %s: %s\n", path,
-			    strerror(errno));
-			return -1;
-		}
-		return 0;	/* no token: the daemon will say 401 */
-	}
+	snprintf(pc->pc_token_tried + n, sizeof(pc->pc_token_tried) - n,
+	    "%s%s (%s)", n > 0 ? ", " : "", where, what);
+}
+
+/*
+ * Read the first word of a token file into pc_token.
+ * @retval 0 read (pc_token may be empty), -1 cannot open (errno)
+ */
+static int
+pctl_token_read(struct pctl *pc, const char *path)
+{
+	FILE	*f;
+
+	if ((f = fopen(path, "r")) == NULL)
+		return -1;
 	if (fgets(pc->pc_token, sizeof(pc->pc_token), f) == NULL)
 		pc->pc_token[0] = '\0';
 	fclose(f);
 	pc->pc_token[strcspn(pc->pc_token, "\r\n \t")] = '\0';
+	snprintf(pc->pc_token_from, sizeof(pc->pc_token_from), "%s", path);
 	return 0;
+}
+
+/* (3) @retval 0, or -1 when the named --token-file cannot be read */
+static int
+pctl_load_token(struct pctl *pc)
+{
+	static const char *const files[] = { PCTL_TOKEN_LOCAL,
+	    PCTL_TOKEN_SERVICE };
+	const char	*env = getenv("PROBED_TOKEN");
+	size_t		 i;
+
+	if (pc->pc_token_file != NULL) {
+		if (pctl_token_read(pc, pc->pc_token_file) == -1) {
+			fprintf(stderr, "probectl: %s: %s\n",
+			    pc->pc_token_file, strerror(errno));
+			return -1;
+		}
+		if (pc->pc_token[0] == '\0')
+			pctl_token_tried(pc, pc->pc_token_file, "empty");
+		return 0;
+	}
+	pctl_token_tried(pc, "--token-file", "not given");
+	if (env != NULL && *env != '\0') {
+		snprintf(pc->pc_token, sizeof(pc->pc_token), "%s", env);
+		snprintf(pc->pc_token_from, sizeof(pc->pc_token_from),
+		    "$PROBED_TOKEN");
+		return 0;
+	}
+	pctl_token_tried(pc, "$PROBED_TOKEN", "unset");
+	for (i = 0; i < sizeof(files) / sizeof(files[0]); i++) {
+		if (pctl_token_read(pc, files[i]) == -1)
+			pctl_token_tried(pc, files[i], strerror(errno));
+		else if (pc->pc_token[0] != '\0')
+			return 0;
+		else
+			pctl_token_tried(pc, files[i], "empty");
+	}
+	return 0;	/* no token: the daemon will say 401, and where we looked */
 }
 
 static int
@@ -1046,8 +1385,9 @@ main(int argc, char **argv)
 	if ((rc = pctl_parse(&pc, argc, argv)) != PCTL_OK)
 		return rc;
 	if (pc.pc_url == NULL)
-		pc.pc_url = getenv("PROBED_URL") != NULL ?
-		    getenv("PROBED_URL") : "http://127.0.0.1:8080";
+		pc.pc_url = getenv("PROBED_URL") != NULL &&
+		    *getenv("PROBED_URL") != '\0' ? getenv("PROBED_URL") :
+		    PCTL_URL_DEFAULT;
 	if (pc.pc_npos == 0) {
 		pctl_usage(stderr);
 		return PCTL_USAGE;
