@@ -3,6 +3,10 @@
 #   make            build the daemon, the simulator and the tools
 #   make run        install missing Debian packages, build, run the default
 #                   campaign on the built-in simulator, print the tables
+#                   (PORT=8080 DOMAIN=0: another port and DDS domain run it
+#                   beside another daemon)
+#   make install    the binaries, the systemd unit and the man pages under
+#                   $(DESTDIR)$(PREFIX) (unit: $(DESTDIR)$(UNITDIR))
 #   make test       install, build, run the unit and integration tests
 #   make fuzz       build the libFuzzer harnesses (clang) under build/fuzz
 #                   and run each for FUZZ_TIME seconds (default 20)
@@ -18,6 +22,10 @@ PKG_CONFIG	?= pkg-config
 IDLC		?= idlc
 BUILD		?= build
 PREFIX		?= /usr/local
+BINDIR		?= $(PREFIX)/bin
+MANDIR		?= $(PREFIX)/share/man
+UNITDIR		?= $(PREFIX)/lib/systemd/system
+DESTDIR		?=
 
 PKGS		:= CycloneDDS sqlite3 libmicrohttpd jansson
 TEST_PKGS	:= cmocka
@@ -72,7 +80,7 @@ TESTS		:= $(patsubst tests/%.c,$(BUILD)/tests/%,$(TEST_SRC)) \
 FUZZERS		:= $(patsubst tests/fuzz/%.c,$(BUILD)/fuzz/%,$(FUZZ_SRC))
 BENCHES		:= $(patsubst tests/bench/%.c,$(BUILD)/bench/%,$(BENCH_SRC))
 
-.PHONY: all run test calibrate bench deps deps-test deps-bench clean valgrind \
+.PHONY: all run install test calibrate bench deps deps-test deps-bench clean valgrind \
 	fuzz fuzzers asan test-asan
 .SECONDARY:
 all: $(PROGS)
@@ -170,11 +178,26 @@ deps-bench:
 	$(Q).ci/install-deps --bench
 
 RUN_DB ?= $(BUILD)/run/probed.db
+PORT	?= 8080
+DOMAIN	?= 0
 run: deps
 	$(Q)$(MAKE) --no-print-directory all
 	$(Q)mkdir -p $(dir $(RUN_DB))
 	$(Q)echo "database: $(RUN_DB)"
-	$(Q)$(BUILD)/probed --sim --once --db $(RUN_DB)
+	$(Q)$(BUILD)/probed --sim --once --db $(RUN_DB) \
+	    --http 127.0.0.1:$(PORT) --domain $(DOMAIN)
+
+# The unit names the installed binary: @BINDIR@ is $(BINDIR) without DESTDIR.
+install: all
+	$(Q)install -d $(DESTDIR)$(BINDIR) $(DESTDIR)$(UNITDIR) \
+	    $(DESTDIR)$(MANDIR)/man1 $(DESTDIR)$(MANDIR)/man8
+	$(Q)install -m 0755 $(PROGS) $(DESTDIR)$(BINDIR)/
+	$(Q)sed 's|@BINDIR@|$(BINDIR)|g' dist/probed.service.in \
+	    > $(DESTDIR)$(UNITDIR)/probed.service
+	$(Q)chmod 0644 $(DESTDIR)$(UNITDIR)/probed.service
+	$(Q)install -m 0644 dist/probed.8 $(DESTDIR)$(MANDIR)/man8/
+	$(Q)install -m 0644 dist/probectl.1 $(DESTDIR)$(MANDIR)/man1/
+	$(Q)echo "installed under $(DESTDIR)$(PREFIX); unit $(DESTDIR)$(UNITDIR)/probed.service"
 
 test: deps-test
 	$(Q)$(MAKE) --no-print-directory all $(TESTS)

@@ -94,7 +94,11 @@ probed_usage(FILE *out)
 		fprintf(out, "  %-22s %s\n", lhs, o->po_help);
 	}
 	fprintf(out, "\nCYCLONEDDS_URI, if set, replaces the shipped DDS "
-	    "configuration (loopback only).\n");
+	    "configuration (loopback only).\n\nexit status:\n"
+	    "  0  stopped by SIGTERM/SIGINT; --once: every campaign completed\n"
+	    "  1  start-up or the main loop failed; --once: a campaign did not "
+	    "complete\n"
+	    "  2  a bad option or value\n");
 }
 
 static void
@@ -381,8 +385,11 @@ main(int argc, char **argv)
 		log_warnx("%s", err);
 		goto out;
 	}
-	log_info("serving HTTP on http://%s:%d/", pd->pd_cfg.pc_http_addr,
-	    http_port(pd->pd_http));
+	/* One line that says where everything is (issue 16). */
+	log_info("serving http://%s:%d/ database %s token file %s "
+	    "DDS domain %u", pd->pd_cfg.pc_http_addr, http_port(pd->pd_http),
+	    pd->pd_cfg.pc_db, pd->pd_cfg.pc_token_file,
+	    (unsigned)pd->pd_cfg.pc_domain);
 	if (store_begin(pd->pd_store) == -1)
 		goto out;
 	if (pd->pd_cfg.pc_campaign_file[0] != '\0' &&
