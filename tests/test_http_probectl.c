@@ -1,7 +1,8 @@
 /*
  * test_http_probectl.c -- build/probectl against a real daemon: every
  * command, its output, and each documented exit status.  DDS domain 44,
- * port 18144.
+ * port 18144; the safety stop on a second daemon with a low force limit,
+ * DDS domain 49, port 18149.
  */
 #include <setjmp.h>
 #include <stdarg.h>
@@ -15,27 +16,23 @@
 #define TEST_PORT	18144
 #define TEST_DOMAIN	44
 
+#define LIMIT_PORT	18149
+#define LIMIT_DOMAIN	49
+
 static struct th_daemon	td;
 
 /*
- * Run probectl with the daemon's URL and token file and args (a shell
- * fragment); its output goes to *out (malloc'ed).  @retval the exit status
+ * Run cmd (a shell command line); its output and errors go to *out
+ * (malloc'ed).  @retval the exit status
  */
 static int
-ctl(char **out, const char *fmt, ...)
+run(char **out, const char *cmd)
 {
-	char	 args[1024], cmd[2048 + PATH_MAX * 2];
 	char	*buf = NULL;
 	size_t	 len = 0, cap = 0, n;
-	va_list	 ap;
 	FILE	*p;
 	int	 st;
 
-	va_start(ap, fmt);
-	vsnprintf(args, sizeof(args), fmt, ap);
-	va_end(ap);
-	snprintf(cmd, sizeof(cmd), "'%s/probectl' --url %s --token-file "
-	    "'%s/token' %s 2>&1", td.td_bin, td.td_url, td.td_dir, args);
 	p = popen(cmd, "r");
 	assert_non_null(p);
 	for (;;) {
@@ -54,6 +51,33 @@ ctl(char **out, const char *fmt, ...)
 	else
 		free(buf);
 	return WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+}
+
+/*
+ * Run probectl against d with its URL and token file and args (a shell
+ * fragment).  @retval the exit status
+ */
+static int
+ctl_at(const struct th_daemon *d, char **out, const char *fmt, va_list ap)
+{
+	char	 args[1024], cmd[2048 + PATH_MAX * 2];
+
+	vsnprintf(args, sizeof(args), fmt, ap);
+	snprintf(cmd, sizeof(cmd), "'%s/probectl' --url %s --token-file "
+	    "'%s/token' %s 2>&1", d->td_bin, d->td_url, d->td_dir, args);
+	return run(out, cmd);
+}
+
+static int __attribute__((format(printf, 2, 3)))
+ctl(char **out, const char *fmt, ...)
+{
+	va_list	ap;
+	int	rc;
+
+	va_start(ap, fmt);
+	rc = ctl_at(&td, out, fmt, ap);
+	va_end(ap);
+	return rc;
 }
 
 static int
@@ -232,7 +256,260 @@ test_probectl_help(void **state)
 	assert_int_equal(ctl(&o, "--help"), 0);
 	assert_non_null(strstr(o, "exit status:"));
 	assert_non_null(strstr(o, "trial export ID --csv|--json"));
+	/* the environment and the token's search order */
+	assert_non_null(strstr(o, "PROBED_URL"));
+	assert_non_null(strstr(o, "  1. --token-file FILE\n  2. $PROBED_TOKEN\n"
+	    "  3. ./probed.token"));
+	assert_non_null(strstr(o, "4. /var/lib/probed/probed.token"));
+	assert_non_null(strstr(o, "safety ack"));
+	assert_non_null(strstr(o, "rig retract"));
+	assert_non_null(strstr(o, "rig-s"));
 	free(o);
+}
+
+/*
+ * trials list: every column its own value.  One buffer used to be passed
+ * for the stroke and X53 cells, so a reciprocal trial showed its stroke as
+ * X53; "#" is the 1-based position (the API's seq + 1).
+ */
+static void
+test_probectl_trials_columns(void **state)
+{
+	json_t		*v, *t;
+	char		*o, *line, *save, want[64], cell[10][32];
+	const char	*hdr = "id    camp  #    method       mm/s stroke status"
+			    "            peak N   work mJ    X53 mm";
+	size_t		 i;
+	int		 rows = 0, recip = 0;
+
+	(void)state;
+	v = th_get_json(&td, "/trials?campaign=1&limit=1000", 200);
+	assert_non_null(v);
+	assert_int_equal(ctl(&o, "trials list --campaign 1"), 0);
+	assert_memory_equal(o, hdr, strlen(hdr));
+	line = strtok_r(o, "\n", &save);
+	while ((line = strtok_r(NULL, "\n", &save)) != NULL) {
+		assert_int_equal(sscanf(line, "%31s %31s %31s %31s %31s %31s "
+		    "%31s %31s %31s %31s", cell[0], cell[1], cell[2], cell[3],
+		    cell[4], cell[5], cell[6], cell[7], cell[8], cell[9]), 10);
+		t = NULL;
+		for (i = 0; i < json_array_size(json_object_get(v, "trials"));
+		    i++) {
+			t = json_array_get(json_object_get(v, "trials"), i);
+			if (json_integer_value(json_object_get(t, "id")) ==
+			    atoll(cell[0]))
+				break;
+			t = NULL;
+		}
+		assert_non_null(t);
+		snprintf(want, sizeof(want), "%" JSON_INTEGER_FORMAT,
+		    json_integer_value(json_object_get(t, "seq")) + 1);
+		assert_string_equal(cell[2], want);
+		assert_string_equal(cell[3], json_string_value(json_object_get(t,
+		    "method")));
+		if (json_is_number(json_object_get(t, "stroke_mm"))) {
+			snprintf(want, sizeof(want), "%.1f", json_number_value(
+			    json_object_get(t, "stroke_mm")));
+			recip++;
+		} else
+			snprintf(want, sizeof(want), "-");
+		assert_string_equal(cell[5], want);
+		snprintf(want, sizeof(want), "%.4f", json_number_value(
+		    json_object_get(t, "peak_force_n")));
+		assert_string_equal(cell[7], want);
+		snprintf(want, sizeof(want), "%.3f", json_number_value(
+		    json_object_get(t, "work_mj")));
+		assert_string_equal(cell[8], want);
+		snprintf(want, sizeof(want), "%.3f", json_number_value(
+		    json_object_get(t, "x53_peak_mm")));
+		assert_string_equal(cell[9], want);
+		rows++;
+	}
+	assert_int_equal(rows, 3);
+	assert_int_equal(recip, 2);
+	free(o);
+	json_decref(v);
+}
+
+/*
+ * No token anywhere: the 401 says where probectl looked.  PROBED_URL
+ * stands in for --url.
+ */
+static void
+test_probectl_token_search(void **state)
+{
+	char	cmd[PATH_MAX * 3 + 256], *o;
+
+	(void)state;
+	/* td_dir holds the populating run's probed.token: a directory without */
+	snprintf(cmd, sizeof(cmd), "mkdir -p '%s/none' && cd '%s/none' && "
+	    "env -u PROBED_TOKEN PROBED_URL=%s '%s/probectl' campaign pause 1 "
+	    "2>&1", td.td_dir, td.td_dir, td.td_url, td.td_bin);
+	assert_int_equal(run(&o, cmd), 6);
+	assert_non_null(strstr(o, "no token found; looked at --token-file "
+	    "(not given), $PROBED_TOKEN (unset), ./probed.token (No such file "
+	    "or directory), /var/lib/probed/probed.token ("));
+	free(o);
+	/* a wrong token: which one was refused */
+	snprintf(cmd, sizeof(cmd), "cd '%s/none' && PROBED_TOKEN=wrong "
+	    "PROBED_URL=%s '%s/probectl' campaign pause 1 2>&1", td.td_dir,
+	    td.td_url, td.td_bin);
+	assert_int_equal(run(&o, cmd), 6);
+	assert_non_null(strstr(o, "the token from $PROBED_TOKEN was refused"));
+	free(o);
+	snprintf(cmd, sizeof(cmd), "cd / && PROBED_URL=%s '%s/probectl' status "
+	    "2>&1", td.td_url, td.td_bin);
+	assert_int_equal(run(&o, cmd), 0);
+	assert_non_null(strstr(o, "idle"));
+	free(o);
+}
+
+/* rigs and rig retract on a daemon that may lack their routes. */
+static void
+test_probectl_rigs_retract(void **state)
+{
+	char	*o;
+	int	 rc;
+
+	(void)state;
+	assert_int_equal(ctl(&o, "rigs"), 0);
+	assert_non_null(strstr(o, "sim0"));
+	assert_non_null(strstr(o, "simulated"));
+	free(o);
+	rc = ctl(&o, "rig retract --note 'test'");
+	if (rc == 4)
+		assert_non_null(strstr(o, "this daemon has no POST /rig/retract"));
+	else	/* the route exists: done, or refused in this state */
+		assert_true(rc == 0 || rc == 5);
+	free(o);
+}
+
+static struct th_daemon	td2;	/* the low force limit */
+
+static int __attribute__((format(printf, 2, 3)))
+ctl2(char **out, const char *fmt, ...)
+{
+	va_list	ap;
+	int	rc;
+
+	va_start(ap, fmt);
+	rc = ctl_at(&td2, out, fmt, ap);
+	va_end(ap);
+	return rc;
+}
+
+/* Start td2: build/probed --sim --realtime --force-limit 0.05. */
+static void
+start_limited(void)
+{
+	char	 prog[PATH_MAX + 16], http[32], dom[16], log[PATH_MAX + 16];
+	char	 tok[PATH_MAX + 16];
+	char	*argv[16];
+	json_t	*v;
+	int	 i, n = 0, idle = 0;
+
+	memset(&td2, 0, sizeof(td2));
+	curl_global_init(CURL_GLOBAL_DEFAULT);	/* th_stop() cleans up */
+	td2.td_port = LIMIT_PORT;
+	td2.td_domain = LIMIT_DOMAIN;
+	th_build_dir(td2.td_bin);
+	snprintf(td2.td_dir, sizeof(td2.td_dir), "/tmp/probed-test-XXXXXX");
+	assert_non_null(mkdtemp(td2.td_dir));
+	snprintf(td2.td_db, sizeof(td2.td_db), "%s/p.db", td2.td_dir);
+	snprintf(td2.td_url, sizeof(td2.td_url), "http://127.0.0.1:%d",
+	    LIMIT_PORT);
+	snprintf(prog, sizeof(prog), "%s/probed", td2.td_bin);
+	snprintf(http, sizeof(http), "127.0.0.1:%d", LIMIT_PORT);
+	snprintf(dom, sizeof(dom), "%d", LIMIT_DOMAIN);
+	snprintf(log, sizeof(log), "%s/probed.log", td2.td_dir);
+	snprintf(tok, sizeof(tok), "%s/token", td2.td_dir);
+	argv[n++] = prog;
+	argv[n++] = (char *)"--sim";
+	argv[n++] = (char *)"--realtime";
+	argv[n++] = (char *)"--force-limit";
+	argv[n++] = (char *)"0.05";
+	argv[n++] = (char *)"--db";
+	argv[n++] = td2.td_db;
+	argv[n++] = (char *)"--http";
+	argv[n++] = http;
+	argv[n++] = (char *)"--domain";
+	argv[n++] = dom;
+	argv[n++] = (char *)"--token-file";
+	argv[n++] = tok;
+	argv[n] = NULL;
+	td2.td_pid = th_spawn(argv, log);
+	assert_true(td2.td_pid > 0);
+	for (i = 0; i < 200 && !idle; i++) {
+		th_sleep_ms(50);
+		if ((v = th_get_json(&td2, "/status", 200)) == NULL)
+			continue;
+		idle = strcmp(json_string_value(json_object_get(v, "state")),
+		    "idle") == 0;
+		json_decref(v);
+	}
+	assert_true(idle);
+}
+
+/*
+ * A safety stop on a daemon with a 0.05 N force limit (the direct trial
+ * passes it, about 8 s into the trial in real time): while running, status
+ * names the trial by id and position and gives the ETA in rig seconds; at
+ * the stop it says why and what to do; safety ack clears it, the campaign
+ * waits for a resume, a second ack is refused (5).
+ */
+static void
+test_probectl_safety_ack(void **state)
+{
+	char	 file[PATH_MAX + 16], *o = NULL;
+	int	 i, seen = 0, running = 0;
+
+	(void)state;
+	start_limited();
+	snprintf(file, sizeof(file), "%s/c.json", td2.td_dir);
+	assert_int_equal(th_write_file(file, "{\"name\":\"trip\",\"repeats\":1,"
+	    "\"hold_s\":1,\"depth_mm\":10,\"methods\":[{\"method\":"
+	    "\"direct\"}]}"), 0);
+	assert_int_equal(ctl2(&o, "campaign submit '%s'", file), 0);
+	free(o);
+	for (i = 0; i < 300 && !seen; i++) {
+		assert_int_equal(ctl2(&o, "status"), 0);
+		if (strstr(o, "running campaign 1") != NULL) {
+			assert_non_null(strstr(o, "trial 1, 1 of 1 direct"));
+			assert_non_null(strstr(o, " rig-s"));
+			running = 1;
+		}
+		if (!(seen = strstr(o, "safety_stop") != NULL)) {
+			free(o);
+			th_sleep_ms(100);
+		}
+	}
+	assert_true(seen);
+	assert_true(running);
+	assert_non_null(strstr(o, "\n  why: "));
+	assert_non_null(strstr(o, "\n  next: probectl safety ack, then probectl "
+	    "campaign resume 1"));
+	free(o);
+	assert_int_equal(ctl2(&o, "--operator carol safety ack --note "
+	    "'probe checked'"), 0);
+	assert_non_null(strstr(o, "safety stop acknowledged"));
+	assert_non_null(strstr(o, "next: probectl campaign resume"));
+	free(o);
+	/* acknowledged: paused, and the next step is a resume */
+	assert_int_equal(ctl2(&o, "status"), 0);
+	assert_null(strstr(o, "safety_stop"));
+	assert_non_null(strstr(o, "paused"));
+	assert_non_null(strstr(o, "next: probectl campaign resume 1"));
+	free(o);
+	assert_int_equal(ctl2(&o, "safety ack"), 5);
+	free(o);
+	assert_int_equal(ctl2(&o, "audit"), 0);
+	assert_non_null(strstr(o, "carol"));
+	assert_non_null(strstr(o, "ack_safety"));
+	assert_non_null(strstr(o, "probe checked"));
+	free(o);
+	assert_int_equal(ctl2(&o, "campaign abort 1"), 0);
+	free(o);
+	th_stop(&td2);
 }
 
 int
@@ -244,6 +521,10 @@ main(void)
 		cmocka_unit_test(test_probectl_trials_export_summary),
 		cmocka_unit_test(test_probectl_exit_codes),
 		cmocka_unit_test(test_probectl_help),
+		cmocka_unit_test(test_probectl_trials_columns),
+		cmocka_unit_test(test_probectl_token_search),
+		cmocka_unit_test(test_probectl_rigs_retract),
+		cmocka_unit_test(test_probectl_safety_ack),
 	};
 
 	return cmocka_run_group_tests(tests, setup, teardown);
