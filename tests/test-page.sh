@@ -7,9 +7,12 @@
 #  - tests/api/console.mjs: a campaign submitted, paused, resumed, a safety
 #    stop acknowledged and the campaign aborted, all by clicks in the page,
 #    on a second daemon running the simulator in real time with a 0.08 N
-#    force limit that the direct trial exceeds (DDS domain 58, port 18158).
+#    force limit that the direct trial exceeds (DDS domain 58, port 18158);
+#    then a hardware-like rig (probesim --hardware-like --pace 20): its
+#    loading phase is a prompt and the page's sample form confirms the
+#    sample (DDS domain 68, port 18168).
 # PAGE_SHOT=prefix keeps screenshots (prefix.png, prefix-alarm.png,
-# prefix-end.png).
+# prefix-end.png, prefix-loading.png).
 set -eu
 . "$(dirname "$0")/api/daemon.sh"
 
@@ -34,7 +37,22 @@ while ! curl -fs http://127.0.0.1:18158/status 2>/dev/null | grep -q '"idle"'; d
 	[ $i -gt 100 ] && api_fail "the console's daemon did not come up (see $C/probed.log)"
 	sleep 0.1
 done
+H="$API_DIR/hardware"
+mkdir -p "$H"
+"$BUILD/probesim" --hardware-like --pace 20 --seed 11 --domain 68 \
+    > "$H/probesim.log" 2>&1 &
+API_PIDS="$API_PIDS $!"
+"$BUILD/probed" --db "$H/p.db" --http 127.0.0.1:18168 --domain 68 \
+    --token-file "$H/token" > "$H/probed.log" 2>&1 &
+API_PIDS="$API_PIDS $!"
+i=0
+while ! curl -fs http://127.0.0.1:18168/status 2>/dev/null | grep -q '"hardware"'; do
+	i=$((i + 1))
+	[ $i -gt 200 ] && api_fail "the hardware-like rig did not come up (see $H)"
+	sleep 0.1
+done
 # shellcheck disable=SC2086
 node console.mjs --url http://127.0.0.1:18158 --token-file "$C/token" \
-    ${PAGE_SHOT:+--shot "$PAGE_SHOT"} || api_fail "the console (see $C/probed.log)"
+    --hw-url http://127.0.0.1:18168 --hw-token-file "$H/token" \
+    ${PAGE_SHOT:+--shot "$PAGE_SHOT"} || api_fail "the console (see $C and $H)"
 echo "ok"

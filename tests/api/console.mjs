@@ -6,8 +6,13 @@
 // simulator paced, with a force limit the direct trial exceeds (see
 // tests/test-page.sh).
 //
-//   node console.mjs --url URL --token-file FILE [--shot PREFIX]
-//   (PREFIX-alarm.png: the safety stop; PREFIX-end.png: after the abort)
+// With --hw-url, a hardware-like rig (probesim --hardware-like): its
+// loading phase is a prompt, and the sample form confirms the sample.
+//
+//   node console.mjs --url URL --token-file FILE [--hw-url URL --hw-token-file FILE]
+//       [--shot PREFIX]
+//   (PREFIX-alarm.png: the safety stop; PREFIX-end.png: after the abort;
+//   PREFIX-loading.png: the hardware rig's prompt)
 import { readFileSync } from "node:fs";
 import { chromium } from "playwright-core";
 
@@ -60,6 +65,8 @@ try {
 	await page.waitForFunction(() => /campaign \d+/.test(document.getElementById("result").textContent), null,
 		{ timeout: 5000 }).catch(async () => fail("submit: " + await page.textContent("#result")));
 	await waitState(page, ["running"], 10000).catch(() => fail("not running after submit"));
+	await page.waitForFunction(() => /rig-s/.test(document.getElementById("eta").textContent), null, { timeout: 5000 })
+		.catch(async () => fail("ETA: " + await page.textContent("#eta")));
 
 	step("pause (after the current trial), then paused with its reason");
 	await page.click("#btn-pause");
@@ -104,6 +111,36 @@ try {
 
 	if (urls.some((u) => u.includes(token))) fail("the token appeared in a URL");
 	if (errors.length) fail("page errors: " + errors.join("; "));
+
+	if (args["hw-url"]) {
+		step("hardware rig: loading is a prompt; the form confirms the sample");
+		const hw = await browser.newPage({ viewport: { width: 1150, height: 900 } });
+		hw.on("pageerror", (e) => errors.push(String(e)));
+		hw.on("dialog", (d) => d.accept());
+		await hw.goto(args["hw-url"] + "/", { waitUntil: "load" });
+		await hw.fill("#token", readFileSync(args["hw-token-file"], "utf8").trim());
+		await hw.click("#token-save");
+		await hw.fill("#campaign-json", JSON.stringify({ name: "hw", repeats: 1, hold_s: 1, depth_mm: 5,
+			methods: [{ method: "direct" }] }));
+		await hw.click("#submit");
+		await hw.waitForSelector("#prompt:not([hidden])", { timeout: 30000 }).catch(() => fail("no loading prompt"));
+		if (!/waits for a fresh sample/.test(await hw.textContent("#prompt"))) fail("prompt: " + await hw.textContent("#prompt"));
+		if (args.shot) await hw.screenshot({ path: args.shot + "-loading.png", fullPage: true });
+		await hw.fill("#s-id", "G6-PAGE-1");
+		await hw.fill("#s-recipe", "gelatin 6%");
+		await hw.fill("#s-rest", "2");
+		await hw.click("#s-confirm");
+		await hw.waitForFunction(() => /sample G6-PAGE-1: /.test(document.getElementById("result").textContent), null,
+			{ timeout: 5000 }).catch(async () => fail("confirm: " + await hw.textContent("#result")));
+		if (!/ok|recorded|accepted|done|sample/i.test(await hw.textContent("#result")) || await hw.$eval("#result", (e) => e.className) !== "ok")
+			fail("confirm: " + await hw.textContent("#result"));
+		await hw.waitForSelector("#prompt", { state: "hidden", timeout: 20000 }).catch(() => fail("prompt stays after confirm"));
+		const sm = await (await fetch(args["hw-url"] + "/samples/G6-PAGE-1")).json();
+		if (sm.source !== "operator") fail("sample: " + JSON.stringify(sm));
+		// the short trial may be over already; else abort what is left
+		if (!(await hw.isDisabled("#btn-abort"))) await hw.click("#btn-abort");
+		await waitState(hw, ["idle"], 20000).catch(async () => fail("hw: not idle: " + await hw.textContent("#state")));
+	}
 } finally {
 	await browser.close();
 }
