@@ -10,7 +10,8 @@
 #    force limit that the direct trial exceeds (DDS domain 58, port 18158);
 #    then a hardware-like rig (probesim --hardware-like --pace 20): its
 #    loading phase is a prompt and the page's sample form confirms the
-#    sample (DDS domain 68, port 18168).
+#    sample, and probectl status asks for it too (DDS domain 68, port
+#    18168).
 # PAGE_SHOT=prefix keeps screenshots (prefix.png, prefix-alarm.png,
 # prefix-end.png, prefix-loading.png).
 set -eu
@@ -49,6 +50,24 @@ i=0
 while ! curl -fs http://127.0.0.1:18168/status 2>/dev/null | grep -q '"hardware"'; do
 	i=$((i + 1))
 	[ $i -gt 200 ] && api_fail "the hardware-like rig did not come up (see $H)"
+	sleep 0.1
+done
+# probectl says the same: the loading phase asks for a sample
+ctl() { "$BUILD/probectl" --url http://127.0.0.1:18168 --token-file "$H/token" "$@"; }
+echo '{"name":"ctl hw","repeats":1,"hold_s":1,"depth_mm":5,"methods":[{"method":"direct"}]}' |
+    ctl campaign submit - > /dev/null || api_fail "probectl campaign submit (hardware)"
+i=0
+until ctl status > "$H/status.txt" && grep -q 'loading' "$H/status.txt"; do
+	i=$((i + 1)); [ $i -gt 100 ] && { cat "$H/status.txt"; api_fail "probectl: no loading phase"; }
+	sleep 0.1
+done
+grep -q 'why: trial 1 waits for a new sample' "$H/status.txt" &&
+    grep -q 'next: put a fresh sample in the box, then probectl sample confirm' "$H/status.txt" ||
+	{ cat "$H/status.txt"; api_fail "probectl status: no sample prompt"; }
+ctl campaign abort 1 > /dev/null || api_fail "probectl campaign abort (hardware)"
+i=0
+until ctl status | grep -q '^idle'; do
+	i=$((i + 1)); [ $i -gt 100 ] && api_fail "hardware daemon not idle after the abort"
 	sleep 0.1
 done
 # shellcheck disable=SC2086

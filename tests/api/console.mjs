@@ -58,9 +58,13 @@ try {
 	await page.waitForFunction(() => /no POST \/rig\/retract/.test(document.getElementById("result").textContent), null,
 		{ timeout: 5000 }).catch(async () => fail("retract: " + await page.textContent("#result")));
 
-	step("submit a campaign: reciprocal then direct");
+	// Two reciprocal trials before the direct one: the pause lands in one of
+	// them even when the simulator runs the first flat out to catch up the
+	// idle time before it (the pacing after idle, issue 16).
+	step("submit a campaign: reciprocal twice, then direct");
 	await page.fill("#campaign-json", JSON.stringify({ name: "console", repeats: 1, hold_s: 1, depth_mm: 10,
-		methods: [{ method: "reciprocal", speed_mm_s: 4 }, { method: "direct" }] }));
+		methods: [{ method: "reciprocal", speed_mm_s: 4 }, { method: "reciprocal", speed_mm_s: 4, stroke_mm: 4 },
+			{ method: "direct" }] }));
 	await page.click("#submit");
 	await page.waitForFunction(() => /campaign \d+/.test(document.getElementById("result").textContent), null,
 		{ timeout: 5000 }).catch(async () => fail("submit: " + await page.textContent("#result")));
@@ -72,14 +76,14 @@ try {
 	await page.click("#btn-pause");
 	await page.waitForFunction(() => /pause campaign/.test(document.getElementById("result").textContent), null, { timeout: 5000 })
 		.catch(async () => fail("pause: " + await page.textContent("#result")));
-	await waitState(page, ["paused"], 20000).catch(() => fail("not paused"));
+	await waitState(page, ["paused"], 30000).catch(async () => fail("not paused: " + await page.textContent("#state")));
 	if (await page.isHidden("#notice")) fail("paused without a notice");
 	if (!/Resume/.test(await page.textContent("#notice-next"))) fail("paused: next step: " + await page.textContent("#notice-next"));
 
 	step("resume; the direct trial trips the force limit");
 	await page.click("#btn-resume");
 	await waitState(page, ["running", "safety_stop"], 5000).catch(() => fail("not running after resume"));
-	await waitState(page, ["safety_stop"], 30000).catch(() => fail("no safety stop"));
+	await waitState(page, ["safety_stop"], 45000).catch(() => fail("no safety stop"));
 	await page.waitForSelector("#alarm:not([hidden])", { timeout: 3000 }).catch(() => fail("no alarm"));
 	const alarm = await page.textContent("#alarm");
 	if (!/SAFETY STOP/.test(alarm) || !/acknowledge/i.test(alarm)) fail("alarm text: " + alarm);
