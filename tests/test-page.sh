@@ -6,7 +6,7 @@
 #    runs (DDS domain 48, port 18148);
 #  - tests/api/console.mjs: a campaign submitted, paused, resumed, a safety
 #    stop acknowledged and the campaign aborted, all by clicks in the page,
-#    on a second daemon running the simulator in real time with a 0.08 N
+#    on a second daemon running the simulator in real time with a 0.09 N
 #    force limit that the direct trial exceeds (DDS domain 58, port 18158);
 #    then a hardware-like rig (probesim --hardware-like --pace 20): its
 #    loading phase is a prompt and the page's sample form confirms the
@@ -28,7 +28,7 @@ node page.mjs --url "$API_URL" --token-file "$API_TOKEN_FILE" \
 # The console: its own daemon, paced, with a low force limit.
 C="$API_DIR/console"
 mkdir -p "$C"
-"$BUILD/probed" --sim --realtime --force-limit 0.08 --db "$C/p.db" \
+"$BUILD/probed" --sim --realtime --force-limit 0.09 --db "$C/p.db" \
     --http 127.0.0.1:18158 --domain 58 --token-file "$C/token" \
     > "$C/probed.log" 2>&1 &
 API_PIDS="$API_PIDS $!"

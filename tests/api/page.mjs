@@ -35,6 +35,17 @@ try {
 	if (disp < 12) fail("displacement plot: " + disp + " lines, want 2 per trial");
 	const rows = await page.$$eval("#summary tbody tr", (r) => r.length);
 	if (rows !== 3) fail("summary rows: " + rows);
+	// not the paper's protocol (10 mm deep): no paper values beside it
+	if (await page.$$eval("#summary tr.paper", (r) => r.length) !== 0) fail("paper rows beside a 10 mm campaign");
+	if (!/Not the paper's protocol/.test(await page.textContent("#paper-note"))) fail("paper note: " + await page.textContent("#paper-note"));
+	// the rule itself (70 mm, 30 s hold, the paper's three methods)
+	const rule = await page.evaluate(() => [
+		paperFor({ depth_mm: 70, hold_s: 30 }, { method: "direct", speed_mm_s: 1, stroke_mm: null }) !== null,
+		paperFor({ depth_mm: 70, hold_s: 30 }, { method: "reciprocal", speed_mm_s: 4, stroke_mm: 5 }) !== null,
+		paperFor({ depth_mm: 70, hold_s: 30 }, { method: "reciprocal", speed_mm_s: 1, stroke_mm: 1 }) === null,
+		paperFor({ depth_mm: 60, hold_s: 30 }, { method: "direct", speed_mm_s: 1, stroke_mm: null }) === null,
+		paperFor({ depth_mm: 70, hold_s: 10 }, { method: "direct", speed_mm_s: 1, stroke_mm: null }) === null]);
+	if (!rule.every((x) => x)) fail("paper protocol rule: " + rule);
 	const state = await page.textContent("#state");
 	if (state !== "idle") fail("state: " + state);
 
