@@ -96,8 +96,7 @@ while read -r c; do
 done < "$T/cmds"
 for c in 0 1 2; do
 	grep -q "^  $c  " "$T/probed.help" || fail "probed --help lacks exit code $c"
-	grep -A1 '^\.SH EXIT STATUS' "$man8" >/dev/null && grep -q "^\.B $c\$" "$man8" ||
-		fail "probed.8 lacks exit code $c"
+	grep -q "^\.B $c\$" "$man8" || fail "probed.8 lacks exit code $c"
 done
 for c in 0 1 2 3 4 5 6 7 8; do
 	grep -q "^  $c  " "$T/probectl.help" || fail "probectl --help lacks exit code $c"

@@ -61,9 +61,11 @@ until ctl status > "$H/status.txt" && grep -q 'loading' "$H/status.txt"; do
 	i=$((i + 1)); [ $i -gt 100 ] && { cat "$H/status.txt"; api_fail "probectl: no loading phase"; }
 	sleep 0.1
 done
-grep -q 'why: trial 1 waits for a new sample' "$H/status.txt" &&
-    grep -q 'next: put a fresh sample in the box, then probectl sample confirm' "$H/status.txt" ||
-	{ cat "$H/status.txt"; api_fail "probectl status: no sample prompt"; }
+for w in 'why: trial 1 waits for a new sample' \
+    'next: put a fresh sample in the box, then probectl sample confirm'; do
+	grep -q "$w" "$H/status.txt" ||
+		{ cat "$H/status.txt"; api_fail "probectl status: no sample prompt"; }
+done
 ctl campaign abort 1 > /dev/null || api_fail "probectl campaign abort (hardware)"
 i=0
 until ctl status | grep -q '^idle'; do
