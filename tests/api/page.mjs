@@ -16,7 +16,7 @@ const fail = (m) => { fails.push(m); console.log("FAIL " + m); };
 
 const browser = await chromium.launch({
 	executablePath: process.env.CHROMIUM || "/usr/bin/chromium",
-	args: ["--headless", "--no-sandbox", "--disable-gpu", "--disable-background-networking",
+	args: ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--disable-background-networking",
 		"--disable-component-update", "--disable-sync", "--no-first-run"],
 });
 try {
@@ -35,11 +35,22 @@ try {
 	if (disp < 12) fail("displacement plot: " + disp + " lines, want 2 per trial");
 	const rows = await page.$$eval("#summary tbody tr", (r) => r.length);
 	if (rows !== 3) fail("summary rows: " + rows);
+	// not the paper's protocol (10 mm deep): no paper values beside it
+	if (await page.$$eval("#summary tr.paper", (r) => r.length) !== 0) fail("paper rows beside a 10 mm campaign");
+	if (!/Not the paper's protocol/.test(await page.textContent("#paper-note"))) fail("paper note: " + await page.textContent("#paper-note"));
+	// the rule itself (70 mm, 30 s hold, the paper's three methods)
+	const rule = await page.evaluate(() => [
+		paperFor({ depth_mm: 70, hold_s: 30 }, { method: "direct", speed_mm_s: 1, stroke_mm: null }) !== null,
+		paperFor({ depth_mm: 70, hold_s: 30 }, { method: "reciprocal", speed_mm_s: 4, stroke_mm: 5 }) !== null,
+		paperFor({ depth_mm: 70, hold_s: 30 }, { method: "reciprocal", speed_mm_s: 1, stroke_mm: 1 }) === null,
+		paperFor({ depth_mm: 60, hold_s: 30 }, { method: "direct", speed_mm_s: 1, stroke_mm: null }) === null,
+		paperFor({ depth_mm: 70, hold_s: 10 }, { method: "direct", speed_mm_s: 1, stroke_mm: null }) === null]);
+	if (!rule.every((x) => x)) fail("paper protocol rule: " + rule);
 	const state = await page.textContent("#state");
 	if (state !== "idle") fail("state: " + state);
 
 	// seeded from the last trial's record
-	await page.waitForFunction(() => Number(document.getElementById("live-line").dataset.points) > 100, null, { timeout: 10000 })
+	await page.waitForFunction(() => Number(document.getElementById("live-plot").dataset.points) > 100, null, { timeout: 10000 })
 		.catch(() => fail("live plot not seeded"));
 
 	// a campaign while the page watches: the live plot follows /events
@@ -48,8 +59,8 @@ try {
 	if (r.status !== 201) fail("submit: " + r.status);
 	await page.waitForFunction(() => Number(document.getElementById("live-plot").dataset.sse) >= 20, null, { timeout: 20000 })
 		.catch(() => fail("no live force from /events"));
-	await page.waitForFunction(() => Number(document.getElementById("live-line").dataset.points) >= 20 &&
-		document.getElementById("live-line").getAttribute("points").split(" ").length >= 20, null, { timeout: 5000 })
+	await page.waitForFunction(() => Number(document.getElementById("live-plot").dataset.points) >= 20 &&
+		document.querySelector("#live-plot polyline.series").getAttribute("points").split(" ").length >= 20, null, { timeout: 5000 })
 		.catch(() => fail("live line has few points"));
 	await page.waitForFunction(() => document.getElementById("done-title").textContent.includes("campaign 2"), null, { timeout: 20000 })
 		.catch(() => fail("the finished campaign 2 not shown"));
