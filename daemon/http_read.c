@@ -107,7 +107,7 @@ http_get_status(struct http_req *rq, struct MHD_Connection *c)
 	const char		*inm;
 	char			 etag[32], tag[28], body[4096], camp[512];
 	char			 trial[768], last[512], eta[32], frac[32];
-	char			 force[32], probe[32], tp[32];
+	char			 force[32], probe[32], tp[32], pace[32];
 	char			 e1[300], e2[80], e3[40], e4[80], e5[40], e6[40];
 	char			 e7[40], why[420], next[420], err[340];
 	int			 n;
@@ -156,6 +156,10 @@ http_get_status(struct http_req *rq, struct MHD_Connection *c)
 		    (double)s.ss_trials_total, 4);
 	else
 		snprintf(frac, sizeof(frac), "null");
+	if (s.ss_pace > 0)
+		http_num(pace, sizeof(pace), s.ss_pace, 4);
+	else
+		snprintf(pace, sizeof(pace), "null");
 	http_num(force, sizeof(force), s.ss_last_force_n, 6);
 	http_num(probe, sizeof(probe), s.ss_probe_mm, 6);
 	if (http_json_str(e6, sizeof(e6), s.ss_state) == -1 ||
@@ -168,14 +172,16 @@ http_get_status(struct http_req *rq, struct MHD_Connection *c)
 	    http_json_str(err, sizeof(err), s.ss_error) == -1)
 		return http_reply_error(rq, c, 500, "internal", "status");
 	n = snprintf(body, sizeof(body), "{\"version\":\"" PROBED_VERSION "\","
-	    "\"state\":%s,\"reason\":%s,\"next_action\":%s,\"error\":%s,"
+	    "\"state\":%s,\"pausing\":%s,\"reason\":%s,\"next_action\":%s,"
+	    "\"error\":%s,\"pace\":%s,"
 	    "\"state_version\":%" PRIu64 ",\"campaign\":%s,"
 	    "\"trial\":%s,\"phase\":%s,\"progress\":{\"done\":%d,\"total\":%d,"
 	    "\"fraction\":%s},\"eta_s\":%s,\"last_force_n\":%s,"
 	    "\"sensor_t_ns\":%" PRId64 ",\"probe_mm\":%s,\"rig\":{\"id\":%s,"
 	    "\"kind\":%s},\"force_samples\":%" PRId64 ",\"campaigns_queued\":%d,"
 	    "\"last_campaign\":%s}",
-	    e6, why, next, err, s.ss_version, camp, trial, e5, s.ss_trials_done,
+	    e6, strcmp(s.ss_state, "pausing") == 0 ? "true" : "false", why,
+	    next, err, pace, s.ss_version, camp, trial, e5, s.ss_trials_done,
 	    s.ss_trials_total, frac, eta, force, s.ss_sensor_t_ns, probe, e1,
 	    e7, s.ss_force_samples, s.ss_campaigns_queued, last);
 	if (n < 0 || (size_t)n >= sizeof(body))

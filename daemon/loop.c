@@ -661,6 +661,7 @@ loop_publish(struct probed *pd)
 		snprintf(s.ss_error, sizeof(s.ss_error), "pre-flight: %.140s",
 		    t->tr_preflight);
 	core_eta(c, &s.ss_eta_s, &s.ss_trial_progress);
+	s.ss_pace = lk->lk_pace;
 	status_publish(&pd->pd_status, &s);
 	status_read(&pd->pd_status, &s);
 	if (s.ss_version == lk->lk_feed_version)
@@ -673,6 +674,30 @@ loop_publish(struct probed *pd)
 	    s.ss_campaign_id, s.ss_trial_id, s.ss_method, s.ss_phase,
 	    s.ss_trials_done, s.ss_trials_total, s.ss_sensor_t_ns);
 	(void)feed_push(pd->pd_feed, "status", ev);
+}
+
+/*
+ * The pace, rig seconds per wall second, measured over windows of at least
+ * a second while the rig moves (for the ETA in wall time); the last one is
+ * kept while it stands still.
+ */
+static void
+loop_pace(struct probed *pd, int64_t mono)
+{
+	struct probed_link	*lk = &pd->pd_link;
+
+	if (!core_wants_time(pd->pd_core) || lk->lk_pace_mono == 0 ||
+	    lk->lk_complete_ns < lk->lk_pace_rig) {
+		lk->lk_pace_mono = core_wants_time(pd->pd_core) ? mono : 0;
+		lk->lk_pace_rig = lk->lk_complete_ns;
+		return;
+	}
+	if (mono - lk->lk_pace_mono < INT64_C(1000000000))
+		return;
+	lk->lk_pace = (double)(lk->lk_complete_ns - lk->lk_pace_rig) /
+	    (double)(mono - lk->lk_pace_mono);
+	lk->lk_pace_mono = mono;
+	lk->lk_pace_rig = lk->lk_complete_ns;
 }
 
 /* --- commands, commits, grants ---------------------------------------- */
@@ -865,6 +890,7 @@ loop_run(struct probed *pd)
 	int			 prev_seq, n, ncmd, prev_trial_state;
 
 	lk->lk_pend_t_ns = -1;
+	lk->lk_pace = -1;
 	control_restore_latch(pd);
 	loop_effects(pd);
 	pd->pd_queued = control_queued(pd);
@@ -921,6 +947,7 @@ loop_run(struct probed *pd)
 		    pd->pd_core->co_trial.tr_transitions != prev_transitions);
 		if (loop_grant(pd, &last_hb) == -1)
 			return -1;
+		loop_pace(pd, tk.tk_mono_ns);
 		loop_publish(pd);
 		if (pd->pd_cfg.pc_once && pd->pd_core->co_queue_empty &&
 		    pd->pd_core->co_camp.cp_id == 0)

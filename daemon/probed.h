@@ -124,6 +124,8 @@ struct probed_link {
 	int		 lk_known;		/* ... and whether the store has it */
 	int64_t		 lk_feed_force_t_ns;	/* last force pushed to the feed */
 	uint64_t	 lk_feed_version;	/* last status version pushed */
+	int64_t		 lk_pace_mono, lk_pace_rig;	/* pace window: its start */
+	double		 lk_pace;		/* rig s per wall s; -1 unknown */
 	/* the store's ids of the current campaign's trials, by seq */
 	int64_t		 lk_camp_id;
 	int64_t		*lk_trial_ids;

@@ -38,6 +38,7 @@ struct status_snap {
 	int		ss_campaigns_queued;
 	double		ss_eta_s;		/* rig seconds left in the campaign; -1 unknown */
 	double		ss_trial_progress;	/* 0..1 of the running trial's rig time */
+	double		ss_pace;		/* rig s per wall s, measured in motion; -1 unknown */
 };
 
 struct status {
