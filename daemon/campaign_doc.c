@@ -263,6 +263,9 @@ campaign_spec_parse(const char *json, size_t len, struct campaign_spec *cs,
 		}
 	}
 	rc = campaign_validate(cs, err);
+	/* An unnamed campaign is named after what it runs. */
+	if (rc == 0 && json_object_get(root, "name") == NULL)
+		campaign_describe(cs, cs->cs_name, sizeof(cs->cs_name));
 done:
 	json_decref(root);
 	return rc;

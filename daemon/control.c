@@ -22,6 +22,7 @@
 #include "log.h"
 #include "loop.h"
 #include "probed.h"
+#include "rig.h"
 #include "store.h"
 
 static void
@@ -200,9 +201,17 @@ control_submit(struct probed *pd, const struct probed_cmd *c,
     struct probed_reply *r)
 {
 	int64_t			id;
+	char			why[160];
 
 	if (c->pcmd_campaign == NULL) {
 		control_reply(r, 400, "bad_request", "no campaign document");
+		return;
+	}
+	/* A plan the ready rig cannot run is refused now, never left hanging. */
+	if (core_plan_fits(&pd->pd_core->co_limits, c->pcmd_campaign, why,
+	    sizeof(why)) == -1) {
+		control_reply(r, 422, "out_of_range", "rig \"%s\": %s",
+		    rig_id(pd->pd_rig), why);
 		return;
 	}
 	if ((id = control_queue(pd, c->pcmd_campaign)) == -1) {

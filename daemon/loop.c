@@ -554,6 +554,9 @@ loop_on_status(void *arg, const probe_RigStatus *s)
 	ev.se_last_cmd_id = s->last_cmd_id;
 	ev.se_safety_latched = s->safety_latched;
 	snprintf(ev.se_fault, sizeof(ev.se_fault), "%s", s->fault);
+	ev.se_limits.cl_travel_mm = s->max_travel_mm;
+	ev.se_limits.cl_lead_mm = s->max_lead_mm;
+	ev.se_limits.cl_speed_mm_s = s->max_speed_mm_s;
 	/* Has the store seen this sample?  Asked once per sample id. */
 	if (ev.se_sample_loaded && ev.se_sample_id[0] != '\0' &&
 	    strcmp(ev.se_sample_id, lk->lk_known_sample) != 0) {

@@ -49,6 +49,9 @@ probesim_usage(FILE *out)
 	    "                  encoders; samples are the operator's to confirm\n"
 	    "  --force-limit N rig-side safety latch above N newtons (default 5)\n"
 	    "  --max-travel MM refuse targets beyond MM (default 88.2, at most 130)\n"
+	    "  --max-lead MM   refuse a segment leading another by more than MM\n"
+	    "                  (the longest reciprocal stroke; default 10)\n"
+	    "  --max-speed MM_S refuse moves faster than MM_S (default 20)\n"
 	    "  --fault F       inject a fault, F = KIND@SECONDS[:ARG], SECONDS of\n"
 	    "                  rig time after the first move: dropout@S (leave the\n"
 	    "                  domain), silent@S, stuck@S:SEG, spike@S:NEWTONS,\n"
@@ -71,6 +74,8 @@ main(int argc, char **argv)
 		{ "hardware-like", no_argument, NULL, 'H' },
 		{ "force-limit", required_argument, NULL, 'F' },
 		{ "max-travel", required_argument, NULL, 'T' },
+		{ "max-lead", required_argument, NULL, 'L' },
+		{ "max-speed", required_argument, NULL, 'V' },
 		{ "fault", required_argument, NULL, 'f' },
 		{ "verbose", no_argument, NULL, 'v' },
 		{ "help", no_argument, NULL, 'h' },
@@ -127,6 +132,14 @@ main(int argc, char **argv)
 			if (sc.sc_max_travel_mm > 130)
 				args_die("probesim", "--max-travel: beyond the "
 				    "probe's 130 mm");
+			break;
+		case 'L':
+			sc.sc_max_lead_mm = args_pos("probesim", "max-lead",
+			    optarg);
+			break;
+		case 'V':
+			sc.sc_max_speed_mm_s = args_pos("probesim", "max-speed",
+			    optarg);
 			break;
 		case 'f':
 			if (simnode_parse_fault(&sc, optarg, err,

@@ -133,6 +133,7 @@ simnode_config_default(struct simnode_config *sc)
 	sc->sc_force_limit_n = 5.0;
 	sc->sc_max_travel_mm = 88.2;	/* the 86.2 mm box and a margin */
 	sc->sc_max_lead_mm = 10.0;
+	sc->sc_max_speed_mm_s = 20.0;	/* the actuators' top speed */
 }
 
 int
@@ -323,6 +324,10 @@ simnode_publish_status(struct simnode *sn)
 	rs.incarnation = sn->sn_incarnation;
 	rs.safety_latched = sn->sn_latched;
 	snprintf(rs.fault, sizeof(rs.fault), "%s", sn->sn_fault);
+	/* What it can run: a daemon refuses plans beyond (contract (10)). */
+	rs.max_travel_mm = sn->sn_cfg.sc_max_travel_mm;
+	rs.max_lead_mm = sn->sn_cfg.sc_max_lead_mm;
+	rs.max_speed_mm_s = sn->sn_cfg.sc_max_speed_mm_s;
 	if ((rc = dds_write(sn->sn_ts.ts_writer[TOPIC_STATUS], &rs)) < 0) {
 		log_warnx("simnode: write status: %s", dds_strretcode(rc));
 		return -1;
@@ -364,6 +369,14 @@ simnode_move_ok(struct simnode *sn, const probe_SegmentCommand *c)
 		log_warnx("simnode: interlock: command %" PRIu64 " refused: "
 		    "target %.3f mm outside [0, %.1f]", c->cmd_id, c->target_mm,
 		    sn->sn_cfg.sc_max_travel_mm);
+		return -1;
+	}
+	if (!isfinite(c->speed_mm_s) || c->speed_mm_s <= 0 ||
+	    (sn->sn_cfg.sc_max_speed_mm_s > 0 &&
+	    c->speed_mm_s > sn->sn_cfg.sc_max_speed_mm_s)) {
+		log_warnx("simnode: interlock: command %" PRIu64 " refused: "
+		    "speed %.3f mm/s outside (0, %.1f]", c->cmd_id,
+		    c->speed_mm_s, sn->sn_cfg.sc_max_speed_mm_s);
 		return -1;
 	}
 	for (s = 0; s < MODEL_NSEG; s++) {

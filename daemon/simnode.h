@@ -53,6 +53,7 @@ struct simnode_config {
 	double		sc_force_limit_n;	/* latch above this raw force */
 	double		sc_max_travel_mm;	/* no target beyond this */
 	double		sc_max_lead_mm;		/* no segment ahead by more */
+	double		sc_max_speed_mm_s;	/* no move faster */
 	struct simnode_fault sc_faults[SIMNODE_MAX_FAULTS];
 	int		sc_nfaults;
 	/*

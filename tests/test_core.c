@@ -499,6 +499,82 @@ test_sample_refused_inside(void **state)
 	tc_free(c);
 }
 
+/* In a blocked campaign a replacement runs inside its method's block. */
+static void
+test_replacement_keeps_order(void **state)
+{
+	struct core		*c = tc_new();
+	struct core_campaign_ev	 ev;
+
+	(void)state;
+	memset(&ev, 0, sizeof(ev));
+	ev.ce_id = 3;
+	campaign_spec_default(&ev.ce_spec);
+	ev.ce_spec.cs_nmethods = 2;
+	ev.ce_spec.cs_repeats = 2;
+	ev.ce_status = VOCAB_CAMPAIGN_RUNNING;
+	c->co_loading = 1;
+	core_on_campaign(c, &ev);
+	assert_int_equal(c->co_camp.cp_ntrials, 4);	/* 0 0 1 1 */
+	assert_int_equal(c->co_trial.tr_seq, 0);
+	core_trial_fault(c, 0, "a test fault");
+	c->co_latched = 0;
+	core_effects_clear(c);
+	{
+		struct core_cmd	cmd = { .cc_kind = CORE_CMD_RESUME,
+				    .cc_campaign = 3 };
+		char		d[256];
+
+		assert_int_equal(core_command(c, &cmd, d, sizeof(d)),
+		    CORE_R_CONFLICT);	/* the fault pauses after the step */
+		core_on_tick(c, &(struct core_tick){ .tk_complete_ns = 1 });
+		assert_int_equal(c->co_camp.cp_state, CORE_C_PAUSED);
+		assert_int_equal(core_command(c, &cmd, d, sizeof(d)),
+		    CORE_R_DONE);
+	}
+	core_on_tick(c, &(struct core_tick){ .tk_complete_ns = 2 });
+	/* the replacement (seq 4, method 0) before seq 1? no: seq 1 is
+	 * method 0's second trial; then the replacement, then method 1 */
+	assert_int_equal(c->co_trial.tr_seq, 1);
+	c->co_trial.tr_end_status = VOCAB_TRIAL_COMPLETED;
+	(void)core_trial_fsm(c, CORE_TE_ABORT, 3);	/* ends it (LOADING) */
+	c->co_trial.tr_end_status = VOCAB_TRIAL_COMPLETED;
+	c->co_trial.tr_pause_campaign = 0;
+	core_on_tick(c, &(struct core_tick){ .tk_complete_ns = 4 });
+	assert_int_equal(c->co_camp.cp_ntrials, 5);
+	assert_int_equal(c->co_trial.tr_seq, 4);	/* method 0's block */
+	assert_int_equal(c->co_trial.tr_method_idx, 0);
+	tc_free(c);
+}
+
+/* A plan beyond what the rig states it can run is refused, saying why. */
+static void
+test_plan_fits(void **state)
+{
+	struct core_limits	lim = { 88.2, 3.0, 20.0 };
+	struct campaign_spec	cs;
+	char			why[160], name[128];
+
+	(void)state;
+	campaign_spec_default(&cs);
+	assert_int_equal(core_plan_fits(&lim, &cs, why, sizeof(why)), -1);
+	assert_non_null(strstr(why, "stroke 5.0 mm"));
+	assert_non_null(strstr(why, "3.0 mm lead limit"));
+	lim.cl_lead_mm = 10;
+	assert_int_equal(core_plan_fits(&lim, &cs, why, sizeof(why)), 0);
+	lim.cl_travel_mm = 50;
+	assert_int_equal(core_plan_fits(&lim, &cs, why, sizeof(why)), -1);
+	assert_non_null(strstr(why, "travel"));
+	memset(&lim, 0, sizeof(lim));		/* nothing stated */
+	assert_int_equal(core_plan_fits(&lim, &cs, why, sizeof(why)), 0);
+	campaign_describe(&cs, name, sizeof(name));
+	assert_string_equal(name, "paper protocol");
+	cs.cs_nmethods = 1;
+	cs.cs_methods[0] = cs.cs_methods[2];
+	campaign_describe(&cs, name, sizeof(name));
+	assert_string_equal(name, "reciprocal 1 mm/s x 5 mm, 70 mm");
+}
+
 int
 main(void)
 {
@@ -510,6 +586,8 @@ main(void)
 		cmocka_unit_test(test_over_force_latches),
 		cmocka_unit_test(test_pause_is_pausing),
 		cmocka_unit_test(test_sample_refused_inside),
+		cmocka_unit_test(test_replacement_keeps_order),
+		cmocka_unit_test(test_plan_fits),
 	};
 
 	return cmocka_run_group_tests(tests, NULL, NULL);

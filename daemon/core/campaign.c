@@ -77,3 +77,50 @@ campaign_order(const struct campaign_spec *cs, int *out)
 		}
 	return n;
 }
+
+int
+campaign_is_paper(const struct campaign_spec *cs)
+{
+	struct campaign_spec	p;
+	int			m;
+
+	campaign_spec_default(&p);
+	if (cs->cs_nmethods != p.cs_nmethods || cs->cs_depth_mm !=
+	    p.cs_depth_mm || cs->cs_hold_s != p.cs_hold_s)
+		return 0;
+	for (m = 0; m < p.cs_nmethods; m++)
+		if (cs->cs_methods[m].cm_method != p.cs_methods[m].cm_method ||
+		    cs->cs_methods[m].cm_speed_mm_s !=
+		    p.cs_methods[m].cm_speed_mm_s ||
+		    (p.cs_methods[m].cm_method == PLAN_RECIPROCAL &&
+		    cs->cs_methods[m].cm_stroke_mm !=
+		    p.cs_methods[m].cm_stroke_mm))
+			return 0;
+	return 1;
+}
+
+void
+campaign_describe(const struct campaign_spec *cs, char *out, size_t len)
+{
+	const struct campaign_method	*cm;
+	size_t				 n = 0;
+	int				 m;
+
+	if (campaign_is_paper(cs)) {
+		snprintf(out, len, "paper protocol");
+		return;
+	}
+	out[0] = '\0';
+	for (m = 0; m < cs->cs_nmethods && n < len; m++) {
+		cm = &cs->cs_methods[m];
+		if (cm->cm_method == PLAN_RECIPROCAL)
+			n += (size_t)snprintf(out + n, len - n, "%sreciprocal "
+			    "%g mm/s x %g mm", m ? " + " : "", cm->cm_speed_mm_s,
+			    cm->cm_stroke_mm);
+		else
+			n += (size_t)snprintf(out + n, len - n, "%sdirect %g mm/s",
+			    m ? " + " : "", cm->cm_speed_mm_s);
+	}
+	if (n < len)
+		snprintf(out + n, len - n, ", %g mm", cs->cs_depth_mm);
+}

@@ -66,4 +66,13 @@ void	campaign_plan(const struct campaign_spec *cs, int method_idx,
  */
 int	campaign_order(const struct campaign_spec *cs, int *out);
 
+/* Is this the paper's protocol (methods, depth, hold; repeats may differ)? */
+int	campaign_is_paper(const struct campaign_spec *cs);
+
+/*
+ * A name for a campaign that was given none, after what it runs:
+ * "paper protocol", or e.g. "reciprocal 1 mm/s x 5 mm, 70 mm".
+ */
+void	campaign_describe(const struct campaign_spec *cs, char *out, size_t len);
+
 #endif /* CAMPAIGN_H */

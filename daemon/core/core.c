@@ -249,6 +249,7 @@ core_on_status(struct core *c, const struct core_status_ev *ev)
 	char			 why[200];
 
 	c->co_rig_hardware = ev->se_hardware;
+	c->co_limits = ev->se_limits;
 	if (ev->se_safety_latched && !c->co_latched) {
 		/* The rig's own interlock tripped: a safety stop here too. */
 		snprintf(why, sizeof(why), "rig: %.150s", ev->se_fault);
@@ -626,6 +627,43 @@ core_command(struct core *c, const struct core_cmd *cmd, char *d, size_t dl)
 		snprintf(d, dl, "unknown command %d", (int)cmd->cc_kind);
 		return CORE_R_CONFLICT;
 	}
+}
+
+int
+core_plan_fits(const struct core_limits *lim, const struct campaign_spec *cs,
+    char *why, size_t len)
+{
+	struct plan_spec	ps;
+	int			m;
+
+	for (m = 0; m < cs->cs_nmethods; m++) {
+		campaign_plan(cs, m, &ps);
+		if (lim->cl_travel_mm > 0 && ps.ps_depth_mm +
+		    INTERLOCK_MARGIN_MM > lim->cl_travel_mm + 1e-9) {
+			snprintf(why, len, "method %d: depth %.1f mm (and the "
+			    "%.0f mm margin) is beyond the rig's %.1f mm travel",
+			    m + 1, ps.ps_depth_mm, INTERLOCK_MARGIN_MM,
+			    lim->cl_travel_mm);
+			return -1;
+		}
+		if (lim->cl_lead_mm > 0 && ps.ps_method == PLAN_RECIPROCAL &&
+		    ps.ps_stroke_mm > lim->cl_lead_mm + 1e-9) {
+			snprintf(why, len, "method %d: stroke %.1f mm is more "
+			    "than the rig's %.1f mm lead limit", m + 1,
+			    ps.ps_stroke_mm, lim->cl_lead_mm);
+			return -1;
+		}
+		if (lim->cl_speed_mm_s > 0 && fmax(ps.ps_speed_mm_s,
+		    CORE_RETRACT_MM_S) > lim->cl_speed_mm_s + 1e-9) {
+			snprintf(why, len, "method %d: speed %.1f mm/s (or the "
+			    "%.0f mm/s retraction) is above the rig's %.1f "
+			    "mm/s", m + 1, ps.ps_speed_mm_s, CORE_RETRACT_MM_S,
+			    lim->cl_speed_mm_s);
+			return -1;
+		}
+	}
+	why[0] = '\0';
+	return 0;
 }
 
 /* --- what the core shows ---------------------------------------------- */

@@ -243,6 +243,13 @@ struct core_fx {
 
 /* --- events ------------------------------------------------------------ */
 
+/* What a rig says it can run (mm, mm/s; 0: not stated). */
+struct core_limits {
+	double		cl_travel_mm;
+	double		cl_lead_mm;
+	double		cl_speed_mm_s;
+};
+
 /* RigStatus, as the adapter saw it. */
 struct core_status_ev {
 	int64_t		se_t_ns;
@@ -254,6 +261,7 @@ struct core_status_ev {
 	uint64_t	se_last_cmd_id;
 	int		se_safety_latched;
 	char		se_fault[256];
+	struct core_limits se_limits;		/* what it says it can run */
 };
 
 /* SegmentState. */
@@ -402,6 +410,7 @@ struct core {
 	int			 co_rig_hardware;
 	unsigned int		 co_rig_alive;
 	double			 co_pos_mm[CORE_NSEG];
+	struct core_limits	 co_limits;		/* as the rig states them */
 	char			 co_sample_id[65];
 	int64_t			 co_complete_ns;	/* rig time */
 	int64_t			 co_mono_ns;		/* the last tick's */
@@ -490,6 +499,14 @@ const struct core_fx *core_effects(const struct core *c, size_t *n);
 void	core_effects_clear(struct core *c);
 
 /* --- what the core shows ------------------------------------------------- */
+
+/*
+ * Can the rig run this campaign, as far as it stated its limits?
+ * @param[out] why  the first limit a method passes (at least 160 bytes)
+ * @retval 0 yes (or nothing stated), -1 no
+ */
+int	core_plan_fits(const struct core_limits *lim,
+	    const struct campaign_spec *cs, char *why, size_t len);
 
 /* Is a trial under way (LOADING .. RETRACT)? */
 int	core_trial_active(const struct core *c);

@@ -177,6 +177,38 @@ camp_replace(struct core *c)
 	return 0;
 }
 
+/*
+ * The next pending trial: the lowest seq, except that in a blocked
+ * campaign a replacement runs inside its method's block, before the
+ * blocks that come after it (the campaign's order is kept).
+ * @retval its seq, or -1 none
+ */
+static int
+camp_next_pending(const struct core_campaign *cp)
+{
+	int	rank[CAMPAIGN_MAX_METHODS], i, m, best = -1, r, rb = 0;
+
+	for (m = 0; m < CAMPAIGN_MAX_METHODS; m++)
+		rank[m] = INT32_MAX;
+	for (i = 0; i < cp->cp_ntrials; i++) {
+		m = cp->cp_trials[i].ctr_method_idx;
+		if (m >= 0 && m < CAMPAIGN_MAX_METHODS && rank[m] == INT32_MAX)
+			rank[m] = i;
+	}
+	for (i = 0; i < cp->cp_ntrials; i++) {
+		if (cp->cp_trials[i].ctr_status != VOCAB_TRIAL_PENDING)
+			continue;
+		m = cp->cp_trials[i].ctr_method_idx;
+		r = cp->cp_spec.cs_order == CAMPAIGN_ORDER_BLOCKED && m >= 0 &&
+		    m < CAMPAIGN_MAX_METHODS ? rank[m] : 0;
+		if (best == -1 || r < rb) {
+			best = i;
+			rb = r;
+		}
+	}
+	return best;
+}
+
 /* End the current campaign. */
 static void
 camp_end(struct core *c, enum vocab_campaign_status st, const char *reason)
@@ -320,10 +352,20 @@ static enum core_camp_state
 ca_next(struct core *c, enum core_camp_state to)
 {
 	struct core_campaign	*cp = &c->co_camp;
-	char			 why[96];
+	char			 why[160];
 	int			 i;
 
 	(void)to;
+	/* The rig may have changed since submission: never hang on it. */
+	if (core_plan_fits(&c->co_limits, &cp->cp_spec, why, sizeof(why)) ==
+	    -1) {
+		char	reason[160];
+
+		snprintf(reason, sizeof(reason), "the rig cannot run it: %.120s",
+		    why);
+		camp_end(c, VOCAB_CAMPAIGN_FAILED, reason);
+		return CORE_C_NONE;
+	}
 	for (;;) {
 		if (camp_replace(c) == -1) {
 			camp_end(c, VOCAB_CAMPAIGN_FAILED, "cannot schedule a "
@@ -331,10 +373,7 @@ ca_next(struct core *c, enum core_camp_state to)
 			return CORE_C_NONE;
 		}
 		cp->cp_done = camp_count(cp, -1, 0);
-		for (i = 0; i < cp->cp_ntrials; i++)
-			if (cp->cp_trials[i].ctr_status == VOCAB_TRIAL_PENDING)
-				break;
-		if (i == cp->cp_ntrials)
+		if ((i = camp_next_pending(cp)) == -1)
 			break;
 		if (core_trial_start(c, i) == 0)
 			return CORE_C_RUNNING;

@@ -16,9 +16,9 @@
  *     flag of the trial, never silent.  At the end the trial gets a
  *     completeness verdict (expected against recorded, gaps listed) and a
  *     SHA-256 over its recorded data (see storage/README.md).
- * (3) In INSERT at most two moves are queued on the rig ahead of the one
- *     running, so the rig chains them without a pause and a stop-all never
- *     has much to cancel.
+ * (3) In INSERT moves are queued on the rig ahead of the one running: two,
+ *     or as many as 2.5 s of rig time holds (short strokes), so the rig
+ *     chains them without a pause, and a stop-all never has much to cancel.
  */
 #include <assert.h>
 #include <inttypes.h>
@@ -31,6 +31,7 @@
 #include "core_int.h"
 
 #define CORE_LOOKAHEAD	2	/* see (3) */
+#define CORE_AHEAD_S	2.5	/* see (3): two lock-step grants and some */
 
 const char *const core_trial_state_names[CORE_T_N] = {
 	"idle", "loading", "tare", "preflight", "insert", "hold", "retract",
@@ -187,7 +188,24 @@ trial_move_completed(const struct core_trial *t, int i, const uint64_t done[4],
 	return 1;
 }
 
-/* Queue moves up to the look-ahead, see (3). */
+/* Rig seconds move i of the plan takes at its speed. */
+static double
+trial_move_s(const struct core_trial *t, int i)
+{
+	struct plan_move	mv;
+
+	if (plan_move(&t->tr_plan, i, &mv) == -1 || mv.pm_speed_mm_s <= 0)
+		return 0;
+	return (t->tr_plan.ps_method == PLAN_DIRECT ? mv.pm_target_mm :
+	    t->tr_plan.ps_stroke_mm) / mv.pm_speed_mm_s;
+}
+
+/*
+ * Queue moves up to the look-ahead, see (3): at least CORE_LOOKAHEAD
+ * ahead of the running one, and as many as CORE_AHEAD_S of rig time
+ * needs, so that the rig never waits for its next move between two of
+ * the daemon's acknowledgements (short strokes keep their speed).
+ */
 static int
 trial_send_moves(struct core *c)
 {
@@ -195,10 +213,15 @@ trial_send_moves(struct core *c)
 	struct plan_move	 mv;
 	uint64_t		 after;
 	char			 why[160];
-	int			 s;
+	double			 ahead_s = 0;
+	int			 s, i;
 
+	for (i = t->tr_done; i < t->tr_sent; i++)
+		ahead_s += trial_move_s(t, i);
 	while (t->tr_sent < t->tr_nmoves &&
-	    t->tr_sent - t->tr_done < CORE_LOOKAHEAD + 1) {
+	    (t->tr_sent - t->tr_done < CORE_LOOKAHEAD + 1 ||
+	    ahead_s < CORE_AHEAD_S)) {
+		ahead_s += trial_move_s(t, t->tr_sent);
 		if (plan_move(&t->tr_plan, t->tr_sent, &mv) == -1)
 			return -1;
 		if (interlock_move_ok(&t->tr_il, t->tr_cmd_mm, mv.pm_seg,
