@@ -23,6 +23,7 @@ struct report_method {
 	int	rm_used;
 	char	rm_method[16];
 	double	rm_speed;
+	double	rm_stroke, rm_depth, rm_hold;	/* mm, mm, s */
 };
 
 struct report_acc {
@@ -57,6 +58,9 @@ report_add(const struct store_trial_row *r, void *arg)
 		m->rm_used = 1;
 		snprintf(m->rm_method, sizeof(m->rm_method), "%s", r->method);
 		m->rm_speed = r->speed_mm_s;
+		m->rm_stroke = r->stroke_mm;
+		m->rm_depth = r->depth_mm;
+		m->rm_hold = r->hold_s;
 		if (strcmp(r->method, "direct") == 0)
 			snprintf(m->rm_label, sizeof(m->rm_label),
 			    "direct, %g mm/s", r->speed_mm_s);
@@ -75,11 +79,20 @@ report_add(const struct store_trial_row *r, void *arg)
 	m->rm_n++;
 }
 
+/*
+ * The paper's row for a method run as the paper ran it: the same method
+ * and speed, 5 mm strokes, 70 mm deep, a 30 s hold.  Anything else has no
+ * "paper" row (its values would not compare).
+ */
 static const struct report_paper *
 report_find_paper(const struct report_method *m)
 {
 	size_t	i;
 
+	if (fabs(m->rm_depth - 70.0) > 1e-9 || fabs(m->rm_hold - 30.0) > 1e-9 ||
+	    (strcmp(m->rm_method, "reciprocal") == 0 &&
+	    fabs(m->rm_stroke - 5.0) > 1e-9))
+		return NULL;
 	for (i = 0; i < sizeof(report_paper) / sizeof(report_paper[0]); i++)
 		if (strcmp(report_paper[i].rp_method, m->rm_method) == 0 &&
 		    fabs(report_paper[i].rp_speed_mm_s - m->rm_speed) < 1e-9)

@@ -198,7 +198,8 @@ static const char *const store_sql[SQL_N] = {
 	    " ORDER BY seq",
 	[SQL_TRIAL_RESULTS] =
 	    "SELECT id, method_idx, method, speed_mm_s, coalesce(stroke_mm, 0),"
-	    " peak_force_n, work_mj, x53_peak_mm, x53_relax_mm, x53_plateau_mm"
+	    " peak_force_n, work_mj, x53_peak_mm, x53_relax_mm, x53_plateau_mm,"
+	    " depth_mm, hold_s"
 	    " FROM trials WHERE campaign_id = ?1 AND status = 'completed'"
 	    " ORDER BY seq",
 	[SQL_TRIAL_LIST] =
@@ -1031,6 +1032,8 @@ store_trial_results(struct store *st, int64_t campaign_id,
 		r.method = (const char *)sqlite3_column_text(s, 2);
 		r.speed_mm_s = sqlite3_column_double(s, 3);
 		r.stroke_mm = sqlite3_column_double(s, 4);
+		r.depth_mm = sqlite3_column_double(s, 10);
+		r.hold_s = sqlite3_column_double(s, 11);
 #define COLD(i) (sqlite3_column_type(s, (i)) == SQLITE_NULL ? NAN : \
 		    sqlite3_column_double(s, (i)))
 		r.peak_force_n = COLD(5);

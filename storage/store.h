@@ -362,6 +362,7 @@ struct store_trial_row {
 	double		 stroke_mm;
 	double		 peak_force_n, work_mj;
 	double		 x53_peak_mm, x53_relax_mm, x53_plateau_mm;
+	double		 depth_mm, hold_s;
 };
 int	store_trial_results(struct store *st, int64_t campaign_id,
 	    void (*fn)(const struct store_trial_row *, void *), void *arg);
