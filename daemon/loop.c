@@ -609,6 +609,27 @@ static const struct rig_cb loop_cb = {
 
 /* --- the status snapshot ----------------------------------------------- */
 
+/* s as the inside of a JSON string (no quotes).  @retval 0 / -1 too long */
+static int
+loop_json_str(char *out, size_t len, const char *s)
+{
+	size_t	n = 0;
+
+	for (; *s != '\0'; s++) {
+		if (n + 7 >= len)
+			return -1;
+		if (*s == '"' || *s == '\\')
+			n += (size_t)snprintf(out + n, len - n, "\\%c", *s);
+		else if ((unsigned char)*s < 0x20)
+			n += (size_t)snprintf(out + n, len - n, "\\u%04x",
+			    (unsigned char)*s);
+		else
+			out[n++] = *s;
+	}
+	out[n] = '\0';
+	return 0;
+}
+
 static void
 loop_publish(struct probed *pd)
 {
@@ -617,7 +638,7 @@ loop_publish(struct probed *pd)
 	const struct core_campaign *cp = &c->co_camp;
 	struct probed_link	*lk = &pd->pd_link;
 	struct status_snap	 s;
-	char			 ev[FEED_DATA_LEN];
+	char			 ev[FEED_DATA_LEN], why[320], next[320];
 	int			 s4;
 
 	memset(&s, 0, sizeof(s));
@@ -670,10 +691,14 @@ loop_publish(struct probed *pd)
 	if (s.ss_version == lk->lk_feed_version)
 		return;
 	lk->lk_feed_version = s.ss_version;
+	if (loop_json_str(why, sizeof(why), s.ss_reason) == -1 ||
+	    loop_json_str(next, sizeof(next), s.ss_action) == -1)
+		why[0] = next[0] = '\0';
 	snprintf(ev, sizeof(ev), "{\"version\":%" PRIu64 ",\"state\":\"%s\","
+	    "\"reason\":\"%s\",\"next_action\":\"%s\","
 	    "\"campaign_id\":%" PRId64 ",\"trial_id\":%" PRId64 ","
 	    "\"method\":\"%s\",\"phase\":\"%s\",\"done\":%d,\"total\":%d,"
-	    "\"sensor_t_ns\":%" PRId64 "}", s.ss_version, s.ss_state,
+	    "\"sensor_t_ns\":%" PRId64 "}", s.ss_version, s.ss_state, why, next,
 	    s.ss_campaign_id, s.ss_trial_id, s.ss_method, s.ss_phase,
 	    s.ss_trials_done, s.ss_trials_total, s.ss_sensor_t_ns);
 	(void)feed_push(pd->pd_feed, "status", ev);
