@@ -193,6 +193,7 @@ static const char *const control_cmd_names[PROBED_CMD_N] = {
 	[PROBED_CMD_RESUME] = "resume", [PROBED_CMD_STOP] = "stop",
 	[PROBED_CMD_ABORT] = "abort", [PROBED_CMD_DELETE] = "delete",
 	[PROBED_CMD_ACK_SAFETY] = "ack_safety", [PROBED_CMD_SAMPLE] = "sample",
+	[PROBED_CMD_RETRACT] = "retract",
 };
 
 /* SUBMIT: the document was parsed and validated once, by the caller. */
@@ -391,6 +392,9 @@ control_command(struct probed *pd, const struct probed_cmd *c,
 		break;
 	case PROBED_CMD_SAMPLE:
 		control_core(pd, c, CORE_CMD_SAMPLE, r);
+		break;
+	case PROBED_CMD_RETRACT:
+		control_core(pd, c, CORE_CMD_RETRACT, r);
 		break;
 	case PROBED_CMD_PAUSE:
 	case PROBED_CMD_RESUME:

@@ -74,6 +74,7 @@ const struct http_route http_routes[] = {
 	{ "GET",	"/samples",				http_get_samples,		0 },
 	{ "POST",	"/samples",				http_post_samples,		1 },
 	{ "POST",	"/safety/ack",				http_post_ack_safety,		1 },
+	{ "POST",	"/rig/retract",				http_post_rig_retract,		1 },
 	{ "GET",	"/audit",				http_get_audit,			0 },
 	{ "GET",	"/samples/{sid}",			http_get_sample,		0 },
 	{ NULL,		NULL,					NULL,				0 },

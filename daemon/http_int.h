@@ -262,6 +262,8 @@ enum MHD_Result	http_post_abort(struct http_req *, struct MHD_Connection *);
 enum MHD_Result	http_delete_campaign(struct http_req *,
 		    struct MHD_Connection *);
 enum MHD_Result	http_post_samples(struct http_req *, struct MHD_Connection *);
+enum MHD_Result	http_post_rig_retract(struct http_req *,
+		    struct MHD_Connection *);
 enum MHD_Result	http_post_ack_safety(struct http_req *,
 		    struct MHD_Connection *);
 

@@ -299,6 +299,9 @@ loop_effects(struct probed *pd)
 		case CORE_FX_ACK_SAFETY:
 			id = rig_ack_safety(pd->pd_rig, fx->fx_cmd_id);
 			break;
+		case CORE_FX_RETRACT:
+			id = rig_retract(pd->pd_rig, fx->fx_cmd_id);
+			break;
 		case CORE_FX_CAMPAIGN_END:
 			if (pd->pd_nran < PROBED_MAX_RAN)
 				pd->pd_ran[pd->pd_nran++] = fx->fx_campaign;
@@ -323,7 +326,7 @@ loop_effects(struct probed *pd)
 				loop_fx_store(pd, fx);
 			break;
 		}
-		if (kind <= CORE_FX_ACK_SAFETY && id == 0)
+		if (kind <= CORE_FX_RETRACT && id == 0)
 			log_warnx("rig: command %" PRIu64 " not sent", cmd);
 	}
 	core_effects_clear(pd->pd_core);

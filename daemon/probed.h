@@ -65,6 +65,7 @@ enum probed_cmd_type {
 	PROBED_CMD_DELETE,	/* campaign pcmd_id, queued only: remove it */
 	PROBED_CMD_ACK_SAFETY,	/* the operator acknowledges a safety stop */
 	PROBED_CMD_SAMPLE,	/* pcmd_spec: {"id","recipe","cast_at","rest_h","notes"} */
+	PROBED_CMD_RETRACT,	/* bring the probe to the surface */
 	PROBED_CMD_N
 };
 

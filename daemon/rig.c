@@ -419,6 +419,12 @@ rig_ack_safety(struct rig *rg, uint64_t cmd_id)
 }
 
 uint64_t
+rig_retract(struct rig *rg, uint64_t cmd_id)
+{
+	return rig_plain(rg, cmd_id, probe_CMD_RETRACT);
+}
+
+uint64_t
 rig_new_sample(struct rig *rg, uint64_t cmd_id)
 {
 	return rig_plain(rg, cmd_id, probe_CMD_NEW_SAMPLE);

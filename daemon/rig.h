@@ -90,6 +90,9 @@ uint64_t rig_stop_all(struct rig *rg, uint64_t cmd_id);
 /* Clear a rig-side safety latch.  @retval the command id, or 0. */
 uint64_t rig_ack_safety(struct rig *rg, uint64_t cmd_id);
 
+/* Every segment back to the surface (CMD_RETRACT).  @retval the id, or 0. */
+uint64_t rig_retract(struct rig *rg, uint64_t cmd_id);
+
 /* Ask the simulator for a fresh sample.  @retval the command id, or 0. */
 uint64_t rig_new_sample(struct rig *rg, uint64_t cmd_id);
 

@@ -12,6 +12,8 @@
  *     before the next one starts, the same in every run.
  * (2) Nothing moves inward while a safety stop is latched or a store write
  *     failed: the pre-flight check refuses it, and resume is refused.
+ * (3) Every stop ends with the probe out of the tissue: see
+ *     core_guard_surface().
  */
 #include <inttypes.h>
 #include <math.h>
@@ -188,6 +190,83 @@ core_trial_active(const struct core *c)
 	return CORE_T_IS_ACTIVE(c->co_trial.tr_state);
 }
 
+/* Is the trial moving the probe by its plan (insert, hold, retract)? */
+static int
+core_in_motion(const struct core *c)
+{
+	enum core_trial_state	s = c->co_trial.tr_state;
+
+	return s == CORE_T_INSERT || s == CORE_T_HOLD || s == CORE_T_RETRACT;
+}
+
+/* Is a segment away from the surface?  *seg says which. */
+static int
+core_inside(const struct core *c, int *seg)
+{
+	int	s;
+
+	for (s = 0; s < CORE_NSEG; s++)
+		if (fabs(c->co_pos_mm[s]) > VOCAB_SURFACE_MM) {
+			*seg = s;
+			return 1;
+		}
+	return 0;
+}
+
+/*
+ * (3) Every stop ends safe: whenever no trial moves the probe by its plan
+ * and the rig reports it inside (a fault, a watchdog stop, a safety stop,
+ * a daemon restart), it is retracted (CMD_RETRACT), and nothing else
+ * starts until the rig reports it at the surface.  A rig that completes
+ * the retraction with the probe still inside cannot retract: that is said,
+ * and an operator decides.
+ * @retval 1 the probe is inside (the caller waits), 0 at the surface
+ */
+static int
+core_guard_surface(struct core *c)
+{
+	char	why[200];
+	int	seg = 0, s, done = 1;
+
+	if (!c->co_state_seen || core_in_motion(c))
+		return 0;
+	if (!core_inside(c, &seg)) {
+		if (c->co_retract_cmd != 0) {
+			core_log(c, 0, "rig: the probe is at the surface");
+			core_event(c, c->co_complete_ns, VOCAB_EV_RETRACT,
+			    "the probe is at the surface");
+		}
+		c->co_retract_cmd = 0;
+		c->co_retract_failed[0] = '\0';
+		return 0;
+	}
+	if (!c->co_rig_seen || c->co_rig_alive == 0)
+		return 1;	/* the rig is not there to be told */
+	if (c->co_retract_cmd == 0) {
+		snprintf(c->co_retract_why, sizeof(c->co_retract_why), "the "
+		    "probe was left inside (segment %d at %.2f mm): retracting",
+		    seg, c->co_pos_mm[seg]);
+		c->co_retract_cmd = core_rig_plain(c, CORE_FX_RETRACT);
+		core_log(c, 1, "rig: %s", c->co_retract_why);
+		core_event(c, c->co_complete_ns, VOCAB_EV_RETRACT,
+		    c->co_retract_why);
+		return 1;
+	}
+	for (s = 0; s < CORE_NSEG; s++)
+		if (c->co_done_id[s] < c->co_retract_cmd)
+			done = 0;
+	if (done && c->co_retract_failed[0] == '\0') {
+		snprintf(why, sizeof(why), "the rig cannot retract: it completed "
+		    "the retraction with segment %d at %.2f mm", seg,
+		    c->co_pos_mm[seg]);
+		snprintf(c->co_retract_failed, sizeof(c->co_retract_failed), "%s",
+		    why);
+		core_log(c, 1, "rig: %s", why);
+		core_event(c, c->co_complete_ns, VOCAB_EV_RETRACT_FAILED, why);
+	}
+	return 1;
+}
+
 /* (1): a finished trial is counted, then the campaign decides. */
 static void
 core_step(struct core *c)
@@ -212,6 +291,8 @@ core_step(struct core *c)
 		}
 		core_trial_reset(t);
 	}
+	if (core_guard_surface(c))
+		return;		/* (3): nothing starts with the probe inside */
 	for (n = 0; n < 4 && !core_trial_active(c); n++) {
 		before = cp->cp_state;
 		if (core_camp_fsm(c, CORE_CE_IDLE) == -1 ||
@@ -286,6 +367,8 @@ void
 core_on_state(struct core *c, const struct core_state_ev *ev)
 {
 	memcpy(c->co_pos_mm, ev->te_pos_mm, sizeof(c->co_pos_mm));
+	memcpy(c->co_done_id, ev->te_completed, sizeof(c->co_done_id));
+	c->co_state_seen = 1;
 	core_trial_flush(c);
 	core_trial_on_state(c, ev);
 }
@@ -382,6 +465,8 @@ core_on_tick(struct core *c, const struct core_tick *tk)
 	core_watch_silence(c, tk);
 	if (c->co_trial.tr_state == CORE_T_PREFLIGHT)
 		core_trial_tick(c, advanced);
+	if (core_trial_active(c))
+		(void)core_guard_surface(c);	/* a trial waiting to start */
 	core_step(c);
 	if (c->co_oom && core_trial_active(c)) {
 		c->co_oom = 0;
@@ -445,11 +530,15 @@ core_on_shutdown(struct core *c)
 {
 	struct core_trial	*t = &c->co_trial;
 	struct core_fx		*fx;
+	int			 seg;
 
-	if (!core_trial_active(c))
-		return;
-	(void)core_rig_plain(c, CORE_FX_STOP_ALL);
-	if (t->tr_state == CORE_T_LOADING)
+	if (core_trial_active(c) || core_inside(c, &seg))
+		(void)core_rig_plain(c, CORE_FX_STOP_ALL);
+	/* (3): the rig brings the probe out (a lock-step simulator once a
+	 * daemon grants it time again: the next start retracts it). */
+	if (c->co_state_seen && core_inside(c, &seg))
+		(void)core_rig_plain(c, CORE_FX_RETRACT);
+	if (!core_trial_active(c) || t->tr_state == CORE_T_LOADING)
 		return;		/* not started: it stays pending */
 	core_trial_flush(c);
 	if ((fx = core_fx_trial(c, CORE_FX_TRIAL_FINISH)) != NULL) {
@@ -623,6 +712,26 @@ core_command(struct core *c, const struct core_cmd *cmd, char *d, size_t dl)
 		return CORE_R_DONE;
 	case CORE_CMD_SAMPLE:
 		return cmd_sample(c, cmd, d, dl);
+	case CORE_CMD_RETRACT:
+		if (core_in_motion(c)) {
+			snprintf(d, dl, "a trial is moving the probe; abort its "
+			    "campaign to stop it and retract");
+			return CORE_R_CONFLICT;
+		}
+		if (!c->co_rig_seen || c->co_rig_alive == 0) {
+			snprintf(d, dl, "the rig is not there; retract once it "
+			    "is back");
+			return CORE_R_RIG_UNAVAILABLE;
+		}
+		(void)core_rig_plain(c, CORE_FX_STOP_ALL);
+		c->co_retract_cmd = core_rig_plain(c, CORE_FX_RETRACT);
+		c->co_retract_failed[0] = '\0';
+		snprintf(c->co_retract_why, sizeof(c->co_retract_why),
+		    "retracting, as %s asked", cmd->cc_actor);
+		core_event(c, c->co_complete_ns, VOCAB_EV_RETRACT,
+		    c->co_retract_why);
+		snprintf(d, dl, "retracting: every segment to the surface");
+		return CORE_R_ACCEPTED;
 	default:
 		snprintf(d, dl, "unknown command %d", (int)cmd->cc_kind);
 		return CORE_R_CONFLICT;
@@ -673,6 +782,9 @@ core_state(const struct core *c)
 {
 	if (!c->co_rig_seen)
 		return VOCAB_STATE_WAITING_RIG;
+	if ((c->co_retract_cmd != 0 || c->co_retract_failed[0] != '\0') &&
+	    !core_in_motion(c))
+		return VOCAB_STATE_RETRACTING;
 	if (c->co_latched)
 		return VOCAB_STATE_SAFETY_STOP;
 	if (c->co_trial.tr_state == CORE_T_PREFLIGHT)
@@ -703,6 +815,18 @@ core_reason(const struct core *c, char *r, size_t rl, char *a, size_t al)
 		snprintf(r, rl, "no rig has reported on the DDS domain");
 		snprintf(a, al, "start the rig's bridge (or probesim) on this "
 		    "domain with the shipped DDS configuration");
+		break;
+	case VOCAB_STATE_RETRACTING:
+		if (c->co_retract_failed[0] != '\0') {
+			snprintf(r, rl, "%s", c->co_retract_failed);
+			snprintf(a, al, "free the probe by hand, then retract "
+			    "again (probectl rig retract, POST /rig/retract or "
+			    "the page)");
+		} else {
+			snprintf(r, rl, "%s", c->co_retract_why);
+			snprintf(a, al, "wait: nothing starts until the rig "
+			    "reports the probe at the surface");
+		}
 		break;
 	case VOCAB_STATE_SAFETY_STOP:
 		snprintf(r, rl, "safety stop: %s", c->co_latch_reason);
@@ -756,6 +880,9 @@ core_next_deadline(const struct core *c)
 int
 core_wants_time(const struct core *c)
 {
+	/* a retraction (3) runs on rig time too */
+	if (c->co_retract_cmd != 0 && c->co_retract_failed[0] == '\0')
+		return 1;
 	return core_trial_active(c) && c->co_trial.tr_state != CORE_T_LOADING &&
 	    c->co_trial.tr_state != CORE_T_PREFLIGHT;
 }

@@ -150,6 +150,7 @@ enum core_fx_kind {
 	CORE_FX_STOP_ALL,
 	CORE_FX_NEW_SAMPLE,
 	CORE_FX_ACK_SAFETY,
+	CORE_FX_RETRACT,	/* every segment to the surface (CMD_RETRACT) */
 	/* to the store */
 	CORE_FX_TRIAL_INSERT,	/* schedule trial fx_seq: fx_trial */
 	CORE_FX_TRIAL_START,	/* fx_seq starts on sample fx_text at fx_t_ns */
@@ -300,6 +301,7 @@ enum core_cmd_kind {
 	CORE_CMD_ABORT,
 	CORE_CMD_ACK_SAFETY,
 	CORE_CMD_SAMPLE,	/* an operator-confirmed sample */
+	CORE_CMD_RETRACT,	/* bring the probe out (no trial in motion) */
 	CORE_CMD_N
 };
 
@@ -410,7 +412,13 @@ struct core {
 	int			 co_rig_hardware;
 	unsigned int		 co_rig_alive;
 	double			 co_pos_mm[CORE_NSEG];
+	uint64_t		 co_done_id[CORE_NSEG];	/* completed, per segment */
+	int			 co_state_seen;		/* a state of this rig came */
 	struct core_limits	 co_limits;		/* as the rig states them */
+	/* the probe left inside by a stop: retracted before anything else */
+	uint64_t		 co_retract_cmd;	/* outstanding CMD_RETRACT */
+	char			 co_retract_why[160];
+	char			 co_retract_failed[200];	/* "": it did not fail */
 	char			 co_sample_id[65];
 	int64_t			 co_complete_ns;	/* rig time */
 	int64_t			 co_mono_ns;		/* the last tick's */

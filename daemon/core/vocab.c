@@ -17,7 +17,7 @@ const char *const vocab_campaign_status_names[VOCAB_CAMPAIGN_N] = {
 
 const char *const vocab_state_names[VOCAB_STATE_N] = {
 	"starting", "waiting_rig", "idle", "running", "pausing", "paused",
-	"stopping", "preflight_failed", "safety_stop"
+	"stopping", "preflight_failed", "safety_stop", "retracting"
 };
 
 const char *const vocab_phase_names[VOCAB_PHASE_N] = {
@@ -31,7 +31,8 @@ const char *const vocab_event_names[VOCAB_EV_N] = {
 	"phase", "phase_detected", "preflight_failed", "interlock",
 	"safety_stop", "fault", "incomplete", "sample_refused", "nan_force",
 	"seq_duplicate", "seq_gap", "time_backwards", "force_gap",
-	"foreign_rig", "foreign_sample", "invalid_sample", "daemon_stall"
+	"foreign_rig", "foreign_sample", "invalid_sample", "daemon_stall",
+	"retract", "retract_failed"
 };
 
 int

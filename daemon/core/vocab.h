@@ -54,6 +54,7 @@ enum vocab_daemon_state {
 	VOCAB_STATE_STOPPING,		/* stop or abort requested */
 	VOCAB_STATE_PREFLIGHT_FAILED,	/* a trial waits for its check */
 	VOCAB_STATE_SAFETY_STOP,	/* a safety stop awaits its ack */
+	VOCAB_STATE_RETRACTING,		/* the probe was left inside: coming out */
 	VOCAB_STATE_N
 };
 
@@ -96,6 +97,8 @@ enum vocab_event {
 	VOCAB_EV_FOREIGN_SAMPLE,
 	VOCAB_EV_INVALID_SAMPLE,
 	VOCAB_EV_DAEMON_STALL,
+	VOCAB_EV_RETRACT,
+	VOCAB_EV_RETRACT_FAILED,
 	VOCAB_EV_N
 };
 
