@@ -64,6 +64,9 @@ struct calib_rec {
 	size_t	 cr_np;
 	int64_t	*cr_dt;
 	double	*cr_x;
+	double	*cr_xr[MODEL_PIV_AXIAL];	/* X at [1..5,3], mm */
+	double	*cr_y;				/* Y at [5,3], mm */
+	double	*cr_tip;			/* mean tip, mm */
 	size_t	 cr_nd;
 	int64_t	 cr_t0, cr_t1, cr_t2;
 	double	 cr_tare;
@@ -72,6 +75,15 @@ struct calib_rec {
 struct calib_fig {
 	double	cf_peak, cf_work, cf_xpk, cf_xrel, cf_xpl;
 	double	cf_onset_s;
+	/* Shapes (calib_shapes()). */
+	double	cf_rise53, cf_rise13;	/* X rise after the tip passed */
+	double	cf_grad;		/* X[5,3] peak / max of [1..4,3] peaks */
+	double	cf_d53, cf_d13;		/* deformation phase lengths, s */
+	double	cf_ycomp;		/* Y[5,3] mean over compression, mm */
+	double	cf_yrel;		/* Y[5,3] hold end / insertion end */
+	double	cf_step;		/* largest 100 ms rise near onset / peak */
+	double	cf_hold;		/* force hold end / insertion end */
+	double	cf_drop53;		/* X[5,3] drop in 2 s / drop in the hold */
 };
 
 static int
@@ -84,7 +96,13 @@ calib_rec_alloc(struct calib_rec *r)
 	r->cr_p = calloc(CALIB_MAXMS / 50, sizeof(double));
 	r->cr_dt = calloc(CALIB_MAXMS / 50, sizeof(int64_t));
 	r->cr_x = calloc(CALIB_MAXMS / 50, sizeof(double));
-	if (r->cr_ft == NULL || r->cr_f == NULL || r->cr_pt == NULL ||
+	r->cr_y = calloc(CALIB_MAXMS / 50, sizeof(double));
+	r->cr_tip = calloc(CALIB_MAXMS / 50, sizeof(double));
+	for (int a = 0; a < MODEL_PIV_AXIAL; a++)
+		if ((r->cr_xr[a] = calloc(CALIB_MAXMS / 50,
+		    sizeof(double))) == NULL)
+			return -1;
+	if (r->cr_y == NULL || r->cr_tip == NULL ||r->cr_ft == NULL || r->cr_f == NULL || r->cr_pt == NULL ||
 	    r->cr_p == NULL || r->cr_dt == NULL || r->cr_x == NULL)
 		return -1;
 	return 0;
@@ -99,6 +117,10 @@ calib_rec_free(struct calib_rec *r)
 	free(r->cr_p);
 	free(r->cr_dt);
 	free(r->cr_x);
+	free(r->cr_y);
+	free(r->cr_tip);
+	for (int a = 0; a < MODEL_PIV_AXIAL; a++)
+		free(r->cr_xr[a]);
 }
 
 static void
@@ -148,11 +170,151 @@ calib_run(struct model *m, struct calib_rec *r, unsigned int n, int rec_force)
 			model_piv(m, x, y);
 			if (r->cr_nd < CALIB_MAXMS / 50) {
 				r->cr_dt[r->cr_nd] = t;
+				for (j = 0; j < MODEL_PIV_AXIAL; j++)
+					r->cr_xr[j][r->cr_nd] = x[j][2] * 1e3;
+				r->cr_y[r->cr_nd] = y[4][2] * 1e3;
+				r->cr_tip[r->cr_nd] = r->cr_p[r->cr_np - 1];
 				r->cr_x[r->cr_nd++] = x[4][2] * 1e3;
 			}
 		}
 	}
 	return 0;
+}
+
+/* The paper's PIV grid along the probe (mm from the aperture). */
+#define CALIB_PIV_X0_MM	25.0
+#define CALIB_PIV_DX_MM	6.6
+#define CALIB_TIP_MM	3.0
+
+/* Centred moving mean of v[0..n-1] over w samples into out. */
+static void
+calib_smooth(const double *v, size_t n, size_t w, double *out)
+{
+	size_t	i, lo, hi, j;
+	double	s;
+
+	for (i = 0; i < n; i++) {
+		lo = i > w / 2 ? i - w / 2 : 0;
+		hi = i + w / 2 + 1 < n ? i + w / 2 + 1 : n;
+		s = 0;
+		for (j = lo; j < hi; j++)
+			s += v[j];
+		out[i] = s / (double)(hi - lo);
+	}
+}
+
+/*
+ * The shape figures of one trial (the definitions of
+ * tests/tools/model_curves.py, on one trial instead of a method's mean).
+ */
+static void
+calib_shapes(const struct calib_rec *r, size_t win, int64_t onset_ns,
+    double peak, struct calib_fig *fig)
+{
+	static double	xs[CALIB_MAXMS / 50];
+	size_t		i, i0 = 0, ni, k10, k95, kp, a;
+	double		pk[MODEL_PIV_AXIAL], d[MODEL_PIV_AXIAL], m, s, x0, x1;
+	double		f0, f1, fa, fb;
+	size_t		n0, n1;
+
+	fig->cf_rise53 = fig->cf_rise13 = fig->cf_grad = NAN;
+	fig->cf_d53 = fig->cf_d13 = fig->cf_ycomp = fig->cf_yrel = NAN;
+	fig->cf_step = fig->cf_hold = fig->cf_drop53 = NAN;
+	while (i0 < r->cr_nd && r->cr_dt[i0] < r->cr_t0)
+		i0++;
+	ni = i0;
+	while (ni + 1 < r->cr_nd && r->cr_dt[ni + 1] <= r->cr_t1)
+		ni++;
+	if (ni <= i0 + 10 || ni + 21 >= r->cr_nd)
+		return;
+	for (a = 0; a < MODEL_PIV_AXIAL; a++) {
+		calib_smooth(r->cr_xr[a] + i0, ni - i0 + 1, win, xs);
+		pk[a] = -INFINITY;
+		for (i = 0; i <= ni - i0; i++)
+			if (xs[i] > pk[a])
+				pk[a] = xs[i];
+		for (k10 = 0; k10 < ni - i0 && xs[k10] < 0.10 * pk[a]; k10++)
+			continue;
+		for (k95 = 0; k95 < ni - i0 && xs[k95] < 0.95 * pk[a]; k95++)
+			continue;
+		d[a] = (double)(k95 - k10) * 0.1;
+		if (a != 0 && a != MODEL_PIV_AXIAL - 1)
+			continue;
+		for (kp = 0; kp < ni - i0 && r->cr_tip[i0 + kp] <
+		    CALIB_PIV_X0_MM + a * CALIB_PIV_DX_MM + CALIB_TIP_MM; kp++)
+			continue;
+		s = (xs[ni - i0] - xs[kp]) / fmax(1e-9, xs[kp]);
+		if (a == 0)
+			fig->cf_rise13 = s;
+		else
+			fig->cf_rise53 = s;
+	}
+	m = -INFINITY;
+	for (a = 0; a + 1 < MODEL_PIV_AXIAL; a++)
+		if (pk[a] > m)
+			m = pk[a];
+	fig->cf_grad = pk[MODEL_PIV_AXIAL - 1] / m;
+	fig->cf_d53 = d[MODEL_PIV_AXIAL - 1];
+	fig->cf_d13 = d[0];
+	x0 = r->cr_x[ni];
+	x1 = r->cr_x[r->cr_nd - 1];
+	fig->cf_drop53 = (x0 - r->cr_x[ni + 20]) / fmax(1e-9, x0 - x1);
+
+	/* Y[5,3]: the compression level and the hold's relaxation. */
+	m = -INFINITY;
+	for (i = i0; i <= ni; i++)
+		if (r->cr_y[i] > m)
+			m = r->cr_y[i];
+	for (k95 = i0; k95 < ni && r->cr_y[k95] < 0.90 * m; k95++)
+		continue;
+	s = 0;
+	for (i = k95; i <= ni; i++)
+		s += r->cr_y[i];
+	fig->cf_ycomp = s / (double)(ni - k95 + 1);
+	fig->cf_yrel = r->cr_y[ni] > 0 ? r->cr_y[r->cr_nd - 1] / r->cr_y[ni] :
+	    NAN;
+
+	/* Force: the largest 100 ms rise near the onset; the hold ratio. */
+	fig->cf_step = 0;
+	if (onset_ns >= 0 && peak > 0) {
+		int64_t	lo = onset_ns - 2000000000LL;
+		double	fm[280];
+		size_t	nb = 0, c = 0;
+
+		if (lo < r->cr_t0)
+			lo = r->cr_t0;
+		s = 0;
+		for (i = 0; i < r->cr_nf && nb < 280; i++) {
+			if (r->cr_ft[i] <= lo)
+				continue;
+			s += r->cr_f[i];
+			if (++c == 50) {
+				fm[nb++] = s / 50;
+				s = 0;
+				c = 0;
+			}
+		}
+		for (i = 0; i + 2 < nb; i++)
+			if ((fm[i + 2] - fm[i]) / peak > fig->cf_step)
+				fig->cf_step = (fm[i + 2] - fm[i]) / peak;
+	}
+	f0 = f1 = 0;
+	n0 = n1 = 0;
+	for (i = 0; i < r->cr_nf; i++) {
+		if (r->cr_ft[i] > r->cr_t1 - 150000000LL &&
+		    r->cr_ft[i] <= r->cr_t1) {
+			f0 += r->cr_f[i];
+			n0++;
+		}
+		if (r->cr_ft[i] > r->cr_t2 - 500000000LL &&
+		    r->cr_ft[i] <= r->cr_t2) {
+			f1 += r->cr_f[i];
+			n1++;
+		}
+	}
+	fa = n0 ? f0 / (double)n0 : NAN;
+	fb = n1 ? f1 / (double)n1 : NAN;
+	fig->cf_hold = fb / fa;
 }
 
 /* One trial on sample index, driven as the simulator node drives it. */
@@ -232,6 +394,9 @@ calib_trial(struct model *m, const struct plan_spec *ps, uint32_t index,
 	fig->cf_xpl = ar.ar_x53_plateau_mm;
 	fig->cf_onset_s = ar.ar_deform_end_ns < 0 ? NAN :
 	    (double)(ar.ar_deform_end_ns - r->cr_t0) * 1e-9;
+	calib_shapes(r, ps->ps_method == PLAN_DIRECT ? 10 :
+	    (ps->ps_speed_mm_s > 2 ? 50 : 200), ar.ar_deform_end_ns,
+	    ar.ar_peak_force_n, fig);
 	return 0;
 }
 
@@ -252,6 +417,16 @@ calib_campaign(const struct model_params *p, int nrep,
 		offsetof(struct calib_fig, cf_xrel),
 		offsetof(struct calib_fig, cf_xpl),
 		offsetof(struct calib_fig, cf_onset_s),
+		offsetof(struct calib_fig, cf_rise53),
+		offsetof(struct calib_fig, cf_rise13),
+		offsetof(struct calib_fig, cf_grad),
+		offsetof(struct calib_fig, cf_d53),
+		offsetof(struct calib_fig, cf_d13),
+		offsetof(struct calib_fig, cf_ycomp),
+		offsetof(struct calib_fig, cf_yrel),
+		offsetof(struct calib_fig, cf_step),
+		offsetof(struct calib_fig, cf_hold),
+		offsetof(struct calib_fig, cf_drop53),
 	};
 	size_t			 o;
 
@@ -304,6 +479,18 @@ calib_print(const struct calib_fig mean[CALIB_NMETH],
 		    t->ct_xpk, t->ct_xpk_sd, t->ct_xrel, t->ct_xrel_sd,
 		    t->ct_xpl, t->ct_xpl_sd);
 	}
+	printf("shapes: X rise after the tip passed [5,3] / [1,3]; [5,3] peak /"
+	    " max [1..4,3]; deformation s [5,3] / [1,3]; X[5,3] drop in 2 s /"
+	    " in the hold; Y[5,3] compression mm, hold end / insertion end;"
+	    " force 100 ms step near onset / peak; force hold end / insertion"
+	    " end\n");
+	for (k = 0; k < CALIB_NMETH; k++)
+		printf("  %-16s rise %+.2f / %+.2f  grad %.3f  deform %.1f / "
+		    "%.1f  drop %.2f  Y %.3f / %.3f  step %.4f  hold %.2f\n",
+		    calib_targets[k].ct_name, mean[k].cf_rise53,
+		    mean[k].cf_rise13, mean[k].cf_grad, mean[k].cf_d53,
+		    mean[k].cf_d13, mean[k].cf_drop53, mean[k].cf_ycomp,
+		    mean[k].cf_yrel, mean[k].cf_step, mean[k].cf_hold);
 }
 
 
@@ -315,24 +502,51 @@ static const struct calib_free {
 	const char	*cf_name;
 	double		 cf_lo, cf_hi;	/* physical bounds */
 } calib_free[] = {
-	{ "shear_mod_pa",	100,	5000 },
-	{ "coulomb_pa",		10,	5000 },
-	{ "breakaway_pa",	10,	5000 },
-	{ "viscous_pa_s_m",	1e3,	1e7 },
-	{ "g_inf",		0.05,	0.95 },
-	{ "relax_time_s",	1,	600 },
-	{ "grip_inf",		0.3,	1.0 },
-	{ "grip_time_s",	1,	300 },
-	{ "cut_force_n",	1e-3,	0.2 },
-	{ "bulk_area_m2",	1e-5,	1.76e-3 },	/* the box's section */
-	{ "wall_radius_m",	8e-3,	30e-3 },
-	{ "puncture_n",		1e-3,	0.2 },
+	/* Bounds: the physical ranges model/README.md sources. */
+	{ "shear_mod_pa",	300,	4000 },	/* 6% gelatin, E 1-12 kPa */
+	{ "coulomb_pa",		50,	2000 },
+	{ "static_ratio",	1.05,	3.0 },	/* breakaway / Coulomb */
+	{ "viscous_pa_s_m",	1e3,	1e6 },
+	{ "stribeck_m_s",	5e-5,	2e-2 },	/* hydrogel friction transition */
+	{ "g_inf",		0.2,	0.97 },
+	{ "relax_time_s",	1,	300 },
+	{ "cut_force_n",	2e-3,	0.03 },	/* toughness 1-10 J/m^2 */
+	{ "wall_radius_m",	14.25e-3, 30.9e-3 },	/* the box's half-widths */
+	{ "puncture_n",		5e-3,	0.2 },
+	{ "indent_k_n_m2",	100,	5000 },
+	{ "circ_coupling",	1.5,	30 },
+	{ "y_drain",		0.02,	0.5 },
+	{ "y_drain_s",		10,	600 },
+	{ "y_split",		0.02,	0.6 },
+	{ "weak_inf",		0.1,	0.9 },
+	{ "weak_m",		2e-3,	0.1 },
 };
 #define CALIB_NFREE	(sizeof(calib_free) / sizeof(calib_free[0]))
-#define CALIB_NRES	(CALIB_NMETH * 5 + 1)
+#define CALIB_NSHAPE	27
+#define CALIB_SHAPE_W	3.0	/* shapes weigh a third of a table cell */
+#define CALIB_NRES	(CALIB_NMETH * 5 + 1 + CALIB_NSHAPE)
 #define CALIB_ONSET_S	7.0	/* the paper, III.B */
 #define CALIB_ONSET_SD	1.0	/* "approximately" */
 #define CALIB_R1_REL	0.05	/* r1 has no SD: 10% is two of these */
+
+/* The fit's variables: parameters, and breakaway as a ratio to Coulomb. */
+static void
+calib_param_set(struct model_params *p, const char *name, double v)
+{
+	if (strcmp(name, "static_ratio") == 0)
+		p->mp_breakaway_pa = v * p->mp_coulomb_pa;
+	else
+		(void)model_params_set(p, name, v);
+}
+
+static void
+calib_param_get(const struct model_params *p, const char *name, double *v)
+{
+	if (strcmp(name, "static_ratio") == 0)
+		*v = p->mp_breakaway_pa / p->mp_coulomb_pa;
+	else
+		(void)model_params_get(p, name, v);
+}
 
 static void
 calib_to_params(const double *u, struct model_params *p)
@@ -344,7 +558,7 @@ calib_to_params(const double *u, struct model_params *p)
 		lo = log(calib_free[i].cf_lo);
 		hi = log(calib_free[i].cf_hi);
 		v = exp(lo + (hi - lo) / (1.0 + exp(-u[i])));
-		(void)model_params_set(p, calib_free[i].cf_name, v);
+		calib_param_set(p, calib_free[i].cf_name, v);
 	}
 }
 
@@ -355,7 +569,7 @@ calib_from_params(const struct model_params *p, double *u)
 	double	v, lo, hi, f;
 
 	for (i = 0; i < CALIB_NFREE; i++) {
-		(void)model_params_get(p, calib_free[i].cf_name, &v);
+		calib_param_get(p, calib_free[i].cf_name, &v);
 		lo = log(calib_free[i].cf_lo);
 		hi = log(calib_free[i].cf_hi);
 		f = (log(v) - lo) / (hi - lo);
@@ -386,7 +600,35 @@ calib_residuals(const struct calib_fig mean[CALIB_NMETH], double *r)
 	}
 	RES(mean[0].cf_onset_s, CALIB_ONSET_S, CALIB_ONSET_SD);
 #undef RES
+	/*
+	 * Shapes (the paper's observations; tests/tools/model_curves.py
+	 * checks them on the recorded data).  Hinges are 0 when they hold.
+	 */
+#define HINGE(x, sc) r[j++] = (x) > 0 ? (x) / (sc) / CALIB_SHAPE_W : 0
+	for (k = 0; k < CALIB_NMETH; k++) {
+		double	m = (mean[0].cf_hold + mean[1].cf_hold +
+		    mean[2].cf_hold) / 3;
+
+		r[j++] = mean[k].cf_rise53 / 0.50 / CALIB_SHAPE_W;	/* plateau */
+		r[j++] = mean[k].cf_rise13 / 0.50 / CALIB_SHAPE_W;
+		HINGE(1.02 - mean[k].cf_grad, 0.05);	/* [5,3] largest */
+		HINGE(mean[k].cf_d13 - mean[k].cf_d53 + 1, 10.0);
+		if (k == 0)				/* Y either side of 1.5 */
+			HINGE(1.55 - mean[k].cf_ycomp, 0.05);
+		else
+			HINGE(mean[k].cf_ycomp - 1.45, 0.05);
+		HINGE(mean[k].cf_yrel - 0.95, 0.02);	/* Y relaxes */
+		HINGE(mean[k].cf_step - 0.007, 0.003);	/* no step */
+		r[j++] = (mean[k].cf_hold - m) / 0.05 / CALIB_SHAPE_W;
+		HINGE(0.6 - mean[k].cf_drop53, 0.1);	/* immediate drop */
+	}
+#undef HINGE
 }
+
+static const char *calib_shape_name[CALIB_NSHAPE / CALIB_NMETH] = {
+	"rise [5,3]", "rise [1,3]", "gradient", "deform [5,3]>[1,3]",
+	"Y level", "Y relaxes", "onset step", "hold vs mean", "X drop 2 s",
+};
 
 /* Residuals of a parameter vector on the nominal sample; NAN-safe. */
 static double
@@ -554,6 +796,19 @@ calib_fit(struct model_params *p, int maxit)
 		}
 		printf("fit: iteration %d cost %.3f (lambda %.2g)\n", it + 1,
 		    cn < c ? cn : c, lambda);
+		for (i = 0; i < n; i++) {
+			struct model_params	q = *p;
+			double			v;
+
+			calib_to_params(u, &q);
+			if (strcmp(calib_free[i].cf_name, "static_ratio") == 0) {
+				printf(" -p breakaway_pa=%.5g", q.mp_breakaway_pa);
+				continue;
+			}
+			calib_param_get(&q, calib_free[i].cf_name, &v);
+			printf(" -p %s=%.5g", calib_free[i].cf_name, v);
+		}
+		printf("\n");
 		if (cn >= c && lambda > 1e4)
 			break;
 		if (cn < c && c - cn < 1e-3 * c) {
@@ -575,8 +830,11 @@ calib_print_params(const struct model_params *p)
 
 	printf("fitted parameters (paste into model_params_default()):\n");
 	for (i = 0; i < CALIB_NFREE; i++) {
-		(void)model_params_get(p, calib_free[i].cf_name, &v);
-		printf("  %-16s %.5g\n", calib_free[i].cf_name, v);
+		calib_param_get(p, calib_free[i].cf_name, &v);
+		printf("  %-16s %-10.5g (range %g-%g)%s\n",
+		    calib_free[i].cf_name, v, calib_free[i].cf_lo,
+		    calib_free[i].cf_hi, v < calib_free[i].cf_lo * 1.02 ||
+		    v > calib_free[i].cf_hi / 1.02 ? "  AT A BOUND" : "");
 	}
 }
 
@@ -598,8 +856,20 @@ calib_print_residuals(const struct calib_fig mean[CALIB_NMETH])
 		}
 		printf("\n");
 	}
-	printf("  onset %+.2f; sum of squares %.2f\n", r[CALIB_NRES - 1],
-	    ss + r[CALIB_NRES - 1] * r[CALIB_NRES - 1]);
+	ss += r[CALIB_NMETH * 5] * r[CALIB_NMETH * 5];
+	printf("  onset %+.2f\n", r[CALIB_NMETH * 5]);
+	for (k = 0; k < CALIB_NMETH; k++) {
+		printf("  %-16s", calib_targets[k].ct_name);
+		for (j = 0; j < CALIB_NSHAPE / CALIB_NMETH; j++) {
+			double	v = r[CALIB_NMETH * 5 + 1 +
+			    k * (CALIB_NSHAPE / CALIB_NMETH) + j];
+
+			printf(" %s %+.2f;", calib_shape_name[j], v);
+			ss += v * v;
+		}
+		printf("\n");
+	}
+	printf("  sum of squares %.2f\n", ss);
 }
 
 static double
@@ -678,15 +948,16 @@ calib_dump(const struct model_params *p, int k)
 	if (calib_trial(m, &calib_targets[k].ct_spec, (uint32_t)(k *
 	    CALIB_NREP), &r, &fig) == -1)
 		goto done;
-	printf("# %s: t_s probe_mm force_n x53_mm\n", calib_targets[k].ct_name);
+	printf("# %s: t_s probe_mm force_n x53_mm x13_mm y53_mm\n",
+	    calib_targets[k].ct_name);
 	for (i = 0; i < r.cr_nf; i += 500) {
 		while (j + 1 < r.cr_np && r.cr_pt[j + 1] <= r.cr_ft[i])
 			j++;
 		while (d + 1 < r.cr_nd && r.cr_dt[d + 1] <= r.cr_ft[i])
 			d++;
-		printf("%7.2f %6.2f %6.3f %6.3f\n",
+		printf("%7.2f %6.2f %6.3f %6.3f %6.3f %6.3f\n",
 		    (double)(r.cr_ft[i] - r.cr_t0) * 1e-9, r.cr_p[j], r.cr_f[i],
-		    r.cr_x[d]);
+		    r.cr_x[d], r.cr_xr[0][d], r.cr_y[d]);
 	}
 	rc = 0;
 done:
@@ -703,9 +974,10 @@ main(int argc, char *argv[])
 	char			*eq, *end;
 	double			 v;
 	int			 ch, mode = 'c', nrep = CALIB_NREP, dump = 0;
+	int			 iters = 30;
 
 	model_params_default(&p);
-	while ((ch = getopt(argc, argv, "d:en:p:t")) != -1) {
+	while ((ch = getopt(argc, argv, "d:ei:n:p:t")) != -1) {
 		switch (ch) {
 		case 'd':
 			mode = ch;
@@ -719,6 +991,9 @@ main(int argc, char *argv[])
 		case 'e':
 		case 't':
 			mode = ch;
+			break;
+		case 'i':
+			iters = atoi(optarg);
 			break;
 		case 'n':
 			nrep = atoi(optarg);
@@ -756,7 +1031,7 @@ main(int argc, char *argv[])
 	if (mode == 'd')
 		return calib_dump(&p, dump) == -1 ? 1 : 0;
 	if (mode == 'c') {
-		if (calib_fit(&p, 30) == -1) {
+		if (calib_fit(&p, iters) == -1) {
 			fprintf(stderr, "calibrate: the fit failed\n");
 			return 1;
 		}

@@ -61,13 +61,16 @@ struct gel_work {
 	double	*gw_dgs;	/* [n] condensed near field: diagonal */
 	double	*gw_rhs_s;	/* [n] condensed near field: right-hand side */
 	int	*gw_dirty;	/* [n] slice must be condensed again */
+	double	*gw_fm;		/* [n] Thomas multipliers */
+	double	*gw_x2;		/* [n] response to a unit box travel */
+	double	*gw_wk;		/* [4n] run-in factor of each contact, this step */
 };
 
 struct gel_state *
 gel_state_new(int n)
 {
 	struct gel_state	*gs;
-	size_t			 nd = (size_t)n * (3 + 6 * NS), off = 0;
+	size_t			 nd = (size_t)n * (3 + 7 * NS), off = 0;
 	double			*d;
 
 	if ((gs = calloc(1, sizeof(*gs))) == NULL)
@@ -82,7 +85,8 @@ gel_state_new(int n)
 	gs->gs_m_circ = d + off;	off += (size_t)n * NS;
 	gs->gs_cf = d + off;		off += (size_t)n * NS;
 	gs->gs_cv = d + off;		off += (size_t)n * NS;
-	gs->gs_age = d + off;
+	gs->gs_age = d + off;		off += (size_t)n * NS;
+	gs->gs_slip = d + off;
 	if ((gs->gs_cs = calloc((size_t)n * NS, sizeof(int))) == NULL)
 		goto fail;
 	return gs;
@@ -107,7 +111,7 @@ gel_state_reset(struct gel_state *gs, int n)
 	double	*d = gs->gs_b;
 	int	*cs = gs->gs_cs;
 
-	memset(d, 0, (size_t)n * (3 + 6 * NS) * sizeof(double));
+	memset(d, 0, (size_t)n * (3 + 7 * NS) * sizeof(double));
 	memset(cs, 0, (size_t)n * NS * sizeof(int));
 	memset(gs->gs_p, 0, sizeof(gs->gs_p));
 	memset(gs->gs_tool_f, 0, sizeof(gs->gs_tool_f));
@@ -116,7 +120,10 @@ gel_state_reset(struct gel_state *gs, int n)
 	gs->gs_nact = 0;
 	gs->gs_force_n = 0;
 	gs->gs_m_front = 0;
+	gs->gs_ubox = 0;
 	gs->gs_e_act_j = gs->gs_e_diss_j = gs->gs_e_ind_j = 0;
+	memset(gs->gs_ydr, 0, sizeof(gs->gs_ydr));
+	memset(gs->gs_ysp, 0, sizeof(gs->gs_ysp));
 }
 
 void
@@ -131,9 +138,12 @@ gel_state_copy(struct gel_state *dst, const struct gel_state *src, int n)
 	dst->gs_nact = src->gs_nact;
 	dst->gs_force_n = src->gs_force_n;
 	dst->gs_m_front = src->gs_m_front;
+	dst->gs_ubox = src->gs_ubox;
 	dst->gs_e_act_j = src->gs_e_act_j;
 	dst->gs_e_diss_j = src->gs_e_diss_j;
 	dst->gs_e_ind_j = src->gs_e_ind_j;
+	memcpy(dst->gs_ydr, src->gs_ydr, sizeof(dst->gs_ydr));
+	memcpy(dst->gs_ysp, src->gs_ysp, sizeof(dst->gs_ysp));
 	memcpy(dst->gs_b, src->gs_b, (size_t)n * sizeof(double));
 	memcpy(dst->gs_m_wall, src->gs_m_wall, (size_t)n * sizeof(double));
 	memcpy(dst->gs_m_axial, src->gs_m_axial, (size_t)n * sizeof(double));
@@ -144,6 +154,7 @@ gel_state_copy(struct gel_state *dst, const struct gel_state *src, int n)
 	memcpy(dst->gs_cf, src->gs_cf, na * sizeof(double));
 	memcpy(dst->gs_cv, src->gs_cv, na * sizeof(double));
 	memcpy(dst->gs_age, src->gs_age, na * sizeof(double));
+	memcpy(dst->gs_slip, src->gs_slip, na * sizeof(double));
 	memcpy(dst->gs_cs, src->gs_cs, na * sizeof(int));
 }
 
@@ -176,6 +187,10 @@ gel_work_new(int n)
 	w->gw_rh0_cut = d + 7 * n + 8 * NS * n;
 	if ((w->gw_dirty = calloc((size_t)n, sizeof(int))) == NULL)
 		goto fail;
+	if ((w->gw_fm = calloc((size_t)n, sizeof(double))) == NULL ||
+	    (w->gw_x2 = calloc((size_t)n, sizeof(double))) == NULL ||
+	    (w->gw_wk = calloc((size_t)n * NS, sizeof(double))) == NULL)
+		goto fail;
 	if ((w->gw_flips = calloc((size_t)n * NS, sizeof(int))) == NULL)
 		goto fail;
 	return w;
@@ -192,6 +207,9 @@ gel_work_free(struct gel_work *w)
 	free(w->gw_diag);
 	free(w->gw_flips);
 	free(w->gw_dirty);
+	free(w->gw_fm);
+	free(w->gw_x2);
+	free(w->gw_wk);
 	free(w);
 }
 
@@ -204,14 +222,29 @@ gel_overlap(double a0, double a1, double b0, double b1)
 	return hi > lo ? hi - lo : 0;
 }
 
-/* This contact's friction levels for its length. */
+/*
+ * This contact's friction levels for its length and the distance the
+ * segment has slid past it: the interface levels run in (fall towards
+ * weak_inf of themselves over weak_m of sliding).
+ */
+static double
+gel_runin(const struct gel_const *gc, double slip)
+{
+	if (gc->gc_weak_inf >= 1)
+		return 1;
+	return gc->gc_weak_inf + (1 - gc->gc_weak_inf) *
+	    exp(-slip / gc->gc_weak_m);
+}
+
+/* The levels for contact length len and run-in factor wk. */
 static void
-gel_law(const struct gel_const *gc, double len, struct friction_law *fl)
+gel_law(const struct gel_const *gc, double len, double wk,
+    struct friction_law *fl)
 {
 	double	area = len * gc->gc_perim_m;
 
-	fl->fl_coulomb_n = gc->gc_coulomb_pa * area;
-	fl->fl_breakaway_n = gc->gc_breakaway_pa * area;
+	fl->fl_coulomb_n = gc->gc_coulomb_pa * area * wk;
+	fl->fl_breakaway_n = gc->gc_breakaway_pa * area * wk;
 	fl->fl_viscous_n_s_m = gc->gc_viscous_pa_s_m * area;
 	fl->fl_stribeck_m_s = gc->gc_stribeck_m_s;
 	fl->fl_stick_m_s = gc->gc_stick_m_s;
@@ -300,6 +333,7 @@ gel_step(const struct gel_const *gc, struct gel_work *w,
 	double			 kw, kf, ka, kr, kc, dp[NS], tool[NS];
 	double			 A[NS][NS], r1[NS], r2[NS], c0, c1, x, len;
 	double			 hr[NS], hc[NS], v, req, fsum, e_in, ed;
+	double			 hw, hsum = 0, fb, ub;
 	int			 i, s, j, it, nact, changed, cs, imax, nstuck;
 	int			 tslice[NS];
 	double			 twt[NS];
@@ -411,6 +445,7 @@ gel_step(const struct gel_const *gc, struct gel_work *w,
 						b->gs_cf[jx] = 0;
 						b->gs_cv[jx] = 0;
 						b->gs_age[jx] = 0;
+						b->gs_slip[jx] = 0;
 					}
 				}
 				nact = i + 1;
@@ -432,6 +467,7 @@ gel_step(const struct gel_const *gc, struct gel_work *w,
 				b->gs_cs[ix] = GEL_C_NONE;
 				b->gs_m_rad[ix] = b->gs_m_circ[ix] = 0;
 				b->gs_cf[ix] = b->gs_cv[ix] = b->gs_age[ix] = 0;
+				b->gs_slip[ix] = 0;
 			}
 	}
 	b->gs_nact = nact;
@@ -441,6 +477,7 @@ gel_step(const struct gel_const *gc, struct gel_work *w,
 			ix = (size_t)i * NS + s;
 			w->gw_vhat[ix] = b->gs_cv[ix];
 			w->gw_flips[ix] = 0;
+			w->gw_wk[ix] = gel_runin(gc, b->gs_slip[ix]);
 		}
 
 	/*
@@ -450,12 +487,16 @@ gel_step(const struct gel_const *gc, struct gel_work *w,
 	for (i = 0; i < n; i++) {
 		double	dg = kw, rh;
 
-		rh = -kelvin_hist(&ks, gc->gc_k_wall, a->gs_m_wall[i],
-		    a->gs_b[i]);
+		hw = kelvin_hist(&ks, gc->gc_k_wall, a->gs_m_wall[i],
+		    a->gs_b[i] - a->gs_ubox);
+		hsum += hw;
+		rh = -hw;
 		if (i == 0) {
 			dg += kf;
-			rh -= kelvin_hist(&ks, gc->gc_k_front, a->gs_m_front,
-			    a->gs_b[0]);
+			hw = kelvin_hist(&ks, gc->gc_k_front, a->gs_m_front,
+			    a->gs_b[0] - a->gs_ubox);
+			hsum += hw;
+			rh -= hw;
 		}
 		if (i + 1 < n) {
 			dg += ka;
@@ -520,7 +561,7 @@ gel_step(const struct gel_const *gc, struct gel_work *w,
 				r1[s] = -w->gw_hs[ix] + w->gw_ext[ix];
 				r2[s] = kr;
 				if (cs == GEL_C_SLIP_POS || cs == GEL_C_SLIP_NEG) {
-					gel_law(gc, w->gw_len[ix], &fl);
+					gel_law(gc, w->gw_len[ix], w->gw_wk[ix], &fl);
 					gel_slip_lin(&fl, cs, w->gw_vhat[ix], dp[s],
 					    w->gw_qo[ix], dt, &c0, &c1);
 					A[s][s] += c1;
@@ -568,16 +609,45 @@ gel_step(const struct gel_const *gc, struct gel_work *w,
 			w->gw_dirty[i] = slip;
 		}
 		/* Thomas algorithm (symmetric, diagonally dominant). */
+		w->gw_x2[0] = kw + kf;
 		for (i = 1; i < n; i++) {
 			double	f = w->gw_off[i - 1] / w->gw_diag[i - 1];
 
+			w->gw_fm[i] = f;
 			w->gw_diag[i] -= f * w->gw_off[i - 1];
 			w->gw_rhs[i] -= f * w->gw_rhs[i - 1];
+			w->gw_x2[i] = kw - f * w->gw_x2[i - 1];
 		}
 		b->gs_b[n - 1] = w->gw_rhs[n - 1] / w->gw_diag[n - 1];
-		for (i = n - 2; i >= 0; i--)
+		w->gw_x2[n - 1] /= w->gw_diag[n - 1];
+		for (i = n - 2; i >= 0; i--) {
 			b->gs_b[i] = (w->gw_rhs[i] - w->gw_off[i] *
 			    b->gs_b[i + 1]) / w->gw_diag[i];
+			w->gw_x2[i] = (w->gw_x2[i] - w->gw_off[i] *
+			    w->gw_x2[i + 1]) / w->gw_diag[i];
+		}
+		/*
+		 * The box rests on a frictionless bearing against the sensor:
+		 * it can push the sensor, never pull it.  Where the gel would
+		 * pull it (during retraction), it lifts off: its travel ub
+		 * (<= 0) makes the walls' total force zero.  The gel's answer
+		 * is linear in ub: b = b(0) + ub x2.
+		 */
+		fb = hsum + kf * b->gs_b[0];
+		for (i = 0; i < n; i++)
+			fb += kw * b->gs_b[i];
+		ub = 0;
+		if (fb < 0) {
+			double	c = kf + n * kw, cx = kf * w->gw_x2[0];
+
+			for (i = 0; i < n; i++)
+				cx += kw * w->gw_x2[i];
+			if (c - cx > 0)
+				ub = fb / (c - cx);
+			for (i = 0; i < n; i++)
+				b->gs_b[i] += ub * w->gw_x2[i];
+		}
+		b->gs_ubox = ub;
 		for (i = 0; i < nact; i++)
 			for (s = 0; s < NS; s++) {
 				ix = (size_t)i * NS + s;
@@ -598,7 +668,7 @@ gel_step(const struct gel_const *gc, struct gel_work *w,
 				qo = w->gw_qo[ix];
 				q = b->gs_q[ix];
 				v = (dp[s] - (q - qo)) / dt;
-				gel_law(gc, w->gw_len[ix], &fl);
+				gel_law(gc, w->gw_len[ix], w->gw_wk[ix], &fl);
 				if (cs == GEL_C_STICK) {
 					qp = b->gs_q[(size_t)i * NS + (s + 1) % NS];
 					qm = b->gs_q[(size_t)i * NS +
@@ -657,11 +727,11 @@ gel_step(const struct gel_const *gc, struct gel_work *w,
 		double	mo = a->gs_m_wall[i];
 
 		b->gs_m_wall[i] = kelvin_arm_update(&ks, gc->gc_k_wall, mo,
-		    a->gs_b[i], b->gs_b[i]);
+		    a->gs_b[i] - a->gs_ubox, b->gs_b[i] - b->gs_ubox);
 		ed += kelvin_dissipation(&ks, gc->gc_k_wall, mo,
 		    b->gs_m_wall[i]);
 		fsum += kelvin_force(gc->gc_g_inf, gc->gc_k_wall,
-		    b->gs_m_wall[i], b->gs_b[i]);
+		    b->gs_m_wall[i], b->gs_b[i] - b->gs_ubox);
 		if (i + 1 < n) {
 			mo = a->gs_m_axial[i];
 			b->gs_m_axial[i] = kelvin_arm_update(&ks,
@@ -675,11 +745,11 @@ gel_step(const struct gel_const *gc, struct gel_work *w,
 		double	mo = a->gs_m_front;
 
 		b->gs_m_front = kelvin_arm_update(&ks, gc->gc_k_front, mo,
-		    a->gs_b[0], b->gs_b[0]);
+		    a->gs_b[0] - a->gs_ubox, b->gs_b[0] - b->gs_ubox);
 		ed += kelvin_dissipation(&ks, gc->gc_k_front, mo,
 		    b->gs_m_front);
 		fsum += kelvin_force(gc->gc_g_inf, gc->gc_k_front,
-		    b->gs_m_front, b->gs_b[0]);
+		    b->gs_m_front, b->gs_b[0] - b->gs_ubox);
 	}
 	imax = nact;
 	for (i = 0; i < imax; i++) {
@@ -715,6 +785,8 @@ gel_step(const struct gel_const *gc, struct gel_work *w,
 				e_in += fm * dp[s];
 				ed += fm * (dp[s] - dq);
 				b->gs_cv[ix] = (dp[s] - dq) / dt;
+				if (cs != GEL_C_STICK)
+					b->gs_slip[ix] += fabs(dp[s] - dq);
 				if (cs == GEL_C_STICK)
 					b->gs_age[ix] += dt;
 				else
@@ -768,12 +840,13 @@ gel_stored_j(const struct gel_const *gc, const struct gel_state *gs)
 
 	for (i = 0; i < n; i++) {
 		e += kelvin_energy(g, gc->gc_k_wall, gs->gs_m_wall[i],
-		    gs->gs_b[i]);
+		    gs->gs_b[i] - gs->gs_ubox);
 		if (i + 1 < n)
 			e += kelvin_energy(g, gc->gc_k_axial,
 			    gs->gs_m_axial[i], gs->gs_b[i + 1] - gs->gs_b[i]);
 	}
-	e += kelvin_energy(g, gc->gc_k_front, gs->gs_m_front, gs->gs_b[0]);
+	e += kelvin_energy(g, gc->gc_k_front, gs->gs_m_front,
+	    gs->gs_b[0] - gs->gs_ubox);
 	for (i = 0; i < gs->gs_nact; i++)
 		for (s = 0; s < NS; s++) {
 			ix = (size_t)i * NS + s;

@@ -105,15 +105,19 @@ model_gel_const(struct model *m)
 	gc->gc_g_inf = p->mp_g_inf;
 	gc->gc_tau_s = sm->ms_relax_time_s;
 	gc->gc_coulomb_pa = p->mp_coulomb_pa * sm->ms_friction_scale;
-	gc->gc_breakaway_pa = p->mp_breakaway_pa * sm->ms_friction_scale;
+	/* The static level varies on its own beside the sliding one. */
+	gc->gc_breakaway_pa = p->mp_breakaway_pa * sm->ms_friction_scale *
+	    sm->ms_static_scale;
 	gc->gc_viscous_pa_s_m = p->mp_viscous_pa_s_m * sm->ms_friction_scale;
 	gc->gc_stribeck_m_s = p->mp_stribeck_m_s;
 	gc->gc_stick_m_s = p->mp_stick_band_m_s;
 	gc->gc_grip_inf = p->mp_grip_inf;
 	gc->gc_grip_time_s = p->mp_grip_time_s;
 	gc->gc_cut_n = sm->ms_cut_force_n;
-	gc->gc_indent_k = p->mp_indent_k_n_m2 / NS;
-	gc->gc_puncture_n = p->mp_puncture_n;
+	gc->gc_indent_k = p->mp_indent_k_n_m2 * sm->ms_indent_scale / NS;
+	gc->gc_puncture_n = p->mp_puncture_n * sm->ms_toughness_scale;
+	gc->gc_weak_inf = p->mp_weak_inf;
+	gc->gc_weak_m = p->mp_weak_m;
 }
 
 struct model *
@@ -172,8 +176,10 @@ model_new_sample(struct model *m, uint32_t index, struct model_sample *out)
 	sm->ms_relax_time_s = p->mp_relax_time_s *
 	    rng_lognormal1(&r, p->mp_cv_relax);
 	sm->ms_friction_scale = rng_lognormal1(&r, p->mp_cv_friction);
-	sm->ms_cut_force_n = p->mp_cut_force_n *
-	    rng_lognormal1(&r, p->mp_cv_cut);
+	sm->ms_toughness_scale = rng_lognormal1(&r, p->mp_cv_cut);
+	sm->ms_cut_force_n = p->mp_cut_force_n * sm->ms_toughness_scale;
+	sm->ms_static_scale = rng_lognormal1(&r, p->mp_cv_static);
+	sm->ms_indent_scale = rng_lognormal1(&r, p->mp_cv_indent);
 	rng_seed(&m->m_noise, m->m_seed, index, 1);
 	model_gel_const(m);
 	gel_state_reset(m->m_st[m->m_cur], m->m_gc.gc_nslice);
@@ -185,6 +191,58 @@ model_new_sample(struct model *m, uint32_t index, struct model_sample *out)
 	if (out != NULL)
 		*out = *sm;
 	return 0;
+}
+
+/* How far quarter tip s has opened the cavity at x_m (0..1). */
+static double
+model_open(const struct gel_const *gc, double p_m, double x_m)
+{
+	double	o = gc->gc_tip_m > 0 ? (p_m - x_m) / gc->gc_tip_m :
+	    (p_m > x_m);
+
+	return o < 0 ? 0 : (o > 1 ? 1 : o);
+}
+
+/*
+ * The radial (Y) state over a step from a to b (see model/README.md):
+ * the part of each quarter's opening made while its side's partner had
+ * opened less (a lone quarter tip wedges its own cut open), and the
+ * drained fraction of the cavity's radial push, relaxing towards
+ * y_drain x the opening with the time y_drain_s (scaled with the
+ * sample's relaxation time).
+ */
+static void
+model_y_step(const struct model *m, const struct gel_state *a,
+    struct gel_state *b, double dt_s)
+{
+	const struct model_params	*p = &m->m_p;
+	const struct gel_const		*gc = &m->m_gc;
+	double				 x, oa[NS], ob[NS], om, e, tau;
+	int				 ia, s, t, side;
+
+	tau = p->mp_y_drain_s * m->m_sample.ms_relax_time_s /
+	    p->mp_relax_time_s;
+	e = exp(-dt_s / tau);
+	for (ia = 0; ia < MODEL_PIV_AXIAL; ia++) {
+		x = p->mp_piv_x0_m + ia * p->mp_piv_dx_m;
+		for (s = 0; s < NS; s++) {
+			oa[s] = model_open(gc, a->gs_p[s], x);
+			ob[s] = model_open(gc, b->gs_p[s], x);
+		}
+		for (s = 0; s < NS; s++) {
+			t = s ^ 1;
+			if (ob[s] > oa[s] && 0.5 * (oa[t] + ob[t]) <
+			    0.5 * (oa[s] + ob[s]) - 1e-9)
+				b->gs_ysp[ia][s] = fmin(1, a->gs_ysp[ia][s] +
+				    ob[s] - oa[s]);
+		}
+		for (side = 0; side < 2; side++) {
+			s = 2 * side;
+			om = 0.25 * (oa[s] + oa[s + 1] + ob[s] + ob[s + 1]);
+			b->gs_ydr[ia][side] = p->mp_y_drain * om +
+			    (a->gs_ydr[ia][side] - p->mp_y_drain * om) * e;
+		}
+	}
 }
 
 /* Take the step ahead from the base, ending no later than t_end_ns. */
@@ -214,6 +272,8 @@ model_step_ahead(struct model *m, int64_t t_end_ns)
 	if (gel_step(&m->m_gc, m->m_work, m->m_st[m->m_cur],
 	    m->m_st[m->m_cur ^ 1], pn, (double)(tb - m->m_ta_ns) * 1e-9) == -1)
 		return -1;
+	model_y_step(m, m->m_st[m->m_cur], m->m_st[m->m_cur ^ 1],
+	    (double)(tb - m->m_ta_ns) * 1e-9);
 	m->m_tb_ns = tb;
 	m->m_ahead = 1;
 	return 0;
@@ -315,8 +375,12 @@ model_run(struct model *m, unsigned int n, double *force_n)
 		b = m->m_st[m->m_cur ^ 1];
 		fr = model_frac(m);
 		f = a->gs_force_n + fr * (b->gs_force_n - a->gs_force_n);
-		/* The sensor: 1 sigma error of a fraction of the reading. */
+		/*
+		 * The sensor: 1 sigma error of a fraction of the reading, and
+		 * an additive noise floor (bridge, amplifier and converter).
+		 */
 		r = f * (1.0 + m->m_p.mp_sensor_err * rng_gauss(&m->m_noise));
+		r += m->m_p.mp_sensor_noise_n * rng_gauss(&m->m_noise);
 		if (r < 0)
 			r = 0;
 		if (r > m->m_p.mp_sensor_max_n)
@@ -384,10 +448,11 @@ model_piv_state(const struct model *m, const struct gel_state *gs,
 			qs = 0.5 * (q[s0] + q[s0 + 1]);
 			if (r <= rn)
 				u = qs + (bb - qs) * log(r / a) / log(rn / a);
-			else if (r < rw)
-				u = bb * log(rw / r) / log(rw / rn);
+			else if (r < rw)	/* the walls move with the box */
+				u = gs->gs_ubox + (bb - gs->gs_ubox) *
+				    log(rw / r) / log(rw / rn);
 			else
-				u = 0;
+				u = gs->gs_ubox;
 			x_m[ia][row] = u;
 			t = 0.5 * (gs->gs_p[s0] + gs->gs_p[s0 + 1]) - x;
 			ac = gc->gc_tip_m > 0 ? t / gc->gc_tip_m : (t > 0);
@@ -396,7 +461,9 @@ model_piv_state(const struct model *m, const struct gel_state *gs,
 			if (ac > 1)
 				ac = 1;
 			ac *= a;
-			y_m[ia][row] = r - sqrt(fmax(0, r * r - ac * ac));
+			y_m[ia][row] = (r - sqrt(fmax(0, r * r - ac * ac))) *
+			    (1 - p->mp_y_split * 0.5 * (gs->gs_ysp[ia][s0] +
+			    gs->gs_ysp[ia][s0 + 1])) * (1 - gs->gs_ydr[ia][side]);
 		}
 	}
 }

@@ -38,6 +38,10 @@ struct model_sample {
 	double		ms_relax_time_s;	/* viscoelastic relaxation time (s) */
 	double		ms_friction_scale;	/* friction level, x the default */
 	double		ms_cut_force_n;		/* cutting force per segment (N) */
+	/* Added by issue 14: independent sources of variation. */
+	double		ms_static_scale;	/* breakaway / Coulomb ratio, x the default */
+	double		ms_indent_scale;	/* surface stiffness, x the default */
+	double		ms_toughness_scale;	/* fracture toughness: cutting and puncture */
 };
 
 /*

@@ -208,6 +208,8 @@ struct gel_const {
 	double	gc_cut_n;		/* per segment */
 	double	gc_indent_k;		/* per segment, N/m^2 */
 	double	gc_puncture_n;		/* whole probe */
+	double	gc_weak_inf;		/* friction left after long sliding */
+	double	gc_weak_m;		/* its slid distance scale */
 };
 
 /*
@@ -222,10 +224,14 @@ struct gel_state {
 	int	 gs_nact;		/* slices whose quadrants have moved */
 	double	 gs_force_n;		/* box reaction on the sensor */
 	double	 gs_m_front;		/* front wall arm */
+	double	 gs_ubox;		/* box travel off the sensor (<= 0) */
 	double	 gs_tool_f[MODEL_NSEG];	/* tip force (cut + indent) on tissue */
 	double	 gs_e_act_j;		/* actuator work */
 	double	 gs_e_diss_j;		/* dissipated */
 	double	 gs_e_ind_j;		/* stored in the surface indentation */
+	/* The radial (Y) state at each PIV location and side (model.c). */
+	double	 gs_ydr[MODEL_PIV_AXIAL][2];	/* drained fraction */
+	double	 gs_ysp[MODEL_PIV_AXIAL][MODEL_NSEG];	/* opened alone */
 	double	*gs_b;			/* [n] bulk axial displacement */
 	double	*gs_q;			/* [4n] near-field displacement */
 	double	*gs_m_wall;		/* [n] Maxwell arm forces */
@@ -235,6 +241,7 @@ struct gel_state {
 	double	*gs_cf;			/* [4n] contact force on the tissue */
 	double	*gs_cv;			/* [4n] contact slip velocity */
 	double	*gs_age;		/* [4n] time stuck (s) */
+	double	*gs_slip;		/* [4n] distance slid past (m) */
 	int	*gs_cs;			/* [4n] enum gel_contact */
 };
 

@@ -60,6 +60,16 @@ struct model_params {
 	/* Integration. */
 	double	mp_dt_s;		/* internal step while moving, s, [S] */
 	double	mp_dt_rest_s;		/* internal step when every segment rests, s, [S] */
+
+	/* Added by issue 14 (at the end: the struct only grows). */
+	double	mp_sensor_noise_n;	/* additive noise floor (1 sigma), N, [S] README */
+	double	mp_cv_static;		/* of the breakaway / Coulomb ratio, 1, [S] */
+	double	mp_cv_indent;		/* of the surface stiffness (puncture depth), 1, [S] */
+	double	mp_y_drain;		/* drained fraction of the cavity's radial push, 1, [C] */
+	double	mp_y_drain_s;		/* its drainage time, s, [C] */
+	double	mp_y_split;		/* radial push a lone quarter tip leaves to its cut, 1, [C] */
+	double	mp_weak_inf;		/* interface friction left after long sliding, 1, [C] */
+	double	mp_weak_m;		/* slid distance of that run-in, m, [C] */
 };
 
 /*

@@ -52,6 +52,15 @@ model_params_default(struct model_params *p)
 
 	p->mp_dt_s = 0.040;
 	p->mp_dt_rest_s = 0.200;
+
+	p->mp_sensor_noise_n = 0.003;
+	p->mp_cv_static = 0.10;
+	p->mp_cv_indent = 0.15;
+	p->mp_y_drain = 0.25;
+	p->mp_y_drain_s = 60;
+	p->mp_y_split = 0.25;
+	p->mp_weak_inf = 1.0;
+	p->mp_weak_m = 0.02;
 }
 
 /* One row per field: its offset, the open lower bound, the upper bound. */
@@ -96,6 +105,14 @@ static const struct params_range {
 	R(mp_piv_row_m,		0,	1,	1),
 	R(mp_dt_s,		1e-6,	1,	1),
 	R(mp_dt_rest_s,		1e-6,	10,	1),
+	R(mp_sensor_noise_n,	0,	1,	1),
+	R(mp_cv_static,		0,	1,	1),
+	R(mp_cv_indent,		0,	1,	1),
+	R(mp_y_drain,		0,	0.9,	1),
+	R(mp_y_drain_s,		0,	1e6,	0),
+	R(mp_y_split,		0,	0.9,	1),
+	R(mp_weak_inf,		0.05,	1,	1),
+	R(mp_weak_m,		1e-4,	10,	1),
 #undef R
 };
 

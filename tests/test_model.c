@@ -249,6 +249,49 @@ test_model_energy_balance(void **state)
 	model_destroy(m);
 }
 
+/*
+ * Through retraction too (issue 14): the segments pull out at 10 mm/s, the
+ * gel pulls the box off its bearing (it lifts off rather than pulling the
+ * sensor), and the books still balance within 1%.
+ */
+static void
+test_model_energy_retraction(void **state)
+{
+	struct plan_spec	ps[2] = {
+		{ PLAN_DIRECT, 1.0, 5.0, 70.0 },
+		{ PLAN_RECIPROCAL, 4.0, 5.0, 70.0 },
+	};
+	struct model_params	p;
+	struct model_energy	e;
+	struct test_run		r;
+	struct model		*m;
+	double			f[1000], bal, fmax;
+	int			i, s, k;
+
+	(void)state;
+	model_params_default(&p);
+	p.mp_sensor_err = 0;
+	p.mp_sensor_noise_n = 0;
+	assert_non_null(m = model_create(&p, TEST_SEED));
+	for (i = 0; i < 2; i++) {
+		assert_int_equal(test_drive(m, &ps[i], 0, 30000, &r), 0);
+		for (s = 0; s < MODEL_NSEG; s++)
+			assert_int_equal(model_move(m, s, 0, 10e-3), 0);
+		fmax = 0;
+		for (k = 0; k < 9; k++) {
+			assert_int_equal(model_run(m, 1000, f), 0);
+			if (k >= 7 && f[999] > fmax)
+				fmax = f[999];
+		}
+		/* Out of the gel and at rest: the box pushes nothing. */
+		assert_true(fmax < 0.02 * r.tr_peak_n);
+		model_energy(m, &e);
+		bal = e.me_actuator_work_j - e.me_dissipated_j - e.me_stored_j;
+		assert_true(fabs(bal) < 0.01 * e.me_actuator_work_j);
+	}
+	model_destroy(m);
+}
+
 static void
 test_model_deterministic_seed(void **state)
 {
@@ -393,6 +436,7 @@ main(void)
 		cmocka_unit_test(test_kelvin_creep),
 		cmocka_unit_test(test_model_convergence_dt_halving),
 		cmocka_unit_test(test_model_energy_balance),
+		cmocka_unit_test(test_model_energy_retraction),
 		cmocka_unit_test(test_model_deterministic_seed),
 		cmocka_unit_test(test_model_sensor_range),
 		cmocka_unit_test(test_model_move_kinematics),
