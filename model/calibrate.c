@@ -498,32 +498,65 @@ calib_print(const struct calib_fig mean[CALIB_NMETH],
  * The fit.  Free parameters, each through a logistic transform of its
  * logarithm that keeps it inside its physical bounds.
  */
-static const struct calib_free {
+struct calib_free {
 	const char	*cf_name;
-	double		 cf_lo, cf_hi;	/* physical bounds */
-} calib_free[] = {
-	/* Bounds: the physical ranges model/README.md sources. */
-	{ "shear_mod_pa",	300,	4000 },	/* 6% gelatin, E 1-12 kPa */
+	double		 cf_lo, cf_hi;	/* bounds */
+};
+
+/*
+ * The default structure's fit (the feasibility study's mechanism: static
+ * friction below sliding, see model/README.md), on its original bounds.
+ */
+static const struct calib_free calib_free_default[] = {
+	{ "shear_mod_pa",	100,	5000 },
+	{ "coulomb_pa",		10,	5000 },
+	{ "breakaway_pa",	10,	5000 },
+	{ "viscous_pa_s_m",	1e3,	1e7 },
+	{ "g_inf",		0.05,	0.95 },
+	{ "relax_time_s",	1,	600 },
+	{ "grip_inf",		0.3,	1.0 },
+	{ "grip_time_s",	1,	300 },
+	{ "cut_force_n",	1e-3,	0.2 },
+	{ "bulk_area_m2",	1e-5,	1.76e-3 },	/* the box's section */
+	{ "wall_radius_m",	8e-3,	30e-3 },
+	{ "puncture_n",		1e-3,	0.2 },
+	{ "y_drain",		0.02,	0.5 },
+	{ "y_drain_s",		10,	600 },
+	{ "y_split",		0.02,	0.6 },
+};
+
+/*
+ * calibrate -s: the Stribeck structure (breakaway above Coulomb, friction
+ * run-in, walls where the box's walls are, the box's section, no decay of
+ * the grip), every bound a physical range model/README.md sources.
+ */
+static const struct calib_free calib_free_stribeck[] = {
+	{ "shear_mod_pa",	300,	4000 },	/* 6% gelatin */
 	{ "coulomb_pa",		50,	2000 },
 	{ "static_ratio",	1.05,	3.0 },	/* breakaway / Coulomb */
 	{ "viscous_pa_s_m",	1e3,	1e6 },
 	{ "stribeck_m_s",	5e-5,	2e-2 },	/* hydrogel friction transition */
 	{ "g_inf",		0.2,	0.97 },
 	{ "relax_time_s",	1,	300 },
-	{ "cut_force_n",	2e-3,	0.03 },	/* toughness 1-10 J/m^2 */
+	{ "cut_force_n",	1e-3,	0.03 },	/* toughness 0.3-10 J/m^2 */
 	{ "wall_radius_m",	14.25e-3, 30.9e-3 },	/* the box's half-widths */
 	{ "puncture_n",		5e-3,	0.2 },
 	{ "indent_k_n_m2",	100,	5000 },
-	{ "circ_coupling",	1.5,	30 },
 	{ "y_drain",		0.02,	0.5 },
 	{ "y_drain_s",		10,	600 },
 	{ "y_split",		0.02,	0.6 },
 	{ "weak_inf",		0.1,	0.9 },
 	{ "weak_m",		2e-3,	0.1 },
 };
-#define CALIB_NFREE	(sizeof(calib_free) / sizeof(calib_free[0]))
+
+static const struct calib_free	*calib_free = calib_free_default;
+static size_t			 calib_nfree = sizeof(calib_free_default) /
+				    sizeof(calib_free_default[0]);
+#define CALIB_NFREE_MAX	20
+
 #define CALIB_NSHAPE	27
 #define CALIB_SHAPE_W	3.0	/* shapes weigh a third of a table cell */
+#define CALIB_TABLE1_W	2.0	/* Table I cells weigh double */
 #define CALIB_NRES	(CALIB_NMETH * 5 + 1 + CALIB_NSHAPE)
 #define CALIB_ONSET_S	7.0	/* the paper, III.B */
 #define CALIB_ONSET_SD	1.0	/* "approximately" */
@@ -554,7 +587,7 @@ calib_to_params(const double *u, struct model_params *p)
 	size_t	i;
 	double	v, lo, hi;
 
-	for (i = 0; i < CALIB_NFREE; i++) {
+	for (i = 0; i < calib_nfree; i++) {
 		lo = log(calib_free[i].cf_lo);
 		hi = log(calib_free[i].cf_hi);
 		v = exp(lo + (hi - lo) / (1.0 + exp(-u[i])));
@@ -568,7 +601,7 @@ calib_from_params(const struct model_params *p, double *u)
 	size_t	i;
 	double	v, lo, hi, f;
 
-	for (i = 0; i < CALIB_NFREE; i++) {
+	for (i = 0; i < calib_nfree; i++) {
 		calib_param_get(p, calib_free[i].cf_name, &v);
 		lo = log(calib_free[i].cf_lo);
 		hi = log(calib_free[i].cf_hi);
@@ -592,8 +625,11 @@ calib_residuals(const struct calib_fig mean[CALIB_NMETH], double *r)
 	    CALIB_R1_REL * (v))
 	for (k = 0; k < CALIB_NMETH; k++) {
 		t = &calib_targets[k];
+		/* Table I counts twice: the paper's headline, a calibrated sensor. */
 		RES(mean[k].cf_peak, t->ct_peak, t->ct_peak_sd);
+		r[j - 1] *= CALIB_TABLE1_W;
 		RES(mean[k].cf_work, t->ct_work, t->ct_work_sd);
+		r[j - 1] *= CALIB_TABLE1_W;
 		RES(mean[k].cf_xpk, t->ct_xpk, t->ct_xpk_sd);
 		RES(mean[k].cf_xrel, t->ct_xrel, t->ct_xrel_sd);
 		RES(mean[k].cf_xpl, t->ct_xpl, t->ct_xpl_sd);
@@ -702,11 +738,11 @@ calib_solve(double *a, double *b, int n)
 static int
 calib_fit(struct model_params *p, int maxit)
 {
-	double	u[CALIB_NFREE], un[CALIB_NFREE], r[CALIB_NRES];
-	double	rn[CALIB_NRES], J[CALIB_NRES][CALIB_NFREE];
-	double	A[CALIB_NFREE * CALIB_NFREE], g[CALIB_NFREE];
+	double	u[CALIB_NFREE_MAX], un[CALIB_NFREE_MAX], r[CALIB_NRES];
+	double	rn[CALIB_NRES], J[CALIB_NRES][CALIB_NFREE_MAX];
+	double	A[CALIB_NFREE_MAX * CALIB_NFREE_MAX], g[CALIB_NFREE_MAX];
 	double	c, cn, lambda = 1e-2, hstep = 0.05;
-	int	it, i, j, k, tries, n = (int)CALIB_NFREE;
+	int	it, i, j, k, tries, n = (int)calib_nfree;
 	int	fd[2];
 	pid_t	pid;
 
@@ -829,7 +865,7 @@ calib_print_params(const struct model_params *p)
 	double	v;
 
 	printf("fitted parameters (paste into model_params_default()):\n");
-	for (i = 0; i < CALIB_NFREE; i++) {
+	for (i = 0; i < calib_nfree; i++) {
 		calib_param_get(p, calib_free[i].cf_name, &v);
 		printf("  %-16s %-10.5g (range %g-%g)%s\n",
 		    calib_free[i].cf_name, v, calib_free[i].cf_lo,
@@ -847,7 +883,13 @@ calib_print_residuals(const struct calib_fig mean[CALIB_NMETH])
 	int			 k, j;
 
 	calib_residuals(mean, r);
-	printf("residuals (model - paper) / SD:\n");
+	for (k = 0; k < CALIB_NMETH; k++) {	/* print them unweighted */
+		r[k * 5] /= CALIB_TABLE1_W;
+		r[k * 5 + 1] /= CALIB_TABLE1_W;
+	}
+	printf("residuals (model - paper) / SD (r1 peak, work: / 5%% of the "
+	    "value); shapes: hinge / scale / %g (0 when the observation "
+	    "holds):\n", CALIB_SHAPE_W);
 	for (k = 0; k < CALIB_NMETH; k++) {
 		printf("  %-16s", calib_targets[k].ct_name);
 		for (j = 0; j < 5; j++) {
@@ -977,7 +1019,7 @@ main(int argc, char *argv[])
 	int			 iters = 30;
 
 	model_params_default(&p);
-	while ((ch = getopt(argc, argv, "d:ei:n:p:t")) != -1) {
+	while ((ch = getopt(argc, argv, "d:ei:n:p:st")) != -1) {
 		switch (ch) {
 		case 'd':
 			mode = ch;
@@ -994,6 +1036,11 @@ main(int argc, char *argv[])
 			break;
 		case 'i':
 			iters = atoi(optarg);
+			break;
+		case 's':
+			calib_free = calib_free_stribeck;
+			calib_nfree = sizeof(calib_free_stribeck) /
+			    sizeof(calib_free_stribeck[0]);
 			break;
 		case 'n':
 			nrep = atoi(optarg);
@@ -1019,7 +1066,7 @@ main(int argc, char *argv[])
 			}
 			break;
 		default:
-			fprintf(stderr, "usage: calibrate [-e | -t | -d method] [-n reps] "
+			fprintf(stderr, "usage: calibrate [-e | -t | -d method] [-s] [-i iters] [-n reps] "
 			    "[-p name=value ...]\n");
 			return 2;
 		}

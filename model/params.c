@@ -25,7 +25,7 @@ model_params_default(struct model_params *p)
 	p->mp_relax_time_s = 175.38;
 	p->mp_circ_coupling = 1.0;
 
-	p->mp_coulomb_pa = 427.66;
+	p->mp_coulomb_pa = 429.5;
 	p->mp_breakaway_pa = 191.36;
 	p->mp_viscous_pa_s_m = 93051;
 	p->mp_stribeck_m_s = 1.0e-4 * M_SQRT2;
@@ -53,9 +53,9 @@ model_params_default(struct model_params *p)
 	p->mp_dt_s = 0.040;
 	p->mp_dt_rest_s = 0.200;
 
-	p->mp_sensor_noise_n = 0.003;
-	p->mp_cv_static = 0.10;
-	p->mp_cv_indent = 0.15;
+	p->mp_sensor_noise_n = 0.002;
+	p->mp_cv_static = 0.0;
+	p->mp_cv_indent = 0.10;
 	p->mp_y_drain = 0.25;
 	p->mp_y_drain_s = 60;
 	p->mp_y_split = 0.25;
