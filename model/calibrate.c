@@ -2,8 +2,10 @@
  * calibrate.c -- fit the simulator's parameters to the paper's Tables I
  * and II, or evaluate a parameter set against them.
  *
- *   calibrate          fit (weighted least squares over the table cells),
- *                      print the fitted set, the table and the residuals
+ *   calibrate          fit (weighted least squares over the table cells,
+ *                      the onset and the paper's curve shapes), print the
+ *                      fitted set, the table, the shapes and every residual
+ *   calibrate -s       the same for the Stribeck structure (model/README.md)
  *   calibrate -e       evaluate the defaults: the campaign's table vs the
  *                      paper (quick)
  *   calibrate -t       time one direct trial (speed figure)
@@ -89,6 +91,8 @@ struct calib_fig {
 static int
 calib_rec_alloc(struct calib_rec *r)
 {
+	int	a;
+
 	memset(r, 0, sizeof(*r));
 	r->cr_ft = calloc(CALIB_MAXMS, sizeof(int64_t));
 	r->cr_f = calloc(CALIB_MAXMS, sizeof(double));
@@ -98,7 +102,7 @@ calib_rec_alloc(struct calib_rec *r)
 	r->cr_x = calloc(CALIB_MAXMS / 50, sizeof(double));
 	r->cr_y = calloc(CALIB_MAXMS / 50, sizeof(double));
 	r->cr_tip = calloc(CALIB_MAXMS / 50, sizeof(double));
-	for (int a = 0; a < MODEL_PIV_AXIAL; a++)
+	for (a = 0; a < MODEL_PIV_AXIAL; a++)
 		if ((r->cr_xr[a] = calloc(CALIB_MAXMS / 50,
 		    sizeof(double))) == NULL)
 			return -1;
@@ -111,6 +115,8 @@ calib_rec_alloc(struct calib_rec *r)
 static void
 calib_rec_free(struct calib_rec *r)
 {
+	int	a;
+
 	free(r->cr_ft);
 	free(r->cr_f);
 	free(r->cr_pt);
@@ -119,7 +125,7 @@ calib_rec_free(struct calib_rec *r)
 	free(r->cr_x);
 	free(r->cr_y);
 	free(r->cr_tip);
-	for (int a = 0; a < MODEL_PIV_AXIAL; a++)
+	for (a = 0; a < MODEL_PIV_AXIAL; a++)
 		free(r->cr_xr[a]);
 }
 

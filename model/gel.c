@@ -31,6 +31,11 @@
  * (5) The sensor force is the sum of the wall springs' forces: what the
  *     gel puts on its box.  In equilibrium it equals the net force of the
  *     segments on the gel.
+ * (6) The box (side and front walls) rests on a frictionless bearing
+ *     against the sensor: it can push it, never pull it.  When the walls'
+ *     total force would be negative the box lifts off by gs_ubox (<= 0),
+ *     found from a second right-hand side of the same tridiagonal system,
+ *     so that the force is zero; the wall springs stretch by b - gs_ubox.
  */
 #include <math.h>
 #include <stdlib.h>
@@ -61,7 +66,6 @@ struct gel_work {
 	double	*gw_dgs;	/* [n] condensed near field: diagonal */
 	double	*gw_rhs_s;	/* [n] condensed near field: right-hand side */
 	int	*gw_dirty;	/* [n] slice must be condensed again */
-	double	*gw_fm;		/* [n] Thomas multipliers */
 	double	*gw_x2;		/* [n] response to a unit box travel */
 	double	*gw_wk;		/* [4n] run-in factor of each contact, this step */
 };
@@ -187,8 +191,7 @@ gel_work_new(int n)
 	w->gw_rh0_cut = d + 7 * n + 8 * NS * n;
 	if ((w->gw_dirty = calloc((size_t)n, sizeof(int))) == NULL)
 		goto fail;
-	if ((w->gw_fm = calloc((size_t)n, sizeof(double))) == NULL ||
-	    (w->gw_x2 = calloc((size_t)n, sizeof(double))) == NULL ||
+	if ((w->gw_x2 = calloc((size_t)n, sizeof(double))) == NULL ||
 	    (w->gw_wk = calloc((size_t)n * NS, sizeof(double))) == NULL)
 		goto fail;
 	if ((w->gw_flips = calloc((size_t)n * NS, sizeof(int))) == NULL)
@@ -207,7 +210,6 @@ gel_work_free(struct gel_work *w)
 	free(w->gw_diag);
 	free(w->gw_flips);
 	free(w->gw_dirty);
-	free(w->gw_fm);
 	free(w->gw_x2);
 	free(w->gw_wk);
 	free(w);
@@ -223,17 +225,16 @@ gel_overlap(double a0, double a1, double b0, double b1)
 }
 
 /*
- * This contact's friction levels for its length and the distance the
- * segment has slid past it: the interface levels run in (fall towards
- * weak_inf of themselves over weak_m of sliding).
+ * The run-in factor of a contact the segment has slid past for slip_m:
+ * its interface levels fall towards weak_inf of themselves over weak_m.
  */
 static double
-gel_runin(const struct gel_const *gc, double slip)
+gel_runin(const struct gel_const *gc, double slip_m)
 {
 	if (gc->gc_weak_inf >= 1)
 		return 1;
 	return gc->gc_weak_inf + (1 - gc->gc_weak_inf) *
-	    exp(-slip / gc->gc_weak_m);
+	    exp(-slip_m / gc->gc_weak_m);
 }
 
 /* The levels for contact length len and run-in factor wk. */
@@ -613,7 +614,6 @@ gel_step(const struct gel_const *gc, struct gel_work *w,
 		for (i = 1; i < n; i++) {
 			double	f = w->gw_off[i - 1] / w->gw_diag[i - 1];
 
-			w->gw_fm[i] = f;
 			w->gw_diag[i] -= f * w->gw_off[i - 1];
 			w->gw_rhs[i] -= f * w->gw_rhs[i - 1];
 			w->gw_x2[i] = kw - f * w->gw_x2[i - 1];

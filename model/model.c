@@ -18,6 +18,9 @@
  * (3) A command (model_move, model_stop_all) first re-takes the step ahead
  *     from the base to the present instant with the old commands, so the
  *     gel's history is exactly what the commands were.
+ * (4) The radial (Y) field has a state of its own in each gel state (the
+ *     drained fraction and the part opened by a lone quarter tip, at each
+ *     PIV location), advanced with every step (model_y_step()).
  */
 #include <math.h>
 #include <stdint.h>

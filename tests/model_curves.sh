@@ -12,8 +12,8 @@ set -eu
 BUILD=${BUILD:-build}
 T=${TEST_TMP:-$(mktemp -d)}
 fail() { echo "FAIL: $*"; exit 1; }
-"$BUILD/probed" --sim --once --db "$T/run.db" --domain 39 \
-    --http 127.0.0.1:18239 >"$T/out" 2>"$T/log" || { tail "$T/log"; fail "probed"; }
+"$BUILD/probed" --sim --once --db "$T/run.db" --domain 141 \
+    --http 127.0.0.1:18441 >"$T/out" 2>"$T/log" || { tail "$T/log"; fail "probed"; }
 KNOWN=$(sed -n 's/^known: *//p' "$0")
 set --
 for k in $KNOWN; do set -- "$@" --expect-fail "$k"; done
