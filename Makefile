@@ -19,7 +19,7 @@ IDLC		?= idlc
 BUILD		?= build
 PREFIX		?= /usr/local
 
-PKGS		:= CycloneDDS sqlite3 libmicrohttpd jansson
+PKGS		:= CycloneDDS sqlite3 libmicrohttpd jansson libcrypto
 TEST_PKGS	:= cmocka
 
 WARN	:= -Wall -Wextra -Wshadow -Wstrict-prototypes -Wmissing-prototypes \
@@ -31,7 +31,7 @@ ALL_CFLAGS = -std=$(STD) -D_POSIX_C_SOURCE=200809L -D_DEFAULT_SOURCE $(WARN) \
 	     -Istorage -Idaemon \
 	     $(shell $(PKG_CONFIG) --cflags $(PKGS) 2>/dev/null)
 LDLIBS_ALL = $(shell $(PKG_CONFIG) --libs $(PKGS) 2>/dev/null || \
-	     echo -lddsc -lsqlite3 -lmicrohttpd -ljansson) -lpthread -lm
+	     echo -lddsc -lsqlite3 -lmicrohttpd -ljansson -lcrypto) -lpthread -lm
 CURL_LIBS = $(shell $(PKG_CONFIG) --libs libcurl 2>/dev/null || echo -lcurl)
 TEST_LIBS = $(shell $(PKG_CONFIG) --libs $(TEST_PKGS) 2>/dev/null || echo -lcmocka)
 

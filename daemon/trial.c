@@ -146,6 +146,8 @@ trial_reset(struct trial *t)
 	trial_series_free(&t->tr_force);
 	trial_series_free(&t->tr_probe);
 	trial_series_free(&t->tr_x53);
+	sha256_free(&t->tr_sha_force);
+	sha256_free(&t->tr_sha_disp);
 	memset(t, 0, sizeof(*t));
 	t->tr_state = TRIAL_S_IDLE;
 }
