@@ -135,7 +135,57 @@ static const char *const schema_migrations[] = {
 	"  trial_id INTEGER REFERENCES trials(id) ON DELETE SET NULL,"
 	"  reason TEXT NOT NULL,"
 	"  acked_at TEXT,"
-	"  acked_by TEXT);"
+	"  acked_by TEXT);",
+	/*
+	 * 5: the sample tables without foreign keys (a parent lookup per row
+	 * was a third of an insert).  Their integrity is checked instead
+	 * (store_orphans(): at open, at every trial's end, in the tests), and
+	 * a trigger keeps ON DELETE CASCADE's effect for a deleted trial.
+	 * Same columns, in the same order, same keys.
+	 */
+	"DROP VIEW force_net;"
+	"CREATE TABLE force_samples_5 ("
+	"  trial_id INTEGER NOT NULL,"
+	"  seq INTEGER NOT NULL,"
+	"  t_ns INTEGER NOT NULL,"
+	"  force_n REAL NOT NULL,"
+	"  rx_ns INTEGER,"
+	"  source_id INTEGER,"
+	"  PRIMARY KEY (trial_id, seq)) WITHOUT ROWID;"
+	"INSERT INTO force_samples_5 SELECT trial_id, seq, t_ns, force_n, rx_ns,"
+	"  source_id FROM force_samples;"
+	"DROP TABLE force_samples;"
+	"ALTER TABLE force_samples_5 RENAME TO force_samples;"
+	"CREATE TABLE displacement_fields_5 ("
+	"  trial_id INTEGER NOT NULL,"
+	"  seq INTEGER NOT NULL,"
+	"  t_ns INTEGER NOT NULL,"
+	GRID_COLS("x") GRID_COLS("y")
+	"  rx_ns INTEGER,"
+	"  source_id INTEGER,"
+	"  PRIMARY KEY (trial_id, seq)) WITHOUT ROWID;"
+	"INSERT INTO displacement_fields_5 SELECT * FROM displacement_fields;"
+	"DROP TABLE displacement_fields;"
+	"ALTER TABLE displacement_fields_5 RENAME TO displacement_fields;"
+	"CREATE TABLE segment_states_5 ("
+	"  trial_id INTEGER NOT NULL,"
+	"  t_ns INTEGER NOT NULL,"
+	"  pos_0_mm REAL, pos_1_mm REAL, pos_2_mm REAL, pos_3_mm REAL,"
+	"  vel_0_mm_s REAL, vel_1_mm_s REAL, vel_2_mm_s REAL, vel_3_mm_s REAL);"
+	"INSERT INTO segment_states_5 (rowid, trial_id, t_ns, pos_0_mm, pos_1_mm,"
+	"  pos_2_mm, pos_3_mm, vel_0_mm_s, vel_1_mm_s, vel_2_mm_s, vel_3_mm_s)"
+	"  SELECT rowid, * FROM segment_states;"
+	"DROP TABLE segment_states;"
+	"ALTER TABLE segment_states_5 RENAME TO segment_states;"
+	"CREATE INDEX segment_states_trial ON segment_states (trial_id, t_ns);"
+	"CREATE TRIGGER trials_delete_series AFTER DELETE ON trials BEGIN"
+	"  DELETE FROM force_samples WHERE trial_id = old.id;"
+	"  DELETE FROM displacement_fields WHERE trial_id = old.id;"
+	"  DELETE FROM segment_states WHERE trial_id = old.id;"
+	"END;"
+	"CREATE VIEW force_net AS"
+	"  SELECT f.trial_id, f.seq, f.t_ns, f.force_n - coalesce(t.tare_n, 0) AS force_n"
+	"  FROM force_samples f JOIN trials t ON t.id = f.trial_id;"
 };
 
 #endif /* SCHEMA_SQL_H */

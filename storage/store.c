@@ -10,6 +10,17 @@
  *     acknowledged as committed survives a crash of the daemon (WAL).
  * (3) synchronous=NORMAL in WAL mode: a commit is durable against a crash of
  *     the process; only a power loss can take back the last commits.
+ * (4) Force rows go in STORE_FORCE_CHUNK-row INSERTs, whatever the caller's
+ *     batches: store_force_rows() keeps the remainder (fewer than a chunk)
+ *     in st->fbuf and carries it to the next call; store_commit() (and a
+ *     change of trial or source, and any read of the series) writes what
+ *     is left in power-of-two INSERTs.  Rows are written in the order
+ *     given, so recording order (= seq order) is kept.
+ * (5) No foreign keys on the sample tables (schema 5): store_orphans()
+ *     checks instead.  No automatic checkpoints: store_commit() runs a
+ *     passive one after a trial's end and whenever the WAL passes
+ *     STORE_CKPT_FRAMES pages, on whichever thread commits (the writer's,
+ *     storage/writer.h, when there is one).
  */
 #include <errno.h>
 #include <math.h>
@@ -51,7 +62,6 @@ enum store_stmt {
 	SQL_SOURCE_INSERT,
 	SQL_SOURCE_GET,
 	SQL_FORCE,
-	SQL_FORCE_MULTI,	/* STORE_FORCE_CHUNK rows */
 	SQL_DISP,
 	SQL_STATE,
 	SQL_EVENT,
@@ -60,6 +70,7 @@ enum store_stmt {
 	SQL_SERIES_PROBE,
 	SQL_SERIES_X53,
 	SQL_TRIAL_RESULTS,
+	SQL_ORPHANS,
 	SQL_N
 };
 
@@ -70,10 +81,10 @@ enum store_stmt {
 	p "_4_1," p "_4_2," p "_4_3," p "_4_4," p "_4_5," p "_4_6," \
 	p "_5_1," p "_5_2," p "_5_3," p "_5_4," p "_5_5," p "_5_6"
 #define Q10 "?,?,?,?,?,?,?,?,?,?"
-#define STORE_FORCE_CHUNK	64	/* rows per multi-row INSERT */
-#define FR "(?,?,?,?,?,?)"
-#define FR4 FR "," FR "," FR "," FR
-#define FR16 FR4 "," FR4 "," FR4 "," FR4
+#define STORE_FORCE_CHUNK	256	/* rows per multi-row INSERT (measured) */
+#define STORE_FORCE_NSTMT	9	/* chunk, chunk / 2, ... 1 */
+#define STORE_PAGE_SIZE		16384	/* for new files (tests/bench) */
+#define STORE_CKPT_FRAMES	8192	/* checkpoint beyond this WAL size */
 
 static const char *const store_sql[SQL_N] = {
 	[SQL_BEGIN] = "BEGIN IMMEDIATE",
@@ -153,10 +164,6 @@ static const char *const store_sql[SQL_N] = {
 	    " x53_relax_mm = ?9, x53_plateau_mm = ?10, t_cut_ns = ?11,"
 	    " t_relax_ns = ?12, expected_samples = ?13, complete = ?14,"
 	    " gaps = ?15, sha256 = ?16, flags = ?17 WHERE id = ?1",
-	[SQL_FORCE_MULTI] =
-	    "INSERT INTO force_samples (trial_id, seq, t_ns, force_n, rx_ns,"
-	    " source_id) VALUES " FR16 "," FR16 "," FR16 "," FR16
-	    " ON CONFLICT (trial_id, seq) DO NOTHING",
 	[SQL_SOURCE_INSERT] =
 	    "INSERT INTO sources (rig_id, writer) VALUES (?1, ?2)"
 	    " ON CONFLICT (rig_id, writer) DO NOTHING",
@@ -194,6 +201,33 @@ static const char *const store_sql[SQL_N] = {
 	[SQL_SERIES_X53] =
 	    "SELECT t_ns, x_5_3 FROM displacement_fields WHERE trial_id = ?1"
 	    " ORDER BY seq",
+	/*
+	 * Sample rows whose trial does not exist, in the whole file: the
+	 * ranges of ids between trials (few: ids are only skipped by a
+	 * deleted queued campaign), each one primary-key range count.  With
+	 * ?1 > 0, also that trial's rows naming a source that does not exist
+	 * (one pass over its rows).  See (5).
+	 */
+	[SQL_ORPHANS] =
+	    "WITH gaps (lo, hi) AS ("
+	    "  SELECT -9223372036854775807 - 1, coalesce(min(id) - 1,"
+	    "   9223372036854775807) FROM trials"
+	    "  UNION ALL SELECT prev + 1, id - 1 FROM (SELECT id, lag(id) OVER"
+	    "   (ORDER BY id) AS prev FROM trials) WHERE id > prev + 1"
+	    "  UNION ALL SELECT max(id) + 1, 9223372036854775807 FROM trials"
+	    "   HAVING max(id) IS NOT NULL AND max(id) < 9223372036854775807)"
+	    "SELECT (SELECT count(*) FROM gaps g CROSS JOIN force_samples f"
+	    "   WHERE f.trial_id BETWEEN g.lo AND g.hi)"
+	    " + (SELECT count(*) FROM gaps g CROSS JOIN displacement_fields d"
+	    "   WHERE d.trial_id BETWEEN g.lo AND g.hi)"
+	    " + (SELECT count(*) FROM gaps g CROSS JOIN segment_states s"
+	    "   WHERE s.trial_id BETWEEN g.lo AND g.hi)"
+	    " + (SELECT count(*) FROM force_samples f WHERE ?1 > 0 AND"
+	    "   f.trial_id = ?1 AND f.source_id IS NOT NULL AND NOT EXISTS"
+	    "   (SELECT 1 FROM sources s WHERE s.id = f.source_id))"
+	    " + (SELECT count(*) FROM displacement_fields d WHERE ?1 > 0 AND"
+	    "   d.trial_id = ?1 AND d.source_id IS NOT NULL AND NOT EXISTS"
+	    "   (SELECT 1 FROM sources s WHERE s.id = d.source_id))",
 	[SQL_TRIAL_RESULTS] =
 	    "SELECT id, method_idx, method, speed_mm_s, coalesce(stroke_mm, 0),"
 	    " peak_force_n, work_mj, x53_peak_mm, x53_relax_mm, x53_plateau_mm"
@@ -204,6 +238,14 @@ static const char *const store_sql[SQL_N] = {
 struct store {
 	sqlite3		*db;
 	sqlite3_stmt	*stmt[SQL_N];
+	/* [k]: an INSERT of STORE_FORCE_CHUNK >> k force rows, see (4) */
+	sqlite3_stmt	*fstmt[STORE_FORCE_NSTMT];
+	struct store_force_row fbuf[STORE_FORCE_CHUNK];
+	size_t		 fn;		/* rows in fbuf */
+	int64_t		 f_trial, f_src;	/* whose rows fbuf holds */
+	int64_t		 f_dups;	/* rows skipped as duplicates */
+	int		 wal_frames;	/* WAL size after the last commit */
+	int		 ckpt_due;	/* a trial ended: checkpoint */
 	int		 in_tx;
 	int		 readonly;
 	char		 path[256];
@@ -305,6 +347,48 @@ store_migrate(struct store *st, char *err)
 	return 0;
 }
 
+#define STORE_XSTR(x)	#x
+#define STORE_STR(x)	STORE_XSTR(x)
+
+/* After every commit: the WAL's size in pages, for store_commit(). */
+static int
+store_wal_hook(void *arg, sqlite3 *db, const char *name, int frames)
+{
+	struct store	*st = arg;
+
+	(void)db;
+	(void)name;
+	st->wal_frames = frames;
+	return SQLITE_OK;
+}
+
+/*
+ * fstmt[k]: INSERT of STORE_FORCE_CHUNK >> k rows; ?1 the trial, ?2 the
+ * source, then seq, t_ns, force_n, rx_ns per row (4 binds a row, not 6).
+ */
+static int
+store_prepare_force(struct store *st, int k)
+{
+	size_t	 rows = (size_t)STORE_FORCE_CHUNK >> k, i, n = 0, cap;
+	char	*sql;
+	int	 rc;
+
+	cap = 160 + rows * 48;
+	if ((sql = malloc(cap)) == NULL)
+		return -1;
+	n += (size_t)snprintf(sql, cap, "INSERT INTO force_samples (trial_id,"
+	    " seq, t_ns, force_n, rx_ns, source_id) VALUES ");
+	for (i = 0; i < rows; i++)
+		n += (size_t)snprintf(sql + n, cap - n, "%s(?1,?%zu,?%zu,?%zu,"
+		    "?%zu,?2)", i ? "," : "", 3 + 4 * i, 4 + 4 * i, 5 + 4 * i,
+		    6 + 4 * i);
+	snprintf(sql + n, cap - n, " ON CONFLICT (trial_id, seq) DO NOTHING");
+	rc = sqlite3_prepare_v3(st->db, sql, -1, SQLITE_PREPARE_PERSISTENT,
+	    &st->fstmt[k], NULL);
+	free(sql);
+	return rc == SQLITE_OK ? 0 : -1;
+}
+
 static int
 store_open_flags(struct store **out, const char *path, int readonly,
     char err[STORE_ERR_LEN])
@@ -334,17 +418,21 @@ store_open_flags(struct store **out, const char *path, int readonly,
 	sqlite3_busy_timeout(st->db, readonly ? 2000 : 100);
 	sqlite3_extended_result_codes(st->db, 1);
 	/*
-	 * WAL, durable against a crash of the process; a 16 MiB page cache
-	 * and checkpoints every 4,000 pages (16 MiB) keep the recording path
-	 * off the disk's back.
+	 * WAL, durable against a crash of the process; a 16 MiB page cache;
+	 * the page size for a new file (it takes effect only before the first
+	 * table); no automatic checkpoints, see (5).
 	 */
-	if (!readonly && sqlite3_exec(st->db, "PRAGMA journal_mode = WAL;"
+	if (!readonly && (sqlite3_exec(st->db, "PRAGMA page_size = "
+	    STORE_STR(STORE_PAGE_SIZE) ";", NULL, NULL, NULL) != SQLITE_OK ||
+	    sqlite3_exec(st->db, "PRAGMA journal_mode = WAL;"
 	    "PRAGMA synchronous = NORMAL; PRAGMA cache_size = -16384;"
-	    "PRAGMA wal_autocheckpoint = 4000;", NULL, NULL, NULL) !=
-	    SQLITE_OK) {
+	    "PRAGMA wal_autocheckpoint = 0;", NULL, NULL, NULL) !=
+	    SQLITE_OK)) {
 		store_fail(st, err, "set WAL mode");
 		goto fail;
 	}
+	if (!readonly)
+		sqlite3_wal_hook(st->db, store_wal_hook, st);
 	if (sqlite3_exec(st->db, "PRAGMA foreign_keys = ON;", NULL, NULL,
 	    NULL) != SQLITE_OK) {
 		store_fail(st, err, "enable foreign keys");
@@ -358,6 +446,17 @@ store_open_flags(struct store **out, const char *path, int readonly,
 			store_fail(st, err, store_sql[i]);
 			goto fail;
 		}
+	}
+	for (i = 0; i < STORE_FORCE_NSTMT && !readonly; i++) {
+		if (store_prepare_force(st, i) == -1) {
+			store_fail(st, err, "prepare the force INSERTs");
+			goto fail;
+		}
+	}
+	if (!readonly && store_orphans(st, 0) != 0) {
+		snprintf(err, STORE_ERR_LEN, "store: %s: sample rows without "
+		    "their trial or source (see store_orphans())", path);
+		goto fail;
 	}
 	*out = st;
 	return 0;
@@ -396,6 +495,8 @@ store_close(struct store *st)
 		(void)store_commit(st);
 	for (i = 0; i < SQL_N; i++)
 		sqlite3_finalize(st->stmt[i]);
+	for (i = 0; i < STORE_FORCE_NSTMT; i++)
+		sqlite3_finalize(st->fstmt[i]);
 	if (st->db != NULL)
 		sqlite3_close(st->db);
 	free(st);
@@ -422,16 +523,55 @@ store_begin(struct store *st)
 int
 store_commit(struct store *st)
 {
+	int	rc = 0;
+
 	if (!st->in_tx)
 		return 0;
-	if (store_exec_stmt(store_stmt(st, SQL_COMMIT)) == -1) {
+	if (store_force_flush(st) == -1)
+		rc = -1;
+	if (rc == -1 || store_exec_stmt(store_stmt(st, SQL_COMMIT)) == -1) {
 		/* A failed COMMIT leaves the transaction open: roll it back. */
 		sqlite3_exec(st->db, "ROLLBACK", NULL, NULL, NULL);
 		st->in_tx = 0;
+		st->fn = 0;
 		return -1;
 	}
 	st->in_tx = 0;
+	if (st->ckpt_due || st->wal_frames >= STORE_CKPT_FRAMES)
+		(void)store_checkpoint(st);
 	return 0;
+}
+
+int
+store_checkpoint(struct store *st)
+{
+	int	rc;
+
+	if (st->in_tx)
+		return 0;
+	st->ckpt_due = 0;
+	/* PASSIVE: never waits for a reader; what a reader pins waits. */
+	rc = sqlite3_wal_checkpoint_v2(st->db, NULL, SQLITE_CHECKPOINT_PASSIVE,
+	    NULL, NULL);
+	if (rc == SQLITE_OK)
+		st->wal_frames = 0;
+	return rc == SQLITE_OK || rc == SQLITE_BUSY ? 0 : -1;
+}
+
+int
+store_orphans(struct store *st, int64_t trial_id)
+{
+	sqlite3_stmt	*s = store_stmt(st, SQL_ORPHANS);
+	int		 rc, n = -1;
+
+	if (store_force_flush(st) == -1)
+		return -1;
+	sqlite3_bind_int64(s, 1, trial_id);
+	rc = sqlite3_step(s);
+	if (rc == SQLITE_ROW)
+		n = sqlite3_column_int(s, 0);
+	sqlite3_reset(s);
+	return n;
 }
 
 /* --- campaigns ------------------------------------------------------------ */
@@ -776,6 +916,7 @@ store_trial_finish(struct store *st, int64_t trial_id, const char *status,
 {
 	sqlite3_stmt	*s = store_stmt(st, SQL_TRIAL_FINISH);
 
+	st->ckpt_due = 1;
 	sqlite3_bind_int64(s, 1, trial_id);
 	store_bind_text(s, 2, status);
 	store_bind_text(s, 3, reason);
@@ -825,66 +966,114 @@ store_source(struct store *st, const char *rig_id, const char *writer)
 	return id;
 }
 
-int
-store_force(struct store *st, int64_t trial_id, uint64_t seq, int64_t t_ns,
-    double force_n, int64_t rx_ns, int64_t source_id)
+/* Write n buffered-or-given rows with fstmt[k] (n = CHUNK >> k). */
+static int
+store_force_exec(struct store *st, int k, int64_t trial_id, int64_t source_id,
+    const struct store_force_row *rows)
 {
-	sqlite3_stmt	*s = st->stmt[SQL_FORCE];
-	int		 rc;
+	sqlite3_stmt	*s = st->fstmt[k];
+	size_t		 n = (size_t)STORE_FORCE_CHUNK >> k, i;
+	int		 p = 3, rc;
 
 	/* The hot path: every parameter is rebound, so no clear_bindings. */
 	sqlite3_bind_int64(s, 1, trial_id);
-	sqlite3_bind_int64(s, 2, (sqlite3_int64)seq);
-	sqlite3_bind_int64(s, 3, t_ns);
-	sqlite3_bind_double(s, 4, force_n);
-	sqlite3_bind_int64(s, 5, rx_ns);
 	if (source_id > 0)
-		sqlite3_bind_int64(s, 6, source_id);
+		sqlite3_bind_int64(s, 2, source_id);
 	else
-		sqlite3_bind_null(s, 6);
+		sqlite3_bind_null(s, 2);
+	for (i = 0; i < n; i++) {
+		sqlite3_bind_int64(s, p++, (sqlite3_int64)rows[i].fr_seq);
+		sqlite3_bind_int64(s, p++, rows[i].fr_t_ns);
+		sqlite3_bind_double(s, p++, rows[i].fr_force_n);
+		sqlite3_bind_int64(s, p++, rows[i].fr_rx_ns);
+	}
 	rc = sqlite3_step(s);
 	sqlite3_reset(s);
 	if (rc != SQLITE_DONE)
 		return -1;
-	return sqlite3_changes(st->db) == 1 ? 0 : 1;
+	return (int)n - sqlite3_changes(st->db);	/* the duplicates */
+}
+
+int
+store_force_flush(struct store *st)
+{
+	size_t	off = 0;
+	int	k, d;
+
+	/* fn < STORE_FORCE_CHUNK: one INSERT per bit of fn, largest first. */
+	for (k = 1; k < STORE_FORCE_NSTMT && off < st->fn; k++) {
+		if (st->fn & ((size_t)STORE_FORCE_CHUNK >> k)) {
+			if ((d = store_force_exec(st, k, st->f_trial, st->f_src,
+			    st->fbuf + off)) == -1)
+				return -1;
+			st->f_dups += d;
+			off += (size_t)STORE_FORCE_CHUNK >> k;
+		}
+	}
+	st->fn = 0;
+	return 0;
+}
+
+int64_t
+store_force_duplicates(struct store *st)
+{
+	int64_t	n = st->f_dups;
+
+	st->f_dups = 0;
+	return n;
+}
+
+int
+store_force(struct store *st, int64_t trial_id, uint64_t seq, int64_t t_ns,
+    double force_n, int64_t rx_ns, int64_t source_id)
+{
+	struct store_force_row	r = { seq, t_ns, force_n, rx_ns };
+	int			d;
+
+	if (store_force_flush(st) == -1 ||
+	    (d = store_force_exec(st, STORE_FORCE_NSTMT - 1, trial_id,
+	    source_id, &r)) == -1)
+		return -1;
+	return d;
 }
 
 int
 store_force_rows(struct store *st, int64_t trial_id, int64_t source_id,
     const struct store_force_row *rows, size_t n)
 {
-	sqlite3_stmt	*s = st->stmt[SQL_FORCE_MULTI];
-	size_t		 i, k;
-	int		 rc, done = 0, p;
+	int64_t	dups0 = st->f_dups;
+	size_t	i = 0, take;
+	int	d;
 
-	for (i = 0; i + STORE_FORCE_CHUNK <= n; i += STORE_FORCE_CHUNK) {
-		for (k = 0, p = 1; k < STORE_FORCE_CHUNK; k++) {
-			const struct store_force_row *r = &rows[i + k];
-
-			sqlite3_bind_int64(s, p++, trial_id);
-			sqlite3_bind_int64(s, p++, (sqlite3_int64)r->fr_seq);
-			sqlite3_bind_int64(s, p++, r->fr_t_ns);
-			sqlite3_bind_double(s, p++, r->fr_force_n);
-			sqlite3_bind_int64(s, p++, r->fr_rx_ns);
-			if (source_id > 0)
-				sqlite3_bind_int64(s, p++, source_id);
-			else
-				sqlite3_bind_null(s, p++);
-		}
-		rc = sqlite3_step(s);
-		sqlite3_reset(s);
-		if (rc != SQLITE_DONE)
+	if (st->fn > 0 && (st->f_trial != trial_id || st->f_src != source_id)
+	    && store_force_flush(st) == -1)
+		return -1;
+	st->f_trial = trial_id;
+	st->f_src = source_id;
+	/* Top up the carried remainder to a chunk first, see (4). */
+	if (st->fn > 0) {
+		take = STORE_FORCE_CHUNK - st->fn < n ? STORE_FORCE_CHUNK -
+		    st->fn : n;
+		memcpy(st->fbuf + st->fn, rows, take * sizeof(*rows));
+		st->fn += take;
+		i = take;
+		if (st->fn < STORE_FORCE_CHUNK)
+			return (int)n;
+		if ((d = store_force_exec(st, 0, trial_id, source_id,
+		    st->fbuf)) == -1)
 			return -1;
-		done += sqlite3_changes(st->db);
+		st->f_dups += d;
+		st->fn = 0;
 	}
-	for (; i < n; i++) {
-		if ((rc = store_force(st, trial_id, rows[i].fr_seq,
-		    rows[i].fr_t_ns, rows[i].fr_force_n, rows[i].fr_rx_ns,
-		    source_id)) == -1)
+	for (; i + STORE_FORCE_CHUNK <= n; i += STORE_FORCE_CHUNK) {
+		if ((d = store_force_exec(st, 0, trial_id, source_id,
+		    rows + i)) == -1)
 			return -1;
-		done += rc == 0;
+		st->f_dups += d;
 	}
-	return done;
+	memcpy(st->fbuf, rows + i, (n - i) * sizeof(*rows));
+	st->fn = n - i;
+	return (int)(n - (size_t)(st->f_dups - dups0));
 }
 
 int
@@ -984,6 +1173,8 @@ store_series_load(struct store *st, int64_t trial_id, struct store_series *ss)
 	double		 tare;
 
 	memset(ss, 0, sizeof(*ss));
+	if (!st->readonly && store_force_flush(st) == -1)
+		return -1;
 	sqlite3_bind_int64(s, 1, trial_id);
 	if (sqlite3_step(s) != SQLITE_ROW) {
 		sqlite3_reset(s);

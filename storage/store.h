@@ -13,7 +13,7 @@
 #include <stddef.h>
 #include <stdint.h>
 
-#define STORE_SCHEMA_VERSION	4
+#define STORE_SCHEMA_VERSION	5
 #define STORE_ERR_LEN		1024
 #define STORE_NGRID		30	/* PIV points, [axial 1..5] x [row 1..6] */
 
@@ -86,11 +86,31 @@ const char *store_errmsg(const struct store *st);
 
 /*
  * Transactions: store_begin() opens a BEGIN IMMEDIATE unless one is open;
- * store_commit() commits it.  Every write below must be inside one.
+ * store_commit() writes the force rows store_force_rows() carries, commits,
+ * and runs a passive checkpoint after a trial's end (store_trial_finish())
+ * or once the WAL holds 8192 pages (the connection never checkpoints on its
+ * own).  Every write below must be inside one.
  * @retval 0 / -1 (logged in store_errmsg())
  */
 int	store_begin(struct store *st);
 int	store_commit(struct store *st);
+
+/*
+ * A passive checkpoint now (outside a transaction; nothing if inside one):
+ * copies what no reader pins from the WAL to the file, never waits.
+ * @retval 0 (done, or partly: a reader holds some) / -1 error
+ */
+int	store_checkpoint(struct store *st);
+
+/*
+ * Integrity of the sample tables, which have no foreign keys (schema 5):
+ * the number of force, displacement and state rows whose trial does not
+ * exist (whole file, a range count per hole in the trial ids), plus, when
+ * trial_id > 0, that trial's force and displacement rows naming a source
+ * that does not exist.  store_open() refuses a file with any (0 checked).
+ * @retval the count (0: sound), or -1 on error
+ */
+int	store_orphans(struct store *st, int64_t trial_id);
 
 /* --- campaigns ---------------------------------------------------------- */
 
@@ -297,12 +317,22 @@ struct store_force_row {
 };
 
 /*
- * n force rows of one trial and source at once (multi-row INSERTs: the
- * recording hot path).  Rows whose seq is recorded already are skipped.
- * @retval the number of rows inserted (n less the duplicates), or -1
+ * n force rows of one trial and source (the recording hot path).  Every
+ * row goes through 256-row INSERTs: a remainder below 256 is carried to
+ * the next call, and written at the latest by store_commit() (or a call
+ * for another trial or source, or store_force_flush()), in power-of-two
+ * INSERTs.  Rows whose seq is recorded already are skipped.
+ * @retval n less the duplicates found by the INSERTs this call ran (a
+ *	   carried row's duplicate shows in store_force_duplicates()), or -1
  */
 int	store_force_rows(struct store *st, int64_t trial_id, int64_t source_id,
 	    const struct store_force_row *rows, size_t n);
+
+/* Write the carried force rows now (inside the transaction).  @retval 0/-1 */
+int	store_force_flush(struct store *st);
+
+/* Force rows skipped as duplicates since the last call (then reset). */
+int64_t	store_force_duplicates(struct store *st);
 
 /*
  * One displacement field: x_mm and y_mm [axial 0..4][row 0..5],

@@ -1,7 +1,10 @@
 /*
  * test_store.c -- the SQLite layer on a real file in a scratch directory:
  * schema creation and re-open, WAL, sample uniqueness, a trial's life,
- * series read-back, the audit log, read-only connections.
+ * series read-back, the audit log, read-only connections; force rows
+ * through the multi-row INSERTs whatever the batches (the carried
+ * remainder); the orphan check that stands in for the sample tables'
+ * foreign keys (schema 5).
  */
 #include <math.h>
 #include <setjmp.h>
@@ -14,6 +17,7 @@
 #include <unistd.h>
 
 #include <cmocka.h>
+#include <sqlite3.h>
 
 #include "store.h"
 
@@ -221,6 +225,124 @@ test_store_interrupted_and_delete(void **state)
 	store_close(st);
 }
 
+/* Run one statement on a plain connection (an outsider's write). */
+static void
+raw_exec(const char *path, const char *sql)
+{
+	sqlite3	*db = NULL;
+
+	assert_int_equal(sqlite3_open(path, &db), SQLITE_OK);
+	sqlite3_busy_timeout(db, 2000);
+	assert_int_equal(sqlite3_exec(db, sql, NULL, NULL, NULL), SQLITE_OK);
+	sqlite3_close(db);
+}
+
+static int64_t
+raw_count(const char *path, const char *sql)
+{
+	sqlite3		*db = NULL;
+	sqlite3_stmt	*s = NULL;
+	int64_t		 n = -1;
+
+	assert_int_equal(sqlite3_open(path, &db), SQLITE_OK);
+	assert_int_equal(sqlite3_prepare_v2(db, sql, -1, &s, NULL), SQLITE_OK);
+	if (sqlite3_step(s) == SQLITE_ROW)
+		n = sqlite3_column_int64(s, 0);
+	sqlite3_finalize(s);
+	sqlite3_close(db);
+	return n;
+}
+
+static void
+test_store_force_rows_carry_and_orphans(void **state)
+{
+	static const size_t		 batch[] = { 1, 7, 300, 3, 255, 256, 1,
+					    600, 0, 2 };
+	struct fixture			*f = *state;
+	struct store			*st = NULL;
+	struct store_force_row		 rows[600];
+	struct store_series		 ss;
+	char				 err[STORE_ERR_LEN], sql[200];
+	int64_t				 cid, tid, tid2, src;
+	size_t				 b, i, seq = 0, total = 0;
+
+	assert_int_equal(store_open(&st, f->path, err), 0);
+	assert_int_equal(store_begin(st), 0);
+	cid = store_campaign_insert(st, "c", "op", "{}");
+	tid = add_trial(st, cid, 0, "direct");
+	tid2 = add_trial(st, cid, 1, "direct");
+	src = store_source(st, "sim0", "0102");
+	assert_true(src > 0);
+	for (b = 0; b < sizeof(batch) / sizeof(batch[0]); b++) {
+		for (i = 0; i < batch[b]; i++, seq++) {
+			rows[i].fr_seq = seq;
+			rows[i].fr_t_ns = (int64_t)seq * 1000000;
+			rows[i].fr_force_n = (double)seq / 7;
+			rows[i].fr_rx_ns = 5;
+		}
+		assert_int_equal(store_force_rows(st, tid, src, rows,
+		    batch[b]), (int)batch[b]);
+		total += batch[b];
+		if (b == 4) {	/* a commit mid-way writes the remainder */
+			assert_int_equal(store_commit(st), 0);
+			assert_int_equal(store_begin(st), 0);
+		}
+	}
+	/* Another trial's rows write the carried ones first. */
+	rows[0].fr_seq = 0;
+	assert_int_equal(store_force_rows(st, tid2, src, rows, 1), 1);
+	/* A duplicate is skipped and counted, once it is written. */
+	rows[0].fr_seq = 5;
+	assert_int_equal(store_force_rows(st, tid, src, rows, 1), 1);
+	assert_int_equal(store_force_flush(st), 0);
+	assert_int_equal(store_force_duplicates(st), 1);
+	/* A read on the writing connection sees every row. */
+	assert_int_equal(store_series_load(st, tid, &ss), 0);
+	store_series_free(&ss);
+	assert_int_equal(store_commit(st), 0);
+	snprintf(sql, sizeof(sql), "SELECT count(*) FROM force_samples WHERE "
+	    "trial_id = %lld", (long long)tid);
+	assert_int_equal(raw_count(f->path, sql), (int64_t)total);
+	snprintf(sql, sizeof(sql), "SELECT count(*) FROM force_samples WHERE "
+	    "trial_id = %lld AND t_ns = seq * 1000000 AND force_n = seq / 7.0 "
+	    "AND source_id = %lld", (long long)tid, (long long)src);
+	assert_int_equal(raw_count(f->path, sql), (int64_t)total);
+	assert_int_equal(store_orphans(st, 0), 0);
+	assert_int_equal(store_orphans(st, tid), 0);
+
+	/* Orphans written behind the store's back are found... */
+	raw_exec(f->path, "INSERT INTO force_samples (trial_id, seq, t_ns, "
+	    "force_n) VALUES (999, 0, 0, 1)");
+	assert_int_equal(store_orphans(st, 0), 1);
+	raw_exec(f->path, "INSERT INTO segment_states (trial_id, t_ns) "
+	    "VALUES (-4, 0)");
+	assert_int_equal(store_orphans(st, 0), 2);
+	snprintf(sql, sizeof(sql), "INSERT INTO displacement_fields (trial_id,"
+	    " seq, t_ns, source_id) VALUES (%lld, 0, 0, 77)", (long long)tid);
+	raw_exec(f->path, sql);
+	assert_int_equal(store_orphans(st, 0), 2);	/* trial check only */
+	assert_int_equal(store_orphans(st, tid), 3);	/* and the source */
+	store_close(st);
+	/* ... and a file holding rows without their trial is refused. */
+	assert_int_equal(store_open(&st, f->path, err), -1);
+	assert_non_null(strstr(err, "without their trial"));
+	raw_exec(f->path, "DELETE FROM force_samples WHERE trial_id = 999;"
+	    "DELETE FROM segment_states WHERE trial_id = -4");
+	assert_int_equal(store_open(&st, f->path, err), 0);
+	store_close(st);
+	/* Deleting a trial deletes its series (the trigger, ON DELETE CASCADE's
+	 * effect without its per-row cost). */
+	snprintf(sql, sizeof(sql), "DELETE FROM trials WHERE id = %lld",
+	    (long long)tid);
+	raw_exec(f->path, sql);
+	assert_int_equal(raw_count(f->path, "SELECT count(*) FROM "
+	    "force_samples"), 1);
+	assert_int_equal(raw_count(f->path, "SELECT count(*) FROM "
+	    "displacement_fields"), 0);
+	assert_int_equal(raw_count(f->path, "PRAGMA user_version"),
+	    STORE_SCHEMA_VERSION);
+}
+
 int
 main(void)
 {
@@ -232,6 +354,8 @@ main(void)
 		    setup, teardown),
 		cmocka_unit_test_setup_teardown(test_store_trial_life_and_series,
 		    setup, teardown),
+		cmocka_unit_test_setup_teardown(
+		    test_store_force_rows_carry_and_orphans, setup, teardown),
 		cmocka_unit_test_setup_teardown(test_store_interrupted_and_delete,
 		    setup, teardown),
 	};
