@@ -543,6 +543,41 @@ store_commit(struct store *st)
 }
 
 int
+store_limit_pages(struct store *st, int64_t extra)
+{
+	sqlite3_stmt	*s = NULL;
+	int64_t		 pages = -1;
+	char		 sql[64];
+
+	if (sqlite3_prepare_v2(st->db, "PRAGMA page_count", -1, &s, NULL) ==
+	    SQLITE_OK && sqlite3_step(s) == SQLITE_ROW)
+		pages = sqlite3_column_int64(s, 0);
+	sqlite3_finalize(s);
+	if (pages < 0)
+		return -1;
+	snprintf(sql, sizeof(sql), "PRAGMA max_page_count = %lld",
+	    (long long)(pages + extra));
+	return sqlite3_exec(st->db, sql, NULL, NULL, NULL) == SQLITE_OK ? 0 :
+	    -1;
+}
+
+int
+store_rollback(struct store *st)
+{
+	int	rc = 0;
+
+	st->fn = 0;
+	if (!st->in_tx)
+		return 0;
+	/* SQLite may have rolled back already (SQLITE_FULL, IOERR). */
+	if (!sqlite3_get_autocommit(st->db) && sqlite3_exec(st->db,
+	    "ROLLBACK", NULL, NULL, NULL) != SQLITE_OK)
+		rc = -1;
+	st->in_tx = 0;
+	return rc;
+}
+
+int
 store_checkpoint(struct store *st)
 {
 	int	rc;

@@ -96,6 +96,16 @@ int	store_begin(struct store *st);
 int	store_commit(struct store *st);
 
 /*
+ * Cap this connection's file at its present size plus extra pages (PRAGMA
+ * max_page_count): beyond it a write fails as on a full disk (SQLITE_FULL).
+ * For the tests of a full disk.  @retval 0 / -1
+ */
+int	store_limit_pages(struct store *st, int64_t extra);
+
+/* Roll back the open transaction and drop the carried force rows. */
+int	store_rollback(struct store *st);
+
+/*
  * A passive checkpoint now (outside a transaction; nothing if inside one):
  * copies what no reader pins from the WAL to the file, never waits.
  * @retval 0 (done, or partly: a reader holds some) / -1 error
