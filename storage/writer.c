@@ -416,7 +416,7 @@ writer_close(struct writer *w)
 static struct writer_batch *
 writer_cur(struct writer *w)
 {
-	struct timespec	ts;
+	struct timespec	ts, t0, t1;
 	int		waited = 0;
 
 	if (w->w_cur != NULL)
@@ -424,8 +424,10 @@ writer_cur(struct writer *w)
 	pthread_mutex_lock(&w->w_mu);
 	writer_deadline(&ts, w->w_o.wo_block_ms);
 	while (w->w_free == NULL) {
-		if (!waited++)
+		if (!waited++) {
 			w->w_stats.ws_waits++;
+			clock_gettime(CLOCK_MONOTONIC, &t0);
+		}
 		if (pthread_cond_timedwait(&w->w_done, &w->w_mu, &ts) ==
 		    ETIMEDOUT && w->w_free == NULL) {
 			writer_fail_locked(w, "queue", "no batch came free in "
@@ -433,6 +435,11 @@ writer_cur(struct writer *w)
 			pthread_mutex_unlock(&w->w_mu);
 			return NULL;
 		}
+	}
+	if (waited) {
+		clock_gettime(CLOCK_MONOTONIC, &t1);
+		w->w_stats.ws_wait_us += (uint64_t)((t1.tv_sec - t0.tv_sec) *
+		    1000000 + (t1.tv_nsec - t0.tv_nsec) / 1000);
 	}
 	w->w_cur = w->w_free;
 	w->w_free = w->w_cur->wb_next;

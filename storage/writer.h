@@ -43,6 +43,7 @@ struct writer_stats {
 	int64_t		ws_duplicates;	/* force rows skipped: seq recorded */
 	uint64_t	ws_errors;	/* failed operations since open */
 	uint64_t	ws_waits;	/* times the owner waited for a batch */
+	uint64_t	ws_wait_us;	/* and how long in all (back-pressure) */
 	int		ws_inflight_max;/* most batches ever in flight */
 	size_t		ws_batch_max;	/* largest batch, bytes */
 };
