@@ -84,7 +84,7 @@ enum store_stmt {
 #define STORE_FORCE_CHUNK	256	/* rows per multi-row INSERT (measured) */
 #define STORE_FORCE_NSTMT	9	/* chunk, chunk / 2, ... 1 */
 #define STORE_PAGE_SIZE		16384	/* for new files (tests/bench) */
-#define STORE_CKPT_FRAMES	8192	/* checkpoint beyond this WAL size */
+#define STORE_CKPT_FRAMES	2048	/* checkpoint beyond this WAL size (32 MiB) */
 
 static const char *const store_sql[SQL_N] = {
 	[SQL_BEGIN] = "BEGIN IMMEDIATE",
@@ -426,7 +426,8 @@ store_open_flags(struct store **out, const char *path, int readonly,
 	    STORE_STR(STORE_PAGE_SIZE) ";", NULL, NULL, NULL) != SQLITE_OK ||
 	    sqlite3_exec(st->db, "PRAGMA journal_mode = WAL;"
 	    "PRAGMA synchronous = NORMAL; PRAGMA cache_size = -16384;"
-	    "PRAGMA wal_autocheckpoint = 0;", NULL, NULL, NULL) !=
+	    "PRAGMA wal_autocheckpoint = 0;"
+	    "PRAGMA journal_size_limit = 67108864;", NULL, NULL, NULL) !=
 	    SQLITE_OK)) {
 		store_fail(st, err, "set WAL mode");
 		goto fail;

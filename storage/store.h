@@ -88,8 +88,8 @@ const char *store_errmsg(const struct store *st);
  * Transactions: store_begin() opens a BEGIN IMMEDIATE unless one is open;
  * store_commit() writes the force rows store_force_rows() carries, commits,
  * and runs a passive checkpoint after a trial's end (store_trial_finish())
- * or once the WAL holds 8192 pages (the connection never checkpoints on its
- * own).  Every write below must be inside one.
+ * or once the WAL holds 2048 pages (the connection never checkpoints on
+ * its own).  Every write below must be inside one.
  * @retval 0 / -1 (logged in store_errmsg())
  */
 int	store_begin(struct store *st);

@@ -17,7 +17,8 @@
  *     commits when a batch asks (barrier), when wo_commit_ms have passed
  *     since the transaction began, or when it is idle that long.  Then
  *     w_done_seq = the last batch applied: everything up to it is
- *     committed, or was rolled back (w_fail_lo..w_fail_hi).
+ *     committed, or was rolled back (a range in w_fail, which keeps the
+ *     last WRITER_NFAIL of them).
  * (3) A failure (a row, a call, the BEGIN or the COMMIT) rolls the
  *     transaction back, skips the rest of that batch, and is counted with
  *     SQLite's words for writer_error(): the owner polls it and stops the
@@ -78,6 +79,8 @@ struct writer_call_e {
 	uint32_t	we_sync;
 };
 
+#define WRITER_NFAIL	16	/* rolled-back ranges writer_wait() knows */
+
 struct writer_batch {
 	struct writer_batch	*wb_next;
 	uint8_t			*wb_buf;
@@ -101,7 +104,8 @@ struct writer {
 	struct writer_batch	*w_cur;		/* the owner's */
 	int64_t			 w_seq;		/* owner: last handed over */
 	int64_t			 w_done_seq;	/* see (2) */
-	int64_t			 w_fail_lo, w_fail_hi;
+	int64_t			 w_fail[WRITER_NFAIL][2];	/* ring */
+	int			 w_nfail;
 	int64_t			 w_sync_seq, w_sync_ret;
 	int			 w_stop;
 	int			 w_inflight;
@@ -262,8 +266,9 @@ writer_commit(struct writer *w, int *in_tx, int failed, int64_t tx_first,
 	if (why != NULL)
 		writer_fail_locked(w, "commit", why);
 	if (failed) {
-		w->w_fail_lo = tx_first;
-		w->w_fail_hi = seq;
+		w->w_fail[w->w_nfail % WRITER_NFAIL][0] = tx_first;
+		w->w_fail[w->w_nfail % WRITER_NFAIL][1] = seq;
+		w->w_nfail++;
 	}
 	w->w_done_seq = seq;
 	w->w_stats.ws_committed = (uint64_t)seq;
@@ -361,7 +366,6 @@ writer_open(struct writer **out, struct store *st, const struct writer_opts *o)
 		w->w_o.wo_nbatch = 8;
 	if (w->w_o.wo_batch_bytes == 0)
 		w->w_o.wo_batch_bytes = 256 * 1024;
-	w->w_fail_lo = w->w_fail_hi = -1;
 	pthread_mutex_init(&w->w_mu, NULL);
 	pthread_condattr_init(&ca);
 	pthread_condattr_setclock(&ca, CLOCK_MONOTONIC);
@@ -706,7 +710,7 @@ int
 writer_wait(struct writer *w, int64_t seq, int timeout_ms)
 {
 	struct timespec	ts;
-	int		rc;
+	int		rc = 0, i;
 
 	pthread_mutex_lock(&w->w_mu);
 	writer_deadline(&ts, timeout_ms > 0 ? timeout_ms : 0);
@@ -719,7 +723,9 @@ writer_wait(struct writer *w, int64_t seq, int timeout_ms)
 			return 1;
 		}
 	}
-	rc = seq >= w->w_fail_lo && seq <= w->w_fail_hi ? -1 : 0;
+	for (i = 0; i < WRITER_NFAIL && i < w->w_nfail; i++)
+		if (seq >= w->w_fail[i][0] && seq <= w->w_fail[i][1])
+			rc = -1;
 	pthread_mutex_unlock(&w->w_mu);
 	return rc;
 }

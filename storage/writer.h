@@ -126,7 +126,8 @@ int64_t	writer_submit(struct writer *w, int commit);
  * Wait (at most timeout_ms; 0: just look) until sequence seq is committed.
  * @retval 0 committed
  * @retval 1 not yet (timed out)
- * @retval -1 its transaction failed and was rolled back (see writer_error())
+ * @retval -1 its transaction failed and was rolled back (see writer_error();
+ *	   known for the last 16 rolled-back transactions)
  */
 int	writer_wait(struct writer *w, int64_t seq, int timeout_ms);
 
