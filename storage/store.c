@@ -454,9 +454,13 @@ store_open_flags(struct store **out, const char *path, int readonly,
 			goto fail;
 		}
 	}
-	if (!readonly && store_orphans(st, 0) != 0) {
-		snprintf(err, STORE_ERR_LEN, "store: %s: sample rows without "
-		    "their trial or source (see store_orphans())", path);
+	if (!readonly && (i = store_orphans(st, 0)) != 0) {
+		if (i < 0)
+			store_fail(st, err, "check the sample tables");
+		else
+			snprintf(err, STORE_ERR_LEN, "store: %s: %d sample rows "
+			    "without their trial (storage/README.md shows the "
+			    "query that finds them)", path, i);
 		goto fail;
 	}
 	*out = st;
