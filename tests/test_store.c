@@ -20,6 +20,7 @@
 #include <sqlite3.h>
 
 #include "store.h"
+#include "schema.sql.h"
 
 struct fixture {
 	char	dir[256];
@@ -343,6 +344,61 @@ test_store_force_rows_carry_and_orphans(void **state)
 	    STORE_SCHEMA_VERSION);
 }
 
+/* A file of schema 4 (the sample tables with foreign keys) migrates to 5. */
+static void
+test_store_migrates_4_to_5(void **state)
+{
+	struct fixture	*f = *state;
+	struct store	*st = NULL;
+	sqlite3		*db = NULL;
+	char		 err[STORE_ERR_LEN];
+	int		 i;
+
+	assert_int_equal(sqlite3_open(f->path, &db), SQLITE_OK);
+	for (i = 0; i < 4; i++)
+		assert_int_equal(sqlite3_exec(db, schema_migrations[i], NULL,
+		    NULL, NULL), SQLITE_OK);
+	assert_int_equal(sqlite3_exec(db, "PRAGMA user_version = 4;"
+	    "INSERT INTO campaigns (name, spec) VALUES ('c', '{}');"
+	    "INSERT INTO trials (campaign_id, seq, method_idx, method,"
+	    " speed_mm_s, depth_mm, hold_s, tare_n) VALUES (1, 0, 0, 'direct',"
+	    " 1, 70, 30, 0.25);"
+	    "INSERT INTO sources (rig_id, writer) VALUES ('sim0', 'ab');"
+	    "INSERT INTO force_samples VALUES (1, 0, 10, 1.5, 7, 1),"
+	    " (1, 1, 20, 2.5, 8, 1);"
+	    "INSERT INTO displacement_fields (trial_id, seq, t_ns, x_5_3, rx_ns,"
+	    " source_id) VALUES (1, 0, 100, 0.125, 9, 1);"
+	    "INSERT INTO segment_states (trial_id, t_ns, pos_0_mm) VALUES"
+	    " (1, 100, 3);", NULL, NULL, NULL), SQLITE_OK);
+	sqlite3_close(db);
+
+	assert_int_equal(store_open(&st, f->path, err), 0);
+	store_close(st);
+	assert_int_equal(raw_count(f->path, "PRAGMA user_version"), 5);
+	/* Same rows and columns, the view still there, no foreign keys. */
+	assert_int_equal(raw_count(f->path, "SELECT count(*) FROM force_samples"
+	    " WHERE (seq, t_ns, force_n, rx_ns, source_id) IN (VALUES"
+	    " (0, 10, 1.5, 7, 1), (1, 20, 2.5, 8, 1))"), 2);
+	assert_int_equal(raw_count(f->path, "SELECT count(*) FROM force_net"
+	    " WHERE force_n IN (1.25, 2.25)"), 2);
+	assert_int_equal(raw_count(f->path, "SELECT count(*) FROM"
+	    " displacement_fields WHERE x_5_3 = 0.125 AND rx_ns = 9 AND"
+	    " source_id = 1"), 1);
+	assert_int_equal(raw_count(f->path, "SELECT count(*) FROM"
+	    " segment_states WHERE pos_0_mm = 3"), 1);
+	assert_int_equal(raw_count(f->path, "SELECT count(*) FROM"
+	    " pragma_foreign_key_list('force_samples')"), 0);
+	assert_int_equal(raw_count(f->path, "SELECT count(*) FROM"
+	    " pragma_foreign_key_list('displacement_fields')"), 0);
+	assert_int_equal(raw_count(f->path, "SELECT count(*) FROM"
+	    " pragma_foreign_key_list('segment_states')"), 0);
+	assert_int_equal(raw_count(f->path, "SELECT count(*) FROM sqlite_schema"
+	    " WHERE name IN ('segment_states_trial', 'trials_delete_series')"),
+	    2);
+	assert_int_equal(raw_count(f->path, "SELECT count(*) FROM"
+	    " pragma_integrity_check WHERE integrity_check = 'ok'"), 1);
+}
+
 int
 main(void)
 {
@@ -356,6 +412,8 @@ main(void)
 		    setup, teardown),
 		cmocka_unit_test_setup_teardown(
 		    test_store_force_rows_carry_and_orphans, setup, teardown),
+		cmocka_unit_test_setup_teardown(test_store_migrates_4_to_5,
+		    setup, teardown),
 		cmocka_unit_test_setup_teardown(test_store_interrupted_and_delete,
 		    setup, teardown),
 	};
