@@ -139,6 +139,8 @@ void
 core_trial_reset(struct core_trial *t)
 {
 	free(t->tr_cmd);
+	sha256_free(&t->tr_sha_force);	/* a digest never finished */
+	sha256_free(&t->tr_sha_disp);
 	series_free(&t->tr_force);
 	series_free(&t->tr_probe);
 	series_free(&t->tr_x53);
