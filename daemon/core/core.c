@@ -247,6 +247,7 @@ core_guard_surface(struct core *c)
 		    "probe was left inside (segment %d at %.2f mm): retracting",
 		    seg, c->co_pos_mm[seg]);
 		c->co_retract_cmd = core_rig_plain(c, CORE_FX_RETRACT);
+		c->co_retract_t0_ns = c->co_complete_ns;
 		core_log(c, 1, "rig: %s", c->co_retract_why);
 		core_event(c, c->co_complete_ns, VOCAB_EV_RETRACT,
 		    c->co_retract_why);
@@ -255,7 +256,17 @@ core_guard_surface(struct core *c)
 	for (s = 0; s < CORE_NSEG; s++)
 		if (c->co_done_id[s] < c->co_retract_cmd)
 			done = 0;
-	if (done && c->co_retract_failed[0] == '\0') {
+	if (!done && c->co_complete_ns - c->co_retract_t0_ns >
+	    CORE_RETRACT_BUDGET_NS && c->co_retract_failed[0] == '\0') {
+		snprintf(why, sizeof(why), "the rig cannot retract: segment %d "
+		    "still at %.2f mm %.0f s after CMD_RETRACT", seg,
+		    c->co_pos_mm[seg], (double)(c->co_complete_ns -
+		    c->co_retract_t0_ns) * 1e-9);
+		snprintf(c->co_retract_failed, sizeof(c->co_retract_failed), "%s",
+		    why);
+		core_log(c, 1, "rig: %s", why);
+		core_event(c, c->co_complete_ns, VOCAB_EV_RETRACT_FAILED, why);
+	} else if (done && c->co_retract_failed[0] == '\0') {
 		snprintf(why, sizeof(why), "the rig cannot retract: it completed "
 		    "the retraction with segment %d at %.2f mm", seg,
 		    c->co_pos_mm[seg]);
@@ -725,6 +736,7 @@ core_command(struct core *c, const struct core_cmd *cmd, char *d, size_t dl)
 		}
 		(void)core_rig_plain(c, CORE_FX_STOP_ALL);
 		c->co_retract_cmd = core_rig_plain(c, CORE_FX_RETRACT);
+		c->co_retract_t0_ns = c->co_complete_ns;
 		c->co_retract_failed[0] = '\0';
 		snprintf(c->co_retract_why, sizeof(c->co_retract_why),
 		    "retracting, as %s asked", cmd->cc_actor);

@@ -38,6 +38,8 @@
 #define CORE_NGRID		30		/* PIV grid: 5 axial x 6 rows */
 #define CORE_TARE_NS		INT64_C(200000000)	/* baseline before contact */
 #define CORE_RETRACT_MM_S	10.0		/* retraction speed */
+/* CMD_RETRACT from the deepest travel (130 mm at 10 mm/s), and a margin */
+#define CORE_RETRACT_BUDGET_NS	INT64_C(20000000000)
 #define CORE_MAX_GAPS		16		/* gap ranges listed */
 #define CORE_ROWS		1024		/* force rows buffered */
 #define CORE_TARE_MAX_N		1.0		/* a plausible baseline at rest */
@@ -417,6 +419,7 @@ struct core {
 	struct core_limits	 co_limits;		/* as the rig states them */
 	/* the probe left inside by a stop: retracted before anything else */
 	uint64_t		 co_retract_cmd;	/* outstanding CMD_RETRACT */
+	int64_t			 co_retract_t0_ns;	/* rig time it was sent */
 	char			 co_retract_why[160];
 	char			 co_retract_failed[200];	/* "": it did not fail */
 	char			 co_sample_id[65];
