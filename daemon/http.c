@@ -25,7 +25,25 @@
  *     drops a connection that does not finish its request line and headers
  *     in time (slowloris), and answers 429 to an address that failed the
  *     token too often, without comparing the token at all.
+ * (7) A query argument the route does not read is 400 naming it: a typo
+ *     (?campagin=3) must not silently widen the answer.
+ * (8) Strict framing, checked before routing, answered 400 with
+ *     "Connection: close" (what follows cannot be trusted): a control
+ *     byte in the target, raw or percent-encoded (MHD decodes %00 into a
+ *     NUL that would cut the path short, so http_uri_seen() looks at the
+ *     raw target MHD logs before decoding); Content-Length twice, or with
+ *     Transfer-Encoding; HTTP/1.1 without Host.
+ * (9) The listening socket is ours (socket, bind, listen, handed to MHD),
+ *     so a port that is taken is an error that says so; there is no
+ *     SO_REUSEPORT, which would let a second daemon share the port and
+ *     receive half of the operators' requests.
+ * (10) Capacity: MHD in epoll mode holds HTTP_CONN_MAX connections (the
+ *     file limit is raised to fit), and http_guard.c evicts the oldest
+ *     connection still without complete headers when fewer than
+ *     HTTP_CONN_SPARE slots are left, so a crowd of half-open
+ *     connections never keeps an operator from /status or an abort.
  */
+#include <sys/resource.h>
 #include <sys/socket.h>
 #include <netinet/in.h>
 #include <arpa/inet.h>
@@ -35,6 +53,8 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <strings.h>
+#include <unistd.h>
 
 #include <jansson.h>
 #include <microhttpd.h>
@@ -46,37 +66,42 @@
 
 #define HTTP_THREADS	2
 
+/*
+ * (2), (7): method, path, handler, needs the token, and the query
+ * arguments the handler reads (comma-separated; NULL: none).  openapi.json
+ * lists the same arguments per route (tests/openapi_params.sh checks).
+ */
 const struct http_route http_routes[] = {
-	/* method	path					handler				auth */
-	{ "GET",	"/",					http_get_root,			0 },
-	{ "GET",	"/index.html",				http_get_root,			0 },
-	{ "GET",	"/status",				http_get_status,		0 },
-	{ "GET",	"/events",				http_get_events,		0 },
-	{ "GET",	"/metrics",				http_get_metrics,		0 },
-	{ "GET",	"/openapi.json",			http_get_openapi,		0 },
-	{ "GET",	"/campaigns",				http_get_campaigns,		0 },
-	{ "POST",	"/campaigns",				http_post_campaigns,		1 },
-	{ "GET",	"/campaigns/{id}",			http_get_campaign,		0 },
-	{ "DELETE",	"/campaigns/{id}",			http_delete_campaign,		1 },
-	{ "GET",	"/campaigns/{id}/summary",		http_get_summary,		0 },
-	{ "GET",	"/campaigns/{id}/force.svg",		http_get_campaign_svg,		0 },
-	{ "GET",	"/campaigns/{id}/displacement.svg",	http_get_campaign_disp_svg,	0 },
-	{ "POST",	"/campaigns/{id}/pause",		http_post_pause,		1 },
-	{ "POST",	"/campaigns/{id}/resume",		http_post_resume,		1 },
-	{ "POST",	"/campaigns/{id}/stop",			http_post_stop,			1 },
-	{ "POST",	"/campaigns/{id}/abort",		http_post_abort,		1 },
-	{ "GET",	"/trials",				http_get_trials,		0 },
-	{ "GET",	"/trials/{id}",				http_get_trial,			0 },
-	{ "GET",	"/trials/{id}/force",			http_get_force,			0 },
-	{ "GET",	"/trials/{id}/displacement",		http_get_disp,			0 },
-	{ "GET",	"/trials/{id}/segments",		http_get_segments,		0 },
-	{ "GET",	"/trials/{id}/force.svg",		http_get_trial_svg,		0 },
-	{ "GET",	"/samples",				http_get_samples,		0 },
-	{ "POST",	"/samples",				http_post_samples,		1 },
-	{ "POST",	"/safety/ack",				http_post_ack_safety,		1 },
-	{ "GET",	"/audit",				http_get_audit,			0 },
-	{ "GET",	"/samples/{sid}",			http_get_sample,		0 },
-	{ NULL,		NULL,					NULL,				0 },
+	/* method	path					handler				auth	query arguments */
+	{ "GET",	"/",					http_get_root,			0,	NULL },
+	{ "GET",	"/index.html",				http_get_root,			0,	NULL },
+	{ "GET",	"/status",				http_get_status,		0,	NULL },
+	{ "GET",	"/events",				http_get_events,		0,	"last_event_id" },
+	{ "GET",	"/metrics",				http_get_metrics,		0,	NULL },
+	{ "GET",	"/openapi.json",			http_get_openapi,		0,	NULL },
+	{ "GET",	"/campaigns",				http_get_campaigns,		0,	"limit,offset,status" },
+	{ "POST",	"/campaigns",				http_post_campaigns,		1,	NULL },
+	{ "GET",	"/campaigns/{id}",			http_get_campaign,		0,	NULL },
+	{ "DELETE",	"/campaigns/{id}",			http_delete_campaign,		1,	NULL },
+	{ "GET",	"/campaigns/{id}/summary",		http_get_summary,		0,	NULL },
+	{ "GET",	"/campaigns/{id}/force.svg",		http_get_campaign_svg,		0,	NULL },
+	{ "GET",	"/campaigns/{id}/displacement.svg",	http_get_campaign_disp_svg,	0,	NULL },
+	{ "POST",	"/campaigns/{id}/pause",		http_post_pause,		1,	NULL },
+	{ "POST",	"/campaigns/{id}/resume",		http_post_resume,		1,	NULL },
+	{ "POST",	"/campaigns/{id}/stop",			http_post_stop,			1,	NULL },
+	{ "POST",	"/campaigns/{id}/abort",		http_post_abort,		1,	NULL },
+	{ "GET",	"/trials",				http_get_trials,		0,	"limit,offset,campaign,method,status" },
+	{ "GET",	"/trials/{id}",				http_get_trial,			0,	NULL },
+	{ "GET",	"/trials/{id}/force",			http_get_force,			0,	"format,from_s,to_s,every,points,columns" },
+	{ "GET",	"/trials/{id}/displacement",		http_get_disp,			0,	"format,from_s,to_s,every,points,columns" },
+	{ "GET",	"/trials/{id}/segments",		http_get_segments,		0,	"format,from_s,to_s,every,points,columns" },
+	{ "GET",	"/trials/{id}/force.svg",		http_get_trial_svg,		0,	NULL },
+	{ "GET",	"/samples",				http_get_samples,		0,	"limit,offset,source" },
+	{ "POST",	"/samples",				http_post_samples,		1,	NULL },
+	{ "POST",	"/safety/ack",				http_post_ack_safety,		1,	NULL },
+	{ "GET",	"/audit",				http_get_audit,			0,	"limit,offset,campaign" },
+	{ "GET",	"/samples/{sid}",			http_get_sample,		0,	NULL },
+	{ NULL,		NULL,					NULL,				0,	NULL },
 };
 
 static enum MHD_Result
@@ -107,6 +132,108 @@ http_reply_405(struct http_req *rq, struct MHD_Connection *c,
 	return http_queue(rq, c, MHD_HTTP_METHOD_NOT_ALLOWED, r);
 }
 
+/* (8): a 400 after which the connection closes. */
+static enum MHD_Result
+http_reply_bad(struct http_req *rq, struct MHD_Connection *c,
+    const char *detail)
+{
+	struct MHD_Response	*r;
+	json_t			*v;
+	char			*s;
+
+	v = json_pack("{s:s, s:s}", "error", "bad_request", "detail", detail);
+	s = v != NULL ? json_dumps(v, JSON_COMPACT) : NULL;
+	json_decref(v);
+	if (s == NULL)
+		return MHD_NO;
+	r = MHD_create_response_from_buffer(strlen(s), s, MHD_RESPMEM_MUST_FREE);
+	if (r == NULL) {
+		free(s);
+		return MHD_NO;
+	}
+	MHD_add_response_header(r, MHD_HTTP_HEADER_CONTENT_TYPE,
+	    "application/json");
+	MHD_add_response_header(r, MHD_HTTP_HEADER_CONNECTION, "close");
+	return http_queue(rq, c, MHD_HTTP_BAD_REQUEST, r);
+}
+
+/* (8): count the framing headers. */
+struct http_framing {
+	int	hf_clen;	/* Content-Length headers */
+	int	hf_te;		/* Transfer-Encoding headers */
+	int	hf_host;	/* Host headers */
+};
+
+static enum MHD_Result
+http_framing_each(void *cls, enum MHD_ValueKind kind, const char *key,
+    const char *value)
+{
+	struct http_framing	*hf = cls;
+
+	(void)kind;
+	(void)value;
+	if (strcasecmp(key, MHD_HTTP_HEADER_CONTENT_LENGTH) == 0)
+		hf->hf_clen++;
+	else if (strcasecmp(key, MHD_HTTP_HEADER_TRANSFER_ENCODING) == 0)
+		hf->hf_te++;
+	else if (strcasecmp(key, MHD_HTTP_HEADER_HOST) == 0)
+		hf->hf_host++;
+	return MHD_YES;
+}
+
+/* (8): what is wrong with the request's framing, or NULL. */
+static const char *
+http_framing_bad(struct MHD_Connection *c, const char *version)
+{
+	struct http_framing	hf;
+
+	memset(&hf, 0, sizeof(hf));
+	MHD_get_connection_values(c, MHD_HEADER_KIND, http_framing_each, &hf);
+	if (hf.hf_clen > 1)
+		return "Content-Length given more than once";
+	if (hf.hf_clen > 0 && hf.hf_te > 0)
+		return "both Content-Length and Transfer-Encoding";
+	if (hf.hf_te > 1)
+		return "Transfer-Encoding given more than once";
+	if (version != NULL && strcmp(version, MHD_HTTP_VERSION_1_1) == 0 &&
+	    hf.hf_host != 1)
+		return hf.hf_host == 0 ? "HTTP/1.1 needs a Host header" :
+		    "Host given more than once";
+	return NULL;
+}
+
+/*
+ * (1), (8): MHD_OPTION_URI_LOG_CALLBACK, called with the raw target
+ * before MHD decodes it; what it returns is the request's first *req_cls.
+ */
+static void *
+http_uri_seen(void *cls, const char *uri, struct MHD_Connection *c)
+{
+	struct http_req	*rq;
+
+	(void)c;
+	if ((rq = calloc(1, sizeof(*rq))) == NULL)
+		return NULL;	/* http_dispatch() allocates, unchecked */
+	rq->rq_h = cls;
+	rq->rq_route = -1;
+	if (uri != NULL && !http_target_ok(uri))
+		rq->rq_bad = "a control byte in the request target";
+	/*
+	 * A raw NUL ends the string MHD gives us early, so look past it:
+	 * MHD parses the request line in place and ends the target by
+	 * writing a NUL over the space before "HTTP/1.x" (or over the line's
+	 * end, where the next byte is the CR's NUL).  Anything else after our
+	 * string's end means the target itself held a NUL.
+	 */
+	if (uri != NULL && rq->rq_bad == NULL) {
+		const char	*end = uri + strlen(uri);
+
+		if (end[1] != '\0' && strncmp(end + 1, "HTTP/", 5) != 0)
+			rq->rq_bad = "a NUL byte in the request target";
+	}
+	return rq;
+}
+
 /* (5): collect the query arguments; the first problem stops the walk. */
 static enum MHD_Result
 http_query_each(void *cls, enum MHD_ValueKind kind, const char *key,
@@ -123,16 +250,19 @@ http_dispatch(void *cls, struct MHD_Connection *c, const char *url,
 {
 	struct http	*h = cls;
 	struct http_req	*rq = *req_cls;
+	const char	*unknown;
 	char		*nb;
 	int		 known, badid;
 
-	(void)version;
-	/* (1) */
-	if (rq == NULL) {
-		if ((rq = calloc(1, sizeof(*rq))) == NULL)
+	/* (1): rq comes from http_uri_seen(), or is NULL if that failed */
+	if (rq == NULL || !rq->rq_started) {
+		if (rq == NULL && (rq = calloc(1, sizeof(*rq))) == NULL)
 			return MHD_NO;
 		rq->rq_h = h;
+		rq->rq_started = 1;
 		http_guard_busy(h, c, 1);
+		if (rq->rq_bad == NULL)
+			rq->rq_bad = http_framing_bad(c, version);
 		rq->rq_route = http_route_find(url, method, &rq->rq_id,
 		    rq->rq_sid, sizeof(rq->rq_sid), &known, &badid);
 		if (rq->rq_route == -1 && badid)
@@ -148,6 +278,18 @@ http_dispatch(void *cls, struct MHD_Connection *c, const char *url,
 		}
 		MHD_get_connection_values(c, MHD_GET_ARGUMENT_KIND,
 		    http_query_each, &rq->rq_query);
+		/* (7) */
+		if (rq->rq_query.hq_err == NULL && rq->rq_route >= 0 &&
+		    (unknown = http_query_unknown(&rq->rq_query,
+		    http_routes[rq->rq_route].hr_query)) != NULL) {
+			snprintf(rq->rq_unknown, sizeof(rq->rq_unknown),
+			    "unknown query parameter \"%s\" (%s %s takes: %s)",
+			    unknown, http_routes[rq->rq_route].hr_method,
+			    http_routes[rq->rq_route].hr_path,
+			    http_routes[rq->rq_route].hr_query != NULL ?
+			    http_routes[rq->rq_route].hr_query : "none");
+			rq->rq_query.hq_err = rq->rq_unknown;
+		}
 		*req_cls = rq;
 		return MHD_YES;
 	}
@@ -171,6 +313,8 @@ http_dispatch(void *cls, struct MHD_Connection *c, const char *url,
 		*upload_data_size = 0;
 		return MHD_YES;
 	}
+	if (rq->rq_bad != NULL)
+		return http_reply_bad(rq, c, rq->rq_bad);
 	if (rq->rq_route == -3)
 		return http_reply_405(rq, c, url, method);
 	if (rq->rq_route < 0)
@@ -281,14 +425,61 @@ http_db_put(struct http *h, struct query *q)
 	query_close(q);
 }
 
+/*
+ * (10): room for HTTP_CONN_MAX connections and the rest of the daemon's
+ * descriptors (DDS, SQLite, the pool): raise the soft limit toward the hard.
+ */
+static void
+http_raise_nofile(void)
+{
+	struct rlimit	rl;
+	rlim_t		want = (rlim_t)HTTP_CONN_MAX + 512;
+
+	if (getrlimit(RLIMIT_NOFILE, &rl) == -1 || rl.rlim_cur >= want)
+		return;
+	rl.rlim_cur = rl.rlim_max == RLIM_INFINITY || rl.rlim_max >= want ?
+	    want : rl.rlim_max;
+	if (setrlimit(RLIMIT_NOFILE, &rl) == -1)
+		log_warnx("http: cannot raise the file limit to %ju: %s",
+		    (uintmax_t)rl.rlim_cur, strerror(errno));
+}
+
+/* (9): bind and listen; @retval the socket, or -1 with err set. */
+static int
+http_listen(const struct sockaddr_in *sin, const char *addr, int port,
+    char *err, size_t errlen)
+{
+	int	fd, one = 1;
+
+	if ((fd = socket(AF_INET, SOCK_STREAM | SOCK_CLOEXEC, 0)) == -1) {
+		snprintf(err, errlen, "http: socket: %s", strerror(errno));
+		return -1;
+	}
+	/* SO_REUSEADDR only skips TIME_WAIT; it never shares a listener. */
+	if (setsockopt(fd, SOL_SOCKET, SO_REUSEADDR, &one, sizeof(one)) == -1 ||
+	    bind(fd, (const struct sockaddr *)sin, sizeof(*sin)) == -1 ||
+	    listen(fd, 511) == -1) {
+		if (errno == EADDRINUSE)
+			snprintf(err, errlen, "http: cannot listen on %s:%d: "
+			    "address in use (another probed, or another "
+			    "program, has the port)", addr, port);
+		else
+			snprintf(err, errlen, "http: cannot listen on %s:%d: %s",
+			    addr, port, strerror(errno));
+		close(fd);
+		return -1;
+	}
+	return fd;
+}
+
 int
 http_open(struct http **out, struct probed *pd, const char *addr, int port,
     char *err, size_t errlen)
 {
 	struct sockaddr_in	 sin;
-	const union MHD_DaemonInfo *di;
+	socklen_t		 slen = sizeof(sin);
 	struct http		*h = NULL;
-	int			 have_mtx = 0, have_last = 0, n;
+	int			 have_mtx = 0, have_last = 0, n, lfd = -1;
 
 	*out = NULL;
 	for (n = 0; http_routes[n].hr_path != NULL; n++)
@@ -331,11 +522,14 @@ http_open(struct http **out, struct probed *pd, const char *addr, int port,
 		snprintf(err, errlen, "http: cannot start the connection guard");
 		goto fail;
 	}
+	http_raise_nofile();
+	if ((lfd = http_listen(&sin, addr, port, err, errlen)) == -1)
+		goto fail;
 	h->h_mhd = MHD_start_daemon(MHD_USE_INTERNAL_POLLING_THREAD |
 	    MHD_USE_EPOLL_LINUX_ONLY | MHD_ALLOW_SUSPEND_RESUME,
 	    (uint16_t)port, NULL, NULL, http_dispatch, h,
-	    MHD_OPTION_SOCK_ADDR, (struct sockaddr *)&sin,
-	    MHD_OPTION_LISTENING_ADDRESS_REUSE, (unsigned int)1,
+	    MHD_OPTION_LISTEN_SOCKET, lfd,
+	    MHD_OPTION_URI_LOG_CALLBACK, http_uri_seen, h,
 	    MHD_OPTION_THREAD_POOL_SIZE, (unsigned int)HTTP_THREADS,
 	    MHD_OPTION_CONNECTION_TIMEOUT, (unsigned int)HTTP_IDLE_S,
 	    MHD_OPTION_CONNECTION_LIMIT, (unsigned int)HTTP_CONN_MAX,
@@ -345,15 +539,18 @@ http_open(struct http **out, struct probed *pd, const char *addr, int port,
 	    MHD_OPTION_NOTIFY_CONNECTION, http_guard_notify, h,
 	    MHD_OPTION_END);
 	if (h->h_mhd == NULL) {
-		snprintf(err, errlen, "http: cannot listen on %s:%d (in use?)",
-		    addr, port);
+		snprintf(err, errlen, "http: cannot serve on %s:%d", addr,
+		    port);
 		goto fail;
 	}
-	di = MHD_get_daemon_info(h->h_mhd, MHD_DAEMON_INFO_BIND_PORT);
-	h->h_port = di != NULL ? di->port : port;
+	/* MHD owns lfd now and closes it in MHD_stop_daemon(). */
+	h->h_port = getsockname(lfd, (struct sockaddr *)&sin, &slen) == 0 ?
+	    ntohs(sin.sin_port) : port;
 	*out = h;
 	return 0;
 fail:
+	if (lfd != -1)
+		close(lfd);
 	http_guard_close(h);
 	http_sse_close(h);
 	if (have_last)

@@ -20,6 +20,12 @@
  *     refilled one every HTTP_AUTH_REFILL_S.  An empty bucket answers 429
  *     without comparing the token.  The table holds HTTP_GUARD_ADDRS
  *     addresses and forgets the one seen longest ago.
+ * (4) Eviction (http.c (10)): when a new connection leaves fewer than
+ *     HTTP_CONN_SPARE of HTTP_CONN_MAX slots, the oldest connection that
+ *     has not finished its headers is shut down as in (1).  The list is
+ *     kept in accept order (newest first, hg_tail the oldest), so the
+ *     newcomer, who is about to send its request, is the last to go, and
+ *     a busy request (2) is never evicted.
  */
 #include <sys/socket.h>
 #include <netinet/in.h>
@@ -57,7 +63,9 @@ struct http_guard {
 	pthread_cond_t		 hg_cv;
 	pthread_t		 hg_thr;
 	int			 hg_stop;
-	struct http_conn	*hg_conns;
+	struct http_conn	*hg_conns;		/* newest first */
+	struct http_conn	*hg_tail;		/* the oldest */
+	int			 hg_nconns;
 	struct http_guard_addr	 hg_addr[HTTP_GUARD_ADDRS];
 };
 
@@ -148,6 +156,23 @@ http_guard_close(struct http *h)
 	h->h_guard = NULL;
 }
 
+/* (4): shut down the oldest connection without its headers; lock held. */
+static void
+http_guard_evict(struct http_guard *hg)
+{
+	struct http_conn	*hc;
+
+	for (hc = hg->hg_tail; hc != NULL; hc = hc->hc_prev) {
+		if (hc->hc_busy || hc->hc_reaped)
+			continue;
+		(void)shutdown(hc->hc_fd, SHUT_RDWR);
+		hc->hc_reaped = 1;
+		log_debug("http: %d connections: evicted the oldest that had "
+		    "not sent its headers", hg->hg_nconns);
+		return;
+	}
+}
+
 void
 http_guard_notify(void *cls, struct MHD_Connection *c, void **socket_context,
     enum MHD_ConnectionNotificationCode toe)
@@ -167,7 +192,11 @@ http_guard_notify(void *cls, struct MHD_Connection *c, void **socket_context,
 		hc->hc_next = hg->hg_conns;
 		if (hg->hg_conns != NULL)
 			hg->hg_conns->hc_prev = hc;
+		else
+			hg->hg_tail = hc;
 		hg->hg_conns = hc;
+		if (++hg->hg_nconns > HTTP_CONN_MAX - HTTP_CONN_SPARE)
+			http_guard_evict(hg);
 		pthread_mutex_unlock(&hg->hg_mtx);
 		*socket_context = hc;
 		return;
@@ -181,6 +210,9 @@ http_guard_notify(void *cls, struct MHD_Connection *c, void **socket_context,
 		hg->hg_conns = hc->hc_next;
 	if (hc->hc_next != NULL)
 		hc->hc_next->hc_prev = hc->hc_prev;
+	else
+		hg->hg_tail = hc->hc_prev;
+	hg->hg_nconns--;
 	pthread_mutex_unlock(&hg->hg_mtx);
 	free(hc);
 	*socket_context = NULL;

@@ -23,7 +23,8 @@
 #define HTTP_LIST_MAX		1000		/* ?limit= ceiling */
 #define HTTP_NROUTES_MAX	40
 /* Limits against a shared network: see http.c (6). */
-#define HTTP_CONN_MAX		256		/* connections in total */
+#define HTTP_CONN_MAX		4096		/* connections in total: http.c (10) */
+#define HTTP_CONN_SPARE		256		/* kept free by evicting half-open ones */
 #define HTTP_CONN_PER_IP	32		/* connections from one address */
 #define HTTP_CONN_MEMORY	(32 * 1024)	/* per connection: headers fit */
 #define HTTP_IDLE_S		30		/* MHD drops an idle connection */
@@ -75,6 +76,8 @@ struct http_query {
 /* The per-request context: allocated on the first call, freed on completion. */
 struct http_req {
 	struct http	*rq_h;
+	int		 rq_started;	/* http_dispatch() has seen it: see http.c (1) */
+	const char	*rq_bad;	/* malformed (400): static text, see http.c (8) */
 	int		 rq_route;	/* index into http_routes, or -1 */
 	int		 rq_status;	/* the status replied, for metrics */
 	int		 rq_authed;	/* a valid bearer token came */
@@ -85,6 +88,7 @@ struct http_req {
 	int		 rq_too_large;
 	int		 rq_limited;	/* 429: too many failed tokens */
 	struct http_query rq_query;	/* the query arguments, checked */
+	char		 rq_unknown[200];	/* (7): hq_err for an unknown argument */
 };
 
 typedef enum MHD_Result (*http_handler)(struct http_req *,
@@ -95,6 +99,7 @@ struct http_route {
 	const char	*hr_path;	/* {id}: a positive integer, {sid}: a word */
 	http_handler	 hr_fn;
 	int		 hr_auth;	/* changes state: needs the bearer token */
+	const char	*hr_query;	/* the query arguments it reads: "a,b"; NULL: none */
 };
 
 extern const struct http_route http_routes[];
@@ -139,6 +144,21 @@ int	http_utf8_ok(const char *s, size_t n);
  */
 int	http_query_add(struct http_query *hq, const char *key,
 	    const char *value);
+
+/*
+ * The first admitted argument that known does not list.
+ * @param[in] known  comma-separated names (a route's hr_query); NULL: none
+ * @retval the name (inside hq), or NULL when every one is known
+ */
+const char *http_query_unknown(const struct http_query *hq,
+	    const char *known);
+
+/*
+ * Whether a raw request target (as the client sent it, before decoding)
+ * is free of control bytes: none below 0x20 nor 0x7f, raw or as %XX.
+ * @retval 1 clean, 0 not (the request gets 400)
+ */
+int	http_target_ok(const char *raw);
 
 /*
  * Parse a strict decimal integer in [min, max] (no sign '+', no spaces).

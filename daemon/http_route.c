@@ -241,3 +241,59 @@ http_parse_real(const char *s, double *out)
 	*out = v;
 	return 0;
 }
+
+const char *
+http_query_unknown(const struct http_query *hq, const char *known)
+{
+	const char	*p, *e;
+	size_t		 n;
+	int		 i;
+
+	for (i = 0; i < hq->hq_n; i++) {
+		n = strlen(hq->hq_key[i]);
+		for (p = known; p != NULL && *p != '\0'; p = *e ? e + 1 : e) {
+			if ((e = strchr(p, ',')) == NULL)
+				e = p + strlen(p);
+			if ((size_t)(e - p) == n && strncmp(p, hq->hq_key[i],
+			    n) == 0)
+				break;
+		}
+		if (p == NULL || *p == '\0')
+			return hq->hq_key[i];
+	}
+	return NULL;
+}
+
+static int
+http_hexval(int ch)
+{
+	if (ch >= '0' && ch <= '9')
+		return ch - '0';
+	if (ch >= 'a' && ch <= 'f')
+		return ch - 'a' + 10;
+	if (ch >= 'A' && ch <= 'F')
+		return ch - 'A' + 10;
+	return -1;
+}
+
+int
+http_target_ok(const char *raw)
+{
+	const unsigned char	*p;
+	int			 hi, lo, v;
+
+	for (p = (const unsigned char *)raw; *p != '\0'; p++) {
+		if (*p < 0x20 || *p == 0x7f)
+			return 0;
+		if (*p != '%')
+			continue;
+		if ((hi = http_hexval(p[1])) == -1 || (lo = http_hexval(p[2])) ==
+		    -1)
+			continue;	/* not an escape: routing decides */
+		v = hi * 16 + lo;
+		if (v < 0x20 || v == 0x7f)
+			return 0;
+		p += 2;
+	}
+	return 1;
+}

@@ -28,6 +28,7 @@
 
 #include <dds/dds.h>
 
+#include "dbfile.h"
 #include "feed.h"
 #include "log.h"
 #include "loop.h"
@@ -44,6 +45,7 @@
 #define LOOP_HEARTBEAT_NS	DDS_MSECS(50)
 #define LOOP_FEED_FORCE_NS	INT64_C(50000000)	/* live force: 20 Hz of rig time */
 #define LOOP_COMMIT_NS		DDS_MSECS(20)		/* see (3) */
+#define LOOP_DB_CHECK_NS	DDS_SECS(1)		/* loop_watch_db() */
 
 static int
 loop_trial_active(const struct probed *pd)
@@ -475,7 +477,7 @@ loop_publish(struct probed *pd)
 	(void)feed_push(pd->pd_feed, "status", ev);
 }
 
-static void	loop_commit(struct probed *, int);
+static int	loop_commit(struct probed *, int);
 
 /*
  * A pending probed_call(): shared by the caller and the main loop, freed by
@@ -538,7 +540,20 @@ loop_drain_commands(struct probed *pd)
 		default:
 			runner_command(pd, &c, &r);
 			/* Read your writes: the answer leaves once committed. */
-			loop_commit(pd, 1);
+			if (loop_commit(pd, 1) == -1 && !pd->pd_db_lost) {
+				/*
+				 * Not recorded, so not done (the failure paused
+				 * the campaign): say so, and audit it once the
+				 * database takes writes again.
+				 */
+				r.pr_status = 503;
+				snprintf(r.pr_error, sizeof(r.pr_error),
+				    "store_failed");
+				snprintf(r.pr_detail, sizeof(r.pr_detail),
+				    "%.180s; not done; it is audited once the "
+				    "database can be written", pd->pd_error);
+				runner_audit_defer(pd, &r);
+			}
 			break;
 		}
 		free(c.pcmd_spec);
@@ -703,23 +718,61 @@ loop_timeout(const struct probed *pd)
 	return left < LOOP_WAIT ? left : LOOP_WAIT;
 }
 
-static void
+/* @retval 0 committed or nothing due, -1 a write or the commit failed */
+static int
 loop_commit(struct probed *pd, int force)
 {
 	int64_t	now = dds_time();
+	int	rc = 0;
 
-	if (pd->pd_store_failed)
+	if (pd->pd_store_failed) {
 		loop_store_failed(pd, "write");
+		rc = -1;
+	}
 	if (!pd->pd_dirty)
-		return;
+		return rc;
 	if (pd->pd_tx_wall == 0)
 		pd->pd_tx_wall = now;
 	if (!force && now - pd->pd_tx_wall < LOOP_COMMIT_NS)
-		return;
+		return rc;
 	pd->pd_dirty = 0;
 	pd->pd_tx_wall = 0;
-	if (store_commit(pd->pd_store) == -1)
+	if (store_commit(pd->pd_store) == -1) {
 		loop_store_failed(pd, "commit");
+		rc = -1;
+	}
+	return rc;
+}
+
+/*
+ * Once a second: is the database file still the one we hold (dbfile.c
+ * (3))?  One that was deleted or replaced is handled like a database that
+ * refuses writes (stop motion, fault the trial, pause), for good: nothing
+ * is recorded and every command is refused until probed is restarted.
+ * Also write the audit rows a full disk held back, once it can.
+ */
+static void
+loop_watch_db(struct probed *pd)
+{
+	int64_t	now = dds_time();
+	char	why[200];
+
+	if (pd->pd_naudit_backlog > 0 && now >= pd->pd_audit_retry_wall &&
+	    runner_audit_flush(pd) == -1)
+		pd->pd_audit_retry_wall = now + LOOP_DB_CHECK_NS;
+	if (pd->pd_db_lost || pd->pd_dbfile == NULL ||
+	    now - pd->pd_db_check_wall < LOOP_DB_CHECK_NS)
+		return;
+	pd->pd_db_check_wall = now;
+	if (dbfile_check(pd->pd_dbfile, why, sizeof(why)) == 0)
+		return;
+	pd->pd_db_lost = 1;
+	snprintf(pd->pd_store_errmsg, sizeof(pd->pd_store_errmsg), "%.120s",
+	    why);
+	pd->pd_store_failed = 1;
+	loop_store_failed(pd, "lost");
+	log_warnx("database %s: nothing more is recorded and every command is "
+	    "refused; restart probed", pd->pd_cfg.pc_db);
 }
 
 /*
@@ -828,11 +881,12 @@ loop_run(struct probed *pd)
 			trial_tick(pd, &pd->pd_trial, pd->pd_complete_ns);
 		loop_watch_silence(pd);
 		trial_preflight_retry(pd, &pd->pd_trial);
-		if (runner_step(pd) == -1)
+		if (!pd->pd_db_lost && runner_step(pd) == -1)
 			loop_store_failed(pd, "runner");
 		loop_commit(pd, n == 0 || ncmd > 0 ||
 		    pd->pd_trial.tr_row.st_id != prev_trial ||
 		    pd->pd_trial.tr_transitions != prev_transitions);
+		loop_watch_db(pd);
 		if (loop_grant(pd, &last_hb) == -1)
 			return -1;
 		loop_publish(pd);

@@ -19,6 +19,7 @@
 
 #include "args.h"
 #include "campaign.h"
+#include "dbfile.h"
 #include "feed.h"
 #include "http.h"
 #include "interlock.h"
@@ -97,6 +98,23 @@ probed_usage(FILE *out)
 	    "configuration (loopback only).\n");
 }
 
+/*
+ * The option getopt_long() complained about, as the user wrote it: "-x"
+ * for an unknown short option (optopt is its character), else the word
+ * in argv (a long option's optopt is its id, below ' ').
+ */
+static const char *
+probed_bad_opt(char **argv, char sh[3])
+{
+	if (optopt > ' ' && optopt < 0x7f) {
+		sh[0] = '-';
+		sh[1] = (char)optopt;
+		sh[2] = '\0';
+		return sh;
+	}
+	return argv[optind - 1];
+}
+
 static void
 probed_parse_http(struct probed_config *pc, const char *s)
 {
@@ -117,7 +135,7 @@ static void
 probed_parse_args(struct probed_config *pc, int argc, char **argv)
 {
 	struct option	 lo[sizeof(probed_opts) / sizeof(probed_opts[0])];
-	char		 err[1200];
+	char		 err[1200], sh[3];
 	size_t		 i;
 	int		 c;
 
@@ -130,7 +148,8 @@ probed_parse_args(struct probed_config *pc, int argc, char **argv)
 	}
 	memset(&lo[i], 0, sizeof(lo[i]));
 	opterr = 0;
-	while ((c = getopt_long(argc, argv, "hv", lo, NULL)) != -1) {
+	/* A leading ':' makes a missing value ':' rather than '?'. */
+	while ((c = getopt_long(argc, argv, ":hv", lo, NULL)) != -1) {
 		switch (c) {
 		case OPT_SIM:
 			pc->pc_sim = 1;
@@ -215,9 +234,11 @@ probed_parse_args(struct probed_config *pc, int argc, char **argv)
 			printf("probed %s\n", PROBED_VERSION);
 			exit(0);
 		case ':':
-			args_die("probed", "%s needs a value", argv[optind - 1]);
+			args_die("probed", "option %s needs a value",
+			    probed_bad_opt(argv, sh));
 		default:
-			args_die("probed", "unknown option %s", argv[optind - 1]);
+			args_die("probed", "unknown option %s",
+			    probed_bad_opt(argv, sh));
 		}
 	}
 	if (pc->pc_sim && topics_sec_qos(TOPICS_SIDE_RIG) != NULL)
@@ -313,7 +334,7 @@ main(int argc, char **argv)
 	struct simnode_config	 sc;
 	struct sigaction	 sa;
 	char			 err[STORE_ERR_LEN];
-	int			 i, rc = 1;
+	int			 i, rc = PROBED_EXIT_FAILED;
 
 	if ((pd = calloc(1, sizeof(*pd))) == NULL) {
 		fprintf(stderr, "probed: out of memory\n");
@@ -353,10 +374,17 @@ main(int argc, char **argv)
 		goto out;
 	}
 	store_library_init();
-	if (store_open(&pd->pd_store, pd->pd_cfg.pc_db, err) == -1) {
+	/* Refusals at start-up are exit 2, like a bad option (README). */
+	if (dbfile_open(&pd->pd_dbfile, pd->pd_cfg.pc_db, err,
+	    sizeof(err)) == -1 ||
+	    store_open(&pd->pd_store, pd->pd_cfg.pc_db, err) == -1) {
 		log_warnx("%s", err);
+		rc = PROBED_EXIT_REFUSED;
 		goto out;
 	}
+	if (store_open_note(pd->pd_store) != NULL)
+		log_warnx("database %s: %s", pd->pd_cfg.pc_db,
+		    store_open_note(pd->pd_store));
 	if (rig_open(&pd->pd_rig, pd->pd_cfg.pc_domain, pd->pd_cfg.pc_rig_id,
 	    err, sizeof(err)) == -1) {
 		log_warnx("%s", err);
@@ -379,6 +407,7 @@ main(int argc, char **argv)
 	if (http_open(&pd->pd_http, pd, pd->pd_cfg.pc_http_addr,
 	    pd->pd_cfg.pc_http_port, err, sizeof(err)) == -1) {
 		log_warnx("%s", err);
+		rc = PROBED_EXIT_REFUSED;
 		goto out;
 	}
 	log_info("serving HTTP on http://%s:%d/", pd->pd_cfg.pc_http_addr,
@@ -386,8 +415,10 @@ main(int argc, char **argv)
 	if (store_begin(pd->pd_store) == -1)
 		goto out;
 	if (pd->pd_cfg.pc_campaign_file[0] != '\0' &&
-	    probed_queue_file(pd, pd->pd_cfg.pc_campaign_file) == -1)
+	    probed_queue_file(pd, pd->pd_cfg.pc_campaign_file) == -1) {
+		rc = PROBED_EXIT_REFUSED;	/* a bad value, as an option's */
 		goto out;
+	}
 	if (pd->pd_cfg.pc_once && pd->pd_cfg.pc_campaign_file[0] == '\0' &&
 	    probed_queue_default(pd) == -1)
 		goto out;
@@ -400,20 +431,25 @@ main(int argc, char **argv)
 		(void)store_commit(pd->pd_store);
 		goto out;
 	}
-	rc = pd->pd_failed ? 1 : 0;
+	/*
+	 * A signal is an orderly end: 0, whatever campaigns ended before.
+	 * --once promises 0 only if every campaign it ran completed.
+	 */
+	rc = PROBED_EXIT_OK;
 	if (pd->pd_cfg.pc_once) {
 		for (i = 0; i < pd->pd_nran; i++)
 			(void)report_campaign(pd->pd_store, pd->pd_ran[i],
 			    stdout);
 		printf("\ndatabase: %s\n", pd->pd_cfg.pc_db);
-		if (probed_stop)
-			rc = 1;
+		if (probed_stop || pd->pd_failed)
+			rc = PROBED_EXIT_FAILED;
 	}
 out:
 	http_close(pd->pd_http);
 	simnode_close(pd->pd_sim);
 	rig_close(pd->pd_rig);
 	store_close(pd->pd_store);
+	dbfile_close(pd->pd_dbfile);	/* after the store: see dbfile.h */
 	trial_reset(&pd->pd_trial);
 	feed_close(pd->pd_feed);
 	timeline_close(pd->pd_timeline);

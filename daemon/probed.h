@@ -24,6 +24,7 @@
 
 struct rig;
 struct store;
+struct dbfile;
 struct http;
 struct simnode;
 struct feed;
@@ -95,6 +96,21 @@ struct probed_cmdq {
 	unsigned int		cq_head, cq_len;
 };
 
+/*
+ * One audit row (storage/README.md, "audit"), kept in memory when the
+ * database could not take it (disk full): written once it can.
+ */
+struct probed_audit {
+	char	pa_actor[64];
+	char	pa_action[16];
+	int64_t	pa_campaign_id;		/* 0: none */
+	int64_t	pa_trial_id;		/* 0: none */
+	char	pa_note[256];
+	char	pa_result[300];
+};
+
+#define PROBED_AUDIT_BACKLOG	64
+
 /* The campaign being run. */
 struct probed_campaign {
 	int64_t			pca_id;		/* 0: none */
@@ -110,8 +126,17 @@ struct probed_campaign {
 	char			pca_reason[160];
 };
 
+/* How probed ends (README, "Exit codes"). */
+#define PROBED_EXIT_OK		0	/* done, or stopped by SIGTERM/SIGINT */
+#define PROBED_EXIT_FAILED	1	/* --once: a campaign did not complete;
+					   no rig; DDS or the main loop failed */
+#define PROBED_EXIT_REFUSED	2	/* a bad option, or refused at start-up:
+					   database in use, unusable or corrupt,
+					   HTTP address in use */
+
 struct probed {
 	struct probed_config	 pd_cfg;
+	struct dbfile		*pd_dbfile;	/* the database file, locked */
 	struct rig		*pd_rig;
 	struct store		*pd_store;
 	struct http		*pd_http;
@@ -143,6 +168,12 @@ struct probed {
 	int			 pd_dirty;		/* uncommitted writes */
 	int64_t			 pd_tx_wall;		/* wall ns the open transaction began */
 	int			 pd_store_failed;	/* a write failed: stop, pause */
+	int			 pd_db_lost;		/* the file was deleted or replaced */
+	struct probed_audit	 pd_audit_last;		/* the last command's audit row */
+	struct probed_audit	 pd_audit_backlog[PROBED_AUDIT_BACKLOG];
+	int			 pd_naudit_backlog;	/* rows waiting for the database */
+	int64_t			 pd_audit_retry_wall;	/* wall ns of the next try */
+	int64_t			 pd_db_check_wall;	/* wall ns of the last dbfile_check() */
 	char			 pd_store_errmsg[128];	/* SQLite's words for it */
 	int			 pd_safety_latched;	/* an over-force stop, until acknowledged */
 	char			 pd_safety_reason[160];

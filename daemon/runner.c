@@ -572,16 +572,74 @@ runner_cmd_current(struct probed *pd, const struct probed_cmd *c,
 }
 
 void
+runner_audit_defer(struct probed *pd, const struct probed_reply *r)
+{
+	struct probed_audit	*a;
+
+	if (pd->pd_naudit_backlog == PROBED_AUDIT_BACKLOG) {
+		log_warnx("runner: %d operator actions wait for the database; "
+		    "the oldest is dropped from the audit log",
+		    PROBED_AUDIT_BACKLOG);
+		memmove(&pd->pd_audit_backlog[0], &pd->pd_audit_backlog[1],
+		    sizeof(pd->pd_audit_backlog[0]) *
+		    (PROBED_AUDIT_BACKLOG - 1));
+		pd->pd_naudit_backlog--;
+	}
+	a = &pd->pd_audit_backlog[pd->pd_naudit_backlog++];
+	*a = pd->pd_audit_last;
+	snprintf(a->pa_result, sizeof(a->pa_result), "%d %s: %s",
+	    r->pr_status, r->pr_error, r->pr_detail);
+}
+
+int
+runner_audit_flush(struct probed *pd)
+{
+	const struct probed_audit	*a;
+	int				 i;
+
+	if (pd->pd_naudit_backlog == 0)
+		return 0;
+	if (pd->pd_dirty || pd->pd_db_lost || store_begin(pd->pd_store) == -1)
+		return -1;
+	for (i = 0; i < pd->pd_naudit_backlog; i++) {
+		a = &pd->pd_audit_backlog[i];
+		if (store_audit(pd->pd_store, a->pa_actor, a->pa_action,
+		    a->pa_campaign_id, a->pa_trial_id, a->pa_note,
+		    a->pa_result) == -1)
+			break;
+	}
+	if (i < pd->pd_naudit_backlog || store_commit(pd->pd_store) == -1) {
+		(void)store_commit(pd->pd_store);	/* rolls back */
+		return -1;
+	}
+	log_info("runner: %d deferred operator actions are in the audit log "
+	    "now", pd->pd_naudit_backlog);
+	pd->pd_naudit_backlog = 0;
+	return 0;
+}
+
+void
 runner_command(struct probed *pd, const struct probed_cmd *c,
     struct probed_reply *r)
 {
-	char		 status[16] = "", result[300];
-	int		 rc;
+	struct probed_audit	*a;
+	char			 status[16] = "", result[300];
+	int			 rc;
 
 	memset(r, 0, sizeof(*r));
 	if (c->pcmd_type <= PROBED_CMD_QUIT || c->pcmd_type >= PROBED_CMD_N) {
 		runner_reply(r, 400, "bad_request", "unknown command %d",
 		    (int)c->pcmd_type);
+		return;
+	}
+	if (pd->pd_db_lost) {
+		/* Nothing can be recorded, the audit row included: say so. */
+		runner_reply(r, 503, "store_lost", "%.200s; nothing is done or "
+		    "recorded until probed is restarted", pd->pd_error);
+		log_warnx("operator %s: %s campaign %" PRId64 ": refused, not "
+		    "audited: the database is gone", c->pcmd_actor[0] ?
+		    c->pcmd_actor : "api", runner_cmd_names[c->pcmd_type],
+		    c->pcmd_id);
 		return;
 	}
 	if (runner_tx(pd) == -1) {
@@ -612,12 +670,22 @@ runner_command(struct probed *pd, const struct probed_cmd *c,
 	if (c->pcmd_type == PROBED_CMD_DELETE && r->pr_status == 200)
 		snprintf(result, sizeof(result), "200 ok: campaign %" PRId64
 		    " deleted", c->pcmd_id);
-	if (store_audit(pd->pd_store, c->pcmd_actor[0] ? c->pcmd_actor : "api",
-	    runner_cmd_names[c->pcmd_type], c->pcmd_type == PROBED_CMD_SUBMIT ?
-	    r->pr_id : (c->pcmd_type == PROBED_CMD_DELETE &&
-	    r->pr_status == 200) || r->pr_status == 404 ? 0 : c->pcmd_id,
-	    c->pcmd_id == pd->pd_camp.pca_id ? pd->pd_trial.tr_row.st_id : 0,
-	    c->pcmd_note, result) == -1)
+	a = &pd->pd_audit_last;
+	memset(a, 0, sizeof(*a));
+	snprintf(a->pa_actor, sizeof(a->pa_actor), "%s", c->pcmd_actor[0] ?
+	    c->pcmd_actor : "api");
+	snprintf(a->pa_action, sizeof(a->pa_action), "%s",
+	    runner_cmd_names[c->pcmd_type]);
+	a->pa_campaign_id = c->pcmd_type == PROBED_CMD_SUBMIT ? r->pr_id :
+	    (c->pcmd_type == PROBED_CMD_DELETE && r->pr_status == 200) ||
+	    r->pr_status == 404 ? 0 : c->pcmd_id;
+	a->pa_trial_id = c->pcmd_id == pd->pd_camp.pca_id ?
+	    pd->pd_trial.tr_row.st_id : 0;
+	snprintf(a->pa_note, sizeof(a->pa_note), "%s", c->pcmd_note);
+	snprintf(a->pa_result, sizeof(a->pa_result), "%s", result);
+	if (!pd->pd_db_lost && store_audit(pd->pd_store, a->pa_actor,
+	    a->pa_action, a->pa_campaign_id, a->pa_trial_id, a->pa_note,
+	    a->pa_result) == -1)
 		log_warnx("runner: audit: %s", store_errmsg(pd->pd_store));
 	log_info("operator %s: %s campaign %" PRId64 ": %s",
 	    c->pcmd_actor[0] ? c->pcmd_actor : "api",

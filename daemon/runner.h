@@ -37,6 +37,23 @@ void	runner_command(struct probed *pd, const struct probed_cmd *c,
 	    struct probed_reply *r);
 
 /*
+ * The last command's audit row did not reach the database (its commit
+ * failed): keep it, with the reply the operator got, for
+ * runner_audit_flush().  At most PROBED_AUDIT_BACKLOG rows wait; beyond,
+ * the oldest is dropped (and logged).
+ * @param[in] r  the reply sent instead (503, and why)
+ */
+void	runner_audit_defer(struct probed *pd, const struct probed_reply *r);
+
+/*
+ * Write the rows runner_audit_defer() kept, in a transaction of their own
+ * (only when no other is open).
+ * @retval 0 written (or none waiting)
+ * @retval -1 not now: the database still refuses, or a transaction is open
+ */
+int	runner_audit_flush(struct probed *pd);
+
+/*
  * Latch a safety stop: remember it in the store (it survives a restart),
  * pause the running campaign, and refuse inward motion until an operator
  * acknowledges it and resumes.  Idempotent.

@@ -10,12 +10,23 @@
  *     acknowledged as committed survives a crash of the daemon (WAL).
  * (3) synchronous=NORMAL in WAL mode: a commit is durable against a crash of
  *     the process; only a power loss can take back the last commits.
+ * (4) At open the writer runs PRAGMA quick_check, bounded by
+ *     STORE_CHECK_S of wall time (a progress handler interrupts it; the
+ *     file is then used unchecked and store_open_note() says so): a
+ *     corrupt file is refused before anything reads or writes it.
+ * (5) Migrations run with foreign keys off (a table rebuild drops and
+ *     renames tables, schema.sql.h 5) and PRAGMA foreign_key_check must
+ *     come back empty before they commit; foreign keys are on after.
+ * (6) Errors keep SQLite's words, with a full disk called "disk full";
+ *     a failed COMMIT is rolled back only if SQLite has not done so
+ *     itself, so the message is the cause and not "cannot rollback".
  */
 #include <errno.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <time.h>
 
 #include <sqlite3.h>
 
@@ -201,21 +212,104 @@ static const char *const store_sql[SQL_N] = {
 	    " ORDER BY seq",
 };
 
+#define STORE_CHECK_S	20	/* (4): quick_check's wall-time bound */
+
 struct store {
 	sqlite3		*db;
 	sqlite3_stmt	*stmt[SQL_N];
 	int		 in_tx;
 	int		 readonly;
 	char		 path[256];
+	char		 lasterr[256];	/* (6): "" or the cause of the last failure */
+	char		 note[160];	/* store_open_note() */
+	struct timespec	 check_until;	/* (4) */
 };
+
+/* (6): SQLite's words for the last error, a full disk named as such. */
+static void
+store_note_err(struct store *st)
+{
+	int	code = sqlite3_extended_errcode(st->db) & 0xff;
+
+	if (code == SQLITE_FULL)
+		snprintf(st->lasterr, sizeof(st->lasterr), "disk full (%s)",
+		    sqlite3_errmsg(st->db));
+	else
+		snprintf(st->lasterr, sizeof(st->lasterr), "%s",
+		    sqlite3_errmsg(st->db));
+}
 
 static int
 store_fail(struct store *st, char *err, const char *what)
 {
-	if (err != NULL)
+	int	code = st->db != NULL ? sqlite3_extended_errcode(st->db) & 0xff :
+		    SQLITE_NOMEM;
+
+	if (err == NULL)
+		return -1;
+	if (code == SQLITE_CORRUPT || code == SQLITE_NOTADB)
+		snprintf(err, STORE_ERR_LEN, "store: %s: %s: %s: the file is "
+		    "corrupt or not a probed database; restore it from a "
+		    "backup or move it away", st->path, what,
+		    sqlite3_errmsg(st->db));
+	else if (code == SQLITE_CANTOPEN)
+		snprintf(err, STORE_ERR_LEN, "store: %s: %s: %s (does its "
+		    "directory exist?)", st->path, what, sqlite3_errmsg(st->db));
+	else
 		snprintf(err, STORE_ERR_LEN, "store: %s: %s: %s", st->path, what,
-		    st->db != NULL ? sqlite3_errmsg(st->db) : "out of memory");
+		    st->db != NULL ? (code == SQLITE_FULL ? "disk full" :
+		    sqlite3_errmsg(st->db)) : "out of memory");
 	return -1;
+}
+
+/* (4): the progress handler; non-zero interrupts quick_check. */
+static int
+store_check_progress(void *arg)
+{
+	const struct store	*st = arg;
+	struct timespec		 now;
+
+	clock_gettime(CLOCK_MONOTONIC, &now);
+	return now.tv_sec > st->check_until.tv_sec ||
+	    (now.tv_sec == st->check_until.tv_sec &&
+	    now.tv_nsec >= st->check_until.tv_nsec);
+}
+
+/* (4): refuse a corrupt file.  @retval 0 ok or unchecked (note set), -1 */
+static int
+store_quick_check(struct store *st, char *err)
+{
+	sqlite3_stmt	*s = NULL;
+	const char	*t;
+	int		 rc;
+
+	clock_gettime(CLOCK_MONOTONIC, &st->check_until);
+	st->check_until.tv_sec += STORE_CHECK_S;
+	sqlite3_progress_handler(st->db, 10000, store_check_progress, st);
+	if ((rc = sqlite3_prepare_v2(st->db, "PRAGMA quick_check(1)", -1, &s,
+	    NULL)) == SQLITE_OK)
+		rc = sqlite3_step(s);
+	if (rc == SQLITE_ROW) {
+		t = (const char *)sqlite3_column_text(s, 0);
+		if (t == NULL || strcmp(t, "ok") != 0) {
+			snprintf(err, STORE_ERR_LEN, "store: %s: the file is "
+			    "corrupt (PRAGMA quick_check: %.300s); restore it "
+			    "from a backup or move it away", st->path,
+			    t != NULL ? t : "?");
+			rc = -1;
+		} else
+			rc = 0;
+	} else if ((sqlite3_extended_errcode(st->db) & 0xff) ==
+	    SQLITE_INTERRUPT) {
+		snprintf(st->note, sizeof(st->note), "the integrity check "
+		    "(quick_check) did not finish in %d s: the file is used "
+		    "unchecked", STORE_CHECK_S);
+		rc = 0;
+	} else
+		rc = store_fail(st, err, "check the file");
+	sqlite3_finalize(s);
+	sqlite3_progress_handler(st->db, 0, NULL, NULL);
+	return rc;
 }
 
 /* Reset a statement for reuse and clear its bindings. */
@@ -295,6 +389,20 @@ store_migrate(struct store *st, char *err)
 			return -1;
 		}
 	}
+	/* (5) */
+	if (sqlite3_prepare_v2(st->db, "PRAGMA foreign_key_check", -1, &s,
+	    NULL) != SQLITE_OK || (i = sqlite3_step(s)) != SQLITE_DONE) {
+		sqlite3_finalize(s);
+		if (i == SQLITE_ROW)
+			snprintf(err, STORE_ERR_LEN, "store: %s: migrate schema: "
+			    "a foreign key does not hold after the migration",
+			    st->path);
+		else
+			store_fail(st, err, "check foreign keys");
+		sqlite3_exec(st->db, "ROLLBACK", NULL, NULL, NULL);
+		return -1;
+	}
+	sqlite3_finalize(s);
 	snprintf(sql, sizeof(sql), "PRAGMA user_version = %d", n);
 	if (sqlite3_exec(st->db, sql, NULL, NULL, NULL) != SQLITE_OK ||
 	    sqlite3_exec(st->db, "COMMIT", NULL, NULL, NULL) != SQLITE_OK) {
@@ -345,13 +453,21 @@ store_open_flags(struct store **out, const char *path, int readonly,
 		store_fail(st, err, "set WAL mode");
 		goto fail;
 	}
+	if (!readonly && store_quick_check(st, err) == -1)
+		goto fail;
+	/* (5): off for the migrations, on for good after them */
+	if (sqlite3_exec(st->db, "PRAGMA foreign_keys = OFF;", NULL, NULL,
+	    NULL) != SQLITE_OK) {
+		store_fail(st, err, "disable foreign keys");
+		goto fail;
+	}
+	if (store_migrate(st, err) == -1)
+		goto fail;
 	if (sqlite3_exec(st->db, "PRAGMA foreign_keys = ON;", NULL, NULL,
 	    NULL) != SQLITE_OK) {
 		store_fail(st, err, "enable foreign keys");
 		goto fail;
 	}
-	if (store_migrate(st, err) == -1)
-		goto fail;
 	for (i = 0; i < SQL_N; i++) {
 		if (sqlite3_prepare_v3(st->db, store_sql[i], -1,
 		    SQLITE_PREPARE_PERSISTENT, &st->stmt[i], NULL) != SQLITE_OK) {
@@ -404,8 +520,20 @@ store_close(struct store *st)
 const char *
 store_errmsg(const struct store *st)
 {
-	return st != NULL && st->db != NULL ? sqlite3_errmsg(st->db) :
-	    "no database";
+	if (st == NULL || st->db == NULL)
+		return "no database";
+	/* (6) */
+	if (st->lasterr[0] != '\0')
+		return st->lasterr;
+	if ((sqlite3_extended_errcode(st->db) & 0xff) == SQLITE_FULL)
+		return "disk full (database or disk is full)";
+	return sqlite3_errmsg(st->db);
+}
+
+const char *
+store_open_note(const struct store *st)
+{
+	return st != NULL && st->note[0] != '\0' ? st->note : NULL;
 }
 
 int
@@ -413,8 +541,11 @@ store_begin(struct store *st)
 {
 	if (st->in_tx)
 		return 0;
-	if (store_exec_stmt(store_stmt(st, SQL_BEGIN)) == -1)
+	if (store_exec_stmt(store_stmt(st, SQL_BEGIN)) == -1) {
+		store_note_err(st);
 		return -1;
+	}
+	st->lasterr[0] = '\0';
 	st->in_tx = 1;
 	return 0;
 }
@@ -424,13 +555,20 @@ store_commit(struct store *st)
 {
 	if (!st->in_tx)
 		return 0;
-	if (store_exec_stmt(store_stmt(st, SQL_COMMIT)) == -1) {
-		/* A failed COMMIT leaves the transaction open: roll it back. */
-		sqlite3_exec(st->db, "ROLLBACK", NULL, NULL, NULL);
-		st->in_tx = 0;
+	st->in_tx = 0;
+	if (sqlite3_get_autocommit(st->db)) {
+		/* (6): a failed write (a full disk does) rolled it all back */
+		if (st->lasterr[0] == '\0')
+			store_note_err(st);
 		return -1;
 	}
-	st->in_tx = 0;
+	if (store_exec_stmt(store_stmt(st, SQL_COMMIT)) == -1) {
+		store_note_err(st);
+		/* A failed COMMIT may leave the transaction open: end it. */
+		if (!sqlite3_get_autocommit(st->db))
+			sqlite3_exec(st->db, "ROLLBACK", NULL, NULL, NULL);
+		return -1;
+	}
 	return 0;
 }
 

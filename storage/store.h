@@ -13,7 +13,7 @@
 #include <stddef.h>
 #include <stdint.h>
 
-#define STORE_SCHEMA_VERSION	4
+#define STORE_SCHEMA_VERSION	5
 #define STORE_ERR_LEN		1024
 #define STORE_NGRID		30	/* PIV points, [axial 1..5] x [row 1..6] */
 
@@ -73,6 +73,13 @@ int	store_open_readonly(struct store **out, const char *path,
 	    char err[STORE_ERR_LEN]);
 
 /*
+ * What the writer's open found worth saying without failing (the integrity
+ * check ran out of time, store.c (4)), for the caller to log.
+ * @retval a sentence, or NULL
+ */
+const char *store_open_note(const struct store *st);
+
+/*
  * Process-wide SQLite settings; call once in main() before any store is
  * opened (no memory statistics: their mutex costs on the hot path).
  */
@@ -81,7 +88,10 @@ void	store_library_init(void);
 /* Commit what is pending, finalize every statement, close.  NULL is fine. */
 void	store_close(struct store *st);
 
-/* The last SQLite error message of this connection. */
+/*
+ * Why the last call failed: SQLite's message, "disk full (...)" for a full
+ * disk, or what rolled a transaction back (store.c (6)).
+ */
 const char *store_errmsg(const struct store *st);
 
 /*
