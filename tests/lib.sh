@@ -19,16 +19,21 @@ start_sim() {
 	eval "$_n=$!"; pids="$pids $!"
 }
 
+# running PID: the process exists and has not exited (a zombie has).
+running() {
+	[ -r "/proc/$1/stat" ] && [ "$(sed 's/.*) //' "/proc/$1/stat" | cut -c1)" != Z ]
+}
+
 # start_daemon ARGS...: probed on $DB, $PORT, $DOMAIN; pid in $DAEMON.
 start_daemon() {
 	"$BUILD/probed" --domain "$DOMAIN" --db "$DB" \
 	    --http "127.0.0.1:$PORT" --rig-timeout 20 "$@" \
 	    >>"$T/probed.out" 2>>"$T/probed.log" &
 	DAEMON=$!; pids="$pids $DAEMON"
-	_i=0
+	_end=$(( $(date +%s) + 60 ))	# a busy machine: see run-tests --burn
 	until curl -s -o /dev/null "http://127.0.0.1:$PORT/status"; do
-		_i=$((_i + 1)); [ $_i -gt 200 ] && fail "probed did not start"
-		kill -0 "$DAEMON" 2>/dev/null || fail "probed exited"
+		[ "$(date +%s)" -gt $_end ] && fail "probed did not start in 60 s"
+		running "$DAEMON" || fail "probed exited"
 		sleep 0.05
 	done
 	TOKEN=$(cat "$(dirname "$DB")/probed.token")
@@ -61,4 +66,35 @@ wait_status() {
 		[ "$(date +%s)" -gt $_end ] && fail "timed out waiting for /status ~ $2 ($(status))"
 		sleep 0.05
 	done
+}
+
+# start_daemon_any ARGS...: as start_daemon, but on a port the kernel picks
+# (no clash with a test running beside this one); sets $PORT and $DAEMON.
+start_daemon_any() {
+	_l=$(cat "$T/probed.log" 2>/dev/null | wc -l)
+	"$BUILD/probed" --domain "$DOMAIN" --db "$DB" \
+	    --http 127.0.0.1:0 --rig-timeout 60 "$@" \
+	    >>"$T/probed.out" 2>>"$T/probed.log" &
+	DAEMON=$!; pids="$pids $DAEMON"
+	_end=$(( $(date +%s) + 60 ))
+	PORT=
+	while [ -z "$PORT" ]; do
+		[ "$(date +%s)" -gt $_end ] && fail "probed did not start in 60 s"
+		running "$DAEMON" || fail "probed exited"
+		PORT=$(tail -n +$((_l + 1)) "$T/probed.log" | sed -n \
+		    's|.*serving HTTP on http://127.0.0.1:\([0-9]*\)/.*|\1|p' | head -n 1)
+		[ -n "$PORT" ] || sleep 0.05
+	done
+	TOKEN=$(cat "$(dirname "$DB")/probed.token")
+}
+
+# exits_with CODE SECONDS PID: wait for PID (a child) and check its exit code.
+exits_with() {
+	_end=$(( $(date +%s) + $2 ))
+	while running "$3"; do
+		[ "$(date +%s)" -gt $_end ] && fail "pid $3 still running after $2 s"
+		sleep 0.05
+	done
+	_rc=0; wait "$3" || _rc=$?
+	[ "$_rc" = "$1" ] || fail "pid $3 exited $_rc, want $1"
 }
