@@ -133,24 +133,21 @@ dbfile_check(const struct dbfile *df, char *why, size_t len)
 	struct stat	sb, held;
 
 	/* (3) */
-	if (fstat(df->df_fd, &held) == 0 && held.st_nlink == 0) {
-		snprintf(why, len, "the file was deleted while in use");
-		return -1;
-	}
-	if (stat(df->df_path, &sb) == -1) {
-		if (errno == ENOENT || errno == ENOTDIR) {
-			snprintf(why, len, "the file was deleted or moved away "
-			    "while in use");
+	if (stat(df->df_path, &sb) == 0) {
+		if (sb.st_dev != df->df_dev || sb.st_ino != df->df_ino) {
+			snprintf(why, len, "the path now names another file "
+			    "(the database was replaced while in use)");
 			return -1;
 		}
-		return 0;	/* cannot tell (EACCES, EIO...): not a verdict */
+		return 0;
 	}
-	if (sb.st_dev != df->df_dev || sb.st_ino != df->df_ino) {
-		snprintf(why, len, "the path now names another file (the "
-		    "database was replaced while in use)");
+	if (errno == ENOENT || errno == ENOTDIR ||
+	    (fstat(df->df_fd, &held) == 0 && held.st_nlink == 0)) {
+		snprintf(why, len, "the file was deleted (or moved away) while "
+		    "in use");
 		return -1;
 	}
-	return 0;
+	return 0;	/* cannot tell (EACCES, EIO...): not a verdict */
 }
 
 void

@@ -108,7 +108,7 @@ http_get_status(struct http_req *rq, struct MHD_Connection *c)
 	char			 trial[768], last[512], eta[32], frac[32];
 	char			 force[32], probe[32], tp[32];
 	char			 e1[300], e2[80], e3[40], e4[80], e5[40], e6[40];
-	char			 e7[40];
+	char			 e7[40], e8[400];
 	int			 n;
 
 	status_read(&h->h_pd->pd_status, &s);
@@ -160,6 +160,8 @@ http_get_status(struct http_req *rq, struct MHD_Connection *c)
 	if (http_json_str(e6, sizeof(e6), s.ss_state) == -1 ||
 	    http_json_str(e1, sizeof(e1), s.ss_rig_id) == -1 ||
 	    http_json_str(e7, sizeof(e7), s.ss_rig_kind) == -1 ||
+	    (s.ss_error[0] == '\0' ? snprintf(e8, sizeof(e8), "null") :
+	    http_json_str(e8, sizeof(e8), s.ss_error)) == -1 ||
 	    http_json_str(e5, sizeof(e5), s.ss_trial_id != 0 ? s.ss_phase :
 	    "") == -1)
 		return http_reply_error(rq, c, 500, "internal", "status");
@@ -169,10 +171,10 @@ http_get_status(struct http_req *rq, struct MHD_Connection *c)
 	    "\"fraction\":%s},\"eta_s\":%s,\"last_force_n\":%s,"
 	    "\"sensor_t_ns\":%" PRId64 ",\"probe_mm\":%s,\"rig\":{\"id\":%s,"
 	    "\"kind\":%s},\"force_samples\":%" PRId64 ",\"campaigns_queued\":%d,"
-	    "\"last_campaign\":%s}",
+	    "\"error\":%s,\"last_campaign\":%s}",
 	    e6, s.ss_version, camp, trial, e5, s.ss_trials_done,
 	    s.ss_trials_total, frac, eta, force, s.ss_sensor_t_ns, probe, e1,
-	    e7, s.ss_force_samples, s.ss_campaigns_queued, last);
+	    e7, s.ss_force_samples, s.ss_campaigns_queued, e8, last);
 	if (n < 0 || (size_t)n >= sizeof(body))
 		return http_reply_error(rq, c, 500, "internal",
 		    "status too long");

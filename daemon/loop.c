@@ -514,7 +514,7 @@ loop_drain_commands(struct probed *pd)
 	struct probed_cmdq	*q = &pd->pd_cmdq;
 	struct probed_reply	 r;
 	struct probed_cmd	 c;
-	int			 n = 0;
+	int			 n = 0, failed;
 
 	for (;; n++) {
 		pthread_mutex_lock(&q->cq_mtx);
@@ -540,7 +540,8 @@ loop_drain_commands(struct probed *pd)
 		default:
 			runner_command(pd, &c, &r);
 			/* Read your writes: the answer leaves once committed. */
-			if (loop_commit(pd, 1) == -1 && !pd->pd_db_lost) {
+			failed = loop_commit(pd, 1) == -1;
+			if (failed && !pd->pd_db_lost) {
 				/*
 				 * Not recorded, so not done (the failure paused
 				 * the campaign): say so, and audit it once the
@@ -552,8 +553,11 @@ loop_drain_commands(struct probed *pd)
 				snprintf(r.pr_detail, sizeof(r.pr_detail),
 				    "%.180s; not done; it is audited once the "
 				    "database can be written", pd->pd_error);
-				runner_audit_defer(pd, &r);
 			}
+			if (!pd->pd_db_lost && (failed ||
+			    pd->pd_audit_unwritten))
+				runner_audit_defer(pd, &r);
+			pd->pd_audit_unwritten = 0;
 			break;
 		}
 		free(c.pcmd_spec);

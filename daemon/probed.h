@@ -170,6 +170,7 @@ struct probed {
 	int			 pd_store_failed;	/* a write failed: stop, pause */
 	int			 pd_db_lost;		/* the file was deleted or replaced */
 	struct probed_audit	 pd_audit_last;		/* the last command's audit row */
+	int			 pd_audit_unwritten;	/* ... and its INSERT failed */
 	struct probed_audit	 pd_audit_backlog[PROBED_AUDIT_BACKLOG];
 	int			 pd_naudit_backlog;	/* rows waiting for the database */
 	int64_t			 pd_audit_retry_wall;	/* wall ns of the next try */

@@ -642,11 +642,10 @@ runner_command(struct probed *pd, const struct probed_cmd *c,
 		    c->pcmd_id);
 		return;
 	}
-	if (runner_tx(pd) == -1) {
-		runner_reply(r, 500, "internal", "%s", store_errmsg(pd->pd_store));
-		return;
-	}
-	if (c->pcmd_type == PROBED_CMD_SUBMIT)
+	if (runner_tx(pd) == -1)
+		runner_reply(r, 503, "store_failed", "database %s: %s",
+		    pd->pd_cfg.pc_db, store_errmsg(pd->pd_store));
+	else if (c->pcmd_type == PROBED_CMD_SUBMIT)
 		runner_cmd_submit(pd, c, r);
 	else if (c->pcmd_type == PROBED_CMD_ACK_SAFETY)
 		runner_cmd_ack(pd, c->pcmd_actor[0] ? c->pcmd_actor : "api", r);
@@ -683,10 +682,13 @@ runner_command(struct probed *pd, const struct probed_cmd *c,
 	    pd->pd_trial.tr_row.st_id : 0;
 	snprintf(a->pa_note, sizeof(a->pa_note), "%s", c->pcmd_note);
 	snprintf(a->pa_result, sizeof(a->pa_result), "%s", result);
-	if (!pd->pd_db_lost && store_audit(pd->pd_store, a->pa_actor,
-	    a->pa_action, a->pa_campaign_id, a->pa_trial_id, a->pa_note,
-	    a->pa_result) == -1)
+	pd->pd_audit_unwritten = 0;
+	if (store_audit(pd->pd_store, a->pa_actor, a->pa_action,
+	    a->pa_campaign_id, a->pa_trial_id, a->pa_note, a->pa_result) ==
+	    -1) {
 		log_warnx("runner: audit: %s", store_errmsg(pd->pd_store));
+		pd->pd_audit_unwritten = 1;	/* the loop defers it */
+	}
 	log_info("operator %s: %s campaign %" PRId64 ": %s",
 	    c->pcmd_actor[0] ? c->pcmd_actor : "api",
 	    runner_cmd_names[c->pcmd_type], c->pcmd_type == PROBED_CMD_SUBMIT ?

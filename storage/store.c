@@ -292,10 +292,14 @@ store_quick_check(struct store *st, char *err)
 	if (rc == SQLITE_ROW) {
 		t = (const char *)sqlite3_column_text(s, 0);
 		if (t == NULL || strcmp(t, "ok") != 0) {
+			char	*nl;
+
 			snprintf(err, STORE_ERR_LEN, "store: %s: the file is "
 			    "corrupt (PRAGMA quick_check: %.300s); restore it "
 			    "from a backup or move it away", st->path,
 			    t != NULL ? t : "?");
+			while ((nl = strchr(err, '\n')) != NULL)
+				*nl = ' ';	/* one line */
 			rc = -1;
 		} else
 			rc = 0;
