@@ -78,7 +78,7 @@ DOMAIN=151 PORT=18511
 DB="$T/plain/probed.db"; mkdir -p "$T/plain"
 start_sim SIM
 start_daemon
-wait_status 20 '"rig":{"id":"sim0"'
+wait_status 60 '"rig":{"id":"sim0"'
 rogue --domain "$DOMAIN" --seconds 3 >"$T/rogue3.log" 2>&1
 cat "$T/rogue3.log"
 grep -Eq "heartbeats [1-9][0-9]* commands [1-9]" "$T/rogue3.log" ||

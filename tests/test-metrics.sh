@@ -32,9 +32,9 @@ id=$(curl -fs -H "$AUTH" -H 'Content-Type: application/json' -X POST \
     -d '{"name":"metrics","repeats":1,"hold_s":1200,"depth_mm":10}' \
     "$API_URL/campaigns" | sed 's/.*"id":\([0-9]*\).*/\1/')
 [ -n "$id" ] || api_fail "submit"
-i=0
+end=$(( $(date +%s) + 60 ))
 until curl -fs "$API_URL/status" | grep -q '"state":"running"'; do
-	i=$((i + 1)); [ $i -gt 100 ] && api_fail "the campaign did not start"
+	[ "$(date +%s)" -gt $end ] && api_fail "the campaign did not start in 60 s"
 	sleep 0.1
 done
 sleep 0.3

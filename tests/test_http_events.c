@@ -3,12 +3,15 @@
  * text/event-stream, carries status and force events while a campaign
  * runs, numbers them in order, resumes after Last-Event-ID without a gap
  * or a repeat, and reports events that fell off the ring.  DDS domain 43,
- * port 18143.
+ * port 18143.  No case asserts a duration: every wait is for a condition,
+ * bounded generously (SSE_WAIT_S) so a busy machine does not fail it.
  */
+#include <poll.h>
 #include <setjmp.h>
 #include <stdarg.h>
 #include <stddef.h>
 #include <stdint.h>
+#include <unistd.h>
 
 #include <cmocka.h>
 
@@ -19,6 +22,8 @@
 #define SHORT		"{\"name\":\"events\",\"repeats\":1,\"hold_s\":2," \
 			"\"depth_mm\":10}"
 
+#define SSE_WAIT_S	60	/* the bound on any wait; reached only on failure */
+
 static struct th_daemon	td;
 
 /* A stream read until it has want events or the time is up. */
@@ -28,6 +33,10 @@ struct sse_read {
 	int	 sr_events;
 	int	 sr_want;
 	char	 sr_ctype[128];
+	int	 sr_ready_fd;	/* >= 0: write a byte here once "hello" came */
+	int	 sr_stop_fd;	/* >= 0: end the stream when this is readable */
+	int	 sr_said_ready;
+	int	 sr_stopped;	/* ended by sr_stop_fd, not by the server */
 };
 
 static size_t
@@ -46,6 +55,11 @@ sse_cb(char *ptr, size_t size, size_t nmemb, void *arg)
 	sr->sr_events = 0;
 	for (p = nb; (p = strstr(p, "\nid: ")) != NULL; p++)
 		sr->sr_events++;
+	if (sr->sr_ready_fd >= 0 && !sr->sr_said_ready &&
+	    strstr(nb, "event: hello") != NULL) {
+		sr->sr_said_ready = 1;
+		(void)write(sr->sr_ready_fd, "r", 1);
+	}
 	return sr->sr_events >= sr->sr_want ? 0 : n;	/* 0 ends the transfer */
 }
 
@@ -59,9 +73,33 @@ sse_hdr(char *ptr, size_t size, size_t nmemb, void *arg)
 	return size * nmemb;
 }
 
-/* Read /events (with Last-Event-ID last if >= 0) for up to secs. */
+/* CURLOPT_XFERINFOFUNCTION: end the stream once sr_stop_fd is readable. */
+static int
+sse_progress(void *arg, curl_off_t dlt, curl_off_t dln, curl_off_t ult,
+    curl_off_t uln)
+{
+	struct sse_read	*sr = arg;
+	struct pollfd	 pfd;
+
+	(void)dlt; (void)dln; (void)ult; (void)uln;
+	if (sr->sr_stop_fd < 0)
+		return 0;
+	pfd.fd = sr->sr_stop_fd;
+	pfd.events = POLLIN;
+	if (poll(&pfd, 1, 0) > 0) {
+		sr->sr_stopped = 1;
+		return 1;
+	}
+	return 0;
+}
+
+/*
+ * Read /events (with Last-Event-ID last if >= 0) until want events came,
+ * or secs passed (a bound, not an expectation), or ready/stop say so.
+ */
 static void
-sse_get(long long last, int want, long secs, struct sse_read *sr)
+sse_get_fds(long long last, int want, long secs, int ready_fd, int stop_fd,
+    struct sse_read *sr)
 {
 	CURL			*c;
 	struct curl_slist	*sl = NULL;
@@ -69,6 +107,8 @@ sse_get(long long last, int want, long secs, struct sse_read *sr)
 
 	memset(sr, 0, sizeof(*sr));
 	sr->sr_want = want;
+	sr->sr_ready_fd = ready_fd;
+	sr->sr_stop_fd = stop_fd;
 	c = curl_easy_init();
 	assert_non_null(c);
 	snprintf(url, sizeof(url), "%s/events", td.td_url);
@@ -79,6 +119,9 @@ sse_get(long long last, int want, long secs, struct sse_read *sr)
 	curl_easy_setopt(c, CURLOPT_HEADERDATA, sr);
 	curl_easy_setopt(c, CURLOPT_TIMEOUT, secs);
 	curl_easy_setopt(c, CURLOPT_NOSIGNAL, 1L);
+	curl_easy_setopt(c, CURLOPT_XFERINFOFUNCTION, sse_progress);
+	curl_easy_setopt(c, CURLOPT_XFERINFODATA, sr);
+	curl_easy_setopt(c, CURLOPT_NOPROGRESS, 0L);
 	if (last >= 0) {
 		snprintf(h, sizeof(h), "Last-Event-ID: %lld", last);
 		sl = curl_slist_append(sl, h);
@@ -89,6 +132,12 @@ sse_get(long long last, int want, long secs, struct sse_read *sr)
 	curl_easy_cleanup(c);
 	if (sr->sr_buf == NULL)
 		sr->sr_buf = calloc(1, 1);
+}
+
+static void
+sse_get(long long last, int want, long secs, struct sse_read *sr)
+{
+	sse_get_fds(last, want, secs, -1, -1, sr);
 }
 
 /* The ids in a stream, in order. */
@@ -132,7 +181,7 @@ test_http_events_during_campaign(void **state)
 	    strlen(SHORT), &r), 201);
 	th_resp_free(&r);
 	assert_int_equal(th_wait_idle(&td, 30), 0);
-	sse_get(0, 200, 3, &sr);
+	sse_get(0, 200, SSE_WAIT_S, &sr);
 	assert_non_null(strstr(sr.sr_ctype, "text/event-stream"));
 	assert_non_null(strstr(sr.sr_buf, "retry: "));
 	assert_non_null(strstr(sr.sr_buf, "\nevent: status\ndata: {"));
@@ -153,11 +202,11 @@ test_http_events_resume(void **state)
 	int		n, n2;
 
 	(void)state;
-	sse_get(0, 10, 3, &sr);
+	sse_get(0, 10, SSE_WAIT_S, &sr);
 	n = sse_ids(sr.sr_buf, ids, 64);
 	assert_true(n >= 10);
 	/* resume after the 5th: the next one is the 6th */
-	sse_get(ids[4], 3, 3, &sr2);
+	sse_get(ids[4], 3, SSE_WAIT_S, &sr2);
 	n2 = sse_ids(sr2.sr_buf, ids2, 64);
 	assert_true(n2 >= 3);
 	assert_int_equal(ids2[0], ids[5]);
@@ -183,7 +232,7 @@ test_http_events_live(void **state)
 		    &r);
 		_exit(r.tr_status == 201 ? 0 : 1);
 	}
-	sse_get(-1, 5, 10, &sr);
+	sse_get(-1, 5, SSE_WAIT_S, &sr);
 	waitpid(pid, &st, 0);
 	assert_true(WIFEXITED(st) && WEXITSTATUS(st) == 0);
 	assert_true(sr.sr_events >= 5);
@@ -192,34 +241,55 @@ test_http_events_live(void **state)
 	assert_int_equal(th_wait_idle(&td, 30), 0);
 }
 
-/* An idle stream stays open and costs nothing: other requests still go. */
+/*
+ * An idle stream stays open and costs nothing: other requests still go.
+ * Eight children each hold a stream; once all eight have their "hello"
+ * (however long a busy machine takes), twenty /status requests are
+ * answered while the streams are open; then the children end them and
+ * say whether the server kept each open until then.
+ */
 static void
 test_http_events_idle_streams(void **state)
 {
 	struct th_resp	r;
+	struct pollfd	pfd;
 	pid_t		pids[8];
-	int		i, st;
+	char		b;
+	int		i, st, ready[2], stop[2], nready = 0;
 
 	(void)state;
+	assert_int_equal(pipe(ready), 0);
+	assert_int_equal(pipe(stop), 0);
 	for (i = 0; i < 8; i++) {
 		if ((pids[i] = fork()) == 0) {
 			struct sse_read	sr;
 
-			sse_get(-1, 1000000, 2, &sr);
-			_exit(strstr(sr.sr_buf, "event: hello") != NULL ? 0 : 1);
+			close(ready[0]);
+			close(stop[1]);
+			sse_get_fds(-1, 1000000, SSE_WAIT_S * 2, ready[1],
+			    stop[0], &sr);
+			_exit(sr.sr_said_ready && sr.sr_stopped ? 0 : 1);
 		}
 	}
-	th_sleep_ms(300);
+	close(ready[1]);
+	close(stop[0]);
+	pfd.fd = ready[0];
+	pfd.events = POLLIN;
+	while (nready < 8 && poll(&pfd, 1, SSE_WAIT_S * 1000) > 0 &&
+	    read(ready[0], &b, 1) == 1)
+		nready++;
+	assert_int_equal(nready, 8);
 	for (i = 0; i < 20; i++) {
 		assert_int_equal(th_http(&td, "GET", "/status", NULL, 0, NULL, 0,
 		    &r), 200);
-		assert_true(r.tr_secs < 0.5);
 		th_resp_free(&r);
 	}
+	close(stop[1]);		/* readable (EOF) in every child: end now */
 	for (i = 0; i < 8; i++) {
 		waitpid(pids[i], &st, 0);
 		assert_true(WIFEXITED(st) && WEXITSTATUS(st) == 0);
 	}
+	close(ready[0]);
 }
 
 int

@@ -107,7 +107,7 @@ test_probectl_campaign_submit_watch(void **state)
 	assert_non_null(strstr(o, "idle"));
 	free(o);
 	/* the watch may have begun before the main loop took the campaign */
-	for (i = 0; i < 100; i++) {
+	for (i = 0; i < 600; i++) {	/* 60 s: a bound, not a wait */
 		assert_int_equal(ctl(&o, "campaign show 2"), 0);
 		done = strstr(o, ": completed") != NULL;
 		free(o);

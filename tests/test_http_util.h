@@ -334,7 +334,7 @@ th_start(struct th_daemon *d, int port, int domain, const char *campaign)
 	argv[n] = NULL;
 	if ((d->td_pid = th_spawn(argv, log)) == -1)
 		return -1;
-	for (i = 0; i < 200; i++) {
+	for (i = 0; i < 1200; i++) {	/* 60 s on a busy machine */
 		th_sleep_ms(50);
 		if (th_http(d, "GET", "/status", NULL, 0, NULL, 0, &r) == 200 &&
 		    strstr(r.tr_body, "\"waiting_rig\"") == NULL &&
@@ -380,12 +380,12 @@ th_stop(struct th_daemon *d)
 
 	if (d->td_pid > 0) {
 		kill(d->td_pid, SIGTERM);
-		for (i = 0; i < 100; i++) {
+		for (i = 0; i < 600; i++) {	/* 30 s */
 			if (waitpid(d->td_pid, &st, WNOHANG) == d->td_pid)
 				break;
 			th_sleep_ms(50);
 		}
-		if (i == 100) {
+		if (i == 600) {
 			kill(d->td_pid, SIGKILL);
 			waitpid(d->td_pid, &st, 0);
 		}

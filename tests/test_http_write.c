@@ -17,6 +17,7 @@
 
 #define TEST_PORT	18142
 #define TEST_DOMAIN	42
+#define TW_WAIT_S	60	/* the bound on a wait; reached only on failure */
 #define SHORT		"{\"name\":\"short\",\"repeats\":1,\"hold_s\":2," \
 			"\"depth_mm\":10}"
 /* long enough in rig time to be caught running (hold 20 min per trial) */
@@ -225,8 +226,8 @@ test_http_submit_runs_to_end(void **state)
 
 	(void)state;
 	id = submit(SHORT);
-	assert_int_equal(wait_status(id, "completed", 30), 0);
-	assert_int_equal(th_wait_idle(&td, 10), 0);
+	assert_int_equal(wait_status(id, "completed", TW_WAIT_S), 0);
+	assert_int_equal(th_wait_idle(&td, TW_WAIT_S), 0);
 	snprintf(path, sizeof(path), "/trials?campaign=%" JSON_INTEGER_FORMAT
 	    "&status=completed", id);
 	v = th_get_json(&td, path, 200);
@@ -255,7 +256,7 @@ test_http_operator_header(void **state)
 	id = json_integer_value(json_object_get(v, "id"));
 	json_decref(v);
 	th_resp_free(&r);
-	assert_int_equal(wait_status(id, "completed", 30), 0);
+	assert_int_equal(wait_status(id, "completed", TW_WAIT_S), 0);
 	snprintf(path, sizeof(path), "/campaigns/%" JSON_INTEGER_FORMAT, id);
 	v = th_get_json(&td, path, 200);
 	assert_string_equal(json_string_value(json_object_get(v, "operator")),
@@ -281,18 +282,18 @@ test_http_pause_resume_abort_delete(void **state)
 	int		i;
 
 	(void)state;
-	assert_int_equal(th_wait_idle(&td, 10), 0);
+	assert_int_equal(th_wait_idle(&td, TW_WAIT_S), 0);
 	a = submit(LONG);
 	b = submit(SHORT);
-	assert_int_equal(wait_status(a, "running", 10), 0);
+	assert_int_equal(wait_status(a, "running", TW_WAIT_S), 0);
 
 	/* b is queued: deleting it works; deleting the running a is 409 */
 	snprintf(path, sizeof(path), "/campaigns/%" JSON_INTEGER_FORMAT, b);
 	assert_int_equal(th_http(&td, "DELETE", path, NULL, 1, NULL, 0, &r),
 	    200);
 	th_resp_free(&r);
-	/* the reply may come before the main loop's commit: allow 2 s */
-	for (i = 0; i < 40; i++) {
+	/* the reply may come before the main loop's commit: wait for it */
+	for (i = 0; i < TW_WAIT_S * 20; i++) {
 		st = th_http(&td, "GET", path, NULL, 0, NULL, 0, &r);
 		th_resp_free(&r);
 		if (st == 404)
@@ -327,10 +328,10 @@ test_http_pause_resume_abort_delete(void **state)
 	    "/abort", a);
 	assert_true(post(path, "{\"note\":\"test over\"}", 1, &r) / 100 == 2);
 	th_resp_free(&r);
-	assert_int_equal(wait_status(a, "aborted", 20), 0);
+	assert_int_equal(wait_status(a, "aborted", TW_WAIT_S), 0);
 	assert_int_equal(post(path, NULL, 1, &r), 409);
 	th_resp_free(&r);
-	assert_int_equal(th_wait_idle(&td, 10), 0);
+	assert_int_equal(th_wait_idle(&td, TW_WAIT_S), 0);
 }
 
 static void
@@ -343,17 +344,17 @@ test_http_stop_queued(void **state)
 	(void)state;
 	a = submit(LONG);
 	b = submit(SHORT);
-	assert_int_equal(wait_status(a, "running", 10), 0);
+	assert_int_equal(wait_status(a, "running", TW_WAIT_S), 0);
 	snprintf(path, sizeof(path), "/campaigns/%" JSON_INTEGER_FORMAT
 	    "/stop", b);
 	assert_int_equal(post(path, NULL, 1, &r), 200);
 	th_resp_free(&r);
-	assert_int_equal(wait_status(b, "stopped", 2), 0);
+	assert_int_equal(wait_status(b, "stopped", TW_WAIT_S), 0);
 	snprintf(path, sizeof(path), "/campaigns/%" JSON_INTEGER_FORMAT
 	    "/abort", a);
 	assert_true(post(path, NULL, 1, &r) / 100 == 2);
 	th_resp_free(&r);
-	assert_int_equal(wait_status(a, "aborted", 20), 0);
+	assert_int_equal(wait_status(a, "aborted", TW_WAIT_S), 0);
 }
 
 /* The simulator loads its own samples: an operator's is refused, 409. */

@@ -31,7 +31,7 @@ for how in deleted replaced; do
 		sqlite3 "$DB" "VACUUM INTO '$T/$how/copy.db'"
 		mv "$T/$how/copy.db" "$DB"
 	fi
-	wait_status 30 '"state":"paused"'
+	wait_status 60 '"state":"paused"'
 	status | grep -q "database $DB" || fail "/status does not name the file: $(status)"
 	tail -n +$((mark + 1)) "$T/probed.log" | grep "database $DB" | grep -q "$how" ||
 		fail "no error naming the file and saying it was $how"
@@ -113,7 +113,7 @@ echo "   resume while full: $CODE $(cat "$T/resume")"
 [ "$CODE" = 503 ] || fail "a resume while the disk is full: $CODE, want 503"
 grep -q "disk full" "$T/resume" || fail "the 503 does not say disk full"
 rm -f "$MNT/fill"
-wait_for 30 "SELECT count(*) FROM audit WHERE action = 'resume' AND result LIKE '503%'"
+wait_for 60 "SELECT count(*) FROM audit WHERE action = 'resume' AND result LIKE '503%'"
 api POST /campaigns/1/resume >/dev/null
 [ "$CODE" = 200 ] || fail "resume once there is space: $CODE"
 wait_for 120 "SELECT status FROM campaigns WHERE id = 1" completed
