@@ -70,7 +70,7 @@ struct http {
 struct http_query {
 	char		 hq_key[HTTP_QUERY_MAX][HTTP_QUERY_KEY_MAX + 1];
 	int		 hq_n;
-	const char	*hq_err;	/* the first problem; static text */
+	const char	*hq_err;	/* the first problem: static text, or the request's rq_unknown */
 };
 
 /* The per-request context: allocated on the first call, freed on completion. */
