@@ -10,7 +10,9 @@
  * as the server's MHD does before http.c sees the arguments.  Invariants:
  * a matched route's method is the one asked for, an {id} is positive, a
  * {sid} is a word; a parsed integer is in range, a parsed real is finite;
- * http_utf8_ok() agrees with jansson's UTF-8 check.
+ * http_utf8_ok() agrees with jansson's UTF-8 check; http_target_ok() refuses
+ * every target with a control byte; an argument http_query_unknown() names
+ * is one of those admitted and not in the route's list.
  */
 #include <math.h>
 #include <stdint.h>
@@ -29,10 +31,11 @@ static const char *const fuzz_methods[] = {
 };
 
 static void
-fuzz_query(char *qs)
+fuzz_query(char *qs, const char *known)
 {
 	struct http_query	 hq;
 	char			*kv, *val, *next;
+	const char		*unk;
 	int64_t			 iv;
 	double			 dv;
 
@@ -61,6 +64,11 @@ fuzz_query(char *qs)
 		if (http_parse_real(val, &dv) == 0 && !isfinite(dv))
 			abort();
 	}
+	if ((unk = http_query_unknown(&hq, known)) != NULL &&
+	    (unk < hq.hq_key[0] || unk >= hq.hq_key[hq.hq_n] ||
+	    (known != NULL && strstr(known, unk) == known && (known[strlen(unk)]
+	    == ',' || known[strlen(unk)] == '\0'))))
+		abort();
 }
 
 int
@@ -70,6 +78,7 @@ LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
 	json_t		*j;
 	char		*buf, *qs, sid[HTTP_SID_LEN], allow[64];
 	int64_t		 id;
+	size_t		 k;
 	int		 r, known, badid;
 
 	if (size < 1)
@@ -87,6 +96,10 @@ LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
 		return 0;
 	memcpy(buf, data, size);
 	buf[size] = '\0';
+	for (k = 0; k < strlen(buf); k++)
+		if (((unsigned char)buf[k] < 0x20 || buf[k] == 0x7f) &&
+		    http_target_ok(buf))
+			abort();
 	if ((qs = strchr(buf, '?')) != NULL)
 		*qs++ = '\0';
 	r = http_route_find(buf, method, &id, sid, sizeof(sid), &known, &badid);
@@ -104,7 +117,7 @@ LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
 			abort();
 	}
 	if (qs != NULL)
-		fuzz_query(qs);
+		fuzz_query(qs, r >= 0 ? http_routes[r].hr_query : "limit,offset");
 	free(buf);
 	return 0;
 }
