@@ -106,7 +106,10 @@ scenario rig_killed
 start_sim SIM --seed 5 --pace 10
 start_daemon --campaign "$T/short.json"
 wait_status 60 '"phase":"insert"'
-sleep 0.3
+# Kill it once the running trial has recorded something (a fixed 0.3 s
+# could land between two trials on a busy machine).
+wait_for 60 "SELECT count(*) > 0 FROM force_samples f JOIN trials t ON
+    t.id = f.trial_id WHERE t.status = 'running'"
 kill -9 "$SIM"
 wait_for 60 "SELECT count(*) FROM trials WHERE status = 'faulted'"
 q "SELECT reason FROM trials WHERE status = 'faulted'" | grep -q "rig lost\|silent" ||
