@@ -4,10 +4,13 @@
  *
  * Owns struct http and MHD's daemon.  Borrows struct probed for the status
  * snapshot, the live feed and the command queue.  Design notes:
- * (1) MHD calls http_dispatch() at least twice per request: first to
- *     announce it (we allocate struct http_req and match the route), then
- *     once per body chunk, then with *upload_data_size == 0 to ask for the
- *     reply.  The context is freed in http_completed() only.
+ * (1) http_uri_seen() allocates struct http_req when MHD has read the
+ *     request line (before it decodes the target, see (8)).  MHD then calls
+ *     http_dispatch() at least twice: first to announce the request (we
+ *     check the framing and match the route), then once per body chunk,
+ *     then with *upload_data_size == 0 to ask for the reply.  The context
+ *     is freed in http_completed() only, which MHD calls for every request
+ *     whose line it logged, dispatched or not.
  * (2) Routing is one table: method, path pattern, handler, whether it needs
  *     the bearer token.  A path that matches with another method gets 405
  *     and an Allow header; none gets 404.
