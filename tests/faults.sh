@@ -28,10 +28,16 @@ intact() {
 
 campaign_id() { q "SELECT max(id) FROM campaigns"; }
 
-# resume_when_back: resume once a restarted rig is there (409
-# rig_unavailable until the daemon has seen it), within 60 s.
+# resume_when_back MARK: resume once the restarted rig is there: the
+# daemon logged its new incarnation after line MARK of probed.log (the
+# killed one's liveliness has lapsed by then), and the resume is retried
+# while it is 409 rig_unavailable; within 60 s.
 resume_when_back() {
 	_end=$(( $(date +%s) + 60 ))
+	until tail -n +$(($1 + 1)) "$T/probed.log" | grep -q "new incarnation of the rig"; do
+		[ "$(date +%s)" -gt $_end ] && fail "the daemon did not see the restarted rig in 60 s"
+		sleep 0.1
+	done
 	while :; do
 		api POST "/campaigns/$(campaign_id)/resume" >"$T/resume.out"
 		[ "$CODE" = 200 ] && return 0
@@ -120,8 +126,9 @@ wait_for 60 "SELECT status FROM campaigns" paused
 intact
 api POST "/campaigns/$(campaign_id)/resume" >/dev/null
 [ "$CODE" = 409 ] || fail "resume without a rig: $CODE"
+mark=$(wc -l <"$T/probed.log")
 start_sim SIM --seed 5
-resume_when_back
+resume_when_back "$mark"
 finishes 2
 intact
 
@@ -134,9 +141,10 @@ for f in dropout@1 silent@1 nostart stuck@1:2; do
 	echo "   $(q "SELECT reason FROM trials WHERE status = 'faulted'")"
 	wait_for 60 "SELECT status FROM campaigns" paused
 	intact
+	mark=$(wc -l <"$T/probed.log")
 	kill -9 "$SIM"
 	start_sim SIM --seed 6
-	resume_when_back
+	resume_when_back "$mark"
 	finishes 2
 	intact
 done

@@ -100,6 +100,8 @@ printf '{"repeats": 0}' > "$T/bad.json"
 code 2 "repeats" --sim --db "$T/e.db" --campaign "$T/bad.json" --http 127.0.0.1:0 --domain $d
 head -c 4096 /dev/urandom > "$T/garbage.db"
 code 2 "$T/garbage.db" --db "$T/garbage.db" --http 127.0.0.1:0 --domain $d
+sqlite3 "$T/newer.db" "PRAGMA user_version = 99"
+code 2 "newer than this probed" --sim --db "$T/newer.db" --http 127.0.0.1:0 --domain $d
 code 1 "no rig reported" --db "$T/f.db" --http 127.0.0.1:0 --domain $d --rig-timeout 1
 printf '{"methods":[{"method":"direct","speed_mm_s":20}],"depth_mm":5,"repeats":1,"hold_s":0}' > "$T/one.json"
 code 0 "database: $T/g.db" --sim --once --db "$T/g.db" --campaign "$T/one.json" --http 127.0.0.1:0 --domain $d
