@@ -794,8 +794,16 @@ loop_watch_silence(struct probed *pd)
 	if (t->tr_state != TRIAL_S_TARE && t->tr_state != TRIAL_S_INSERT &&
 	    t->tr_state != TRIAL_S_HOLD && t->tr_state != TRIAL_S_RETRACT)
 		return;
-	if (t->tr_preflight[0] != '\0')
-		return;		/* waiting, not granting: nothing is due */
+	if (t->tr_preflight[0] != '\0') {
+		/*
+		 * Waiting, not granting: nothing is due, and the silence is
+		 * ours.  It counts from the end of the wait, so an abort during
+		 * a failing pre-flight check ends the trial aborted, not
+		 * "rig silent" (tests/faults.sh, preflight, on a busy machine).
+		 */
+		pd->pd_last_rx_wall = now;
+		return;
+	}
 	lease = (int64_t)(pd->pd_cfg.pc_lease_s * 1e9);
 	if (!pd->pd_rig_hardware)
 		lease *= 5;
