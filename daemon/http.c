@@ -72,7 +72,7 @@
 /*
  * (2), (7): method, path, handler, needs the token, and the query
  * arguments the handler reads (comma-separated; NULL: none).  openapi.json
- * lists the same arguments per route (tests/openapi_params.sh checks).
+ * lists the same arguments per route (tests/strict_http.sh checks).
  */
 const struct http_route http_routes[] = {
 	/* method	path					handler				auth	query arguments */

@@ -543,16 +543,17 @@ loop_drain_commands(struct probed *pd)
 			failed = loop_commit(pd, 1) == -1;
 			if (failed && !pd->pd_db_lost) {
 				/*
-				 * Not recorded, so not done (the failure paused
-				 * the campaign): say so, and audit it once the
-				 * database takes writes again.
+				 * Not recorded (the failure stopped motion and
+				 * paused the campaign): say so, and audit it
+				 * once the database takes writes again.
 				 */
 				r.pr_status = 503;
 				snprintf(r.pr_error, sizeof(r.pr_error),
 				    "store_failed");
 				snprintf(r.pr_detail, sizeof(r.pr_detail),
-				    "%.180s; not done; it is audited once the "
-				    "database can be written", pd->pd_error);
+				    "%.150s; not recorded: motion stopped, "
+				    "campaign paused; audited once the database "
+				    "can be written", pd->pd_error);
 			}
 			if (!pd->pd_db_lost && (failed ||
 			    pd->pd_audit_unwritten))
