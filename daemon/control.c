@@ -368,6 +368,7 @@ control_command(struct probed *pd, const struct probed_cmd *c,
     struct probed_reply *r)
 {
 	const struct core	*co = pd->pd_core;
+	struct probed_audit	*a;
 	char			 status[16] = "", result[300];
 	int			 rc, current;
 
@@ -377,12 +378,22 @@ control_command(struct probed *pd, const struct probed_cmd *c,
 		    (int)c->pcmd_type);
 		return;
 	}
-	if (loop_tx(pd) == -1) {
-		control_reply(r, 503, "store_failed", "%s",
-		    store_errmsg(pd->pd_store));
+	if (pd->pd_db_lost) {
+		/* Nothing can be recorded, the audit row included: say so. */
+		control_reply(r, 503, "store_lost", "%.200s; nothing is done or "
+		    "recorded until probed is restarted", co->co_error);
+		log_warnx("operator %s: %s campaign %" PRId64 ": refused, not "
+		    "audited: the database is gone", c->pcmd_actor[0] ?
+		    c->pcmd_actor : "api", control_cmd_names[c->pcmd_type],
+		    c->pcmd_id);
 		return;
 	}
 	current = c->pcmd_id != 0 && c->pcmd_id == co->co_camp.cp_id;
+	if (loop_tx(pd) == -1) {
+		control_reply(r, 503, "store_failed", "database %s: %s",
+		    pd->pd_cfg.pc_db, store_errmsg(pd->pd_store));
+		goto audit;
+	}
 	switch (c->pcmd_type) {
 	case PROBED_CMD_SUBMIT:
 		control_submit(pd, c, r);
@@ -423,6 +434,7 @@ control_command(struct probed *pd, const struct probed_cmd *c,
 			control_other(pd, c, status, r);
 		break;
 	}
+audit:
 	/* (1) */
 	snprintf(result, sizeof(result), "%d %s%s%s", r->pr_status,
 	    r->pr_error[0] ? r->pr_error : "ok", r->pr_detail[0] ? ": " : "",
@@ -431,14 +443,74 @@ control_command(struct probed *pd, const struct probed_cmd *c,
 	if (c->pcmd_type == PROBED_CMD_DELETE && r->pr_status == 200)
 		snprintf(result, sizeof(result), "200 ok: campaign %" PRId64
 		    " deleted", c->pcmd_id);
-	if (store_audit(pd->pd_store, c->pcmd_actor[0] ? c->pcmd_actor : "api",
-	    control_cmd_names[c->pcmd_type], c->pcmd_type == PROBED_CMD_SUBMIT ?
-	    r->pr_id : (c->pcmd_type == PROBED_CMD_DELETE &&
-	    r->pr_status == 200) || r->pr_status == 404 ? 0 : c->pcmd_id,
-	    current ? loop_trial_id(pd) : 0, c->pcmd_note, result) == -1)
+	a = &pd->pd_audit_last;
+	memset(a, 0, sizeof(*a));
+	snprintf(a->pa_actor, sizeof(a->pa_actor), "%s", c->pcmd_actor[0] ?
+	    c->pcmd_actor : "api");
+	snprintf(a->pa_action, sizeof(a->pa_action), "%s",
+	    control_cmd_names[c->pcmd_type]);
+	a->pa_campaign_id = c->pcmd_type == PROBED_CMD_SUBMIT ? r->pr_id :
+	    (c->pcmd_type == PROBED_CMD_DELETE && r->pr_status == 200) ||
+	    r->pr_status == 404 ? 0 : c->pcmd_id;
+	a->pa_trial_id = current ? loop_trial_id(pd) : 0;
+	snprintf(a->pa_note, sizeof(a->pa_note), "%s", c->pcmd_note);
+	snprintf(a->pa_result, sizeof(a->pa_result), "%s", result);
+	pd->pd_audit_unwritten = 0;
+	if (store_audit(pd->pd_store, a->pa_actor, a->pa_action,
+	    a->pa_campaign_id, a->pa_trial_id, a->pa_note, a->pa_result) ==
+	    -1) {
 		log_warnx("control: audit: %s", store_errmsg(pd->pd_store));
+		pd->pd_audit_unwritten = 1;	/* the loop defers it */
+	}
 	log_info("operator %s: %s campaign %" PRId64 ": %s",
 	    c->pcmd_actor[0] ? c->pcmd_actor : "api",
 	    control_cmd_names[c->pcmd_type], c->pcmd_type == PROBED_CMD_SUBMIT ?
 	    r->pr_id : c->pcmd_id, result);
+}
+
+void
+control_audit_defer(struct probed *pd, const struct probed_reply *r)
+{
+	struct probed_audit	*a;
+
+	if (pd->pd_naudit_backlog == PROBED_AUDIT_BACKLOG) {
+		log_warnx("control: %d operator actions wait for the database; "
+		    "the oldest is dropped from the audit log",
+		    PROBED_AUDIT_BACKLOG);
+		memmove(&pd->pd_audit_backlog[0], &pd->pd_audit_backlog[1],
+		    sizeof(pd->pd_audit_backlog[0]) *
+		    (PROBED_AUDIT_BACKLOG - 1));
+		pd->pd_naudit_backlog--;
+	}
+	a = &pd->pd_audit_backlog[pd->pd_naudit_backlog++];
+	*a = pd->pd_audit_last;
+	snprintf(a->pa_result, sizeof(a->pa_result), "%d %s: %s",
+	    r->pr_status, r->pr_error, r->pr_detail);
+}
+
+int
+control_audit_flush(struct probed *pd)
+{
+	const struct probed_audit	*a;
+	int				 i;
+
+	if (pd->pd_naudit_backlog == 0)
+		return 0;
+	if (pd->pd_dirty || pd->pd_db_lost || store_begin(pd->pd_store) == -1)
+		return -1;
+	for (i = 0; i < pd->pd_naudit_backlog; i++) {
+		a = &pd->pd_audit_backlog[i];
+		if (store_audit(pd->pd_store, a->pa_actor, a->pa_action,
+		    a->pa_campaign_id, a->pa_trial_id, a->pa_note,
+		    a->pa_result) == -1)
+			break;
+	}
+	if (i < pd->pd_naudit_backlog || store_commit(pd->pd_store) == -1) {
+		(void)store_commit(pd->pd_store);	/* rolls back */
+		return -1;
+	}
+	log_info("control: %d deferred operator actions are in the audit log "
+	    "now", pd->pd_naudit_backlog);
+	pd->pd_naudit_backlog = 0;
+	return 0;
 }

@@ -39,6 +39,15 @@ int	control_load(struct probed *pd);
 /* At start-up: a safety stop left latched by an earlier run, to the core. */
 void	control_restore_latch(struct probed *pd);
 
+/*
+ * A command whose record the database could not take (a full disk): keep
+ * its audit row, with the reply it got, to write once it can.
+ */
+void	control_audit_defer(struct probed *pd, const struct probed_reply *r);
+
+/* Write the deferred audit rows.  @retval 0 (or none), -1 not yet */
+int	control_audit_flush(struct probed *pd);
+
 /* Queued campaigns, for /status (counted after every change). */
 int	control_queued(struct probed *pd);
 

@@ -35,6 +35,7 @@
 #include "cmdq.h"
 #include "control.h"
 #include "core.h"
+#include "dbfile.h"
 #include "feed.h"
 #include "log.h"
 #include "loop.h"
@@ -49,6 +50,7 @@
 #define LOOP_FEED_FORCE_NS	INT64_C(50000000)	/* live force: 20 Hz of rig time */
 #define LOOP_COMMIT_NS		INT64_C(20000000)	/* see (3) */
 #define LOOP_DISK_NS		INT64_C(1000000000)	/* free disk, checked each second */
+#define LOOP_DB_CHECK_NS	INT64_C(1000000000)	/* loop_watch_db() */
 
 int64_t
 loop_mono_ns(void)
@@ -733,7 +735,7 @@ loop_pace(struct probed *pd, int64_t mono)
 
 /* --- commands, commits, grants ---------------------------------------- */
 
-static void	loop_commit(struct probed *, int);
+static int	loop_commit(struct probed *, int);
 
 /* Take the commands other threads posted; answer them.  @retval how many */
 static int
@@ -741,7 +743,7 @@ loop_drain_commands(struct probed *pd)
 {
 	struct probed_reply	r;
 	struct probed_cmd	c;
-	int			n = 0;
+	int			n = 0, failed;
 
 	while (cmdq_take(&pd->pd_cmdq, &c) == 1) {
 		n++;
@@ -757,9 +759,28 @@ loop_drain_commands(struct probed *pd)
 		default:
 			control_command(pd, &c, &r);
 			loop_effects(pd);
-			pd->pd_queued = control_queued(pd);
+			if (!pd->pd_db_lost)
+				pd->pd_queued = control_queued(pd);
 			/* Read your writes: the answer leaves once committed. */
-			loop_commit(pd, 1);
+			failed = loop_commit(pd, 1) == -1;
+			if (failed && !pd->pd_db_lost) {
+				/*
+				 * Not recorded (the failure stopped motion and
+				 * paused the campaign): say so, and audit it
+				 * once the database takes writes again.
+				 */
+				r.pr_status = 503;
+				snprintf(r.pr_error, sizeof(r.pr_error),
+				    "store_failed");
+				snprintf(r.pr_detail, sizeof(r.pr_detail),
+				    "%.150s; not recorded: motion stopped, "
+				    "campaign paused; audited once the database "
+				    "can be written", pd->pd_core->co_error);
+			}
+			if (!pd->pd_db_lost && (failed ||
+			    pd->pd_audit_unwritten))
+				control_audit_defer(pd, &r);
+			pd->pd_audit_unwritten = 0;
 			break;
 		}
 		free(c.pcmd_spec);
@@ -841,24 +862,64 @@ loop_timeout(const struct probed *pd)
 	return left < LOOP_WAIT ? left : LOOP_WAIT;
 }
 
-/* (3): commit once the transaction is old enough, or now when forced. */
-static void
+/*
+ * (3): commit once the transaction is old enough, or now when forced.
+ * @retval 0 committed or nothing due, -1 a write or the commit failed
+ */
+static int
 loop_commit(struct probed *pd, int force)
 {
 	int64_t	now = loop_mono_ns();
+	int	rc = 0;
 
-	if (pd->pd_store_failed)
+	if (pd->pd_store_failed) {
 		loop_store_failed(pd, "write");
+		rc = -1;
+	}
 	if (!pd->pd_dirty)
-		return;
+		return rc;
 	if (pd->pd_tx_mono == 0)
 		pd->pd_tx_mono = now;
 	if (!force && now - pd->pd_tx_mono < LOOP_COMMIT_NS)
-		return;
+		return rc;
 	pd->pd_dirty = 0;
 	pd->pd_tx_mono = 0;
-	if (store_commit(pd->pd_store) == -1)
+	if (store_commit(pd->pd_store) == -1) {
 		loop_store_failed(pd, "commit");
+		rc = -1;
+	}
+	return rc;
+}
+
+/*
+ * Once a second: is the database file still the one we hold (dbfile.c
+ * (3))?  One that was deleted or replaced is handled like a database that
+ * refuses writes (stop motion, fault the trial, pause), for good: nothing
+ * is recorded and every command is refused until probed is restarted.
+ * Also write the audit rows a full disk held back, once it can.
+ */
+static void
+loop_watch_db(struct probed *pd)
+{
+	int64_t	now = loop_mono_ns();
+	char	why[200];
+
+	if (pd->pd_naudit_backlog > 0 && now >= pd->pd_audit_retry_mono &&
+	    control_audit_flush(pd) == -1)
+		pd->pd_audit_retry_mono = now + LOOP_DB_CHECK_NS;
+	if (pd->pd_db_lost || pd->pd_dbfile == NULL ||
+	    now - pd->pd_db_check_mono < LOOP_DB_CHECK_NS)
+		return;
+	pd->pd_db_check_mono = now;
+	if (dbfile_check(pd->pd_dbfile, why, sizeof(why)) == 0)
+		return;
+	pd->pd_db_lost = 1;
+	snprintf(pd->pd_store_errmsg, sizeof(pd->pd_store_errmsg), "%.120s",
+	    why);
+	pd->pd_store_failed = 1;
+	loop_store_failed(pd, "lost");
+	log_warnx("database %s: nothing more is recorded and every command is "
+	    "refused; restart probed", pd->pd_cfg.pc_db);
 }
 
 /* Free disk beside the database (MiB), for the pre-flight check. */
@@ -969,13 +1030,14 @@ loop_run(struct probed *pd)
 		tk.tk_grant_mono_ns = lk->lk_grant_mono;
 		core_on_tick(pd->pd_core, &tk);
 		loop_effects(pd);
-		if (pd->pd_core->co_camp.cp_id != prev_camp)
+		if (pd->pd_core->co_camp.cp_id != prev_camp && !pd->pd_db_lost)
 			pd->pd_queued = control_queued(pd);
-		loop_commit(pd, n == 0 || ncmd > 0 || loop_commit_now ||
+		(void)loop_commit(pd, n == 0 || ncmd > 0 || loop_commit_now ||
 		    pd->pd_core->co_camp.cp_id != prev_camp ||
 		    pd->pd_core->co_trial.tr_seq != prev_seq ||
 		    (int)pd->pd_core->co_trial.tr_state != prev_trial_state ||
 		    pd->pd_core->co_trial.tr_transitions != prev_transitions);
+		loop_watch_db(pd);
 		if (loop_grant(pd, &last_hb) == -1)
 			return -1;
 		loop_pace(pd, tk.tk_mono_ns);

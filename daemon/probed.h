@@ -24,6 +24,7 @@
 
 struct rig;
 struct store;
+struct dbfile;
 struct http;
 struct simnode;
 struct feed;
@@ -135,9 +136,33 @@ struct probed_link {
 
 struct core;
 
+/*
+ * One audit row (storage/README.md, "audit"), kept in memory when the
+ * database could not take it (disk full): written once it can.
+ */
+struct probed_audit {
+	char	pa_actor[64];
+	char	pa_action[16];
+	int64_t	pa_campaign_id;		/* 0: none */
+	int64_t	pa_trial_id;		/* 0: none */
+	char	pa_note[256];
+	char	pa_result[300];
+};
+
+#define PROBED_AUDIT_BACKLOG	64
+
+/* How probed ends (README, "Exit codes"). */
+#define PROBED_EXIT_OK		0	/* done, or stopped by SIGTERM/SIGINT */
+#define PROBED_EXIT_FAILED	1	/* --once: a campaign did not complete;
+					   no rig; DDS or the main loop failed */
+#define PROBED_EXIT_REFUSED	2	/* a bad option, or refused at start-up:
+					   database in use, unusable or corrupt,
+					   HTTP address in use */
+
 struct probed {
 	struct probed_config	 pd_cfg;
 	/* handles */
+	struct dbfile		*pd_dbfile;	/* the database file, locked */
 	struct rig		*pd_rig;
 	struct store		*pd_store;
 	struct http		*pd_http;
@@ -155,6 +180,14 @@ struct probed {
 	int64_t			 pd_tx_mono;	/* monotonic ns the transaction began */
 	int			 pd_store_failed; /* a write failed: stop, pause */
 	char			 pd_store_errmsg[128];
+	int			 pd_db_lost;	/* the file was deleted or replaced */
+	/* operator actions the database could not record yet (disk full) */
+	struct probed_audit	 pd_audit_last;		/* the last command's row */
+	int			 pd_audit_unwritten;	/* ... and its INSERT failed */
+	struct probed_audit	 pd_audit_backlog[PROBED_AUDIT_BACKLOG];
+	int			 pd_naudit_backlog;
+	int64_t			 pd_audit_retry_mono;	/* monotonic ns of the next try */
+	int64_t			 pd_db_check_mono;	/* monotonic ns of the last check */
 	/* campaigns ended in this run, for the --once report */
 	int64_t			 pd_ran[PROBED_MAX_RAN];
 	int			 pd_nran;

@@ -344,9 +344,13 @@ test_store_force_rows_carry_and_orphans(void **state)
 	    STORE_SCHEMA_VERSION);
 }
 
-/* A file of schema 4 (the sample tables with foreign keys) migrates to 5. */
+/*
+ * A file of schema 4 (the sample tables with foreign keys) migrates to 6:
+ * 5 drops those foreign keys, 6 rebuilds the tables with AUTOINCREMENT
+ * (the trigger of 5 must survive the rebuild of trials).
+ */
 static void
-test_store_migrates_4_to_5(void **state)
+test_store_migrates_4_to_6(void **state)
 {
 	struct fixture	*f = *state;
 	struct store	*st = NULL;
@@ -374,7 +378,9 @@ test_store_migrates_4_to_5(void **state)
 
 	assert_int_equal(store_open(&st, f->path, err), 0);
 	store_close(st);
-	assert_int_equal(raw_count(f->path, "PRAGMA user_version"), 5);
+	assert_int_equal(raw_count(f->path, "PRAGMA user_version"), 6);
+	assert_int_equal(raw_count(f->path, "SELECT count(*) FROM sqlite_schema"
+	    " WHERE name = 'campaigns' AND sql LIKE '%AUTOINCREMENT%'"), 1);
 	/* Same rows and columns, the view still there, no foreign keys. */
 	assert_int_equal(raw_count(f->path, "SELECT count(*) FROM force_samples"
 	    " WHERE (seq, t_ns, force_n, rx_ns, source_id) IN (VALUES"
@@ -412,7 +418,7 @@ main(void)
 		    setup, teardown),
 		cmocka_unit_test_setup_teardown(
 		    test_store_force_rows_carry_and_orphans, setup, teardown),
-		cmocka_unit_test_setup_teardown(test_store_migrates_4_to_5,
+		cmocka_unit_test_setup_teardown(test_store_migrates_4_to_6,
 		    setup, teardown),
 		cmocka_unit_test_setup_teardown(test_store_interrupted_and_delete,
 		    setup, teardown),
