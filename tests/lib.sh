@@ -82,7 +82,7 @@ start_daemon_any() {
 		[ "$(date +%s)" -gt $_end ] && fail "probed did not start in 60 s"
 		running "$DAEMON" || fail "probed exited"
 		PORT=$(tail -n +$((_l + 1)) "$T/probed.log" | sed -n \
-		    's|.*serving HTTP on http://127.0.0.1:\([0-9]*\)/.*|\1|p' | head -n 1)
+		    's|.*serving http://127.0.0.1:\([0-9]*\)/.*|\1|p' | head -n 1)
 		[ -n "$PORT" ] || sleep 0.05
 	done
 	TOKEN=$(cat "$(dirname "$DB")/probed.token")
