@@ -36,7 +36,7 @@ CFLAGS	?= -O2 -g
 STD	:= c11
 ALL_CFLAGS = -std=$(STD) -D_POSIX_C_SOURCE=200809L -D_DEFAULT_SOURCE $(WARN) \
 	     $(CFLAGS) -MMD -MP -I$(BUILD)/gen -Iprotocol-defs -Imodel \
-	     -Istorage -Idaemon -Idaemon/core \
+	     -Istorage -Idaemon -Idaemon/core -Idaemon/http -Idaemon/rig \
 	     $(shell $(PKG_CONFIG) --cflags $(PKGS) 2>/dev/null)
 LDLIBS_ALL = $(shell $(PKG_CONFIG) --libs $(PKGS) 2>/dev/null || \
 	     echo -lddsc -lsqlite3 -lmicrohttpd -ljansson -lcrypto) -lpthread -lm
@@ -56,12 +56,14 @@ IDL		:= $(wildcard protocol-defs/*.idl)
 GEN_C		:= $(patsubst protocol-defs/%.idl,$(BUILD)/gen/%.c,$(IDL))
 GEN_H		:= $(GEN_C:.c=.h)
 
-MODEL_SRC	:= $(filter-out model/calibrate.c,$(wildcard model/*.c))
+MODEL_SRC	:= $(wildcard model/*.c)
 STORE_SRC	:= $(wildcard storage/*.c)
 PROTO_SRC	:= $(wildcard protocol-defs/*.c)
-DAEMON_MAINS	:= daemon/probed.c daemon/probesim.c daemon/probectl.c
+DAEMON_MAINS	:= daemon/probed.c daemon/rig/probesim.c daemon/cli/probectl.c
 CORE_SRC	:= $(wildcard daemon/core/*.c)
-DAEMON_SRC	:= $(filter-out $(DAEMON_MAINS),$(wildcard daemon/*.c)) $(CORE_SRC)
+# The folders tell the architecture: daemon/README.md.
+DAEMON_SRC	:= $(filter-out $(DAEMON_MAINS),$(wildcard daemon/*.c \
+		   daemon/http/*.c daemon/rig/*.c)) $(CORE_SRC)
 TEST_SRC	:= $(wildcard tests/test_*.c)
 TOOL_SRC	:= $(wildcard tests/tools/*.c)
 FUZZ_SRC	:= $(wildcard tests/fuzz/fuzz_*.c)
@@ -75,7 +77,7 @@ DAEMON_LIB	:= $(BUILD)/libprobed.a
 LIBS		:= $(DAEMON_LIB) $(STORE_LIB) $(MODEL_LIB)
 
 PROGS		:= $(BUILD)/probed $(BUILD)/probesim \
-		   $(if $(wildcard daemon/probectl.c),$(BUILD)/probectl)
+		   $(if $(wildcard daemon/cli/probectl.c),$(BUILD)/probectl)
 TESTS		:= $(patsubst tests/%.c,$(BUILD)/tests/%,$(TEST_SRC)) \
 		   $(patsubst tests/tools/%.c,$(BUILD)/tools/%,$(TOOL_SRC))
 FUZZERS		:= $(patsubst tests/fuzz/%.c,$(BUILD)/fuzz/%,$(FUZZ_SRC))
@@ -106,7 +108,7 @@ $(BUILD)/gen/ddsconf.h: protocol-defs/cyclonedds.xml
 # --- objects ------------------------------------------------------------------
 # rig.c takes samples in their serialized form to check them before they are
 # decoded (see rig_take_topic()); Cyclone's ddsi_serdata.h needs GNU C (asm).
-$(BUILD)/obj/daemon/rig.o: STD := gnu11
+$(BUILD)/obj/daemon/rig/rig.o: STD := gnu11
 
 $(BUILD)/obj/%.o: %.c $(FLAGS_STAMP) | $(GEN_H) $(BUILD)/gen/ddsconf.h
 	$(call say,CC,$<)
@@ -132,15 +134,15 @@ $(BUILD)/probed: $(call obj,daemon/probed.c) $(LIBS)
 	$(call say,LD,$@)
 	$(Q)$(CC) $(CFLAGS) -o $@ $^ $(LDLIBS_ALL)
 
-$(BUILD)/probesim: $(call obj,daemon/probesim.c) $(LIBS)
+$(BUILD)/probesim: $(call obj,daemon/rig/probesim.c) $(LIBS)
 	$(call say,LD,$@)
 	$(Q)$(CC) $(CFLAGS) -o $@ $^ $(LDLIBS_ALL)
 
-$(BUILD)/probectl: $(call obj,daemon/probectl.c) $(LIBS)
+$(BUILD)/probectl: $(call obj,daemon/cli/probectl.c) $(LIBS)
 	$(call say,LD,$@)
 	$(Q)$(CC) $(CFLAGS) -o $@ $^ $(LDLIBS_ALL) $(CURL_LIBS)
 
-$(BUILD)/calibrate: $(call obj,model/calibrate.c) $(LIBS)
+$(BUILD)/calibrate: $(call obj,daemon/tools/calibrate.c) $(LIBS)
 	$(call say,LD,$@)
 	$(Q)$(CC) $(CFLAGS) -o $@ $^ $(LDLIBS_ALL)
 
@@ -162,7 +164,7 @@ $(BUILD)/fuzz/%: $(call obj,tests/fuzz/%.c) $(LIBS)
 	$(Q)mkdir -p $(dir $@) && $(CC) $(CFLAGS) -fsanitize=fuzzer -o $@ $^ $(LDLIBS_ALL)
 
 # Assets the HTTP server embeds with .incbin: -MMD cannot see them.
-$(BUILD)/obj/daemon/http_assets.o: $(wildcard daemon/web/index.html daemon/openapi.json)
+$(BUILD)/obj/daemon/http/http_assets.o: $(wildcard daemon/http/web/index.html daemon/http/openapi.json)
 
 $(BUILD)/bench/%: $(call obj,tests/bench/%.c) $(LIBS)
 	$(call say,LD,$@)

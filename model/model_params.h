@@ -4,7 +4,7 @@
  *
  * Sources are abbreviated: [P] the paper (reference/000_...txt) with its
  * section, [M] shared/MODEL.md with its section, [C] fitted by
- * model/calibrate.c to the paper's Tables I and II, [S] our choice (a
+ * daemon/tools/calibrate.c to the paper's Tables I and II, [S] our choice (a
  * numerical or modelling choice, justified in model/README.md).
  * SI units throughout.
  */

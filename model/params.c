@@ -1,7 +1,7 @@
 /*
  * params.c -- the simulator's calibrated default parameters and their
  * range check.  model/README.md lists every value with its unit and source;
- * model/calibrate.c reproduces the fitted ones.
+ * daemon/tools/calibrate.c reproduces the fitted ones.
  */
 #include <math.h>
 #include <stddef.h>

@@ -78,8 +78,8 @@ done
 n201=$(cat "$T"/w*.code | grep -c 201 || true)
 [ "$(q "SELECT count(*) FROM campaigns")" = $((2 + n201)) ] ||
 	fail "$n201 writes answered 201, $(q "SELECT count(*) FROM campaigns") campaigns"
-[ "$(q "SELECT count(*) FROM audit WHERE action = 'submit'")" = $((2 + n201)) ] ||
-	fail "audit: one row per submission carried out"
+# Every submission is audited, refused ones too (deferred while locked).
+wait_for 60 "SELECT count(*) FROM audit WHERE action = 'submit'" 8
 echo "   $n201 of 6 writes carried out; the others: $(cat "$T"/w*.out | grep -v "\"id\"" | sort | uniq -c | head -3)"
 kill "$DAEMON"; wait "$DAEMON" 2>/dev/null || true
 echo "commands: ok"

@@ -1,6 +1,6 @@
 #!/bin/sh
 # hostile.sh -- issue 7, HTTP: every endpoint of the route table (read from
-# daemon/http.c, so a new route is covered) gets hostile input: SQL
+# daemon/http/http.c, so a new route is covered) gets hostile input: SQL
 # injection, path traversal, overlong and huge ids, NaN, negative and zero
 # values, wrong types, duplicate keys, deep nesting, invalid UTF-8, an
 # oversized body.  Each answer is a 4xx with a JSON error, and the database
@@ -42,7 +42,7 @@ body() { printf "$1" > "$T/req"; }
 long=$(head -c 300 /dev/zero | tr '\0' 9)
 ids="1%27%20OR%20%271%27=%271 ..%2F..%2F..%2Fetc%2Fpasswd ../../etc/passwd
 99999999999999999999999 -1 0 +1 NaN 1e3 0x10 %FF%FE%C0%AF $long 1;DROP%20TABLE%20trials"
-routes=$(sed -n 's/^[[:space:]]*{ "\([A-Z]*\)",[[:space:]]*"\([^"]*\)".*/\1 \2/p' daemon/http.c)
+routes=$(sed -n 's/^[[:space:]]*{ "\([A-Z]*\)",[[:space:]]*"\([^"]*\)".*/\1 \2/p' daemon/http/http.c)
 [ "$(printf '%s\n' "$routes" | wc -l)" -ge 25 ] || fail "could not read the route table"
 printf '%s\n' "$routes" | while read -r m p; do
 	case $p in

@@ -81,12 +81,12 @@ for o in $(opts_of daemon/probed.c probed_opts); do
 	n=$((n + 1))
 done
 [ $n -ge 15 ] || fail "found only $n options in probed.c"
-for o in $(opts_of daemon/probectl.c pctl_opts) help; do
+for o in $(opts_of daemon/cli/probectl.c pctl_opts) help; do
 	m=$(printf '%s' "$o" | sed 's/-/\\\\-/g')
 	grep -q "^\.[BIR]* \\\\-\\\\-$m\\b" "$man1" || fail "probectl.1 lacks --$o"
 	grep -q -- "--$o\\b" "$T/probectl.help" || fail "probectl --help lacks --$o"
 done
-sed -n '/^} pctl_cmds\[\] = {/,/^};/p' daemon/probectl.c |
+sed -n '/^} pctl_cmds\[\] = {/,/^};/p' daemon/cli/probectl.c |
     grep -o '^	{ "[a-z]*",	*\(NULL\|"[a-z]*"\)' |
     sed 's/^	{ "//; s/",	*NULL//; s/",	*"/ /; s/"$//' > "$T/cmds"
 [ "$(wc -l < "$T/cmds")" -ge 19 ] || fail "found only $(wc -l < "$T/cmds") probectl commands"

@@ -4,7 +4,7 @@
 # the target, raw or percent-encoded; Content-Length twice (equal or not);
 # Content-Length with Transfer-Encoding; HTTP/1.1 without Host: 400, and
 # nothing changes.  An unknown query argument is 400 naming it, on every
-# route; the query arguments of the route table (daemon/http.c) are those
+# route; the query arguments of the route table (daemon/http/http.c) are those
 # openapi.json lists, route by route.
 set -eu
 . "$(dirname "$0")/lib.sh"
@@ -12,7 +12,7 @@ DOMAIN=177
 DB="$T/probed.db"
 
 echo "== the route table and openapi.json agree on query arguments"
-python3 - daemon/http.c daemon/openapi.json <<'PY' || fail "route table and openapi.json disagree"
+python3 - daemon/http/http.c daemon/http/openapi.json <<'PY' || fail "route table and openapi.json disagree"
 import json, re, sys
 rows = re.findall(r'^\s*\{ "([A-Z]+)",\s*"([^"]+)",\s*\w+,\s*[01],\s*(NULL|"[^"]*") \},',
                   open(sys.argv[1]).read(), re.M)
@@ -105,7 +105,7 @@ after=$(sqlite3 -batch "$DB" .dump | grep -v '^INSERT INTO audit' | sha256sum)
 [ "$(q "SELECT count(*) FROM campaigns WHERE name = 'smuggled'")" = 0 ] || fail "a smuggled campaign"
 
 echo "== an unknown query argument on every route: 400 naming it"
-routes=$(sed -n 's/^[[:space:]]*{ "\([A-Z]*\)",[[:space:]]*"\([^"]*\)".*/\1 \2/p' daemon/http.c)
+routes=$(sed -n 's/^[[:space:]]*{ "\([A-Z]*\)",[[:space:]]*"\([^"]*\)".*/\1 \2/p' daemon/http/http.c)
 printf '%s\n' "$routes" | while read -r m p; do
 	u=$(printf '%s' "$p" | sed -e 's|{id}|1|' -e 's|{sid}|x|')
 	c=$(curl -s -o "$T/body" -w '%{http_code}' -X "$m" -H "Authorization: Bearer $TOKEN" \

@@ -1,5 +1,5 @@
 /*
- * test_analysis.c -- daemon/analysis.c on synthetic series whose figures
+ * test_analysis.c -- daemon/core/analysis.c on synthetic series whose figures
  * are known in closed form: peak force, work, the X [5,3] figures, the
  * phase boundaries, input checks and the mean/SD helper.
  */

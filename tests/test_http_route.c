@@ -1,5 +1,5 @@
 /*
- * test_http_route.c -- the pure request-line checks of daemon/http_route.c
+ * test_http_route.c -- the pure request-line checks of daemon/http/http_route.c
  * that issue 12 added: http_target_ok() (no control byte in a raw target,
  * raw or percent-encoded) and http_query_unknown() (an argument the route
  * does not take).  Table-driven; each case has an id.

@@ -1,5 +1,5 @@
 /*
- * test_plan.c -- the motion plans of daemon/plan.c: move counts, targets,
+ * test_plan.c -- the motion plans of daemon/core/plan.c: move counts, targets,
  * the one-stroke lead invariant, durations, and spec validation.
  */
 #include <math.h>

@@ -2,7 +2,7 @@
  * test_vocab.c -- one vocabulary: the words of daemon/core/vocab.h and the
  * trial states of core.h against the schema's CHECK lists
  * (storage/schema.sql.h) and the OpenAPI document's enums
- * (daemon/openapi.json), so that a new word cannot be missing from one of
+ * (daemon/http/openapi.json), so that a new word cannot be missing from one of
  * them.  /metrics and /status take their words from the same tables.
  */
 #include <setjmp.h>

@@ -1,4 +1,4 @@
-// check.mjs -- every answer of the API, checked against daemon/openapi.json:
+// check.mjs -- every answer of the API, checked against daemon/http/openapi.json:
 // the status must be documented for the operation, the Content-Type must be
 // one the operation declares, and a JSON body must validate (ajv, JSON
 // Schema 2020-12) against the declared schema.  Every operation in the
@@ -14,7 +14,7 @@ import path from "node:path";
 import Ajv2020 from "ajv/dist/2020.js";
 
 const here = path.dirname(fileURLToPath(import.meta.url));
-const doc = JSON.parse(readFileSync(path.join(here, "../../daemon/openapi.json"), "utf8"));
+const doc = JSON.parse(readFileSync(path.join(here, "../../daemon/http/openapi.json"), "utf8"));
 const args = Object.fromEntries(process.argv.slice(2).reduce((a, v, i, all) =>
 	(v.startsWith("--") ? [...a, [v.slice(2), all[i + 1]]] : a), []));
 const base = args.url;
@@ -91,7 +91,7 @@ async function campaignStatus(id) {
 	return r.status === 200 ? (await r.json()).status : null;
 }
 
-// A 201 may arrive before the main loop's commit (daemon/web/NEEDS.md (5)).
+// A 201 may arrive before the main loop's commit (daemon/http/web/NEEDS.md (5)).
 async function waitExists(id) {
 	for (let i = 0; i < 100; i++) {
 		if (await campaignStatus(id) !== null) return;

@@ -1,8 +1,8 @@
 /*
  * model.c -- bench the simulator library alone: one trial of each of the
  * paper's methods, driven through model.h as the simulator node drives it
- * (daemon/simnode.c): a 200 ms tare at rest, the plan's moves from
- * daemon/plan.h, a 30 s hold, the retraction at 10 mm/s, the force read
+ * (daemon/rig/simnode.c): a 200 ms tare at rest, the plan's moves from
+ * daemon/core/plan.h, a 30 s hold, the retraction at 10 mm/s, the force read
  * in 1 kHz chunks that end at every 100 ms (where the PIV grid is read)
  * and at every move's completion.
  *

@@ -3,7 +3,7 @@
  * matching against the daemon's own table (http_route_find(),
  * http_route_allow()) and the query-argument checks and strict number
  * parsing every handler relies on (http_query_add(), http_parse_int(),
- * http_parse_real()), all in daemon/http_route.c.
+ * http_parse_real()), all in daemon/http/http_route.c.
  *
  * Input: one byte picks the method, then "path[?query]".  The query is
  * split at & and = and percent-decoded with MHD's own MHD_http_unescape(),

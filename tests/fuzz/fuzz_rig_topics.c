@@ -6,9 +6,9 @@
  *       Cyclone's own validator, dds_stream_normalize_data(), as the
  *       receive path runs it, then dds_stream_read() builds the C sample;
  *       and
- *   (b) the daemon's handling: the timeline (daemon/timeline.h) that
+ *   (b) the daemon's handling: the timeline (daemon/rig/timeline.h) that
  *       orders the topics by rig time, and the interlocks' sample
- *       classification and force / travel checks (daemon/interlock.h).
+ *       classification and force / travel checks (daemon/core/interlock.h).
  *
  * Input: a message starts with a mode byte: bits 0-1 the topic; bit 2 CDR
  * (a: two length bytes, then header and payload) or the fields straight

@@ -11,7 +11,7 @@
  *   calibrate -t       time one direct trial (speed figure)
  *
  * Drives the model exactly as the daemon's simulator node does (see
- * calib_trial()) and analyses each trial with daemon/analysis.c, so the
+ * calib_trial()) and analyses each trial with daemon/core/analysis.c, so the
  * figures are the ones the daemon will report.  Owns its buffers; exits
  * only from main().
  */

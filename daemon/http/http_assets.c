@@ -1,13 +1,13 @@
 /*
  * http_assets.c -- the files the daemon serves as they are: the monitoring
- * page (daemon/web/index.html, GET /) and the OpenAPI document
- * (daemon/openapi.json, GET /openapi.json), embedded into the binary.
+ * page (daemon/http/web/index.html, GET /) and the OpenAPI document
+ * (daemon/http/openapi.json, GET /openapi.json), embedded into the binary.
  *
  * The files are pulled in by the assembler (.incbin, paths relative to the
  * top of the tree, where make runs), each followed by a NUL, so they stay
  * ordinary files that the validators and the browser test read directly.
  * The Makefile must name them as prerequisites of this object (see
- * daemon/web/NEEDS.md) for an edit to rebuild it.
+ * daemon/http/web/NEEDS.md) for an edit to rebuild it.
  */
 #include <string.h>
 
@@ -21,13 +21,13 @@ __asm__(
     "	.hidden http_asset_index\n"
     "	.balign 16\n"
     "http_asset_index:\n"
-    "	.incbin \"daemon/web/index.html\"\n"
+    "	.incbin \"daemon/http/web/index.html\"\n"
     "	.byte 0\n"
     "	.globl http_asset_openapi\n"
     "	.hidden http_asset_openapi\n"
     "	.balign 16\n"
     "http_asset_openapi:\n"
-    "	.incbin \"daemon/openapi.json\"\n"
+    "	.incbin \"daemon/http/openapi.json\"\n"
     "	.byte 0\n"
     "	.previous\n");
 
