@@ -20,6 +20,12 @@
  *     fast simulation does not pay a commit per 100 ms window.
  * (4) Effects are carried out after each call into the core, in the order
  *     the core made them; the core never waits for one.
+ * (5) Whose stall was it?  A turn waits at most 50 ms for the rig; one
+ *     that ends LOOP_STALL_NS late means the daemon itself did not run
+ *     (SIGSTOP, a stalled machine).  That is an event, not a rig fault:
+ *     the silence watch counts from the end of the stall, and what DDS
+ *     reported meanwhile (a missed deadline, a lapsed lease) is judged
+ *     only after LOOP_STALL_GRACE_NS, on evidence about the rig.
  */
 #include <sys/statvfs.h>
 
@@ -51,6 +57,11 @@
 #define LOOP_COMMIT_NS		INT64_C(20000000)	/* see (3) */
 #define LOOP_DISK_NS		INT64_C(1000000000)	/* free disk, checked each second */
 #define LOOP_DB_CHECK_NS	INT64_C(1000000000)	/* loop_watch_db() */
+#define LOOP_STALL_NS		INT64_C(500000000)	/* (5): a turn this late */
+#define LOOP_STALL_GRACE_NS	INT64_C(1000000000)	/* (5): judged after */
+
+static void		loop_stall_now(struct probed *);
+static dds_duration_t	loop_timeout(const struct probed *);
 
 int64_t
 loop_mono_ns(void)
@@ -477,6 +488,7 @@ loop_on_liveliness(void *arg, unsigned int alive)
 {
 	struct probed	*pd = arg;
 
+	loop_stall_now(pd);
 	core_on_liveliness(pd->pd_core, alive);
 	loop_effects(pd);
 }
@@ -591,11 +603,29 @@ loop_on_invalid(void *arg, const char *topic, const char *why, uint64_t count)
 	loop_event(pd, -1, VOCAB_EV_INVALID_SAMPLE, detail);
 }
 
+/* (5): inside a turn that is already late, the core hears of the stall first. */
+static void
+loop_stall_now(struct probed *pd)
+{
+	struct probed_link	*lk = &pd->pd_link;
+	int64_t			 now = loop_mono_ns();
+
+	if (lk->lk_turn_mono == 0 || now < lk->lk_stall_until ||
+	    now - lk->lk_turn_mono < LOOP_STALL_NS + LOOP_WAIT)
+		return;
+	lk->lk_stall_until = now + LOOP_STALL_GRACE_NS;
+	lk->lk_last_rx_mono = now;
+	lk->lk_grant_mono = now;
+	core_on_stall(pd->pd_core, (now - lk->lk_turn_mono) / 1000000);
+	loop_effects(pd);
+}
+
 static void
 loop_on_deadline(void *arg, const char *topic)
 {
 	struct probed	*pd = arg;
 
+	loop_stall_now(pd);
 	core_on_deadline(pd->pd_core, topic,
 	    topics_tbl[TOPIC_FORCE].te_deadline_ms);
 	loop_effects(pd);
@@ -731,6 +761,23 @@ loop_pace(struct probed *pd, int64_t mono)
 	    (double)(mono - lk->lk_pace_mono);
 	lk->lk_pace_mono = mono;
 	lk->lk_pace_rig = lk->lk_complete_ns;
+}
+
+/* (5): did this turn end late because the daemon itself did not run? */
+static void
+loop_stall(struct probed *pd, int64_t turn_mono)
+{
+	struct probed_link	*lk = &pd->pd_link;
+	int64_t			 now = loop_mono_ns(), late;
+
+	late = now - turn_mono - loop_timeout(pd);
+	if (late < LOOP_STALL_NS)
+		return;
+	lk->lk_stall_until = now + LOOP_STALL_GRACE_NS;
+	lk->lk_last_rx_mono = now;	/* the silence is ours */
+	lk->lk_grant_mono = now;
+	core_on_stall(pd->pd_core, (now - turn_mono) / 1000000);
+	loop_effects(pd);
 }
 
 /* --- commands, commits, grants ---------------------------------------- */
@@ -1004,9 +1051,11 @@ loop_run(struct probed *pd)
 		prev_trial_state = pd->pd_core->co_trial.tr_state;
 		prev_transitions = pd->pd_core->co_trial.tr_transitions;
 		loop_commit_now = 0;
+		lk->lk_turn_mono = loop_mono_ns();
 		if ((n = rig_wait(pd->pd_rig, loop_timeout(pd), &loop_cb,
 		    pd)) == -1)
 			return -1;
+		loop_stall(pd, lk->lk_turn_mono);
 		ncmd = loop_drain_commands(pd);
 		/* (1) */
 		if (lk->lk_pend_t_ns > lk->lk_complete_ns &&
@@ -1028,6 +1077,7 @@ loop_run(struct probed *pd)
 		}
 		tk.tk_last_rx_mono_ns = lk->lk_last_rx_mono;
 		tk.tk_grant_mono_ns = lk->lk_grant_mono;
+		tk.tk_stalled = tk.tk_mono_ns < lk->lk_stall_until;
 		core_on_tick(pd->pd_core, &tk);
 		loop_effects(pd);
 		if (pd->pd_core->co_camp.cp_id != prev_camp && !pd->pd_db_lost)

@@ -127,6 +127,8 @@ struct probed_link {
 	int64_t		 lk_feed_force_t_ns;	/* last force pushed to the feed */
 	uint64_t	 lk_feed_version;	/* last status version pushed */
 	int64_t		 lk_pace_mono, lk_pace_rig;	/* pace window: its start */
+	int64_t		 lk_turn_mono;		/* this loop turn began (mono) */
+	int64_t		 lk_stall_until;	/* a stall's grace ends (mono) */
 	double		 lk_pace;		/* rig s per wall s; -1 unknown */
 	/* the store's ids of the current campaign's trials, by seq */
 	int64_t		 lk_camp_id;

@@ -395,9 +395,22 @@ core_on_liveliness(struct core *c, unsigned int alive)
 {
 	c->co_rig_alive = alive;
 	core_log(c, 0, "rig: %u live writer(s) of segment state", alive);
-	if (alive == 0 && core_trial_active(c))
+	/* During the daemon's own stall the verdict waits (core_on_tick). */
+	if (alive == 0 && core_trial_active(c) && !c->co_stalled)
 		core_trial_fault(c, c->co_complete_ns, "rig lost: its liveliness "
 		    "lapsed (vanished or hung)");
+}
+
+void
+core_on_stall(struct core *c, int64_t ms)
+{
+	char	why[128];
+
+	c->co_stalled = 1;
+	snprintf(why, sizeof(why), "the daemon did not run for %lld ms (its "
+	    "own stall or the machine's): not the rig's", (long long)ms);
+	core_log(c, 1, "%s", why);
+	core_event(c, c->co_complete_ns, VOCAB_EV_DAEMON_STALL, why);
 }
 
 void
@@ -405,6 +418,11 @@ core_on_deadline(struct core *c, const char *topic, int deadline_ms)
 {
 	char	why[128];
 
+	if (c->co_stalled) {
+		core_log(c, 0, "rig: the %s deadline passed while the daemon "
+		    "stalled: not the rig's", topic);
+		return;
+	}
 	if (!c->co_rig_hardware || !core_trial_active(c) ||
 	    c->co_trial.tr_state == CORE_T_LOADING ||
 	    c->co_trial.tr_state == CORE_T_PREFLIGHT)
@@ -471,6 +489,12 @@ core_on_tick(struct core *c, const struct core_tick *tk)
 		c->co_complete_ns = tk->tk_complete_ns;
 	c->co_mono_ns = tk->tk_mono_ns;
 	c->co_free_mb = tk->tk_free_mb;
+	c->co_stalled = tk->tk_stalled;
+	/* A verdict a stall held back: the rig is still not there. */
+	if (!c->co_stalled && c->co_rig_alive == 0 && core_trial_active(c) &&
+	    c->co_trial.tr_state != CORE_T_LOADING)
+		core_trial_fault(c, c->co_complete_ns, "rig lost: its liveliness "
+		    "lapsed (vanished or hung)");
 	if (c->co_trial.tr_state != CORE_T_PREFLIGHT)
 		core_trial_tick(c, advanced);
 	core_watch_silence(c, tk);

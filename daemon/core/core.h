@@ -282,6 +282,7 @@ struct core_tick {
 	double		tk_free_mb;		/* free disk beside the database; <0 unknown */
 	int64_t		tk_last_rx_mono_ns;	/* last force sample arrived (mono) */
 	int64_t		tk_grant_mono_ns;	/* last time grant sent (mono) */
+	int		tk_stalled;		/* the daemon itself just stalled */
 };
 
 /* A campaign the adapter loaded from the store. */
@@ -439,6 +440,7 @@ struct core {
 	char			 co_pending_props[1024];
 	int			 co_queue_empty;	/* no unfinished campaign */
 	int			 co_loading;		/* LOAD_CAMPAIGN is out */
+	int			 co_stalled;		/* the daemon stalled: no verdicts */
 	int			 co_failed;		/* a campaign did not complete */
 	struct core_campaign	 co_camp;
 	struct core_trial	 co_trial;
@@ -481,6 +483,12 @@ void	core_on_tick(struct core *c, const struct core_tick *tk);
 void	core_on_liveliness(struct core *c, unsigned int alive);
 /* A free-running rig missed the deadline of `topic`. */
 void	core_on_deadline(struct core *c, const char *topic, int deadline_ms);
+/*
+ * The daemon itself did not run for ms (its own stall or the machine's,
+ * measured by the loop on the monotonic clock): an event, never a rig
+ * fault; what DDS says of the rig meanwhile is judged after it.
+ */
+void	core_on_stall(struct core *c, int64_t ms);
 /* A new incarnation of the rig: it restarted.  Its clock starts at t_ns. */
 void	core_on_rig_restart(struct core *c);
 /* The first RigStatus of a rig: its clock. */
