@@ -532,14 +532,61 @@ loop_on_foreign(void *arg, const char *topic, const char *id,
 	loop_event(pd, -1, VOCAB_EV_FOREIGN_RIG, detail);
 }
 
+/*
+ * Two rigs of one id: a status from the writer we left for another one.
+ * A restarted rig has a new writer, and its predecessor's never comes
+ * back; one that does is a second rig.  @retval 1 ignore this status
+ */
+static int
+loop_duplicate(struct probed *pd, const probe_RigStatus *s,
+    const struct rig_src *src)
+{
+	struct probed_link	*lk = &pd->pd_link;
+	int64_t			 now = loop_mono_ns();
+	char			 why[200];
+
+	if (lk->lk_status_writer[0] == '\0' ||
+	    strcmp(src->rs_writer, lk->lk_status_writer) == 0) {
+		snprintf(lk->lk_status_writer, sizeof(lk->lk_status_writer), "%s",
+		    src->rs_writer);
+		/* the other one quiet for 5 s: it is gone */
+		if (lk->lk_other_writer[0] != '\0' &&
+		    now - lk->lk_other_mono > INT64_C(5000000000)) {
+			lk->lk_other_writer[0] = '\0';
+			core_on_duplicate_rig(pd->pd_core, NULL);
+			loop_effects(pd);
+		}
+		return 0;
+	}
+	if (strcmp(src->rs_writer, lk->lk_other_writer) == 0) {
+		/* the one we left speaks again: two rigs */
+		lk->lk_other_mono = now;
+		snprintf(why, sizeof(why), "two rigs publish as \"%.32s\" "
+		    "(writers %.32s and %.32s): refused", s->rig_id,
+		    lk->lk_status_writer, src->rs_writer);
+		core_on_duplicate_rig(pd->pd_core, why);
+		loop_effects(pd);
+		return 1;
+	}
+	/* a new writer: a restart, or a second rig; it takes over */
+	snprintf(lk->lk_other_writer, sizeof(lk->lk_other_writer), "%s",
+	    lk->lk_status_writer);
+	lk->lk_other_mono = now;
+	snprintf(lk->lk_status_writer, sizeof(lk->lk_status_writer), "%s",
+	    src->rs_writer);
+	return 0;
+}
+
 static void
-loop_on_status(void *arg, const probe_RigStatus *s)
+loop_on_status(void *arg, const probe_RigStatus *s, const struct rig_src *rsrc)
 {
 	struct probed		*pd = arg;
 	struct probed_link	*lk = &pd->pd_link;
 	struct core_status_ev	 ev;
 	char			 src[16];
 
+	if (loop_duplicate(pd, s, rsrc))
+		return;
 	if (lk->lk_rig_seen && s->incarnation != lk->lk_incarnation) {
 		/* Another incarnation: the rig restarted.  A new session. */
 		core_on_rig_restart(pd->pd_core);
@@ -715,7 +762,8 @@ loop_publish(struct probed *pd)
 	s.ss_force_lost = lk->lk_force_lost;
 	s.ss_safety_latched = c->co_latched;
 	s.ss_campaigns_queued = pd->pd_queued;
-	snprintf(s.ss_error, sizeof(s.ss_error), "%.159s", c->co_error);
+	snprintf(s.ss_error, sizeof(s.ss_error), "%.159s", c->co_duplicate[0] ?
+	    c->co_duplicate : c->co_error);
 	if (t->tr_state == CORE_T_PREFLIGHT)
 		snprintf(s.ss_error, sizeof(s.ss_error), "pre-flight: %.140s",
 		    t->tr_preflight);

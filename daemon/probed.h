@@ -128,6 +128,9 @@ struct probed_link {
 	uint64_t	 lk_feed_version;	/* last status version pushed */
 	int64_t		 lk_pace_mono, lk_pace_rig;	/* pace window: its start */
 	int64_t		 lk_turn_mono;		/* this loop turn began (mono) */
+	char		 lk_status_writer[33];	/* the writer of our rig's status */
+	char		 lk_other_writer[33];	/* another writer of that rig id */
+	int64_t		 lk_other_mono;		/* ... last heard (mono) */
 	int64_t		 lk_stall_until;	/* a stall's grace ends (mono) */
 	double		 lk_pace;		/* rig s per wall s; -1 unknown */
 	/* the store's ids of the current campaign's trials, by seq */

@@ -304,6 +304,8 @@ core_step(struct core *c)
 	}
 	if (core_guard_surface(c))
 		return;		/* (3): nothing starts with the probe inside */
+	if (c->co_duplicate[0] != '\0')
+		return;		/* two rigs answer to one id: nothing starts */
 	for (n = 0; n < 4 && !core_trial_active(c); n++) {
 		before = cp->cp_state;
 		if (core_camp_fsm(c, CORE_CE_IDLE) == -1 ||
@@ -430,6 +432,32 @@ core_on_deadline(struct core *c, const char *topic, int deadline_ms)
 	snprintf(why, sizeof(why), "rig silent: the %.40s deadline (%d ms) "
 	    "was missed", topic, deadline_ms);
 	core_trial_fault(c, c->co_complete_ns, why);
+}
+
+void
+core_on_duplicate_rig(struct core *c, const char *why)
+{
+	struct core_campaign	*cp = &c->co_camp;
+
+	if (why == NULL) {
+		if (c->co_duplicate[0] != '\0')
+			core_log(c, 0, "rig: one rig of that id is left; resume "
+			    "when ready");
+		c->co_duplicate[0] = '\0';
+		return;
+	}
+	if (c->co_duplicate[0] != '\0')
+		return;		/* said once */
+	snprintf(c->co_duplicate, sizeof(c->co_duplicate), "%s", why);
+	core_log(c, 1, "rig: %s", why);
+	core_event(c, c->co_complete_ns, VOCAB_EV_FOREIGN_RIG, why);
+	(void)core_rig_plain(c, CORE_FX_STOP_ALL);
+	if (core_trial_active(c))
+		core_trial_fault(c, c->co_complete_ns, why);
+	if (cp->cp_id != 0 && cp->cp_state != CORE_C_PAUSED) {
+		snprintf(cp->cp_reason, sizeof(cp->cp_reason), "%.150s", why);
+		(void)core_camp_fsm(c, CORE_CE_HALT);
+	}
 }
 
 void
@@ -628,6 +656,11 @@ cmd_campaign(struct core *c, const struct core_cmd *cmd, char *d, size_t dl)
 		if (c->co_rig_alive == 0 || !c->co_rig_seen) {
 			snprintf(d, dl, "the rig is not there; resume once it "
 			    "is back");
+			return CORE_R_RIG_UNAVAILABLE;
+		}
+		if (c->co_duplicate[0] != '\0') {
+			snprintf(d, dl, "%s: stop one of them first",
+			    c->co_duplicate);
 			return CORE_R_RIG_UNAVAILABLE;
 		}
 		if (c->co_error[0] != '\0') {
@@ -875,6 +908,12 @@ core_reason(const struct core *c, char *r, size_t rl, char *a, size_t al)
 		    "every second, and the trial tares afresh once it passes");
 		break;
 	case VOCAB_STATE_PAUSED:
+		if (c->co_duplicate[0] != '\0') {
+			snprintf(r, rl, "%s", c->co_duplicate);
+			snprintf(a, al, "stop one of the two rigs (rig ids must "
+			    "be unique on a domain), then resume");
+			break;
+		}
 		snprintf(r, rl, "%s", c->co_error[0] ? c->co_error :
 		    cp->cp_reason[0] ? cp->cp_reason : "paused by an operator");
 		snprintf(a, al, "resume campaign %" PRId64 " (probectl campaign "
@@ -892,6 +931,12 @@ core_reason(const struct core *c, char *r, size_t rl, char *a, size_t al)
 		    "retracted" : "after the current trial");
 		break;
 	case VOCAB_STATE_IDLE:
+		if (c->co_duplicate[0] != '\0') {
+			snprintf(r, rl, "%s", c->co_duplicate);
+			snprintf(a, al, "stop one of the two rigs: rig ids must be "
+			    "unique on a domain");
+			break;
+		}
 		snprintf(r, rl, "%s", c->co_error[0] ? c->co_error :
 		    "no campaign queued");
 		snprintf(a, al, "submit a campaign (probectl campaign submit)");

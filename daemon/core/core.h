@@ -435,6 +435,7 @@ struct core {
 	char			 co_latch_reason[160];
 	/* a store write failed: nothing moves until resume */
 	char			 co_error[300];
+	char			 co_duplicate[200];	/* two rigs of one id: why */
 	/* an operator-confirmed sample, not yet used */
 	char			 co_pending_sample[65];
 	char			 co_pending_props[1024];
@@ -493,6 +494,12 @@ void	core_on_stall(struct core *c, int64_t ms);
 void	core_on_rig_restart(struct core *c);
 /* The first RigStatus of a rig: its clock. */
 void	core_on_rig_seen(struct core *c, int64_t t_ns, int hardware);
+/*
+ * Two rigs publish under this rig's id (why names both writers): stop,
+ * fault the trial, pause, and refuse to resume until one of them is gone
+ * (core_on_duplicate_rig(c, NULL)).
+ */
+void	core_on_duplicate_rig(struct core *c, const char *why);
 /* The store refused a write: stop, fault, pause. */
 void	core_on_store_failed(struct core *c, const char *why);
 /* Answer to CORE_FX_LOAD_CAMPAIGN: a campaign, or none (ev NULL). */

@@ -245,8 +245,12 @@ rig_dispatch(struct rig *rg, enum topics_id t, const void *sample,
 	case TOPIC_STATUS: {
 		const probe_RigStatus *rs = sample;
 
-		if (rig_ours(rg, rs->rig_id, t, cb, arg) && cb->rc_status != NULL)
-			cb->rc_status(arg, rs);
+		if (!rig_ours(rg, rs->rig_id, t, cb, arg) || cb->rc_status == NULL)
+			break;
+		src->rs_rig_id = rs->rig_id;
+		src->rs_writer = rig_writer_guid(rg, rg->rg_ts.ts_reader[t],
+		    info->publication_handle);
+		cb->rc_status(arg, rs, src);
 		break;
 	}
 	default:

@@ -28,7 +28,8 @@ struct rig_cb {
 	void	(*rc_disp)(void *arg, const probe_DisplacementField *f,
 		    const struct rig_src *src);
 	void	(*rc_state)(void *arg, const probe_SegmentState *s);
-	void	(*rc_status)(void *arg, const probe_RigStatus *s);
+	void	(*rc_status)(void *arg, const probe_RigStatus *s,
+		    const struct rig_src *src);	/* src: its writer, to tell two rigs of one id apart */
 	/* The rig's writers came or went: alive is how many are alive now. */
 	void	(*rc_liveliness)(void *arg, unsigned int alive);
 	/*
