@@ -952,7 +952,7 @@ core_next_deadline(const struct core *c)
 	const struct core_trial	*t = &c->co_trial;
 
 	if (t->tr_state == CORE_T_TARE)
-		return t->tr_t_start_ns + CORE_TARE_NS;
+		return t->tr_tare_t0_ns + CORE_TARE_NS;
 	if (t->tr_state == CORE_T_HOLD)
 		return t->tr_t_hold_ns + (int64_t)llround(t->tr_hold_s * 1e9);
 	return INT64_MAX;

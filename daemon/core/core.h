@@ -354,6 +354,7 @@ struct core_trial {
 	char			 tr_sample_id[65];
 	char			 tr_prev_sample[65];
 	int64_t			 tr_t_start_ns, tr_t_insert_ns, tr_t_hold_ns;
+	int64_t			 tr_tare_t0_ns;	/* this tare began (a retry: later) */
 	int64_t			 tr_t_retract_ns, tr_t_end_ns;
 	int64_t			 tr_start_mono_ns;	/* began expecting data */
 	double			 tr_tare_sum;

@@ -93,6 +93,8 @@ static const struct trial_transition {
 	{ 0,			0,			0,		0 }
 };
 
+static void	trial_tare_end(struct core *, int64_t);
+
 /* --- series ------------------------------------------------------------ */
 
 static int
@@ -267,7 +269,7 @@ act_tare(struct core *c, int64_t t_ns)
 		return -1;
 	snprintf(fx->fx_text, sizeof(fx->fx_text), "%s", t->tr_sample_id);
 	fx->fx_t_ns = t_ns;
-	t->tr_t_start_ns = t_ns;
+	t->tr_t_start_ns = t->tr_tare_t0_ns = t_ns;
 	t->tr_recording = 1;
 	t->tr_start_mono_ns = c->co_mono_ns;
 	t->tr_tare_sum = 0;
@@ -304,7 +306,11 @@ act_retare(struct core *c, int64_t t_ns)
 	t->tr_preflight[0] = '\0';
 	t->tr_tare_n = 0;
 	t->tr_tare_sum = 0;
-	t->tr_t_start_ns = t_ns;
+	/*
+	 * A new tare window; the trial's start stays where its recording
+	 * began, so expected and recorded samples count the same span.
+	 */
+	t->tr_tare_t0_ns = t_ns;
 	trial_phase(c, VOCAB_PHASE_TARE, t_ns);
 	return 0;
 }
@@ -844,8 +850,18 @@ core_on_force(struct core *c, uint64_t seq, int64_t t_ns, double force_n,
 	trial_hash_u64(&t->tr_sha_force, (uint64_t)t_ns);
 	trial_hash_double(&t->tr_sha_force, force_n);
 	if (t->tr_state == CORE_T_TARE || t->tr_state == CORE_T_PREFLIGHT) {
-		t->tr_tare_sum += force_n;
-		t->tr_tare_n++;
+		if (t_ns > t->tr_tare_t0_ns) {
+			t->tr_tare_sum += force_n;
+			t->tr_tare_n++;
+		}
+		/*
+		 * A free-running rig's data comes at once, its states at
+		 * 10 Hz at least: its tare ends on the force samples' own
+		 * clock, exactly 200 ms after it began, whatever the state
+		 * rate (contract, "Answers" 2).
+		 */
+		if (c->co_rig_hardware)
+			trial_tare_end(c, t_ns);
 		return;
 	}
 	if ((t->tr_state == CORE_T_INSERT || t->tr_state == CORE_T_HOLD) &&
@@ -993,11 +1009,18 @@ void
 core_trial_use_pending(struct core *c)
 {
 	char	id[65];
+	int64_t	t_ns = c->co_complete_ns;
 
 	snprintf(id, sizeof(id), "%s", c->co_pending_sample);
 	c->co_pending_sample[0] = '\0';
-	trial_take_sample(c, id, "operator", c->co_pending_props,
-	    c->co_complete_ns);
+	/*
+	 * A free-running rig's force samples reach the core as they come,
+	 * ahead of its 10 Hz states: the trial starts at the newest of
+	 * them, so that every sample it counts as expected it also records.
+	 */
+	if (c->co_rig_hardware && c->co_last_force_t_ns > t_ns)
+		t_ns = c->co_last_force_t_ns;
+	trial_take_sample(c, id, "operator", c->co_pending_props, t_ns);
 }
 
 void
@@ -1102,6 +1125,21 @@ core_trial_fault(struct core *c, int64_t t_ns, const char *reason)
 	(void)core_trial_fsm(c, CORE_TE_FAULT, t_ns);
 }
 
+/* The tare's time is up at rig time t_ns: check, then insert or wait. */
+static void
+trial_tare_end(struct core *c, int64_t t_ns)
+{
+	struct core_trial	*t = &c->co_trial;
+
+	if (t->tr_state != CORE_T_TARE || t_ns < t->tr_tare_t0_ns + CORE_TARE_NS)
+		return;
+	if (core_trial_preflight(c, t->tr_preflight, sizeof(t->tr_preflight)) ==
+	    0)
+		(void)core_trial_fsm(c, CORE_TE_TARE_DONE, t_ns);
+	else
+		(void)core_trial_fsm(c, CORE_TE_PREFLIGHT_FAIL, t_ns);
+}
+
 /*
  * Time: rig time, for the timers, when it advanced; monotonic time, for
  * the pre-flight retry, on every turn.
@@ -1130,13 +1168,7 @@ core_trial_tick(struct core *c, int advanced)
 		}
 		break;
 	case CORE_T_TARE:
-		if (t_ns < t->tr_t_start_ns + CORE_TARE_NS)
-			break;
-		if (core_trial_preflight(c, t->tr_preflight,
-		    sizeof(t->tr_preflight)) == 0)
-			(void)core_trial_fsm(c, CORE_TE_TARE_DONE, t_ns);
-		else
-			(void)core_trial_fsm(c, CORE_TE_PREFLIGHT_FAIL, t_ns);
+		trial_tare_end(c, t_ns);
 		break;
 	case CORE_T_PREFLIGHT:
 		if (c->co_mono_ns - t->tr_preflight_mono_ns <
