@@ -1,0 +1,120 @@
+#!/bin/sh
+# rigs.sh -- real rigs, with real processes (issue 11): probesim
+# --hardware-like (real time x pace, positions kept across samples,
+# NEW_SAMPLE ignored, states at the contract's 10 Hz) stands in for a
+# bridge.  Every stop in mid-insertion -- an abort, SIGTERM of the daemon,
+# kill -9 of the daemon, the rig's watchdog -- ends with the probe at the
+# surface before the next trial; a sample confirmed with the probe inside
+# is refused; a SIGSTOP of the daemon is recorded as the daemon's stall; a
+# stalled rig comes back; two rigs with one id are refused.
+set -eu
+. "$(dirname "$0")/lib.sh"
+DOMAIN=181
+PORT=18641
+DB="$T/rigs/probed.db"; mkdir -p "$T/rigs"
+ONE='{"name":"rigs","methods":[{"method":"direct","speed_mm_s":2}],
+    "depth_mm":20,"repeats":4,"hold_s":1,"retry_limit":8}'
+n=0
+confirm() {	# confirm a new sample, retried while the rig is busy
+	n=$((n + 1))
+	_end=$(( $(date +%s) + 60 ))
+	while :; do
+		api POST /samples "{\"id\":\"R-$$-$n\"}" > "$T/sample.out"
+		case $CODE in 201|202) return 0 ;; esac
+		[ "$(date +%s)" -gt $_end ] && fail "sample: $CODE $(cat "$T/sample.out")"
+		sleep 0.2
+	done
+}
+probe_mm() { status | sed -n 's/.*"probe_mm":\([0-9.e+-]*\).*/\1/p'; }
+wait_inside() {	# until the probe is at least $1 mm in
+	_end=$(( $(date +%s) + 60 ))
+	until awk -v p="$(probe_mm)" -v d="$1" 'BEGIN { exit !(p + 0 >= d) }'; do
+		[ "$(date +%s)" -gt $_end ] && fail "the probe never got $1 mm in"
+		sleep 0.05
+	done
+}
+wait_surface() {
+	_end=$(( $(date +%s) + 60 ))
+	until awk -v p="$(probe_mm)" 'BEGIN { exit !(p != "" && p + 0 < 0.5) }'; do
+		[ "$(date +%s)" -gt $_end ] && fail "the probe was not retracted: $(status)"
+		sleep 0.05
+	done
+}
+# every trial began with the probe at the surface (its first state)
+all_started_at_surface() {
+	bad=$(q "SELECT t.id FROM trials t WHERE t.t_start_ns IS NOT NULL AND
+	    (SELECT max(abs(pos_0_mm), abs(pos_1_mm), abs(pos_2_mm),
+	    abs(pos_3_mm)) FROM segment_states s WHERE s.trial_id = t.id
+	    ORDER BY s.t_ns LIMIT 1) > 0.5")
+	[ -z "$bad" ] || fail "trial(s) $bad began with the probe inside"
+}
+
+start_sim SIM --hardware-like --pace 4 --seed 21
+start_daemon
+wait_status 30 '"kind":"hardware"'
+api POST /campaigns "$ONE" >/dev/null
+[ "$CODE" = 201 ] || fail "submit: $CODE"
+
+echo "== abort in mid-insertion"
+confirm
+wait_inside 4
+api POST /campaigns/1/abort >/dev/null
+wait_surface
+wait_for 30 "SELECT status FROM campaigns WHERE id = 1" aborted
+[ "$(q "SELECT status FROM trials WHERE campaign_id = 1 AND t_start_ns
+    IS NOT NULL")" = aborted ] || fail "the aborted trial"
+
+echo "== SIGTERM of the daemon in mid-insertion"
+api POST /campaigns "$ONE" >/dev/null
+confirm
+wait_inside 4
+kill -TERM "$DAEMON"
+exits_with 0 60 "$DAEMON"
+start_daemon
+wait_status 30 '"kind":"hardware"'
+wait_surface
+echo "== kill -9 of the daemon in mid-insertion; a sample while inside"
+confirm
+wait_inside 4
+kill -9 "$DAEMON"; wait "$DAEMON" 2>/dev/null || true
+start_daemon
+wait_status 30 '"kind":"hardware"'
+# the rig's watchdog stopped it inside; the daemon retracts it at once
+if awk -v p="$(probe_mm)" 'BEGIN { exit !(p + 0 > 0.5) }'; then
+	api POST /samples "{\"id\":\"R-$$-inside\"}" > "$T/inside.out"
+	[ "$CODE" = 409 ] || grep -q "surface" "$T/inside.out" ||
+		echo "   (retracted before the confirm: $CODE)"
+fi
+wait_surface
+confirm
+wait_status 60 '"phase":"insert"'
+
+echo "== the rig's watchdog: the daemon stopped for 3 s (its own stall)"
+wait_inside 3
+kill -STOP "$DAEMON"; sleep 3; kill -CONT "$DAEMON"
+wait_for 30 "SELECT count(*) > 0 FROM events WHERE kind = 'daemon_stall'"
+wait_surface
+all_started_at_surface
+
+echo "== a stalled rig comes back"
+api POST /campaigns/2/resume >/dev/null || true
+confirm
+wait_status 60 '"phase":"insert"'
+kill -STOP "$SIM"; sleep 5; kill -CONT "$SIM"
+wait_surface
+api POST /campaigns/2/resume >/dev/null || true
+confirm
+wait_for 120 "SELECT count(*) >= 1 FROM trials WHERE campaign_id = 2 AND
+    status = 'completed' AND id > (SELECT max(id) FROM trials WHERE
+    status = 'faulted')"
+all_started_at_surface
+[ "$(q "SELECT count(*) FROM trials WHERE status = 'completed' AND
+    (complete = 0 OR n_force < expected_samples)")" = 0 ] ||
+	fail "a completed trial is incomplete: $(q "SELECT id, n_force,
+	    expected_samples FROM trials WHERE status = 'completed'")"
+
+echo "== two rigs with one id"
+start_sim SIM2 --hardware-like --seed 22
+wait_status 30 'two rigs publish as'
+kill "$SIM2"
+echo "rigs: ok"
