@@ -40,10 +40,21 @@
  */
 #define SIM_PACE_SLACK_NS	INT64_C(50000000)
 
-_Static_assert((int)SIMNODE_F_N == (int)SIMRIG_F_N &&
-    (int)SIMNODE_F_NOSTART == (int)SIMRIG_F_NOSTART &&
-    (int)SIMNODE_F_DROPOUT == (int)SIMRIG_F_DROPOUT,
-    "simnode.h and simrig.h list the faults in the same order");
+/* simnode_open() hands the fault list over as is. */
+#define SIMNODE_SAME_FAULT(k) \
+	_Static_assert((int)SIMNODE_F_##k == (int)SIMRIG_F_##k, \
+	    "simnode.h and simrig.h number fault " #k " alike")
+SIMNODE_SAME_FAULT(NONE);
+SIMNODE_SAME_FAULT(DROPOUT);
+SIMNODE_SAME_FAULT(SILENT);
+SIMNODE_SAME_FAULT(STUCK);
+SIMNODE_SAME_FAULT(SPIKE);
+SIMNODE_SAME_FAULT(NAN);
+SIMNODE_SAME_FAULT(GAP);
+SIMNODE_SAME_FAULT(DUP);
+SIMNODE_SAME_FAULT(BACKWARDS);
+SIMNODE_SAME_FAULT(NOSTART);
+SIMNODE_SAME_FAULT(N);
 _Static_assert(SIMNODE_MAX_FAULTS == SIMRIG_MAX_FAULTS, "fault list size");
 _Static_assert(probe_NSEG == SIMRIG_NSEG && probe_PIV_AXIAL ==
     SIMRIG_PIV_AXIAL && probe_PIV_ROWS == SIMRIG_PIV_ROWS &&

@@ -1,8 +1,9 @@
 /*
  * test_simrig.c -- the simulated rig without DDS: the motion buffer, the
  * interlocks and the latch, sessions and incarnations, CMD_RETRACT, the
- * hardware-like rig's persistence across samples, the lock-step grant and
- * the determinism of what it publishes (daemon/simrig.c).
+ * hardware-like rig's persistence across samples, its watchdog, the
+ * lock-step grant, fault injection and the determinism of what it
+ * publishes (daemon/simrig.c).
  *
  * Each test drives a struct simrig through its API with a recording sink
  * standing in for the topics.
@@ -659,6 +660,129 @@ test_simrig_grant_limits_clock(void **state)
 	t_close(&t);
 }
 
+/* Fault injection: the stream that never starts, a gap, a duplicate. */
+static void
+test_simrig_faults_on_demand(void **state)
+{
+	struct t_rig		t;
+	struct simrig_config	cf;
+	struct simrig_state	ss;
+
+	(void)state;
+	t_config(&cf);
+	cf.cf_faults[0].fl_kind = SIMRIG_F_NOSTART;
+	cf.cf_nfaults = 1;
+	t_open(&t, &cf);
+	t_run(&t, 300);
+	assert_int_equal(t.tr_rec.rc_nforce, 0);
+	assert_int_equal(t.tr_rec.rc_state.ss_force_seq_next, 300);
+	t_close(&t);
+
+	/* gap and dup, 0.1 s after the first move: one seq missing, one twice */
+	t_config(&cf);
+	cf.cf_faults[0].fl_kind = SIMRIG_F_GAP;
+	cf.cf_faults[0].fl_at_s = 0.1;
+	cf.cf_faults[1].fl_kind = SIMRIG_F_DUP;
+	cf.cf_faults[1].fl_at_s = 0.2;
+	cf.cf_nfaults = 2;
+	t_open(&t, &cf);
+	assert_int_equal(t_move(&t, 1, SIMRIG_SEG_ALL, 1.0, 10.0, 0), 0);
+	t_run(&t, 500);
+	assert_int_equal(t.tr_rec.rc_nforce, 501);
+	assert_int_equal(t.tr_rec.rc_state.ss_force_seq_next, 501);
+	t_close(&t);
+
+	/* a stuck segment never completes, the others do */
+	t_config(&cf);
+	cf.cf_faults[0].fl_kind = SIMRIG_F_STUCK;
+	cf.cf_faults[0].fl_at_s = 0.1;
+	cf.cf_faults[0].fl_arg = 2;
+	cf.cf_nfaults = 1;
+	t_open(&t, &cf);
+	assert_int_equal(t_move(&t, 1, SIMRIG_SEG_ALL, 3.0, 10.0, 0), 0);
+	t_run(&t, 1000);
+	t_state(&t, &ss);
+	assert_true(fabs(ss.ss_position_mm[2] - 1.0) < 1e-6);
+	assert_int_equal(ss.ss_completed[2], 0);
+	assert_true(ss.ss_moving[2]);
+	assert_int_equal(ss.ss_completed[0], 1);
+	t_close(&t);
+}
+
+/* (4): hardware-like, a heartbeat missing for watchdog_ms stops it all. */
+static void
+test_simrig_hardware_watchdog(void **state)
+{
+	struct t_rig		t;
+	struct simrig_config	cf;
+	struct simrig_state	ss;
+	struct simrig_hb	hb;
+	double			at;
+
+	(void)state;
+	t_config(&cf);
+	cf.cf_hardware_like = 1;
+	cf.cf_pace = 1.0;
+	t_open(&t, &cf);
+	memset(&hb, 0, sizeof(hb));
+	hb.hb_session = T_SESSION;
+	hb.hb_incarnation = T_INC;
+	hb.hb_grant_ns = -1;
+	hb.hb_watchdog_ms = 1000;
+	assert_int_equal(simrig_heartbeat(t.tr_rig, &hb, 0), 0);
+	assert_int_equal(t_move(&t, 1, SIMRIG_SEG_ALL, 20.0, 10.0, 0), 0);
+	assert_int_equal(simrig_poll(t.tr_rig, &t.tr_sink), 0);
+	/* 0.9 s of wall time without a heartbeat: fine */
+	assert_int_equal(simrig_advance(t.tr_rig, &t.tr_sink, 900 * T_MS,
+	    900 * T_MS), 0);
+	assert_string_equal(t.tr_rec.rc_status.st_fault, "");
+	/* 1.1 s: stopped, and said */
+	assert_int_equal(simrig_advance(t.tr_rig, &t.tr_sink, 1100 * T_MS,
+	    1100 * T_MS), 0);
+	assert_true(strstr(t.tr_rec.rc_status.st_fault, "watchdog") != NULL);
+	t_state(&t, &ss);
+	at = ss.ss_position_mm[0];
+	assert_int_equal(ss.ss_completed[0], 0);	/* no move pretended done */
+	assert_int_equal(simrig_advance(t.tr_rig, &t.tr_sink, 1100 * T_MS,
+	    2000 * T_MS), 0);
+	t_state(&t, &ss);
+	assert_all_at(&ss, at, 1e-9);
+	assert_false(ss.ss_moving[0]);
+	t_close(&t);
+}
+
+/* A hardware-like retract: after the lag and the ramps, all at 0 at once. */
+static void
+test_simrig_hardware_retract(void **state)
+{
+	struct t_rig		t;
+	struct simrig_config	cf;
+	struct simrig_state	ss;
+	int			i;
+
+	(void)state;
+	t_config(&cf);
+	cf.cf_hardware_like = 1;
+	cf.cf_pace = 1.0;
+	t_open(&t, &cf);
+	assert_int_equal(t_move(&t, 1, SIMRIG_SEG_ALL, 4.0, 10.0, 0), 0);
+	assert_int_equal(t_move(&t, 2, 3, 6.0, 10.0, 1), 0);
+	for (i = 0; i < 20; i++)
+		t_run(&t, 100);
+	t_state(&t, &ss);
+	assert_true(fabs(ss.ss_position_mm[3] - 6.0) < 1e-9);
+	assert_int_equal(t_plain(&t, 3, SIMRIG_CMD_RETRACT), 0);
+	t_watch(&t, 3);
+	for (i = 0; i < 20; i++)
+		t_run(&t, 100);
+	assert_true(t.tr_rec.rc_watch_t_ns > 0);
+	assert_true(t.tr_rec.rc_watch_all);
+	t_state(&t, &ss);
+	assert_all_at(&ss, 0.0, 1e-9);
+	assert_all_completed(&ss, 3);
+	t_close(&t);
+}
+
 /* One scripted trial; @param hex the digest of everything published. */
 static void
 t_script(uint64_t seed, char hex[65])
@@ -714,6 +838,9 @@ main(void)
 		cmocka_unit_test(test_simrig_retract_latched),
 		cmocka_unit_test(test_simrig_hardware_keeps_positions),
 		cmocka_unit_test(test_simrig_grant_limits_clock),
+		cmocka_unit_test(test_simrig_faults_on_demand),
+		cmocka_unit_test(test_simrig_hardware_watchdog),
+		cmocka_unit_test(test_simrig_hardware_retract),
 		cmocka_unit_test(test_simrig_same_seed_same_data),
 	};
 
