@@ -2,6 +2,7 @@
  * simnode.h -- the built-in simulator as a rig: model/ behind the DDS
  * topics of protocol-defs/, speaking exactly what a hardware bridge speaks.
  * Runs as a thread inside probed (--sim) or as the probesim process.
+ * The rig's behaviour is simrig.h's (pure, no DDS); this is its DDS node.
  */
 #ifndef SIMNODE_H
 #define SIMNODE_H
@@ -44,7 +45,8 @@ struct simnode_config {
 	/*
 	 * Behave like a real rig: report RIG_HARDWARE, run free in real
 	 * time (x sc_pace, 1 by default) ignoring time grants, limit the
-	 * motors' acceleration, quantise the encoders.
+	 * motors' acceleration, quantise the encoders, ignore CMD_NEW_SAMPLE
+	 * (positions persist across samples).
 	 */
 	int		sc_hardware_like;
 	double		sc_accel_mm_s2;		/* motor acceleration limit */
