@@ -320,6 +320,7 @@ test_simrig_limits_refuse(void **state)
 
 	(void)state;
 	for (i = 0; i < sizeof(cases) / sizeof(cases[0]); i++) {
+		print_message("%s\n", cases[i].id);
 		t_config(&cf);
 		t_open(&t, &cf);
 		assert_int_equal(t_move(&t, 1, cases[i].seg,
