@@ -28,6 +28,8 @@ tc_new(void)
 	assert_int_equal(core_init(c, &cf), 0);
 	core_on_rig_seen(c, 0, 0);
 	core_on_liveliness(c, 1);
+	/* the rig's first state: the probe at the surface */
+	core_on_state(c, &(struct core_state_ev){ .te_t_ns = 0 });
 	core_effects_clear(c);
 	return c;
 }
@@ -575,6 +577,38 @@ test_plan_fits(void **state)
 	assert_string_equal(name, "reciprocal 1 mm/s x 5 mm, 70 mm");
 }
 
+/* Nothing starts, and no sample is taken, before the rig said where it is. */
+static void
+test_waits_for_first_state(void **state)
+{
+	struct core		*c = calloc(1, sizeof(*c));
+	struct core_config	 cf = { 5.0, 0, INT64_C(250000000) };
+	struct core_cmd		 cmd;
+	char			 d[256];
+
+	(void)state;
+	assert_non_null(c);
+	assert_int_equal(core_init(c, &cf), 0);
+	core_on_rig_seen(c, 0, 1);		/* a hardware rig, no state yet */
+	tc_campaign(c, 10, VOCAB_CAMPAIGN_RUNNING);
+	assert_int_equal(c->co_trial.tr_state, CORE_T_IDLE);
+	memset(&cmd, 0, sizeof(cmd));
+	cmd.cc_kind = CORE_CMD_SAMPLE;
+	snprintf(cmd.cc_sample_id, sizeof(cmd.cc_sample_id), "G2");
+	assert_int_equal(core_command(c, &cmd, d, sizeof(d)), CORE_R_CONFLICT);
+	/* the first state: inside, so the probe is retracted first */
+	core_on_state(c, &(struct core_state_ev){ .te_pos_mm = { 5, 5, 5, 5 } });
+	core_effects_clear(c);
+	core_on_tick(c, &(struct core_tick){ .tk_complete_ns = 1 });
+	assert_true(tc_has(c, CORE_FX_RETRACT, NULL));
+	assert_int_equal(core_state(c), VOCAB_STATE_RETRACTING);
+	assert_int_equal(c->co_trial.tr_state, CORE_T_IDLE);
+	core_on_state(c, &(struct core_state_ev){ .te_t_ns = 2 });
+	core_on_tick(c, &(struct core_tick){ .tk_complete_ns = 2 });
+	assert_int_equal(c->co_trial.tr_state, CORE_T_LOADING);
+	tc_free(c);
+}
+
 int
 main(void)
 {
@@ -588,6 +622,7 @@ main(void)
 		cmocka_unit_test(test_sample_refused_inside),
 		cmocka_unit_test(test_replacement_keeps_order),
 		cmocka_unit_test(test_plan_fits),
+		cmocka_unit_test(test_waits_for_first_state),
 	};
 
 	return cmocka_run_group_tests(tests, NULL, NULL);

@@ -302,6 +302,8 @@ core_step(struct core *c)
 		}
 		core_trial_reset(t);
 	}
+	if (!c->co_state_seen)
+		return;		/* (3): where the probe is is not known yet */
 	if (core_guard_surface(c))
 		return;		/* (3): nothing starts with the probe inside */
 	if (c->co_duplicate[0] != '\0')
@@ -425,9 +427,15 @@ core_on_deadline(struct core *c, const char *topic, int deadline_ms)
 		    "stalled: not the rig's", topic);
 		return;
 	}
+	/*
+	 * Only a stream that ran and then stopped: one that never started
+	 * is the silence watch's (a reader's first deadline may pass before
+	 * its writer's first sample).
+	 */
 	if (!c->co_rig_hardware || !core_trial_active(c) ||
 	    c->co_trial.tr_state == CORE_T_LOADING ||
-	    c->co_trial.tr_state == CORE_T_PREFLIGHT)
+	    c->co_trial.tr_state == CORE_T_PREFLIGHT ||
+	    c->co_trial.tr_nforce == 0)
 		return;
 	snprintf(why, sizeof(why), "rig silent: the %.40s deadline (%d ms) "
 	    "was missed", topic, deadline_ms);
@@ -726,6 +734,11 @@ cmd_sample(struct core *c, const struct core_cmd *cmd, char *d, size_t dl)
 	if (c->co_pending_sample[0] != '\0') {
 		snprintf(d, dl, "a confirmed sample already waits for the next "
 		    "trial");
+		return CORE_R_CONFLICT;
+	}
+	if (!c->co_state_seen) {
+		snprintf(d, dl, "the rig has not said where the probe is yet; "
+		    "confirm the sample once it has");
 		return CORE_R_CONFLICT;
 	}
 	if (cmd->cc_sample_known) {

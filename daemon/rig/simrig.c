@@ -853,7 +853,8 @@ simrig_run_to_grant(struct simrig *r, const struct simrig_sink *sk)
 		 * the 100 ms state (it records states at 10 Hz all the same).
 		 */
 		if (r->rg_cfg.cf_pace > 0 && (simrig_flush_force(r, sk) == -1 ||
-		    (r->rg_now_ns % SIMRIG_PERIOD_NS != 0 &&
+		    (!r->rg_cfg.cf_hardware_like &&
+		    r->rg_now_ns % SIMRIG_PERIOD_NS != 0 &&
 		    simrig_publish_state(r, sk) == -1)))
 			return -1;
 		/* (3): the period's data first, then any state. */
@@ -874,8 +875,13 @@ simrig_run_to_grant(struct simrig *r, const struct simrig_sink *sk)
 		    simrig_status(r, sk) == -1)
 			return -1;
 	}
-	/* The grant's end: the daemon needs a state stamped with it. */
-	if (r->rg_state_t_ns != r->rg_now_ns)
+	/*
+	 * The grant's end: the daemon needs a state stamped with it.  A
+	 * hardware-like rig is not granted time: it states its clock at the
+	 * contract's minimum, every 100 ms and at completions, as a bridge
+	 * may (contract, "Answers" 2).
+	 */
+	if (!r->rg_cfg.cf_hardware_like && r->rg_state_t_ns != r->rg_now_ns)
 		return simrig_publish_state(r, sk);
 	return 0;
 }
