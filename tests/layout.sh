@@ -1,13 +1,16 @@
 #!/bin/sh
 # layout.sh -- the folders keep telling the architecture (issue 10): the
 # experiment core (daemon/core/) includes no Cyclone, SQLite,
-# libmicrohttpd or jansson header and reads no clock; model/ includes
+# libmicrohttpd or jansson header and reads no clock; the simulated rig's
+# behaviour (daemon/rig/simrig.c) includes no DDS header; model/ includes
 # nothing outside model/; no two headers include each other, in a cycle
 # of any length, anywhere in the project's own sources.
 set -eu
 cd "$(dirname "$0")/.."
 bad=$(grep -nE '#include <(dds/|sqlite3|microhttpd|jansson)' daemon/core/*.[ch] || true)
 [ -z "$bad" ] || { echo "FAIL: the core includes I/O libraries:"; echo "$bad"; exit 1; }
+bad=$(grep -nE '#include <dds/' daemon/rig/simrig.[ch] || true)
+[ -z "$bad" ] || { echo "FAIL: the simulated rig includes DDS:"; echo "$bad"; exit 1; }
 bad=$(grep -nE '\b(clock_gettime|gettimeofday|dds_time|time|nanosleep|usleep|sleep)\(' \
     daemon/core/*.c | grep -v '^\S*:[0-9]*:\s*\*' || true)
 [ -z "$bad" ] || { echo "FAIL: the core reads a clock:"; echo "$bad"; exit 1; }

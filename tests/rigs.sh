@@ -97,16 +97,28 @@ wait_surface
 all_started_at_surface
 
 echo "== a stalled rig comes back"
-api POST /campaigns/2/resume >/dev/null || true
+_end=$(( $(date +%s) + 60 ))
+until api POST /campaigns/2/resume >/dev/null; [ "$CODE" = 200 ] || [ "$CODE" = 409 ]; do
+	[ "$(date +%s)" -gt $_end ] && fail "resume: $CODE"
+	sleep 0.5
+done
 confirm
 wait_status 60 '"phase":"insert"'
 kill -STOP "$SIM"; sleep 5; kill -CONT "$SIM"
 wait_surface
-api POST /campaigns/2/resume >/dev/null || true
-confirm
-wait_for 120 "SELECT count(*) >= 1 FROM trials WHERE campaign_id = 2 AND
-    status = 'completed' AND id > (SELECT max(id) FROM trials WHERE
-    status = 'faulted')"
+# the daemon takes the rig back by itself; resume once it says the rig is there
+_end=$(( $(date +%s) + 60 ))
+until api POST /campaigns/2/resume >/dev/null; [ "$CODE" = 200 ]; do
+	[ "$(date +%s)" -gt $_end ] && fail "resume after the rig's stall: $CODE"
+	sleep 0.5
+done
+# the stream is back: force samples flow again after the stall
+n0=$(status | sed -n 's/.*"force_samples":\([0-9]*\).*/\1/p')
+_end=$(( $(date +%s) + 60 ))
+until [ "$(status | sed -n 's/.*"force_samples":\([0-9]*\).*/\1/p')" -gt "$n0" ]; do
+	[ "$(date +%s)" -gt $_end ] && fail "no force samples after the rig's stall"
+	sleep 0.2
+done
 all_started_at_surface
 [ "$(q "SELECT count(*) FROM trials WHERE status = 'completed' AND
     (complete = 0 OR n_force < expected_samples)")" = 0 ] ||

@@ -526,6 +526,13 @@ core_on_tick(struct core *c, const struct core_tick *tk)
 	c->co_mono_ns = tk->tk_mono_ns;
 	c->co_free_mb = tk->tk_free_mb;
 	c->co_stalled = tk->tk_stalled;
+	/*
+	 * After the daemon's own stall the rig's time ran on unseen: a move's
+	 * time budget counts again from now (a stuck segment is still caught,
+	 * a budget later).
+	 */
+	if (c->co_stalled && advanced)
+		c->co_trial.tr_move_start_ns = tk->tk_complete_ns;
 	/* A verdict a stall held back: the rig is still not there. */
 	if (!c->co_stalled && c->co_rig_alive == 0 && core_trial_active(c) &&
 	    c->co_trial.tr_state != CORE_T_LOADING)

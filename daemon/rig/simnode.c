@@ -340,7 +340,8 @@ simnode_take(struct simnode *sn)
 			rc.cm_target_mm = c->target_mm;
 			rc.cm_speed_mm_s = c->speed_mm_s;
 			rc.cm_after_id = c->after_cmd_id;
-			(void)simrig_command(sn->sn_rig, &rc);
+			if (simrig_command(sn->sn_rig, &rc) == 0)
+				simrig_touch(sn->sn_rig, simnode_wall_ns());
 		}
 		if (n > 0)
 			dds_return_loan(sn->sn_rc_cmd, ptrs, n);

@@ -481,6 +481,8 @@ simrig_execute(struct simrig *r)
 		if (c->cm_kind != SIMRIG_CMD_STOP_ALL &&
 		    c->cm_kind != SIMRIG_CMD_RETRACT)
 			continue;
+		log_debug("simnode: command %" PRIu64 ": %s", c->cm_id,
+		    c->cm_kind == SIMRIG_CMD_STOP_ALL ? "stop all" : "retract");
 		if (c->cm_kind == SIMRIG_CMD_STOP_ALL)
 			simrig_do_stop(r, c->cm_id);
 		else
@@ -581,6 +583,11 @@ simrig_heartbeat(struct simrig *r, const struct simrig_hb *hb,
 		r->rg_need_cmd_id = hb->hb_last_cmd_id;
 	r->rg_hb_wall_ns = wall_ns;
 	r->rg_watchdog_ms = hb->hb_watchdog_ms;
+	/* Heartbeats again: the watchdog's stop is over (contract 10). */
+	if (strncmp(r->rg_fault, "watchdog:", 9) == 0) {
+		r->rg_fault[0] = '\0';
+		r->rg_announce = 1;
+	}
 	return 0;
 }
 
@@ -984,4 +991,12 @@ simrig_destroy(struct simrig *r)
 		return;
 	model_destroy(r->rg_model);
 	free(r);
+}
+
+void
+simrig_touch(struct simrig *r, int64_t wall_ns)
+{
+	/* (4): a daemon that sends commands is alive, as its heartbeat says */
+	if (wall_ns > r->rg_hb_wall_ns)
+		r->rg_hb_wall_ns = wall_ns;
 }

@@ -247,4 +247,11 @@ void	simrig_get_state(const struct simrig *r, struct simrig_state *out);
 /* What a RigStatus published now would say. */
 void	simrig_get_status(const struct simrig *r, struct simrig_status *out);
 
+/*
+ * A command of the current session arrived at wall_ns: the daemon is alive
+ * (the watchdog counts from here as from a heartbeat, so a move that
+ * arrives before the heartbeat after a stall is not stopped at once).
+ */
+void	simrig_touch(struct simrig *r, int64_t wall_ns);
+
 #endif /* SIMRIG_H */
