@@ -1099,6 +1099,10 @@ loop_run(struct probed *pd)
 		prev_trial_state = pd->pd_core->co_trial.tr_state;
 		prev_transitions = pd->pd_core->co_trial.tr_transitions;
 		loop_commit_now = 0;
+		/* (5): also a stall between two turns (after the last wait) */
+		if (lk->lk_turn_mono != 0 && loop_mono_ns() - lk->lk_turn_mono >
+		    LOOP_STALL_NS + 2 * LOOP_WAIT)
+			loop_stall(pd, lk->lk_turn_mono);
 		lk->lk_turn_mono = loop_mono_ns();
 		if ((n = rig_wait(pd->pd_rig, loop_timeout(pd), &loop_cb,
 		    pd)) == -1)

@@ -61,7 +61,7 @@ openapi(void)
 	json_error_t	 je;
 	json_t		*d;
 
-	snprintf(path, sizeof(path), "%s/daemon/openapi.json", dir ? dir : ".");
+	snprintf(path, sizeof(path), "%s/daemon/http/openapi.json", dir ? dir : ".");
 	if ((d = json_load_file(path, 0, &je)) == NULL)
 		fail_msg("%s: %s", path, je.text);
 	return d;

@@ -10,16 +10,17 @@
 #include <stdint.h>
 
 #include "plan.h"
+#include "vocab.h"
 
 #define CAMPAIGN_MAX_METHODS	8
 #define CAMPAIGN_ERR_LEN	256
 
 /* Limits a campaign is validated against (mm, mm/s, s). */
-#define CAMPAIGN_SPEED_MAX_MM_S	20.0	/* the actuators' top speed */
+#define CAMPAIGN_SPEED_MAX_MM_S	VOCAB_SPEED_MAX_MM_S	/* the actuators' top speed */
 #define CAMPAIGN_SPEED_MIN_MM_S	0.01	/* slower is not an insertion */
 #define CAMPAIGN_STROKE_MIN_MM	0.1	/* 4 x 862 moves at most */
-#define CAMPAIGN_BOX_MM		86.2	/* sample box length */
-#define CAMPAIGN_PROBE_MM	130.0	/* probe length */
+#define CAMPAIGN_BOX_MM		VOCAB_BOX_MM		/* sample box length */
+#define CAMPAIGN_PROBE_MM	VOCAB_PROBE_MM		/* probe length */
 #define CAMPAIGN_REPEATS_MAX	100
 #define CAMPAIGN_HOLD_MAX_S	3600.0
 

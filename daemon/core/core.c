@@ -143,11 +143,22 @@ uint64_t
 core_rig_plain(struct core *c, enum core_fx_kind k)
 {
 	struct core_fx	*fx;
+	uint64_t	 id;
 
 	if ((fx = core_fx_add(c, k)) == NULL)
 		return 0;
-	fx->fx_cmd_id = ++c->co_cmd_id;
-	return fx->fx_cmd_id;
+	id = fx->fx_cmd_id = ++c->co_cmd_id;
+	/*
+	 * (3): a stop-all cancels a retraction under way on the rig; nothing
+	 * may stop a probe on its way out, so the retraction is sent again.
+	 */
+	if (k == CORE_FX_STOP_ALL && c->co_retract_cmd != 0 &&
+	    c->co_retract_failed[0] == '\0' &&
+	    (fx = core_fx_add(c, CORE_FX_RETRACT)) != NULL) {
+		c->co_retract_cmd = fx->fx_cmd_id = ++c->co_cmd_id;
+		c->co_retract_t0_ns = c->co_complete_ns;
+	}
+	return id;
 }
 
 /* --- lifecycle ---------------------------------------------------------- */
@@ -919,8 +930,13 @@ core_reason(const struct core *c, char *r, size_t rl, char *a, size_t al)
 		break;
 	case VOCAB_STATE_SAFETY_STOP:
 		snprintf(r, rl, "safety stop: %s", c->co_latch_reason);
-		snprintf(a, al, "acknowledge it (probectl safety ack, POST "
-		    "/safety/ack or the page), then resume the campaign");
+		if (cp->cp_id != 0)
+			snprintf(a, al, "probectl safety ack, then probectl "
+			    "campaign resume %" PRId64 " (or the page's "
+			    "Acknowledge, POST /safety/ack)", cp->cp_id);
+		else
+			snprintf(a, al, "probectl safety ack (or the page's "
+			    "Acknowledge, POST /safety/ack)");
 		break;
 	case VOCAB_STATE_PREFLIGHT_FAILED:
 		snprintf(r, rl, "pre-flight: %s", c->co_trial.tr_preflight);
@@ -936,8 +952,9 @@ core_reason(const struct core *c, char *r, size_t rl, char *a, size_t al)
 		}
 		snprintf(r, rl, "%s", c->co_error[0] ? c->co_error :
 		    cp->cp_reason[0] ? cp->cp_reason : "paused by an operator");
-		snprintf(a, al, "resume campaign %" PRId64 " (probectl campaign "
-		    "resume %" PRId64 ")", cp->cp_id, cp->cp_id);
+		snprintf(a, al, "probectl campaign resume %" PRId64 " (or the "
+		    "page's Resume, POST /campaigns/%" PRId64 "/resume)",
+		    cp->cp_id, cp->cp_id);
 		break;
 	case VOCAB_STATE_PAUSING:
 		snprintf(r, rl, "pausing after the current trial");

@@ -11,9 +11,11 @@
 #include <stddef.h>
 #include <stdint.h>
 
-#define INTERLOCK_SENSOR_MAX_N	14.7	/* the force sensor's range */
-#define INTERLOCK_FORCE_N	5.0	/* default force limit */
-#define INTERLOCK_PROBE_MM	130.0	/* the probe's length: absolute travel */
+#include "vocab.h"
+
+#define INTERLOCK_SENSOR_MAX_N	VOCAB_SENSOR_MAX_N	/* the force sensor's range */
+#define INTERLOCK_FORCE_N	VOCAB_FORCE_LIMIT_N	/* default force limit */
+#define INTERLOCK_PROBE_MM	VOCAB_PROBE_MM		/* the probe's length: absolute travel */
 #define INTERLOCK_MARGIN_MM	2.0	/* travel allowed beyond the campaign depth */
 
 struct interlock {

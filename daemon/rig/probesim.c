@@ -16,6 +16,7 @@
 #include "args.h"
 #include "log.h"
 #include "simnode.h"
+#include "vocab.h"
 #include "topics.h"
 
 /* The node, for the signal handler's simnode_stop() (a guard condition). */
@@ -122,7 +123,7 @@ main(int argc, char **argv)
 		case 'F':
 			sc.sc_force_limit_n = args_pos("probesim", "force-limit",
 			    optarg);
-			if (sc.sc_force_limit_n > 14.7)
+			if (sc.sc_force_limit_n > VOCAB_SENSOR_MAX_N)
 				args_die("probesim", "--force-limit: above the "
 				    "sensor's 14.7 N");
 			break;

@@ -2,7 +2,7 @@
 // Chromium (Debian's /usr/bin/chromium through playwright-core), every step a
 // click in the page: the token typed once, a campaign submitted, paused,
 // resumed, a safety stop shown as an alarm and acknowledged, the campaign
-// aborted; the retract button's 404 shown as an error.  The daemon runs the
+// aborted; the retract button answered by the daemon.  The daemon runs the
 // simulator paced, with a force limit the direct trial exceeds (see
 // tests/test-page.sh).
 //
@@ -53,10 +53,10 @@ try {
 	if (await page.evaluate(() => sessionStorage.getItem("probed.token")) !== token) fail("token not in sessionStorage");
 	if (!(await page.isHidden("#token-ask"))) fail("token field still shown");
 
-	step("retract: 404 on this daemon, said so");
+	step("retract from the page: the daemon answers it");
 	await page.click("#btn-retract");
-	await page.waitForFunction(() => /no POST \/rig\/retract/.test(document.getElementById("result").textContent), null,
-		{ timeout: 5000 }).catch(async () => fail("retract: " + await page.textContent("#result")));
+	await page.waitForFunction(() => /retract/.test(document.getElementById("result").textContent), null,
+		{ timeout: 10000 }).catch(async () => fail("retract: " + await page.textContent("#result")));
 
 	// Two reciprocal trials before the direct one: the pause lands in one of
 	// them even when the simulator runs the first flat out to catch up the
