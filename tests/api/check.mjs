@@ -173,6 +173,7 @@ const bad = [
 	["DELETE", "/campaigns/1", {}, 401],
 	["POST", "/samples", { body: { id: "s" } }, 401],
 	["POST", "/safety/ack", {}, 401],
+	["POST", "/rig/retract", {}, 401],
 	["POST", "/campaigns", { body: SHORT, headers: { Authorization: "Bearer nope" } }, 401],
 	["GET", "/campaigns/999", {}, 404],
 	["GET", "/campaigns/999/summary", {}, 404],
