@@ -327,24 +327,28 @@ ca_halt(struct core *c, enum core_camp_state to)
 	return to;
 }
 
+/* The campaign ends as asked (its reason: who stopped or aborted it). */
 static enum core_camp_state
-ca_end_stopped(struct core *c, enum core_camp_state to)
+camp_end_asked(struct core *c, enum core_camp_state to,
+    enum vocab_campaign_status st)
 {
 	char	reason[160];
 
 	snprintf(reason, sizeof(reason), "%s", c->co_camp.cp_reason);
-	camp_end(c, VOCAB_CAMPAIGN_STOPPED, reason);
+	camp_end(c, st, reason);
 	return to;
+}
+
+static enum core_camp_state
+ca_end_stopped(struct core *c, enum core_camp_state to)
+{
+	return camp_end_asked(c, to, VOCAB_CAMPAIGN_STOPPED);
 }
 
 static enum core_camp_state
 ca_end_aborted(struct core *c, enum core_camp_state to)
 {
-	char	reason[160];
-
-	snprintf(reason, sizeof(reason), "%s", c->co_camp.cp_reason);
-	camp_end(c, VOCAB_CAMPAIGN_ABORTED, reason);
-	return to;
+	return camp_end_asked(c, to, VOCAB_CAMPAIGN_ABORTED);
 }
 
 /* No trial runs: start the next one, or end the campaign. */

@@ -198,7 +198,10 @@ http_post_campaigns(struct http_req *rq, struct MHD_Connection *c)
 	return http_call(rq, c, &cmd, "submit");
 }
 
-/* pause, resume, stop, abort, delete: one campaign by id. */
+/*
+ * pause, resume, stop, abort, delete: one campaign by id; safety ack and
+ * retract: no id (rq_id is 0).
+ */
 static enum MHD_Result
 http_campaign_cmd(struct http_req *rq, struct MHD_Connection *c,
     enum probed_cmd_type type, const char *what)
@@ -337,33 +340,11 @@ http_post_samples(struct http_req *rq, struct MHD_Connection *c)
 enum MHD_Result
 http_post_ack_safety(struct http_req *rq, struct MHD_Connection *c)
 {
-	struct probed_cmd	cmd;
-	char			err[320];
-
-	memset(&cmd, 0, sizeof(cmd));
-	if (http_actor(c, cmd.pcmd_actor) == -1)
-		return http_reply_error(rq, c, MHD_HTTP_BAD_REQUEST,
-		    "bad_request", "X-Operator: printable, under 64 bytes");
-	if (http_note(rq, cmd.pcmd_note, err, sizeof(err)) != 0)
-		return http_reply_error(rq, c, MHD_HTTP_BAD_REQUEST,
-		    "bad_request", err);
-	cmd.pcmd_type = PROBED_CMD_ACK_SAFETY;
-	return http_call(rq, c, &cmd, "ack_safety");
+	return http_campaign_cmd(rq, c, PROBED_CMD_ACK_SAFETY, "ack_safety");
 }
 
 enum MHD_Result
 http_post_rig_retract(struct http_req *rq, struct MHD_Connection *c)
 {
-	struct probed_cmd	cmd;
-	char			err[320];
-
-	memset(&cmd, 0, sizeof(cmd));
-	if (http_actor(c, cmd.pcmd_actor) == -1)
-		return http_reply_error(rq, c, MHD_HTTP_BAD_REQUEST,
-		    "bad_request", "X-Operator: printable, under 64 bytes");
-	if (http_note(rq, cmd.pcmd_note, err, sizeof(err)) != 0)
-		return http_reply_error(rq, c, MHD_HTTP_BAD_REQUEST,
-		    "bad_request", err);
-	cmd.pcmd_type = PROBED_CMD_RETRACT;
-	return http_call(rq, c, &cmd, "retract");
+	return http_campaign_cmd(rq, c, PROBED_CMD_RETRACT, "retract");
 }
