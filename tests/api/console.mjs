@@ -142,7 +142,10 @@ try {
 		const sm = await (await fetch(args["hw-url"] + "/samples/G6-PAGE-1")).json();
 		if (sm.source !== "operator") fail("sample: " + JSON.stringify(sm));
 		// the short trial may be over already; else abort what is left
-		if (!(await hw.isDisabled("#btn-abort"))) await hw.click("#btn-abort");
+		// (the trial may end between the look and the click: then there is
+		// nothing left to abort, and the button is disabled again)
+		if (!(await hw.isDisabled("#btn-abort")))
+			await hw.click("#btn-abort", { timeout: 3000 }).catch(() => {});
 		await waitState(hw, ["idle"], 20000).catch(async () => fail("hw: not idle: " + await hw.textContent("#state")));
 	}
 } finally {
