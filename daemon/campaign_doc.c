@@ -165,13 +165,58 @@ campaign_validate(const struct campaign_spec *cs, char *err)
 	return 0;
 }
 
+/* "rigs": the rig ids a lab's campaign may use, each once. */
+static int
+campaign_parse_rigs(json_t *root, struct campaign_spec *cs,
+    char err[CAMPAIGN_ERR_LEN])
+{
+	json_t		*j, *r;
+	const char	*id;
+	size_t		 i;
+	int		 k;
+
+	if ((j = json_object_get(root, "rigs")) == NULL)
+		return 0;
+	if (!json_is_array(j)) {
+		snprintf(err, CAMPAIGN_ERR_LEN, "rigs: must be an array of rig ids");
+		return 400;
+	}
+	if (json_array_size(j) < 1 || json_array_size(j) > CAMPAIGN_MAX_RIGS) {
+		snprintf(err, CAMPAIGN_ERR_LEN, "rigs: 1..%d rig ids",
+		    CAMPAIGN_MAX_RIGS);
+		return 422;
+	}
+	json_array_foreach(j, i, r) {
+		if (!json_is_string(r)) {
+			snprintf(err, CAMPAIGN_ERR_LEN, "rigs[%zu]: must be a "
+			    "string", i);
+			return 400;
+		}
+		id = json_string_value(r);
+		if (*id == '\0' || strlen(id) >= CAMPAIGN_RIG_ID_LEN) {
+			snprintf(err, CAMPAIGN_ERR_LEN, "rigs[%zu]: 1..%d "
+			    "characters", i, CAMPAIGN_RIG_ID_LEN - 1);
+			return 422;
+		}
+		for (k = 0; k < cs->cs_nrigs; k++)
+			if (strcmp(cs->cs_rigs[k], id) == 0) {
+				snprintf(err, CAMPAIGN_ERR_LEN, "rigs: \"%.32s\" "
+				    "twice", id);
+				return 422;
+			}
+		snprintf(cs->cs_rigs[cs->cs_nrigs++], CAMPAIGN_RIG_ID_LEN, "%s",
+		    id);
+	}
+	return 0;
+}
+
 int
 campaign_spec_parse(const char *json, size_t len, struct campaign_spec *cs,
     char err[CAMPAIGN_ERR_LEN])
 {
 	static const char *const keys[] = {
 		"name", "operator", "methods", "depth_mm", "repeats", "hold_s",
-		"order", "order_seed", "retry_limit", "notes", NULL
+		"order", "order_seed", "retry_limit", "notes", "rigs", NULL
 	};
 	json_error_t	 je;
 	json_t		*root, *j, *m;
@@ -201,7 +246,8 @@ campaign_spec_parse(const char *json, size_t len, struct campaign_spec *cs,
 	    sizeof(cs->cs_notes), err)) != 0 ||
 	    (rc = campaign_num(root, "depth_mm", &cs->cs_depth_mm, err)) != 0 ||
 	    (rc = campaign_num(root, "hold_s", &cs->cs_hold_s, err)) != 0 ||
-	    (rc = campaign_str(root, "order", order, sizeof(order), err)) != 0)
+	    (rc = campaign_str(root, "order", order, sizeof(order), err)) != 0 ||
+	    (rc = campaign_parse_rigs(root, cs, err)) != 0)
 		goto done;
 	/* Counts and seeds must be integers. */
 	for (k = 0; k < 3; k++) {
@@ -275,7 +321,7 @@ char *
 campaign_spec_dump(const struct campaign_spec *cs)
 {
 	const struct campaign_method	*cm;
-	json_t				*root, *ms, *m;
+	json_t				*root, *ms, *m, *rs;
 	char				*s;
 	int				 i;
 
@@ -306,6 +352,11 @@ campaign_spec_dump(const struct campaign_spec *cs)
 	json_object_set_new(root, "retry_limit",
 	    json_integer(cs->cs_retry_limit));
 	json_object_set_new(root, "notes", json_string(cs->cs_notes));
+	if (cs->cs_nrigs > 0 && (rs = json_array()) != NULL) {
+		for (i = 0; i < cs->cs_nrigs; i++)
+			json_array_append_new(rs, json_string(cs->cs_rigs[i]));
+		json_object_set_new(root, "rigs", rs);
+	}
 	s = json_dumps(root, JSON_COMPACT | JSON_REAL_PRECISION(17));
 	json_decref(root);
 	return s;

@@ -277,7 +277,7 @@ probed_post(struct probed *pd, const struct probed_cmd *cmd)
 	}
 	pthread_mutex_unlock(&q->cq_mtx);
 	if (rc == 0)
-		rig_wake(pd->pd_rig);
+		rig_wake(pd->pd_rigs != NULL ? pd->pd_rigs[0].pr_rig : NULL);
 	else {
 		free(cmd->pcmd_spec);
 		free(cmd->pcmd_campaign);

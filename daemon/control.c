@@ -19,6 +19,7 @@
 #include "campaign_doc.h"
 #include "control.h"
 #include "core.h"
+#include "lab.h"
 #include "log.h"
 #include "loop.h"
 #include "probed.h"
@@ -55,6 +56,7 @@ control_queue(struct probed *pd, const struct campaign_spec *cs)
 {
 	int64_t	 id;
 	char	*spec;
+	int	 i;
 
 	if ((spec = campaign_spec_dump(cs)) == NULL)
 		return -1;
@@ -73,7 +75,8 @@ control_queue(struct probed *pd, const struct campaign_spec *cs)
 	(void)store_event(pd->pd_store, id, 0, -1,
 	    vocab_event_names[VOCAB_EV_CAMPAIGN_QUEUED], cs->cs_name);
 	log_info("campaign %" PRId64 " \"%s\" queued", id, cs->cs_name);
-	core_on_wake(pd->pd_core);
+	for (i = 0; i < pd->pd_nrigs; i++)
+		core_on_wake(pd->pd_rigs[i].pr_core);
 	return id;
 }
 
@@ -118,39 +121,53 @@ control_row(void *arg, int64_t id, int seq, int method_idx,
 }
 
 int
-control_load(struct probed *pd)
+control_load(struct probed_rig *pr)
 {
+	struct probed		*pd = pr->pr_pd;
 	struct core_campaign_ev	 ev;
 	struct control_rows	 cr;
-	struct probed_link	*lk = &pd->pd_link;
+	struct probed_link	*lk = &pr->pr_link;
 	char			*spec = NULL, status[16], err[CAMPAIGN_ERR_LEN];
 	int64_t			 id;
-	int			 rc, st;
+	int			 rc, st, unbound, split;
 
 	memset(&cr, 0, sizeof(cr));
 	if (loop_tx(pd) == -1)
 		return -1;
 	for (;;) {
-		if ((rc = store_campaign_next(pd->pd_store, &id, &spec,
-		    status)) == -1)
+		if ((rc = store_campaign_next(pd->pd_store, lab_bound(pr), &id,
+		    &spec, status, &unbound)) == -1)
 			return -1;
 		if (rc == 0) {
-			core_on_campaign(pd->pd_core, NULL);
+			core_on_campaign(pr->pr_core, NULL);
 			return 0;
 		}
 		memset(&ev, 0, sizeof(ev));
 		if (campaign_spec_parse(spec, strlen(spec), &ev.ce_spec,
-		    err) == 0)
-			break;
-		log_warnx("campaign %" PRId64 ": stored document invalid: %s",
-		    id, err);
+		    err) != 0) {
+			log_warnx("campaign %" PRId64 ": stored document "
+			    "invalid: %s", id, err);
+			free(spec);
+			spec = NULL;
+			if (store_campaign_status(pd->pd_store, id, "failed",
+			    "stored document invalid") == -1)
+				return -1;
+			continue;
+		}
 		free(spec);
 		spec = NULL;
-		if (store_campaign_status(pd->pd_store, id, "failed",
-		    "stored document invalid") == -1)
+		/* A lab splits a new campaign over its rigs (lab.c (2)). */
+		if (pd->pd_nrigs == 1 || !unbound || strcmp(status, "queued") != 0)
+			break;
+		if ((split = lab_split(pr, id, &ev.ce_spec)) == -1)
 			return -1;
+		if (split == 2) {
+			core_on_campaign(pr->pr_core, NULL);
+			return 0;
+		}
+		if (split == 0)
+			break;
 	}
-	free(spec);
 	st = vocab_find(vocab_campaign_status_names, VOCAB_CAMPAIGN_N, status);
 	ev.ce_id = id;
 	ev.ce_status = st < 0 ? VOCAB_CAMPAIGN_QUEUED :
@@ -172,18 +189,19 @@ control_load(struct probed *pd)
 	lk->lk_ntrial_ids = cr.cr_n;
 	ev.ce_trials = cr.cr_rows;
 	ev.ce_ntrials = cr.cr_n;
-	core_on_campaign(pd->pd_core, &ev);
+	core_on_campaign(pr->pr_core, &ev);
 	free(cr.cr_rows);
 	return 0;
 }
 
 void
-control_restore_latch(struct probed *pd)
+control_restore_latch(struct probed_rig *pr)
 {
 	char	reason[160];
 
-	if (store_latch_get(pd->pd_store, reason, sizeof(reason)) == 1)
-		core_restore_latch(pd->pd_core, reason);
+	if (store_latch_get(pr->pr_pd->pd_store, lab_bound(pr), reason,
+	    sizeof(reason)) == 1)
+		core_restore_latch(pr->pr_core, reason);
 }
 
 /* --- operator commands ------------------------------------------------- */
@@ -193,27 +211,55 @@ static const char *const control_cmd_names[PROBED_CMD_N] = {
 	[PROBED_CMD_RESUME] = "resume", [PROBED_CMD_STOP] = "stop",
 	[PROBED_CMD_ABORT] = "abort", [PROBED_CMD_DELETE] = "delete",
 	[PROBED_CMD_ACK_SAFETY] = "ack_safety", [PROBED_CMD_SAMPLE] = "sample",
-	[PROBED_CMD_RETRACT] = "retract",
+	[PROBED_CMD_RETRACT] = "retract", [PROBED_CMD_STOP_ALL] = "stop_all",
 };
+
+/* Does the campaign name this rig? */
+static int
+control_names(const struct campaign_spec *cs, const char *rig)
+{
+	int	i;
+
+	for (i = 0; i < cs->cs_nrigs; i++)
+		if (strcmp(cs->cs_rigs[i], rig) == 0)
+			return 1;
+	return 0;
+}
 
 /* SUBMIT: the document was parsed and validated once, by the caller. */
 static void
 control_submit(struct probed *pd, const struct probed_cmd *c,
     struct probed_reply *r)
 {
-	int64_t			id;
-	char			why[160];
+	struct probed_rig	*pr;
+	int64_t			 id;
+	char			 why[160], names[PROBED_MAX_RIGS * 36];
+	int			 i;
 
 	if (c->pcmd_campaign == NULL) {
 		control_reply(r, 400, "bad_request", "no campaign document");
 		return;
 	}
-	/* A plan the ready rig cannot run is refused now, never left hanging. */
-	if (core_plan_fits(&pd->pd_core->co_limits, c->pcmd_campaign, why,
-	    sizeof(why)) == -1) {
-		control_reply(r, 422, "out_of_range", "rig \"%s\": %s",
-		    rig_id(pd->pd_rig), why);
-		return;
+	/* The rigs it names are this lab's. */
+	for (i = 0; i < c->pcmd_campaign->cs_nrigs; i++)
+		if (lab_find(pd, c->pcmd_campaign->cs_rigs[i]) == NULL) {
+			lab_names(pd, names, sizeof(names));
+			control_reply(r, 422, "out_of_range", "rigs: no rig \"%s\" "
+			    "here (rigs: %s)", c->pcmd_campaign->cs_rigs[i], names);
+			return;
+		}
+	/* A plan a rig cannot run is refused now, never left hanging. */
+	for (i = 0; i < pd->pd_nrigs; i++) {
+		pr = &pd->pd_rigs[i];
+		if (c->pcmd_campaign->cs_nrigs > 0 &&
+		    !control_names(c->pcmd_campaign, lab_rig_name(pr)))
+			continue;
+		if (core_plan_fits(&pr->pr_core->co_limits, c->pcmd_campaign,
+		    why, sizeof(why)) == -1) {
+			control_reply(r, 422, "out_of_range", "rig \"%s\": %s",
+			    lab_rig_name(pr), why);
+			return;
+		}
 	}
 	if ((id = control_queue(pd, c->pcmd_campaign)) == -1) {
 		control_reply(r, 500, "internal", "cannot queue: %s",
@@ -326,10 +372,11 @@ done:
 	return rc;
 }
 
-/* Ask the core; its result as an HTTP status. */
+/* Ask rig pr's core; its result as an HTTP status. */
 static void
-control_core(struct probed *pd, const struct probed_cmd *c,
-    enum core_cmd_kind kind, struct probed_reply *r)
+control_core(struct probed *pd, struct probed_rig *pr,
+    const struct probed_cmd *c, enum core_cmd_kind kind,
+    struct probed_reply *r)
 {
 	static const int http[CORE_R_N] = {
 		[CORE_R_DONE] = 200, [CORE_R_ACCEPTED] = 202,
@@ -356,21 +403,137 @@ control_core(struct probed *pd, const struct probed_cmd *c,
 	if (kind == CORE_CMD_SAMPLE &&
 	    control_sample_doc(pd, c->pcmd_spec, &cc, r) == -1)
 		return;
-	res = core_command(pd->pd_core, &cc, detail, sizeof(detail));
-	control_reply(r, http[res], err[res], "%s", detail);
+	res = core_command(pr->pr_core, &cc, detail, sizeof(detail));
+	if (pd->pd_nrigs > 1)
+		control_reply(r, http[res], err[res], "rig %s: %s",
+		    lab_rig_name(pr), detail);
+	else
+		control_reply(r, http[res], err[res], "%s", detail);
 	/* A sample taken now starts the trial: 201, as a resource made. */
 	if (kind == CORE_CMD_SAMPLE && res == CORE_R_DONE)
 		r->pr_status = 201;
+}
+
+/*
+ * The rig a rig command names (c->pcmd_rig); "" names the only rig, or
+ * the only latched one for an acknowledgement.  NULL: r says why.
+ */
+static struct probed_rig *
+control_rig(struct probed *pd, const struct probed_cmd *c,
+    struct probed_reply *r)
+{
+	struct probed_rig	*pr, *latched = NULL;
+	char			 names[PROBED_MAX_RIGS * 36];
+	int			 i, n = 0;
+
+	if ((pr = lab_find(pd, c->pcmd_rig)) != NULL)
+		return pr;
+	if (c->pcmd_type == PROBED_CMD_ACK_SAFETY && c->pcmd_rig[0] == '\0') {
+		for (i = 0; i < pd->pd_nrigs; i++)
+			if (pd->pd_rigs[i].pr_core->co_latched) {
+				latched = &pd->pd_rigs[i];
+				n++;
+			}
+		if (n == 1)
+			return latched;
+	}
+	lab_names(pd, names, sizeof(names));
+	if (c->pcmd_rig[0] == '\0')
+		control_reply(r, 400, "bad_request", "this lab has %d rigs: "
+		    "name one (rig: %s)", pd->pd_nrigs, names);
+	else
+		control_reply(r, 404, "not_found", "no rig \"%s\" (rigs: %s)",
+		    c->pcmd_rig, names);
+	return NULL;
+}
+
+/* Append "rig: detail" of one rig's answer to a lab-wide reply. */
+static void
+control_gather(char *out, size_t len, const struct probed_reply *one)
+{
+	size_t	n = strlen(out), m = strlen(one->pr_detail);
+
+	if (n > 0 && n + 2 < len) {
+		memcpy(out + n, "; ", 2);
+		n += 2;
+	}
+	if (m > len - 1 - n)
+		m = len - 1 - n;
+	memcpy(out + n, one->pr_detail, m);
+	out[n + m] = '\0';
+}
+
+/*
+ * PAUSE..ABORT of a campaign split over rigs: each child running on a
+ * rig's core hears it.  @retval 1 some did (r set), 0 none runs
+ */
+static int
+control_children(struct probed *pd, const struct probed_cmd *c,
+    enum core_cmd_kind kind, struct probed_reply *r)
+{
+	struct probed_reply	 one;
+	struct probed_rig	*pr;
+	char			 all[sizeof(r->pr_detail)] = "";
+	int			 i, n = 0, status = 0;
+
+	for (i = 0; i < pd->pd_nrigs; i++) {
+		pr = &pd->pd_rigs[i];
+		if (pr->pr_core->co_camp.cp_id == 0 || store_campaign_parent(
+		    pd->pd_store, pr->pr_core->co_camp.cp_id) != c->pcmd_id)
+			continue;
+		memset(&one, 0, sizeof(one));
+		control_core(pd, pr, c, kind, &one);
+		control_gather(all, sizeof(all), &one);
+		if (status == 0 || one.pr_status >= 400)
+			status = one.pr_status;
+		n++;
+	}
+	if (n == 0)
+		return 0;
+	control_reply(r, status, status >= 400 ? "conflict" : "", "%s", all);
+	return 1;
+}
+
+/*
+ * The lab-wide stop: every rig stops now and retracts; a campaign running
+ * on a rig is aborted (its trial ends, the probe comes out).
+ */
+static void
+control_stop_all(struct probed *pd, const struct probed_cmd *c,
+    struct probed_reply *r)
+{
+	struct probed_cmd	 one_c = *c;
+	struct probed_reply	 one;
+	struct probed_rig	*pr;
+	char			 all[sizeof(r->pr_detail)] = "";
+	char			 d[sizeof(one.pr_detail)];
+	int			 i;
+
+	for (i = 0; i < pd->pd_nrigs; i++) {
+		pr = &pd->pd_rigs[i];
+		memset(&one, 0, sizeof(one));
+		one_c.pcmd_id = pr->pr_core->co_camp.cp_id;
+		control_core(pd, pr, &one_c, one_c.pcmd_id != 0 ?
+		    CORE_CMD_ABORT : CORE_CMD_RETRACT, &one);
+		if (pd->pd_nrigs == 1) {
+			snprintf(d, sizeof(d), "%.200s", one.pr_detail);
+			snprintf(one.pr_detail, sizeof(one.pr_detail), "rig %.32s: "
+			    "%.200s", lab_rig_name(pr), d);
+		}
+		control_gather(all, sizeof(all), &one);
+	}
+	control_reply(r, 202, "", "every rig stops and retracts: %.220s", all);
 }
 
 void
 control_command(struct probed *pd, const struct probed_cmd *c,
     struct probed_reply *r)
 {
-	const struct core	*co = pd->pd_core;
+	struct probed_rig	*run = NULL, *pr = NULL;
 	struct probed_audit	*a;
 	char			 status[16] = "", result[300];
-	int			 rc, current;
+	int			 rc, i, current;
+	enum core_cmd_kind	 kind;
 
 	memset(r, 0, sizeof(*r));
 	if (c->pcmd_type <= PROBED_CMD_QUIT || c->pcmd_type >= PROBED_CMD_N) {
@@ -381,43 +544,55 @@ control_command(struct probed *pd, const struct probed_cmd *c,
 	if (pd->pd_db_lost) {
 		/* Nothing can be recorded, the audit row included: say so. */
 		control_reply(r, 503, "store_lost", "%.200s; nothing is done or "
-		    "recorded until probed is restarted", co->co_error);
+		    "recorded until probed is restarted",
+		    pd->pd_rigs[0].pr_core->co_error);
 		log_warnx("operator %s: %s campaign %" PRId64 ": refused, not "
 		    "audited: the database is gone", c->pcmd_actor[0] ?
 		    c->pcmd_actor : "api", control_cmd_names[c->pcmd_type],
 		    c->pcmd_id);
 		return;
 	}
-	current = c->pcmd_id != 0 && c->pcmd_id == co->co_camp.cp_id;
+	/* The rig whose core runs the campaign named, if any. */
+	for (i = 0; c->pcmd_id != 0 && i < pd->pd_nrigs; i++)
+		if (pd->pd_rigs[i].pr_core->co_camp.cp_id == c->pcmd_id)
+			run = &pd->pd_rigs[i];
+	current = run != NULL;
 	if (loop_tx(pd) == -1) {
 		control_reply(r, 503, "store_failed", "database %s: %s",
 		    pd->pd_cfg.pc_db, store_errmsg(pd->pd_store));
 		goto audit;
 	}
+	kind = c->pcmd_type == PROBED_CMD_PAUSE ? CORE_CMD_PAUSE :
+	    c->pcmd_type == PROBED_CMD_RESUME ? CORE_CMD_RESUME :
+	    c->pcmd_type == PROBED_CMD_STOP ? CORE_CMD_STOP :
+	    c->pcmd_type == PROBED_CMD_ABORT ? CORE_CMD_ABORT :
+	    c->pcmd_type == PROBED_CMD_ACK_SAFETY ? CORE_CMD_ACK_SAFETY :
+	    c->pcmd_type == PROBED_CMD_SAMPLE ? CORE_CMD_SAMPLE :
+	    CORE_CMD_RETRACT;
 	switch (c->pcmd_type) {
 	case PROBED_CMD_SUBMIT:
 		control_submit(pd, c, r);
 		break;
+	case PROBED_CMD_STOP_ALL:
+		control_stop_all(pd, c, r);
+		break;
 	case PROBED_CMD_ACK_SAFETY:
-		control_core(pd, c, CORE_CMD_ACK_SAFETY, r);
-		break;
 	case PROBED_CMD_SAMPLE:
-		control_core(pd, c, CORE_CMD_SAMPLE, r);
-		break;
 	case PROBED_CMD_RETRACT:
-		control_core(pd, c, CORE_CMD_RETRACT, r);
+		if ((pr = control_rig(pd, c, r)) != NULL)
+			control_core(pd, pr, c, kind, r);
 		break;
 	case PROBED_CMD_PAUSE:
 	case PROBED_CMD_RESUME:
 	case PROBED_CMD_STOP:
 	case PROBED_CMD_ABORT:
 		if (current) {
-			control_core(pd, c, c->pcmd_type == PROBED_CMD_PAUSE ?
-			    CORE_CMD_PAUSE : c->pcmd_type == PROBED_CMD_RESUME ?
-			    CORE_CMD_RESUME : c->pcmd_type == PROBED_CMD_STOP ?
-			    CORE_CMD_STOP : CORE_CMD_ABORT, r);
+			pr = run;
+			control_core(pd, run, c, kind, r);
 			break;
 		}
+		if (pd->pd_nrigs > 1 && control_children(pd, c, kind, r))
+			break;
 		/* FALLTHROUGH */
 	default:
 		if (current && c->pcmd_type == PROBED_CMD_DELETE)
@@ -449,14 +624,16 @@ audit:
 	    c->pcmd_actor : "api");
 	snprintf(a->pa_action, sizeof(a->pa_action), "%s",
 	    control_cmd_names[c->pcmd_type]);
+	snprintf(a->pa_rig, sizeof(a->pa_rig), "%s", pr != NULL &&
+	    pd->pd_nrigs > 1 ? lab_rig_name(pr) : "");
 	a->pa_campaign_id = c->pcmd_type == PROBED_CMD_SUBMIT ? r->pr_id :
 	    (c->pcmd_type == PROBED_CMD_DELETE && r->pr_status == 200) ||
 	    r->pr_status == 404 ? 0 : c->pcmd_id;
-	a->pa_trial_id = current ? loop_trial_id(pd) : 0;
+	a->pa_trial_id = current ? loop_trial_id(run) : 0;
 	snprintf(a->pa_note, sizeof(a->pa_note), "%s", c->pcmd_note);
 	snprintf(a->pa_result, sizeof(a->pa_result), "%s", result);
 	pd->pd_audit_unwritten = 0;
-	if (store_audit(pd->pd_store, a->pa_actor, a->pa_action,
+	if (store_audit(pd->pd_store, a->pa_rig, a->pa_actor, a->pa_action,
 	    a->pa_campaign_id, a->pa_trial_id, a->pa_note, a->pa_result) ==
 	    -1) {
 		log_warnx("control: audit: %s", store_errmsg(pd->pd_store));
@@ -500,7 +677,8 @@ control_audit_flush(struct probed *pd)
 		return -1;
 	for (i = 0; i < pd->pd_naudit_backlog; i++) {
 		a = &pd->pd_audit_backlog[i];
-		if (store_audit(pd->pd_store, a->pa_actor, a->pa_action,
+		if (store_audit(pd->pd_store, a->pa_rig, a->pa_actor,
+		    a->pa_action,
 		    a->pa_campaign_id, a->pa_trial_id, a->pa_note,
 		    a->pa_result) == -1)
 			break;

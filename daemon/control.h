@@ -9,6 +9,7 @@
 #include <stdint.h>
 
 struct probed;
+struct probed_rig;
 struct probed_cmd;
 struct probed_reply;
 struct campaign_spec;
@@ -34,10 +35,10 @@ void	control_command(struct probed *pd, const struct probed_cmd *c,
  * marks that campaign failed and takes the next.
  * @retval 0 / -1 (a store failure)
  */
-int	control_load(struct probed *pd);
+int	control_load(struct probed_rig *pr);
 
 /* At start-up: a safety stop left latched by an earlier run, to the core. */
-void	control_restore_latch(struct probed *pd);
+void	control_restore_latch(struct probed_rig *pr);
 
 /*
  * A command whose record the database could not take (a full disk): keep

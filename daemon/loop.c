@@ -43,6 +43,7 @@
 #include "core.h"
 #include "dbfile.h"
 #include "feed.h"
+#include "lab.h"
 #include "log.h"
 #include "loop.h"
 #include "probed.h"
@@ -59,8 +60,9 @@
 #define LOOP_DB_CHECK_NS	INT64_C(1000000000)	/* loop_watch_db() */
 #define LOOP_STALL_NS		INT64_C(500000000)	/* (5): a turn this late */
 #define LOOP_STALL_GRACE_NS	INT64_C(1000000000)	/* (5): judged after */
+#define LOOP_LAB_WAIT		DDS_MSECS(2)	/* loop_wait(): a lab's nap */
 
-static void		loop_stall_now(struct probed *);
+static void		loop_stall_now(struct probed_rig *);
 static dds_duration_t	loop_timeout(const struct probed *);
 
 int64_t
@@ -73,10 +75,10 @@ loop_mono_ns(void)
 }
 
 int64_t
-loop_trial_id(const struct probed *pd)
+loop_trial_id(const struct probed_rig *pr)
 {
-	const struct core	*c = pd->pd_core;
-	const struct probed_link *lk = &pd->pd_link;
+	const struct core	*c = pr->pr_core;
+	const struct probed_link *lk = &pr->pr_link;
 	int			 seq = c->co_trial.tr_seq;
 
 	if (c->co_trial.tr_state == CORE_T_IDLE || c->co_camp.cp_id == 0 ||
@@ -88,9 +90,9 @@ loop_trial_id(const struct probed *pd)
 
 /* The store's id of trial seq of campaign id (0: unknown). */
 static int64_t
-loop_trial_of(const struct probed *pd, int64_t campaign, int seq)
+loop_trial_of(const struct probed_rig *pr, int64_t campaign, int seq)
 {
-	const struct probed_link *lk = &pd->pd_link;
+	const struct probed_link *lk = &pr->pr_link;
 
 	if (campaign == 0 || campaign != lk->lk_camp_id || seq < 0 ||
 	    seq >= lk->lk_ntrial_ids)
@@ -122,11 +124,12 @@ loop_tx(struct probed *pd)
 
 /* An event the adapter itself records (about the rig, not the trial). */
 static void
-loop_event(struct probed *pd, int64_t t_ns, enum vocab_event kind,
+loop_event(struct probed_rig *pr, int64_t t_ns, enum vocab_event kind,
     const char *detail)
 {
+	struct probed		*pd = pr->pr_pd;
 	if (loop_tx(pd) == 0 && store_event(pd->pd_store,
-	    pd->pd_core->co_camp.cp_id, loop_trial_id(pd), t_ns,
+	    pr->pr_core->co_camp.cp_id, loop_trial_id(pr), t_ns,
 	    vocab_event_names[kind], detail) == -1)
 		loop_write_failed(pd, "event");
 }
@@ -134,9 +137,10 @@ loop_event(struct probed *pd, int64_t t_ns, enum vocab_event kind,
 /* --- effects ------------------------------------------------------------ */
 
 static void
-loop_fx_trial_insert(struct probed *pd, const struct core_fx *fx)
+loop_fx_trial_insert(struct probed_rig *pr, const struct core_fx *fx)
 {
-	struct probed_link	*lk = &pd->pd_link;
+	struct probed		*pd = pr->pr_pd;
+	struct probed_link	*lk = &pr->pr_link;
 	struct store_trial	 tr;
 	int64_t			*ids;
 
@@ -171,8 +175,9 @@ loop_fx_trial_insert(struct probed *pd, const struct core_fx *fx)
 }
 
 static void
-loop_fx_finish(struct probed *pd, const struct core_fx *fx, int64_t trial)
+loop_fx_finish(struct probed_rig *pr, const struct core_fx *fx, int64_t trial)
 {
+	struct probed		*pd = pr->pr_pd;
 	struct store_trial_result	 res;
 	const struct core_trial_result	*cr = fx->fx_result;
 
@@ -201,19 +206,20 @@ loop_fx_finish(struct probed *pd, const struct core_fx *fx, int64_t trial)
 
 /* One store effect; the transaction is open. */
 static void
-loop_fx_store(struct probed *pd, const struct core_fx *fx)
+loop_fx_store(struct probed_rig *pr, const struct core_fx *fx)
 {
+	struct probed		*pd = pr->pr_pd;
 	struct store	*st = pd->pd_store;
-	int64_t		 trial = loop_trial_of(pd, fx->fx_campaign, fx->fx_seq);
+	int64_t		 trial = loop_trial_of(pr, fx->fx_campaign, fx->fx_seq);
 	const char	*reason = fx->fx_reason[0] ? fx->fx_reason : NULL;
 	int		 rc = 0, n;
 
 	switch (fx->fx_kind) {
 	case CORE_FX_TRIAL_INSERT:
-		loop_fx_trial_insert(pd, fx);
+		loop_fx_trial_insert(pr, fx);
 		return;
 	case CORE_FX_TRIAL_START:
-		rc = store_trial_start(st, trial, rig_id(pd->pd_rig), fx->fx_text,
+		rc = store_trial_start(st, trial, rig_id(pr->pr_rig), fx->fx_text,
 		    fx->fx_t_ns);
 		break;
 	case CORE_FX_TRIAL_TARE:
@@ -223,7 +229,7 @@ loop_fx_store(struct probed *pd, const struct core_fx *fx)
 		rc = store_trial_phase(st, trial, fx->fx_text, fx->fx_t_ns);
 		break;
 	case CORE_FX_TRIAL_FINISH:
-		loop_fx_finish(pd, fx, trial);
+		loop_fx_finish(pr, fx, trial);
 		return;
 	case CORE_FX_TRIAL_FAIL_RUNNING:
 		rc = store_trial_mark_running(st, fx->fx_campaign, fx->fx_text,
@@ -234,7 +240,7 @@ loop_fx_store(struct probed *pd, const struct core_fx *fx)
 		    fx->fx_text, reason);
 		break;
 	case CORE_FX_SAMPLE_INSERT:
-		if ((n = store_sample_insert(st, fx->fx_text, rig_id(pd->pd_rig),
+		if ((n = store_sample_insert(st, fx->fx_text, rig_id(pr->pr_rig),
 		    fx->fx_origin, fx->fx_reason, fx->fx_t_ns)) == 1)
 			log_warnx("store: sample %s was recorded already",
 			    fx->fx_text);
@@ -264,10 +270,11 @@ loop_fx_store(struct probed *pd, const struct core_fx *fx)
 		    reason);
 		break;
 	case CORE_FX_LATCH_SET:
-		rc = store_latch_set(st, fx->fx_campaign, trial, fx->fx_reason);
+		rc = store_latch_set(st, lab_bound(pr), fx->fx_campaign, trial,
+		    fx->fx_reason);
 		break;
 	case CORE_FX_LATCH_ACK:
-		rc = store_latch_ack(st, fx->fx_text);
+		rc = store_latch_ack(st, lab_bound(pr), fx->fx_text);
 		break;
 	default:
 		return;
@@ -284,15 +291,16 @@ _Static_assert(sizeof(struct core_force_row) == sizeof(struct store_force_row),
 static int	loop_commit_now;
 
 void
-loop_effects(struct probed *pd)
+loop_effects(struct probed_rig *pr)
 {
+	struct probed		*pd = pr->pr_pd;
 	const struct core_fx	*fx;
 	enum core_fx_kind	 kind;
 	size_t			 i, n;
 	uint64_t		 id = 0, cmd;
 
 	for (i = 0;; i++) {
-		fx = core_effects(pd->pd_core, &n);
+		fx = core_effects(pr->pr_core, &n);
 		if (i >= n)
 			break;
 		fx += i;
@@ -300,27 +308,29 @@ loop_effects(struct probed *pd)
 		cmd = fx->fx_cmd_id;	/* fx may move: loading appends */
 		switch (fx->fx_kind) {
 		case CORE_FX_MOVE:
-			id = rig_move(pd->pd_rig, fx->fx_cmd_id, fx->fx_seg,
+			id = rig_move(pr->pr_rig, fx->fx_cmd_id, fx->fx_seg,
 			    fx->fx_mm, fx->fx_speed, fx->fx_after);
 			break;
 		case CORE_FX_STOP_ALL:
-			id = rig_stop_all(pd->pd_rig, fx->fx_cmd_id);
+			id = rig_stop_all(pr->pr_rig, fx->fx_cmd_id);
 			break;
 		case CORE_FX_NEW_SAMPLE:
-			id = rig_new_sample(pd->pd_rig, fx->fx_cmd_id);
+			id = rig_new_sample(pr->pr_rig, fx->fx_cmd_id);
 			break;
 		case CORE_FX_ACK_SAFETY:
-			id = rig_ack_safety(pd->pd_rig, fx->fx_cmd_id);
+			id = rig_ack_safety(pr->pr_rig, fx->fx_cmd_id);
 			break;
 		case CORE_FX_RETRACT:
-			id = rig_retract(pd->pd_rig, fx->fx_cmd_id);
+			id = rig_retract(pr->pr_rig, fx->fx_cmd_id);
 			break;
 		case CORE_FX_CAMPAIGN_END:
 			if (pd->pd_nran < PROBED_MAX_RAN)
 				pd->pd_ran[pd->pd_nran++] = fx->fx_campaign;
+			if (pd->pd_nrigs > 1 && loop_tx(pd) == 0)
+				lab_campaign_ended(pd, fx->fx_campaign);
 			break;
 		case CORE_FX_LOAD_CAMPAIGN:
-			if (control_load(pd) == -1)
+			if (control_load(pr) == -1)
 				loop_write_failed(pd, "load the next campaign");
 			break;
 		case CORE_FX_COMMIT:
@@ -336,22 +346,33 @@ loop_effects(struct probed *pd)
 			break;
 		default:
 			if (loop_tx(pd) == 0)
-				loop_fx_store(pd, fx);
+				loop_fx_store(pr, fx);
 			break;
 		}
 		if (kind <= CORE_FX_RETRACT && id == 0)
 			log_warnx("rig: command %" PRIu64 " not sent", cmd);
 	}
-	core_effects_clear(pd->pd_core);
+	core_effects_clear(pr->pr_core);
+}
+
+/* A command or a failure may touch every rig's core: each one's effects. */
+static void
+loop_effects_all(struct probed *pd)
+{
+	int	i;
+
+	for (i = 0; i < pd->pd_nrigs; i++)
+		loop_effects(&pd->pd_rigs[i]);
 }
 
 /* --- arrival: counters now, the core later (see timeline.h) ------------ */
 
 /* The store's id for a sample's source, cached for the last writer. */
 static int64_t
-loop_source(struct probed *pd, const struct rig_src *src)
+loop_source(struct probed_rig *pr, const struct rig_src *src)
 {
-	struct probed_link	*lk = &pd->pd_link;
+	struct probed		*pd = pr->pr_pd;
+	struct probed_link	*lk = &pr->pr_link;
 
 	if (strcmp(src->rs_writer, lk->lk_src_writer) == 0 && lk->lk_src_id > 0)
 		return lk->lk_src_id;
@@ -371,10 +392,10 @@ static void
 loop_on_force(void *arg, const probe_ForceSample *s, size_t n,
     const struct rig_src *src)
 {
-	struct probed		*pd = arg;
-	struct probed_link	*lk = &pd->pd_link;
+	struct probed_rig	*pr = arg;
+	struct probed_link	*lk = &pr->pr_link;
 	char			 detail[96];
-	int64_t			 sid = loop_source(pd, src);
+	int64_t			 sid = loop_source(pr, src);
 	size_t			 i;
 
 	if (n > 0)
@@ -384,16 +405,16 @@ loop_on_force(void *arg, const probe_ForceSample *s, size_t n,
 			lk->lk_force_lost += (int64_t)(s[i].seq -
 			    lk->lk_force_next);
 		if (lk->lk_force_next != 0 && s[i].seq != lk->lk_force_next &&
-		    !core_trial_active(pd->pd_core)) {
+		    !core_trial_active(pr->pr_core)) {
 			snprintf(detail, sizeof(detail), "expected seq %" PRIu64
 			    ", got %" PRIu64, lk->lk_force_next, s[i].seq);
 			log_warnx("rig: force sequence gap: %s", detail);
-			loop_event(pd, s[i].t_ns, VOCAB_EV_FORCE_GAP, detail);
+			loop_event(pr, s[i].t_ns, VOCAB_EV_FORCE_GAP, detail);
 		}
 		lk->lk_force_next = s[i].seq + 1;
 	}
 	lk->lk_nforce += (int64_t)n;
-	if (timeline_force(pd->pd_timeline, s, n, src->rs_rx_ns, sid) == -1)
+	if (timeline_force(pr->pr_timeline, s, n, src->rs_rx_ns, sid) == -1)
 		log_warnx("rig: out of memory holding force samples");
 }
 
@@ -401,11 +422,11 @@ static void
 loop_on_disp(void *arg, const probe_DisplacementField *f,
     const struct rig_src *src)
 {
-	struct probed	*pd = arg;
+	struct probed_rig	*pr = arg;
 
-	pd->pd_link.lk_disp_next = f->seq + 1;
-	if (timeline_disp(pd->pd_timeline, f, src->rs_rx_ns,
-	    loop_source(pd, src)) == -1)
+	pr->pr_link.lk_disp_next = f->seq + 1;
+	if (timeline_disp(pr->pr_timeline, f, src->rs_rx_ns,
+	    loop_source(pr, src)) == -1)
 		log_warnx("rig: out of memory holding displacement fields");
 }
 
@@ -415,28 +436,29 @@ static void
 loop_do_force(void *arg, const probe_ForceSample *s, int64_t rx_ns,
     int64_t sid)
 {
-	struct probed		*pd = arg;
-	struct probed_link	*lk = &pd->pd_link;
+	struct probed_rig	*pr = arg;
+	struct probed		*pd = pr->pr_pd;
+	struct probed_link	*lk = &pr->pr_link;
 	char			 detail[96];
 
 	if (s->t_ns - lk->lk_feed_force_t_ns >= LOOP_FEED_FORCE_NS &&
-	    core_trial_active(pd->pd_core) && isfinite(s->force_n)) {
+	    core_trial_active(pr->pr_core) && isfinite(s->force_n)) {
 		snprintf(detail, sizeof(detail), "{\"trial_id\":%" PRId64
 		    ",\"t_ns\":%" PRId64 ",\"force_n\":%.5f}",
-		    loop_trial_id(pd), s->t_ns, s->force_n -
-		    pd->pd_core->co_trial.tr_tare_n_value);
+		    loop_trial_id(pr), s->t_ns, s->force_n -
+		    pr->pr_core->co_trial.tr_tare_n_value);
 		(void)feed_push(pd->pd_feed, "force", detail);
 		lk->lk_feed_force_t_ns = s->t_ns;
 	}
-	core_on_force(pd->pd_core, s->seq, s->t_ns, s->force_n, rx_ns, sid);
-	loop_effects(pd);
+	core_on_force(pr->pr_core, s->seq, s->t_ns, s->force_n, rx_ns, sid);
+	loop_effects(pr);
 }
 
 static void
 loop_do_disp(void *arg, const probe_DisplacementField *f, int64_t rx_ns,
     int64_t sid)
 {
-	struct probed		*pd = arg;
+	struct probed_rig	*pr = arg;
 	struct core_disp	 d;
 
 	d.cd_seq = f->seq;
@@ -445,14 +467,14 @@ loop_do_disp(void *arg, const probe_DisplacementField *f, int64_t rx_ns,
 	memcpy(d.cd_y_mm, &f->y_mm[0][0], sizeof(d.cd_y_mm));
 	d.cd_rx_ns = rx_ns;
 	d.cd_src = sid;
-	core_on_disp(pd->pd_core, &d);
-	loop_effects(pd);
+	core_on_disp(pr->pr_core, &d);
+	loop_effects(pr);
 }
 
 static void
 loop_do_state(void *arg, const probe_SegmentState *s)
 {
-	struct probed		*pd = arg;
+	struct probed_rig	*pr = arg;
 	struct core_state_ev	 ev;
 
 	memset(&ev, 0, sizeof(ev));
@@ -460,20 +482,20 @@ loop_do_state(void *arg, const probe_SegmentState *s)
 	memcpy(ev.te_pos_mm, s->position_mm, sizeof(ev.te_pos_mm));
 	memcpy(ev.te_vel_mm_s, s->velocity_mm_s, sizeof(ev.te_vel_mm_s));
 	/* A state counting another daemon's commands: time only, no acks. */
-	if (s->session == rig_session(pd->pd_rig))
+	if (s->session == rig_session(pr->pr_rig))
 		memcpy(ev.te_completed, s->completed_cmd_id,
 		    sizeof(ev.te_completed));
-	core_on_state(pd->pd_core, &ev);
-	loop_effects(pd);
+	core_on_state(pr->pr_core, &ev);
+	loop_effects(pr);
 }
 
 static void
 loop_do_batch_end(void *arg)
 {
-	struct probed	*pd = arg;
+	struct probed_rig	*pr = arg;
 
-	core_on_batch_end(pd->pd_core);
-	loop_effects(pd);
+	core_on_batch_end(pr->pr_core);
+	loop_effects(pr);
 }
 
 static const struct timeline_cb loop_tl_cb = {
@@ -486,18 +508,18 @@ static const struct timeline_cb loop_tl_cb = {
 static void
 loop_on_liveliness(void *arg, unsigned int alive)
 {
-	struct probed	*pd = arg;
+	struct probed_rig	*pr = arg;
 
-	loop_stall_now(pd);
-	core_on_liveliness(pd->pd_core, alive);
-	loop_effects(pd);
+	loop_stall_now(pr);
+	core_on_liveliness(pr->pr_core, alive);
+	loop_effects(pr);
 }
 
 static void
 loop_on_state(void *arg, const probe_SegmentState *s)
 {
-	struct probed		*pd = arg;
-	struct probed_link	*lk = &pd->pd_link;
+	struct probed_rig	*pr = arg;
+	struct probed_link	*lk = &pr->pr_link;
 
 	if (!lk->lk_seq_synced) {
 		/*
@@ -514,7 +536,7 @@ loop_on_state(void *arg, const probe_SegmentState *s)
 	lk->lk_pend_t_ns = s->t_ns;
 	lk->lk_pend_force = s->force_seq_next;
 	lk->lk_pend_disp = s->disp_seq_next;
-	if (timeline_state(pd->pd_timeline, s) == -1)
+	if (timeline_state(pr->pr_timeline, s) == -1)
 		log_warnx("rig: out of memory holding segment states");
 }
 
@@ -522,14 +544,14 @@ static void
 loop_on_foreign(void *arg, const char *topic, const char *id,
     uint64_t count)
 {
-	struct probed	*pd = arg;
+	struct probed_rig	*pr = arg;
 	char		 detail[128];
 
 	snprintf(detail, sizeof(detail), "%s from rig \"%.32s\", not ours "
 	    "(\"%.32s\"): refused (%llu so far)", topic, id,
-	    rig_id(pd->pd_rig), (unsigned long long)count);
+	    rig_id(pr->pr_rig), (unsigned long long)count);
 	log_warnx("rig: %s", detail);
-	loop_event(pd, -1, VOCAB_EV_FOREIGN_RIG, detail);
+	loop_event(pr, -1, VOCAB_EV_FOREIGN_RIG, detail);
 }
 
 /*
@@ -538,10 +560,10 @@ loop_on_foreign(void *arg, const char *topic, const char *id,
  * back; one that does is a second rig.  @retval 1 ignore this status
  */
 static int
-loop_duplicate(struct probed *pd, const probe_RigStatus *s,
+loop_duplicate(struct probed_rig *pr, const probe_RigStatus *s,
     const struct rig_src *src)
 {
-	struct probed_link	*lk = &pd->pd_link;
+	struct probed_link	*lk = &pr->pr_link;
 	int64_t			 now = loop_mono_ns();
 	char			 why[200];
 
@@ -553,8 +575,8 @@ loop_duplicate(struct probed *pd, const probe_RigStatus *s,
 		if (lk->lk_other_writer[0] != '\0' &&
 		    now - lk->lk_other_mono > INT64_C(5000000000)) {
 			lk->lk_other_writer[0] = '\0';
-			core_on_duplicate_rig(pd->pd_core, NULL);
-			loop_effects(pd);
+			core_on_duplicate_rig(pr->pr_core, NULL);
+			loop_effects(pr);
 		}
 		return 0;
 	}
@@ -564,8 +586,8 @@ loop_duplicate(struct probed *pd, const probe_RigStatus *s,
 		snprintf(why, sizeof(why), "two rigs publish as \"%.32s\" "
 		    "(writers %.32s and %.32s): refused", s->rig_id,
 		    lk->lk_status_writer, src->rs_writer);
-		core_on_duplicate_rig(pd->pd_core, why);
-		loop_effects(pd);
+		core_on_duplicate_rig(pr->pr_core, why);
+		loop_effects(pr);
 		return 1;
 	}
 	/* a new writer: a restart, or a second rig; it takes over */
@@ -580,29 +602,30 @@ loop_duplicate(struct probed *pd, const probe_RigStatus *s,
 static void
 loop_on_status(void *arg, const probe_RigStatus *s, const struct rig_src *rsrc)
 {
-	struct probed		*pd = arg;
-	struct probed_link	*lk = &pd->pd_link;
+	struct probed_rig	*pr = arg;
+	struct probed		*pd = pr->pr_pd;
+	struct probed_link	*lk = &pr->pr_link;
 	struct core_status_ev	 ev;
 	char			 src[16];
 
-	if (loop_duplicate(pd, s, rsrc))
+	if (loop_duplicate(pr, s, rsrc))
 		return;
 	if (lk->lk_rig_seen && s->incarnation != lk->lk_incarnation) {
 		/* Another incarnation: the rig restarted.  A new session. */
-		core_on_rig_restart(pd->pd_core);
-		loop_effects(pd);
+		core_on_rig_restart(pr->pr_core);
+		loop_effects(pr);
 		lk->lk_rig_seen = 0;
 		lk->lk_force_next = lk->lk_disp_next = 0;
 		lk->lk_seq_synced = 0;
-		timeline_clear(pd->pd_timeline);
+		timeline_clear(pr->pr_timeline);
 	}
 	lk->lk_incarnation = s->incarnation;
-	rig_set_incarnation(pd->pd_rig, s->incarnation);
+	rig_set_incarnation(pr->pr_rig, s->incarnation);
 	if (!lk->lk_rig_seen) {
 		lk->lk_rig_seen = 1;
 		lk->lk_complete_ns = lk->lk_granted_ns = s->t_ns;
 		lk->lk_pend_t_ns = -1;
-		core_on_rig_seen(pd->pd_core, s->t_ns,
+		core_on_rig_seen(pr->pr_core, s->t_ns,
 		    s->kind == probe_RIG_HARDWARE);
 		log_info("rig: %s rig, clock at %.3f s",
 		    s->kind == probe_RIG_HARDWARE ? "hardware" : "simulated",
@@ -612,7 +635,7 @@ loop_on_status(void *arg, const probe_RigStatus *s, const struct rig_src *rsrc)
 	memset(&ev, 0, sizeof(ev));
 	ev.se_t_ns = s->t_ns;
 	ev.se_hardware = lk->lk_rig_hardware;
-	ev.se_ours = s->session == rig_session(pd->pd_rig);
+	ev.se_ours = s->session == rig_session(pr->pr_rig);
 	ev.se_sample_loaded = s->sample_loaded;
 	snprintf(ev.se_sample_id, sizeof(ev.se_sample_id), "%s", s->sample_id);
 	ev.se_last_cmd_id = s->last_cmd_id;
@@ -631,10 +654,10 @@ loop_on_status(void *arg, const probe_RigStatus *s, const struct rig_src *rsrc)
 	}
 	ev.se_sample_known = strcmp(ev.se_sample_id, lk->lk_known_sample) == 0 &&
 	    lk->lk_known;
-	core_on_status(pd->pd_core, &ev);
-	loop_effects(pd);
+	core_on_status(pr->pr_core, &ev);
+	loop_effects(pr);
 	/* A sample the core took is the store's now. */
-	if (strcmp(pd->pd_core->co_trial.tr_sample_id, ev.se_sample_id) == 0 &&
+	if (strcmp(pr->pr_core->co_trial.tr_sample_id, ev.se_sample_id) == 0 &&
 	    ev.se_sample_id[0] != '\0')
 		lk->lk_known = 1;
 }
@@ -642,19 +665,19 @@ loop_on_status(void *arg, const probe_RigStatus *s, const struct rig_src *rsrc)
 static void
 loop_on_invalid(void *arg, const char *topic, const char *why, uint64_t count)
 {
-	struct probed	*pd = arg;
+	struct probed_rig	*pr = arg;
 	char		 detail[128];
 
 	snprintf(detail, sizeof(detail), "a %s sample on %.40s refused (%llu "
 	    "so far)", why, topic, (unsigned long long)count);
-	loop_event(pd, -1, VOCAB_EV_INVALID_SAMPLE, detail);
+	loop_event(pr, -1, VOCAB_EV_INVALID_SAMPLE, detail);
 }
 
 /* (5): inside a turn that is already late, the core hears of the stall first. */
 static void
-loop_stall_now(struct probed *pd)
+loop_stall_now(struct probed_rig *pr)
 {
-	struct probed_link	*lk = &pd->pd_link;
+	struct probed_link	*lk = &pr->pr_link;
 	int64_t			 now = loop_mono_ns();
 
 	if (lk->lk_turn_mono == 0 || now < lk->lk_stall_until ||
@@ -663,19 +686,19 @@ loop_stall_now(struct probed *pd)
 	lk->lk_stall_until = now + LOOP_STALL_GRACE_NS;
 	lk->lk_last_rx_mono = now;
 	lk->lk_grant_mono = now;
-	core_on_stall(pd->pd_core, (now - lk->lk_turn_mono) / 1000000);
-	loop_effects(pd);
+	core_on_stall(pr->pr_core, (now - lk->lk_turn_mono) / 1000000);
+	loop_effects(pr);
 }
 
 static void
 loop_on_deadline(void *arg, const char *topic)
 {
-	struct probed	*pd = arg;
+	struct probed_rig	*pr = arg;
 
-	loop_stall_now(pd);
-	core_on_deadline(pd->pd_core, topic,
+	loop_stall_now(pr);
+	core_on_deadline(pr->pr_core, topic,
 	    topics_tbl[TOPIC_FORCE].te_deadline_ms);
-	loop_effects(pd);
+	loop_effects(pr);
 }
 
 static const struct rig_cb loop_cb = {
@@ -713,14 +736,15 @@ loop_json_str(char *out, size_t len, const char *s)
 }
 
 static void
-loop_publish(struct probed *pd)
+loop_publish(struct probed_rig *pr)
 {
-	const struct core	*c = pd->pd_core;
+	struct probed		*pd = pr->pr_pd;
+	const struct core	*c = pr->pr_core;
 	const struct core_trial	*t = &c->co_trial;
 	const struct core_campaign *cp = &c->co_camp;
-	struct probed_link	*lk = &pd->pd_link;
+	struct probed_link	*lk = &pr->pr_link;
 	struct status_snap	 s;
-	char			 ev[FEED_DATA_LEN], why[320], next[320];
+	char			 ev[FEED_DATA_LEN], why[320], next[320], rig[72];
 	int			 s4;
 
 	memset(&s, 0, sizeof(s));
@@ -728,7 +752,7 @@ loop_publish(struct probed *pd)
 	    vocab_state_names[core_state(c)]);
 	core_reason(c, s.ss_reason, sizeof(s.ss_reason), s.ss_action,
 	    sizeof(s.ss_action));
-	snprintf(s.ss_rig_id, sizeof(s.ss_rig_id), "%s", rig_id(pd->pd_rig));
+	snprintf(s.ss_rig_id, sizeof(s.ss_rig_id), "%s", lab_rig_name(pr));
 	if (lk->lk_rig_seen)
 		snprintf(s.ss_rig_kind, sizeof(s.ss_rig_kind), "%s",
 		    lk->lk_rig_hardware ? "hardware" : "simulated");
@@ -742,7 +766,7 @@ loop_publish(struct probed *pd)
 		s.ss_trials_total = cp->cp_total;
 	}
 	if (t->tr_state != CORE_T_IDLE) {
-		s.ss_trial_id = loop_trial_id(pd);
+		s.ss_trial_id = loop_trial_id(pr);
 		s.ss_trial_seq = t->tr_seq;
 		snprintf(s.ss_method, sizeof(s.ss_method), "%s",
 		    campaign_method_name(t->tr_plan.ps_method));
@@ -769,19 +793,23 @@ loop_publish(struct probed *pd)
 		    t->tr_preflight);
 	core_eta(c, &s.ss_eta_s, &s.ss_trial_progress);
 	s.ss_pace = lk->lk_pace;
-	status_publish(&pd->pd_status, &s);
-	status_read(&pd->pd_status, &s);
+	status_publish(&pd->pd_status, pr->pr_idx, &s);
+	status_read(&pd->pd_status, pr->pr_idx, &s);
 	if (s.ss_version == lk->lk_feed_version)
 		return;
 	lk->lk_feed_version = s.ss_version;
 	if (loop_json_str(why, sizeof(why), s.ss_reason) == -1 ||
 	    loop_json_str(next, sizeof(next), s.ss_action) == -1)
 		why[0] = next[0] = '\0';
-	snprintf(ev, sizeof(ev), "{\"version\":%" PRIu64 ",\"state\":\"%s\","
+	if (loop_json_str(rig, sizeof(rig), s.ss_rig_id) == -1)
+		rig[0] = '\0';
+	snprintf(ev, sizeof(ev), "{\"version\":%" PRIu64 ",\"rig\":\"%s\","
+	    "\"state\":\"%s\","
 	    "\"reason\":\"%s\",\"next_action\":\"%s\","
 	    "\"campaign_id\":%" PRId64 ",\"trial_id\":%" PRId64 ","
 	    "\"method\":\"%s\",\"phase\":\"%s\",\"done\":%d,\"total\":%d,"
-	    "\"sensor_t_ns\":%" PRId64 "}", s.ss_version, s.ss_state, why, next,
+	    "\"sensor_t_ns\":%" PRId64 "}", s.ss_version, rig,
+	    s.ss_state, why, next,
 	    s.ss_campaign_id, s.ss_trial_id, s.ss_method, s.ss_phase,
 	    s.ss_trials_done, s.ss_trials_total, s.ss_sensor_t_ns);
 	(void)feed_push(pd->pd_feed, "status", ev);
@@ -793,13 +821,13 @@ loop_publish(struct probed *pd)
  * kept while it stands still.
  */
 static void
-loop_pace(struct probed *pd, int64_t mono)
+loop_pace(struct probed_rig *pr, int64_t mono)
 {
-	struct probed_link	*lk = &pd->pd_link;
+	struct probed_link	*lk = &pr->pr_link;
 
-	if (!core_wants_time(pd->pd_core) || lk->lk_pace_mono == 0 ||
+	if (!core_wants_time(pr->pr_core) || lk->lk_pace_mono == 0 ||
 	    lk->lk_complete_ns < lk->lk_pace_rig) {
-		lk->lk_pace_mono = core_wants_time(pd->pd_core) ? mono : 0;
+		lk->lk_pace_mono = core_wants_time(pr->pr_core) ? mono : 0;
 		lk->lk_pace_rig = lk->lk_complete_ns;
 		return;
 	}
@@ -813,9 +841,10 @@ loop_pace(struct probed *pd, int64_t mono)
 
 /* (5): did this turn end late because the daemon itself did not run? */
 static void
-loop_stall(struct probed *pd, int64_t turn_mono)
+loop_stall(struct probed_rig *pr, int64_t turn_mono)
 {
-	struct probed_link	*lk = &pd->pd_link;
+	struct probed		*pd = pr->pr_pd;
+	struct probed_link	*lk = &pr->pr_link;
 	int64_t			 now = loop_mono_ns(), late;
 
 	late = now - turn_mono - loop_timeout(pd);
@@ -824,8 +853,8 @@ loop_stall(struct probed *pd, int64_t turn_mono)
 	lk->lk_stall_until = now + LOOP_STALL_GRACE_NS;
 	lk->lk_last_rx_mono = now;	/* the silence is ours */
 	lk->lk_grant_mono = now;
-	core_on_stall(pd->pd_core, (now - turn_mono) / 1000000);
-	loop_effects(pd);
+	core_on_stall(pr->pr_core, (now - turn_mono) / 1000000);
+	loop_effects(pr);
 }
 
 /* --- commands, commits, grants ---------------------------------------- */
@@ -853,7 +882,7 @@ loop_drain_commands(struct probed *pd)
 			break;
 		default:
 			control_command(pd, &c, &r);
-			loop_effects(pd);
+			loop_effects_all(pd);
 			if (!pd->pd_db_lost)
 				pd->pd_queued = control_queued(pd);
 			/* Read your writes: the answer leaves once committed. */
@@ -870,7 +899,8 @@ loop_drain_commands(struct probed *pd)
 				snprintf(r.pr_detail, sizeof(r.pr_detail),
 				    "%.150s; not recorded: motion stopped, "
 				    "campaign paused; audited once the database "
-				    "can be written", pd->pd_core->co_error);
+				    "can be written",
+				    pd->pd_rigs[0].pr_core->co_error);
 			}
 			if (!pd->pd_db_lost && (failed ||
 			    pd->pd_audit_unwritten))
@@ -887,39 +917,40 @@ loop_drain_commands(struct probed *pd)
 
 /* (2): grant the simulator its next window once it used the last. */
 static int
-loop_grant(struct probed *pd, int64_t *last_hb)
+loop_grant(struct probed_rig *pr)
 {
-	struct probed_link	*lk = &pd->pd_link;
+	struct probed_link	*lk = &pr->pr_link;
+	int64_t			*last_hb = &pr->pr_last_hb;
 	int64_t			 next, dl, now = loop_mono_ns();
 
 	if (lk->lk_rig_hardware) {
 		if (now - *last_hb < LOOP_HEARTBEAT_NS)
 			return 0;
 		*last_hb = now;
-		return rig_heartbeat(pd->pd_rig, -1);
+		return rig_heartbeat(pr->pr_rig, -1);
 	}
 	/*
 	 * No time while a trial waits for its sample or its pre-flight
 	 * check: the simulator would run on and send samples before the
 	 * trial could use them.
 	 */
-	if (core_wants_time(pd->pd_core) && lk->lk_complete_ns >=
+	if (core_wants_time(pr->pr_core) && lk->lk_complete_ns >=
 	    lk->lk_granted_ns) {
 		/* The rig's clock may be ahead of our last grant (a rig that
 		 * served another daemon before): grant from where it is. */
 		next = lk->lk_complete_ns + PROBED_GRANT_NS;
 		next -= next % PROBED_GRANT_NS;
-		dl = core_next_deadline(pd->pd_core);
+		dl = core_next_deadline(pr->pr_core);
 		if (dl > lk->lk_complete_ns && dl < next)
 			next = dl;
 		lk->lk_granted_ns = next;
 		*last_hb = now;
 		lk->lk_grant_mono = now;
-		return rig_heartbeat(pd->pd_rig, next);
+		return rig_heartbeat(pr->pr_rig, next);
 	}
 	if (now - *last_hb >= LOOP_HEARTBEAT_NS) {
 		*last_hb = now;
-		return rig_heartbeat(pd->pd_rig, lk->lk_granted_ns);
+		return rig_heartbeat(pr->pr_rig, lk->lk_granted_ns);
 	}
 	return 0;
 }
@@ -933,13 +964,16 @@ static void
 loop_store_failed(struct probed *pd, const char *what)
 {
 	char	why[300];
+	int	i;
 
 	snprintf(why, sizeof(why), "database %.160s: %s: %.100s",
 	    pd->pd_cfg.pc_db, what, pd->pd_store_failed ?
 	    pd->pd_store_errmsg : store_errmsg(pd->pd_store));
 	pd->pd_store_failed = 0;
-	core_on_store_failed(pd->pd_core, why);
-	loop_effects(pd);
+	for (i = 0; i < pd->pd_nrigs; i++) {
+		core_on_store_failed(pd->pd_rigs[i].pr_core, why);
+		loop_effects(&pd->pd_rigs[i]);
+	}
 	pd->pd_store_failed = 0;	/* what the effects wrote fails again */
 }
 
@@ -1035,53 +1069,177 @@ loop_free_mb(const struct probed *pd)
 }
 
 /*
- * Wait for a rig to report and to match our writers, answering commands
- * meanwhile (the core refuses what needs a rig).
+ * Wait up to timeout for any rig's data or a wake-up; dispatch what came.
+ * One rig: its waitset.  A lab: every rig is taken at once without
+ * waiting, and only when none had anything does the loop sleep, briefly
+ * (LOOP_LAB_WAIT) on one rig after the other, so no rig's data waits
+ * behind another's wait (each rig link has its own participant and
+ * waitset: rig.c).
+ * @retval samples dispatched, -1 DDS failure
+ */
+static int
+loop_wait(struct probed *pd, dds_duration_t timeout)
+{
+	struct probed_rig	*pr;
+	int			 i, n, total = 0;
+
+	if (pd->pd_nrigs == 1)
+		return rig_wait(pd->pd_rigs[0].pr_rig, timeout, &loop_cb,
+		    &pd->pd_rigs[0]);
+	for (i = 0; i < pd->pd_nrigs; i++) {
+		pr = &pd->pd_rigs[i];
+		if ((n = rig_wait(pr->pr_rig, 0, &loop_cb, pr)) == -1)
+			return -1;
+		total += n;
+	}
+	if (total > 0)
+		return total;
+	pr = &pd->pd_rigs[pd->pd_wait_next++ % pd->pd_nrigs];
+	return rig_wait(pr->pr_rig, timeout < LOOP_LAB_WAIT ? timeout :
+	    LOOP_LAB_WAIT, &loop_cb, pr);
+}
+
+/*
+ * Wait for the rigs to report and to match our writers, answering commands
+ * meanwhile (the cores refuse what needs a rig).  A lab goes on with the
+ * rigs that came once the time is up (a late one joins when it reports).
  * @retval 0 there, 1 a stop was asked for first, -1 none came in time
  */
 static int
-loop_wait_rig(struct probed *pd)
+loop_wait_rigs(struct probed *pd)
 {
 	int64_t	until = loop_mono_ns() + (int64_t)(pd->pd_cfg.pc_rig_timeout_s *
 		    1e9);
+	int	i, seen;
 
-	log_info("waiting for a rig%s%s%s", pd->pd_cfg.pc_rig_id[0] ? " \"" : "",
-	    pd->pd_cfg.pc_rig_id, pd->pd_cfg.pc_rig_id[0] ? "\"" : "");
-	while (!pd->pd_link.lk_rig_seen) {
+	log_info("waiting for %s%s%s%s", pd->pd_nrigs > 1 ? "rigs " : "a rig",
+	    pd->pd_cfg.pc_rig_id[0] ? " \"" : "", pd->pd_nrigs > 1 ?
+	    "" : pd->pd_cfg.pc_rig_id, pd->pd_cfg.pc_rig_id[0] ? "\"" : "");
+	for (;;) {
+		for (i = seen = 0; i < pd->pd_nrigs; i++)
+			seen += pd->pd_rigs[i].pr_link.lk_rig_seen != 0;
+		if (seen == pd->pd_nrigs)
+			break;
 		if (*pd->pd_stop)
 			return 1;	/* asked to stop before a rig came */
 		if (loop_mono_ns() > until) {
+			if (seen > 0) {
+				log_warnx("%d of %d rigs reported within %.0f s; "
+				    "the others join when they report", seen,
+				    pd->pd_nrigs, pd->pd_cfg.pc_rig_timeout_s);
+				break;
+			}
 			log_warnx("no rig reported within %.0f s",
 			    pd->pd_cfg.pc_rig_timeout_s);
 			return -1;
 		}
-		loop_publish(pd);
-		if (rig_wait(pd->pd_rig, LOOP_WAIT, &loop_cb, pd) == -1)
+		for (i = 0; i < pd->pd_nrigs; i++)
+			loop_publish(&pd->pd_rigs[i]);
+		if (loop_wait(pd, LOOP_WAIT) == -1)
 			return -1;
 		(void)loop_drain_commands(pd);
 	}
-	if (rig_wait_matched(pd->pd_rig, until - loop_mono_ns()) == -1) {
-		log_warnx("the rig does not subscribe to our commands");
-		return -1;
+	for (i = 0; i < pd->pd_nrigs; i++) {
+		if (!pd->pd_rigs[i].pr_link.lk_rig_seen)
+			continue;
+		if (rig_wait_matched(pd->pd_rigs[i].pr_rig, until -
+		    loop_mono_ns()) == -1) {
+			log_warnx("rig \"%s\" does not subscribe to our commands",
+			    rig_id(pd->pd_rigs[i].pr_rig));
+			return -1;
+		}
 	}
 	return 0;
+}
+
+/* What a turn compares to see whether a rig's core changed state. */
+struct loop_mark {
+	int64_t		lm_camp;
+	int		lm_seq;
+	int		lm_trial_state;
+	unsigned int	lm_transitions;
+};
+
+static void
+loop_mark(const struct probed_rig *pr, struct loop_mark *m)
+{
+	const struct core	*c = pr->pr_core;
+
+	m->lm_camp = c->co_camp.cp_id;
+	m->lm_seq = c->co_trial.tr_seq;
+	m->lm_trial_state = (int)c->co_trial.tr_state;
+	m->lm_transitions = c->co_trial.tr_transitions;
+}
+
+/* @retval 1 the core's campaign, trial or phase changed since m */
+static int
+loop_changed(const struct probed_rig *pr, const struct loop_mark *m)
+{
+	struct loop_mark	now;
+
+	loop_mark(pr, &now);
+	return now.lm_camp != m->lm_camp || now.lm_seq != m->lm_seq ||
+	    now.lm_trial_state != m->lm_trial_state ||
+	    now.lm_transitions != m->lm_transitions;
+}
+
+/*
+ * One rig's turn after the wait: (1) complete time, the time line released
+ * to the core in time order, the tick.
+ */
+static void
+loop_advance(struct probed_rig *pr, struct core_tick *tk)
+{
+	struct probed_link	*lk = &pr->pr_link;
+
+	if (lk->lk_pend_t_ns > lk->lk_complete_ns &&
+	    lk->lk_force_next >= lk->lk_pend_force &&
+	    lk->lk_disp_next >= lk->lk_pend_disp)
+		lk->lk_complete_ns = lk->lk_pend_t_ns;
+	/*
+	 * A simulated rig's data goes to the core in time order up to
+	 * complete time; a hardware rig's at once (real time: waiting for
+	 * the next state would add up to 100 ms of latency).
+	 */
+	timeline_release(pr->pr_timeline, lk->lk_rig_hardware ? INT64_MAX :
+	    lk->lk_complete_ns, &loop_tl_cb, pr);
+	tk->tk_complete_ns = lk->lk_complete_ns;
+	tk->tk_mono_ns = loop_mono_ns();
+	tk->tk_last_rx_mono_ns = lk->lk_last_rx_mono;
+	tk->tk_grant_mono_ns = lk->lk_grant_mono;
+	tk->tk_stalled = tk->tk_mono_ns < lk->lk_stall_until;
+	core_on_tick(pr->pr_core, tk);
+	loop_effects(pr);
+}
+
+/* --once is done when no rig has a campaign and none is left for any. */
+static int
+loop_all_done(const struct probed *pd)
+{
+	int	i;
+
+	for (i = 0; i < pd->pd_nrigs; i++)
+		if (!pd->pd_rigs[i].pr_core->co_queue_empty ||
+		    pd->pd_rigs[i].pr_core->co_camp.cp_id != 0)
+			return 0;
+	return 1;
 }
 
 int
 loop_run(struct probed *pd)
 {
-	struct probed_link	*lk = &pd->pd_link;
+	struct loop_mark	 mark[PROBED_MAX_RIGS];
 	struct core_tick	 tk;
-	int64_t			 last_hb = 0, prev_camp, disk_mono = 0;
-	unsigned int		 prev_transitions;
-	int			 prev_seq, n, ncmd, prev_trial_state;
+	struct probed_rig	*pr;
+	int64_t			 disk_mono = 0, turn = 0;
+	int			 i, n, ncmd, changed, camp_changed;
 
-	lk->lk_pend_t_ns = -1;
-	lk->lk_pace = -1;
-	control_restore_latch(pd);
-	loop_effects(pd);
+	for (i = 0; i < pd->pd_nrigs; i++) {
+		control_restore_latch(&pd->pd_rigs[i]);
+		loop_effects(&pd->pd_rigs[i]);
+	}
 	pd->pd_queued = control_queued(pd);
-	switch (loop_wait_rig(pd)) {
+	switch (loop_wait_rigs(pd)) {
 	case -1:
 		return -1;
 	case 1:
@@ -1094,63 +1252,54 @@ loop_run(struct probed *pd)
 	for (;;) {
 		if (*pd->pd_stop)
 			break;
-		prev_camp = pd->pd_core->co_camp.cp_id;
-		prev_seq = pd->pd_core->co_trial.tr_seq;
-		prev_trial_state = pd->pd_core->co_trial.tr_state;
-		prev_transitions = pd->pd_core->co_trial.tr_transitions;
+		for (i = 0; i < pd->pd_nrigs; i++)
+			loop_mark(&pd->pd_rigs[i], &mark[i]);
 		loop_commit_now = 0;
 		/* (5): also a stall between two turns (after the last wait) */
-		if (lk->lk_turn_mono != 0 && loop_mono_ns() - lk->lk_turn_mono >
-		    LOOP_STALL_NS + 2 * LOOP_WAIT)
-			loop_stall(pd, lk->lk_turn_mono);
-		lk->lk_turn_mono = loop_mono_ns();
-		if ((n = rig_wait(pd->pd_rig, loop_timeout(pd), &loop_cb,
-		    pd)) == -1)
+		if (turn != 0 && loop_mono_ns() - turn > LOOP_STALL_NS +
+		    2 * LOOP_WAIT)
+			for (i = 0; i < pd->pd_nrigs; i++)
+				loop_stall(&pd->pd_rigs[i], turn);
+		turn = loop_mono_ns();
+		for (i = 0; i < pd->pd_nrigs; i++)
+			pd->pd_rigs[i].pr_link.lk_turn_mono = turn;
+		if ((n = loop_wait(pd, loop_timeout(pd))) == -1)
 			return -1;
-		loop_stall(pd, lk->lk_turn_mono);
+		for (i = 0; i < pd->pd_nrigs; i++)
+			loop_stall(&pd->pd_rigs[i], turn);
 		ncmd = loop_drain_commands(pd);
-		/* (1) */
-		if (lk->lk_pend_t_ns > lk->lk_complete_ns &&
-		    lk->lk_force_next >= lk->lk_pend_force &&
-		    lk->lk_disp_next >= lk->lk_pend_disp)
-			lk->lk_complete_ns = lk->lk_pend_t_ns;
-		/*
-		 * A simulated rig's data goes to the core in time order up to
-		 * complete time; a hardware rig's at once (real time: waiting
-		 * for the next state would add up to 100 ms of latency).
-		 */
-		timeline_release(pd->pd_timeline, lk->lk_rig_hardware ?
-		    INT64_MAX : lk->lk_complete_ns, &loop_tl_cb, pd);
-		tk.tk_complete_ns = lk->lk_complete_ns;
-		tk.tk_mono_ns = loop_mono_ns();
-		if (tk.tk_mono_ns - disk_mono >= LOOP_DISK_NS) {
+		if (loop_mono_ns() - disk_mono >= LOOP_DISK_NS) {
 			tk.tk_free_mb = loop_free_mb(pd);
-			disk_mono = tk.tk_mono_ns;
+			disk_mono = loop_mono_ns();
 		}
-		tk.tk_last_rx_mono_ns = lk->lk_last_rx_mono;
-		tk.tk_grant_mono_ns = lk->lk_grant_mono;
-		tk.tk_stalled = tk.tk_mono_ns < lk->lk_stall_until;
-		core_on_tick(pd->pd_core, &tk);
-		loop_effects(pd);
-		if (pd->pd_core->co_camp.cp_id != prev_camp && !pd->pd_db_lost)
+		changed = camp_changed = 0;
+		for (i = 0; i < pd->pd_nrigs; i++) {
+			pr = &pd->pd_rigs[i];
+			loop_advance(pr, &tk);
+			changed |= loop_changed(pr, &mark[i]);
+			camp_changed |= pr->pr_core->co_camp.cp_id !=
+			    mark[i].lm_camp;
+		}
+		if (camp_changed && !pd->pd_db_lost)
 			pd->pd_queued = control_queued(pd);
 		(void)loop_commit(pd, n == 0 || ncmd > 0 || loop_commit_now ||
-		    pd->pd_core->co_camp.cp_id != prev_camp ||
-		    pd->pd_core->co_trial.tr_seq != prev_seq ||
-		    (int)pd->pd_core->co_trial.tr_state != prev_trial_state ||
-		    pd->pd_core->co_trial.tr_transitions != prev_transitions);
+		    changed);
 		loop_watch_db(pd);
-		if (loop_grant(pd, &last_hb) == -1)
-			return -1;
-		loop_pace(pd, tk.tk_mono_ns);
-		loop_publish(pd);
-		if (pd->pd_cfg.pc_once && pd->pd_core->co_queue_empty &&
-		    pd->pd_core->co_camp.cp_id == 0)
+		for (i = 0; i < pd->pd_nrigs; i++) {
+			pr = &pd->pd_rigs[i];
+			if (loop_grant(pr) == -1)
+				return -1;
+			loop_pace(pr, tk.tk_mono_ns);
+			loop_publish(pr);
+		}
+		if (pd->pd_cfg.pc_once && loop_all_done(pd))
 			break;
 	}
-	/* Leave the rig at rest; say why the trial did not finish. */
-	core_on_shutdown(pd->pd_core);
-	loop_effects(pd);
+	/* Leave the rigs at rest; say why the trials did not finish. */
+	for (i = 0; i < pd->pd_nrigs; i++) {
+		core_on_shutdown(pd->pd_rigs[i].pr_core);
+		loop_effects(&pd->pd_rigs[i]);
+	}
 	loop_commit(pd, 1);
 	return 0;
 }

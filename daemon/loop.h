@@ -8,6 +8,7 @@
 #include <stdint.h>
 
 struct probed;
+struct probed_rig;
 
 /*
  * Wait for the rig, then run the campaign queue until a stop is requested
@@ -22,13 +23,13 @@ int	loop_run(struct probed *pd);
  * thread; also after a command).  Effects that load a campaign may append
  * more: they are carried out too.
  */
-void	loop_effects(struct probed *pd);
+void	loop_effects(struct probed_rig *pr);
 
 /* Open the writer's transaction (lazily).  @retval 0 / -1 (noted) */
 int	loop_tx(struct probed *pd);
 
 /* The store's id of the core's current trial, or 0. */
-int64_t	loop_trial_id(const struct probed *pd);
+int64_t	loop_trial_id(const struct probed_rig *pr);
 
 /* CLOCK_MONOTONIC in ns. */
 int64_t	loop_mono_ns(void);

@@ -62,7 +62,7 @@ static const struct probed_opt {
 	{ "campaign",	 1, OPT_CAMPAIGN,    "FILE",	"queue the campaign in this JSON file" },
 	{ "once",	 0, OPT_ONCE,	     NULL,	"queue the paper's campaign if nothing is unfinished, run the queue dry, print the tables, exit" },
 	{ "domain",	 1, OPT_DOMAIN,	     "N",	"DDS domain id (default 0)" },
-	{ "rig",	 1, OPT_RIG,	     "ID",	"command the rig with this id (default: the first that reports)" },
+	{ "rig",	 1, OPT_RIG,	     "ID[,ID...]", "command the rig with this id, or each rig of a list at once (default: the first that reports)" },
 	{ "dds-security", 1, OPT_DDS_SECURITY, "DIR",	"secure DDS: authenticate, check permissions, encrypt, with DIR from protocol-defs/security/mkcerts" },
 	{ "rig-timeout", 1, OPT_RIG_TIMEOUT, "S",	"give up when no rig reports within S seconds (default 30)" },
 	{ "token-file",	 1, OPT_TOKEN_FILE,	     "PATH",	"bearer token for changes over HTTP (default: probed.token beside the db; created 0600)" },
@@ -137,6 +137,40 @@ probed_parse_http(struct probed_config *pc, const char *s)
 	pc->pc_http_port = (int)args_u64("probed", "http", colon + 1, 65535);
 }
 
+/* --rig ID[,ID...]: the lab's rigs, each id once. */
+static void
+probed_parse_rigs(struct probed_config *pc, const char *arg)
+{
+	const char	*p = arg, *comma;
+	size_t		 len;
+	int		 i, n = 0;
+
+	for (;;) {
+		comma = strchr(p, ',');
+		len = comma != NULL ? (size_t)(comma - p) : strlen(p);
+		if (n == PROBED_MAX_RIGS)
+			args_die("probed", "--rig: at most %d rigs",
+			    PROBED_MAX_RIGS);
+		if (len >= sizeof(pc->pc_rig_ids[0]))
+			args_die("probed", "--rig: id longer than %zu",
+			    sizeof(pc->pc_rig_ids[0]) - 1);
+		if (len == 0 && (comma != NULL || n > 0))
+			args_die("probed", "--rig: an empty id in \"%s\"", arg);
+		memcpy(pc->pc_rig_ids[n], p, len);
+		pc->pc_rig_ids[n][len] = '\0';
+		for (i = 0; i < n; i++)
+			if (strcmp(pc->pc_rig_ids[i], pc->pc_rig_ids[n]) == 0)
+				args_die("probed", "--rig: \"%s\" twice",
+				    pc->pc_rig_ids[n]);
+		n++;
+		if (comma == NULL)
+			break;
+		p = comma + 1;
+	}
+	pc->pc_nrigs = n;
+	snprintf(pc->pc_rig_id, sizeof(pc->pc_rig_id), "%s", pc->pc_rig_ids[0]);
+}
+
 static void
 probed_parse_args(struct probed_config *pc, int argc, char **argv)
 {
@@ -192,11 +226,7 @@ probed_parse_args(struct probed_config *pc, int argc, char **argv)
 			    optarg, 230);
 			break;
 		case OPT_RIG:
-			if (strlen(optarg) >= sizeof(pc->pc_rig_id))
-				args_die("probed", "--rig: id longer than %zu",
-				    sizeof(pc->pc_rig_id) - 1);
-			snprintf(pc->pc_rig_id, sizeof(pc->pc_rig_id), "%s",
-			    optarg);
+			probed_parse_rigs(pc, optarg);
 			break;
 		case OPT_DDS_SECURITY:
 			if (topics_security(optarg, err, sizeof(err)) == -1)
@@ -324,7 +354,8 @@ probed_queue_default(struct probed *pd)
 	int64_t			 id;
 	int			 rc;
 
-	if ((rc = store_campaign_next(pd->pd_store, &id, &spec, status)) == -1)
+	if ((rc = store_campaign_next(pd->pd_store, NULL, &id, &spec, status,
+	    NULL)) == -1)
 		return -1;
 	free(spec);
 	if (rc == 1)
@@ -333,11 +364,65 @@ probed_queue_default(struct probed *pd)
 	return control_queue(pd, &cs) == -1 ? -1 : 0;
 }
 
+/*
+ * Open rig i of the lab: its link, its core, its time line and, with
+ * --sim, its simulator (the first one's seed is --seed; the others' follow
+ * it, so every rig's data is its own and the same in every run).
+ */
+static int
+probed_open_rig(struct probed *pd, int i, const struct core_config *cf)
+{
+	struct probed_rig	*pr = &pd->pd_rigs[i];
+	struct simnode_config	 sc;
+	const char		*id = pd->pd_cfg.pc_rig_ids[i];
+	char			 err[STORE_ERR_LEN];
+
+	pr->pr_pd = pd;
+	pr->pr_idx = i;
+	pr->pr_link.lk_pend_t_ns = -1;
+	pr->pr_link.lk_pace = -1;
+	if ((pr->pr_core = calloc(1, sizeof(*pr->pr_core))) == NULL ||
+	    core_init(pr->pr_core, cf) == -1 ||
+	    timeline_open(&pr->pr_timeline) == -1) {
+		log_warnx("out of memory");
+		return -1;
+	}
+	if (rig_open(&pr->pr_rig, pd->pd_cfg.pc_domain, id, err,
+	    sizeof(err)) == -1) {
+		log_warnx("%s", err);
+		return -1;
+	}
+	if (!pd->pd_cfg.pc_sim)
+		return 0;
+	memset(&sc, 0, sizeof(sc));
+	simnode_config_default(&sc);
+	sc.sc_domain = pd->pd_cfg.pc_domain;
+	sc.sc_seed = pd->pd_cfg.pc_seed + (uint64_t)i;
+	sc.sc_pace = pd->pd_cfg.pc_pace;
+	snprintf(sc.sc_rig_id, sizeof(sc.sc_rig_id), "%s", id[0] ? id : "sim0");
+	if (simnode_open(&pr->pr_sim, &sc, err, sizeof(err)) == -1 ||
+	    simnode_start_thread(pr->pr_sim) == -1) {
+		log_warnx("%s", err);
+		return -1;
+	}
+	return 0;
+}
+
+static void
+probed_close_rig(struct probed_rig *pr)
+{
+	simnode_close(pr->pr_sim);
+	rig_close(pr->pr_rig);
+	core_free(pr->pr_core);
+	free(pr->pr_core);
+	free(pr->pr_link.lk_trial_ids);
+	timeline_close(pr->pr_timeline);
+}
+
 int
 main(int argc, char **argv)
 {
 	struct probed		*pd;
-	struct simnode_config	 sc;
 	struct core_config	 cf;
 	struct sigaction	 sa;
 	char			 err[STORE_ERR_LEN];
@@ -356,6 +441,7 @@ main(int argc, char **argv)
 	pd->pd_cfg.pc_force_limit_n = INTERLOCK_FORCE_N;
 	pd->pd_cfg.pc_lease_s = 0.25;
 	pd->pd_cfg.pc_min_free_mb = 64;
+	pd->pd_cfg.pc_nrigs = 1;
 	probed_parse_args(&pd->pd_cfg, argc, argv);
 	if (pd->pd_cfg.pc_token_file[0] == '\0')
 		probed_default_token(&pd->pd_cfg);
@@ -364,8 +450,8 @@ main(int argc, char **argv)
 	cf.cf_force_limit_n = pd->pd_cfg.pc_force_limit_n;
 	cf.cf_min_free_mb = pd->pd_cfg.pc_min_free_mb;
 	cf.cf_lease_ns = (int64_t)(pd->pd_cfg.pc_lease_s * 1e9);
-	if ((pd->pd_core = calloc(1, sizeof(*pd->pd_core))) == NULL ||
-	    core_init(pd->pd_core, &cf) == -1) {
+	if ((pd->pd_rigs = calloc((size_t)pd->pd_cfg.pc_nrigs,
+	    sizeof(*pd->pd_rigs))) == NULL) {
 		log_warnx("out of memory");
 		goto out;
 	}
@@ -382,8 +468,8 @@ main(int argc, char **argv)
 		log_warnx("cannot initialise mutexes");
 		goto out;
 	}
-	if (feed_open(&pd->pd_feed, 4096) == -1 ||
-	    timeline_open(&pd->pd_timeline) == -1) {
+	status_set_rigs(&pd->pd_status, pd->pd_cfg.pc_nrigs);
+	if (feed_open(&pd->pd_feed, 4096) == -1) {
 		log_warnx("cannot allocate the live feed");
 		goto out;
 	}
@@ -399,25 +485,11 @@ main(int argc, char **argv)
 	if (store_open_note(pd->pd_store) != NULL)
 		log_warnx("database %s: %s", pd->pd_cfg.pc_db,
 		    store_open_note(pd->pd_store));
-	if (rig_open(&pd->pd_rig, pd->pd_cfg.pc_domain, pd->pd_cfg.pc_rig_id,
-	    err, sizeof(err)) == -1) {
-		log_warnx("%s", err);
-		goto out;
-	}
-	if (pd->pd_cfg.pc_sim) {
-		memset(&sc, 0, sizeof(sc));
-		simnode_config_default(&sc);
-		sc.sc_domain = pd->pd_cfg.pc_domain;
-		sc.sc_seed = pd->pd_cfg.pc_seed;
-		sc.sc_pace = pd->pd_cfg.pc_pace;
-		snprintf(sc.sc_rig_id, sizeof(sc.sc_rig_id), "%s",
-		    pd->pd_cfg.pc_rig_id[0] ? pd->pd_cfg.pc_rig_id : "sim0");
-		if (simnode_open(&pd->pd_sim, &sc, err, sizeof(err)) == -1 ||
-		    simnode_start_thread(pd->pd_sim) == -1) {
-			log_warnx("%s", err);
+	for (i = 0; i < pd->pd_cfg.pc_nrigs; i++, pd->pd_nrigs++)
+		if (probed_open_rig(pd, i, &cf) == -1) {
+			pd->pd_nrigs++;	/* closed below, whatever it opened */
 			goto out;
 		}
-	}
 	if (http_open(&pd->pd_http, pd, pd->pd_cfg.pc_http_addr,
 	    pd->pd_cfg.pc_http_port, err, sizeof(err)) == -1) {
 		log_warnx("%s", err);
@@ -443,8 +515,9 @@ main(int argc, char **argv)
 		goto out;
 
 	if (loop_run(pd) == -1) {
-		/* A DDS or store failure ended the loop: leave the rig at rest. */
-		(void)rig_stop_all(pd->pd_rig, 0);
+		/* A DDS or store failure ended the loop: leave the rigs at rest. */
+		for (i = 0; i < pd->pd_nrigs; i++)
+			(void)rig_stop_all(pd->pd_rigs[i].pr_rig, 0);
 		(void)store_commit(pd->pd_store);
 		goto out;
 	}
@@ -458,21 +531,21 @@ main(int argc, char **argv)
 			(void)report_campaign(pd->pd_store, pd->pd_ran[i],
 			    stdout);
 		printf("\ndatabase: %s\n", pd->pd_cfg.pc_db);
-		if (probed_stop || pd->pd_core->co_failed)
+		if (probed_stop)
 			rc = PROBED_EXIT_FAILED;
+		for (i = 0; i < pd->pd_nrigs; i++)
+			if (pd->pd_rigs[i].pr_core->co_failed)
+				rc = PROBED_EXIT_FAILED;
 	}
 out:
 	cmdq_close(&pd->pd_cmdq);	/* no write waits for a loop that is gone */
 	http_close(pd->pd_http);
-	simnode_close(pd->pd_sim);
-	rig_close(pd->pd_rig);
+	for (i = 0; pd->pd_rigs != NULL && i < pd->pd_nrigs; i++)
+		probed_close_rig(&pd->pd_rigs[i]);
+	free(pd->pd_rigs);
 	store_close(pd->pd_store);
-	core_free(pd->pd_core);
-	free(pd->pd_core);
-	free(pd->pd_link.lk_trial_ids);
 	dbfile_close(pd->pd_dbfile);	/* after the store: see dbfile.h */
 	feed_close(pd->pd_feed);
-	timeline_close(pd->pd_timeline);
 	status_destroy(&pd->pd_status);
 	cmdq_destroy(&pd->pd_cmdq);
 	free(pd);

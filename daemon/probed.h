@@ -2,8 +2,12 @@
  * probed.h -- the daemon context: configuration, handles (the rig link,
  * the store, the HTTP server, the status snapshot, the command queue) and
  * the rig's core instance, in one struct probed created in main() and
- * passed to every module.  The experiment's state is the core's
- * (core/core.h); this struct holds none of it.
+ * passed to every module.  The experiment's state is the cores' (one
+ * struct core per rig, core/core.h); this struct holds none of it.
+ *
+ * A lab: the daemon drives pd_nrigs rigs at once, each a struct
+ * probed_rig with its own DDS link, core, time line and bookkeeping
+ * (daemon/README.md, "A lab of rigs").
  *
  * Threads: the main loop owns everything here except pd_status (shared with
  * HTTP under its own mutex) and pd_cmdq (the queue HTTP posts commands to).
@@ -21,6 +25,7 @@
 #define PROBED_VERSION		"0.1.0"
 #define PROBED_MAX_RAN		64
 #define PROBED_GRANT_NS		INT64_C(1000000000)	/* lock-step window: 1 s */
+#define PROBED_MAX_RIGS		STATUS_MAX_RIGS		/* rigs one daemon drives */
 
 struct rig;
 struct store;
@@ -40,7 +45,9 @@ struct probed_config {
 	int		pc_once;
 	char		pc_campaign_file[512];
 	uint32_t	pc_domain;
-	char		pc_rig_id[33];
+	char		pc_rig_id[33];		/* the first rig's; "" = the first that reports */
+	char		pc_rig_ids[PROBED_MAX_RIGS][33];	/* --rig-id a,b,c */
+	int		pc_nrigs;		/* 1 unless a list was given */
 	int		pc_verbose;
 	double		pc_rig_timeout_s;	/* wall time to wait for a rig */
 	char		pc_token_file[512];	/* bearer token; "" = beside the db */
@@ -67,6 +74,7 @@ enum probed_cmd_type {
 	PROBED_CMD_ACK_SAFETY,	/* the operator acknowledges a safety stop */
 	PROBED_CMD_SAMPLE,	/* pcmd_spec: {"id","recipe","cast_at","rest_h","notes"} */
 	PROBED_CMD_RETRACT,	/* bring the probe to the surface */
+	PROBED_CMD_STOP_ALL,	/* the lab-wide stop: every rig stops and retracts */
 	PROBED_CMD_N
 };
 
@@ -84,6 +92,8 @@ struct campaign_spec;
 struct probed_cmd {
 	enum probed_cmd_type	 pcmd_type;
 	int64_t			 pcmd_id;	/* campaign id */
+	char			 pcmd_rig[33];	/* ACK_SAFETY, SAMPLE, RETRACT: which
+						   rig ("": the only one) */
 	char			 pcmd_actor[64];	/* who, for the audit log */
 	char			 pcmd_note[256];	/* optional operator note */
 	char			*pcmd_spec;	/* SAMPLE: malloc'ed; the loop frees it */
@@ -140,12 +150,29 @@ struct probed_link {
 };
 
 struct core;
+struct probed;
+
+/*
+ * One rig of the lab: its DDS link, its experiment core, the time line of
+ * what it sent and the link's bookkeeping.  Owned by the main loop.
+ */
+struct probed_rig {
+	struct probed		*pr_pd;		/* the daemon it belongs to */
+	int			 pr_idx;	/* in pd_rigs[] */
+	struct rig		*pr_rig;
+	struct core		*pr_core;
+	struct timeline		*pr_timeline;	/* the rig's data, held until complete */
+	struct simnode		*pr_sim;	/* --sim: its in-process simulator */
+	struct probed_link	 pr_link;
+	int64_t			 pr_last_hb;	/* monotonic ns of the last heartbeat */
+};
 
 /*
  * One audit row (storage/README.md, "audit"), kept in memory when the
  * database could not take it (disk full): written once it can.
  */
 struct probed_audit {
+	char	pa_rig[33];		/* "": no one rig (or a one-rig daemon) */
 	char	pa_actor[64];
 	char	pa_action[16];
 	int64_t	pa_campaign_id;		/* 0: none */
@@ -168,18 +195,16 @@ struct probed {
 	struct probed_config	 pd_cfg;
 	/* handles */
 	struct dbfile		*pd_dbfile;	/* the database file, locked */
-	struct rig		*pd_rig;
 	struct store		*pd_store;
 	struct http		*pd_http;
-	struct simnode		*pd_sim;
 	struct status		 pd_status;
 	struct feed		*pd_feed;	/* live events for GET /events */
-	struct timeline		*pd_timeline;	/* the rig's data, held until complete */
 	struct probed_cmdq	 pd_cmdq;
 	volatile sig_atomic_t	*pd_stop;	/* set by the signal handler */
-	/* the experiment of the rig: one core instance per rig */
-	struct core		*pd_core;
-	struct probed_link	 pd_link;
+	/* the lab: one rig link and one core per rig */
+	struct probed_rig	*pd_rigs;
+	int			 pd_nrigs;
+	unsigned int		 pd_wait_next;	/* loop_wait(): whose turn to nap on */
 	/* the writer's transaction (loop.c (3)) */
 	int			 pd_dirty;	/* uncommitted writes */
 	int64_t			 pd_tx_mono;	/* monotonic ns the transaction began */

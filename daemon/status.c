@@ -13,7 +13,9 @@
 int
 status_init(struct status *s)
 {
-	memset(&s->st_snap, 0, sizeof(s->st_snap));
+	memset(s->st_rigs, 0, sizeof(s->st_rigs));
+	s->st_version = 0;
+	s->st_nrigs = 1;
 	return pthread_mutex_init(&s->st_mtx, NULL) == 0 ? 0 : -1;
 }
 
@@ -21,6 +23,26 @@ void
 status_destroy(struct status *s)
 {
 	pthread_mutex_destroy(&s->st_mtx);
+}
+
+void
+status_set_rigs(struct status *s, int nrigs)
+{
+	pthread_mutex_lock(&s->st_mtx);
+	s->st_nrigs = nrigs < 1 ? 1 : nrigs > STATUS_MAX_RIGS ?
+	    STATUS_MAX_RIGS : nrigs;
+	pthread_mutex_unlock(&s->st_mtx);
+}
+
+int
+status_nrigs(struct status *s)
+{
+	int	n;
+
+	pthread_mutex_lock(&s->st_mtx);
+	n = s->st_nrigs;
+	pthread_mutex_unlock(&s->st_mtx);
+	return n;
 }
 
 /* Compare two snapshots on their state fields only. */
@@ -41,23 +63,40 @@ status_same_state(const struct status_snap *a, const struct status_snap *b)
 }
 
 void
-status_publish(struct status *s, const struct status_snap *snap)
+status_publish(struct status *s, int idx, const struct status_snap *snap)
 {
-	uint64_t	v;
-
+	if (idx < 0 || idx >= STATUS_MAX_RIGS)
+		return;
 	pthread_mutex_lock(&s->st_mtx);
-	v = s->st_snap.ss_version;
-	if (!status_same_state(&s->st_snap, snap))
-		v++;
-	s->st_snap = *snap;
-	s->st_snap.ss_version = v;
+	if (!status_same_state(&s->st_rigs[idx], snap))
+		s->st_version++;
+	s->st_rigs[idx] = *snap;
+	s->st_rigs[idx].ss_version = s->st_version;
 	pthread_mutex_unlock(&s->st_mtx);
 }
 
 void
-status_read(struct status *s, struct status_snap *out)
+status_read(struct status *s, int idx, struct status_snap *out)
 {
+	if (idx < 0 || idx >= STATUS_MAX_RIGS)
+		idx = 0;
 	pthread_mutex_lock(&s->st_mtx);
-	*out = s->st_snap;
+	*out = s->st_rigs[idx];
+	out->ss_version = s->st_version;
 	pthread_mutex_unlock(&s->st_mtx);
+}
+
+int
+status_read_all(struct status *s, struct status_snap *out, int max)
+{
+	int	i, n;
+
+	pthread_mutex_lock(&s->st_mtx);
+	n = s->st_nrigs < max ? s->st_nrigs : max;
+	for (i = 0; i < n; i++) {
+		out[i] = s->st_rigs[i];
+		out[i].ss_version = s->st_version;
+	}
+	pthread_mutex_unlock(&s->st_mtx);
+	return n;
 }

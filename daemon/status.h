@@ -1,7 +1,8 @@
 /*
- * status.h -- the snapshot of the daemon's state that the main loop
+ * status.h -- the snapshots of the daemon's state that the main loop
  * publishes and HTTP handlers read: the only state shared between threads
- * besides the command queue.  Copy in, copy out, under one mutex.
+ * besides the command queue.  One snapshot per rig of the lab; copy in,
+ * copy out, under one mutex.
  */
 #ifndef STATUS_H
 #define STATUS_H
@@ -9,8 +10,10 @@
 #include <pthread.h>
 #include <stdint.h>
 
+#define STATUS_MAX_RIGS		16
+
 struct status_snap {
-	uint64_t	ss_version;		/* +1 on every change */
+	uint64_t	ss_version;		/* +1 on every change of any rig's */
 	char		ss_state[24];		/* daemon: vocab_state_names (core/vocab.h) */
 	char		ss_reason[200];		/* why not running ("" when running) */
 	char		ss_action[200];		/* what clears it, the next step */
@@ -43,16 +46,28 @@ struct status_snap {
 
 struct status {
 	pthread_mutex_t		st_mtx;
-	struct status_snap	st_snap;
+	uint64_t		st_version;
+	int			st_nrigs;
+	struct status_snap	st_rigs[STATUS_MAX_RIGS];
 };
 
 int	status_init(struct status *s);
 void	status_destroy(struct status *s);
 
-/* Publish a new snapshot (the main loop); bumps ss_version if it differs. */
-void	status_publish(struct status *s, const struct status_snap *snap);
+/* How many rigs the lab has (set once, before HTTP starts). */
+void	status_set_rigs(struct status *s, int nrigs);
+int	status_nrigs(struct status *s);
 
-/* Copy the current snapshot out (any thread). */
-void	status_read(struct status *s, struct status_snap *out);
+/*
+ * Publish rig idx's new snapshot (the main loop); bumps the version if its
+ * state differs.
+ */
+void	status_publish(struct status *s, int idx, const struct status_snap *snap);
+
+/* Copy rig idx's snapshot out (any thread); idx 0 is the first rig. */
+void	status_read(struct status *s, int idx, struct status_snap *out);
+
+/* Copy every rig's out (at most max).  @retval how many */
+int	status_read_all(struct status *s, struct status_snap *out, int max);
 
 #endif /* STATUS_H */

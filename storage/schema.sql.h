@@ -298,7 +298,20 @@ static const char *const schema_migrations[] = {
 	"END;"
 	"CREATE VIEW force_net AS"
 	"  SELECT f.trial_id, f.seq, f.t_ns, f.force_n - coalesce(t.tare_n, 0) AS force_n"
-	"  FROM force_samples f JOIN trials t ON t.id = f.trial_id;"
+	"  FROM force_samples f JOIN trials t ON t.id = f.trial_id;",
+	/*
+	 * 7: a lab of rigs.  A campaign run on several rigs is split into one
+	 * child campaign per rig (parent_id, rig_id), each with its share of
+	 * every method; the parent's status sums up its children's.  Safety
+	 * stops and operator actions name their rig.  NULL: not bound to one
+	 * rig (a one-rig daemon's campaigns, rows from before 7).
+	 */
+	"ALTER TABLE campaigns ADD COLUMN parent_id INTEGER"
+	"  REFERENCES campaigns(id) ON DELETE CASCADE;"
+	"ALTER TABLE campaigns ADD COLUMN rig_id TEXT;"
+	"CREATE INDEX campaigns_parent ON campaigns (parent_id);"
+	"ALTER TABLE safety_stops ADD COLUMN rig_id TEXT;"
+	"ALTER TABLE audit ADD COLUMN rig_id TEXT;"
 };
 
 #endif /* SCHEMA_SQL_H */

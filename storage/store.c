@@ -84,6 +84,9 @@ enum store_stmt {
 	SQL_TRIAL_LIST,
 	SQL_CAMPAIGN_QUEUED,
 	SQL_ORPHANS,
+	SQL_CAMPAIGN_CHILD,
+	SQL_CAMPAIGN_PARENT,
+	SQL_CAMPAIGN_CHILDREN,
 	SQL_N
 };
 
@@ -112,24 +115,39 @@ static const char *const store_sql[SQL_N] = {
 	    "UPDATE campaigns SET started_at = coalesce(started_at, " NOW ")"
 	    " WHERE id = ?1",
 	[SQL_CAMPAIGN_NEXT] =
-	    "SELECT id, spec, status FROM campaigns WHERE status IN"
-	    " ('running','paused','queued') ORDER BY status = 'queued', id"
-	    " LIMIT 1",
+	    "SELECT id, spec, status, rig_id IS NULL AND parent_id IS NULL"
+	    " FROM campaigns c WHERE status IN ('running','paused','queued')"
+	    " AND (?1 IS NULL OR rig_id IS NULL OR rig_id = ?1)"
+	    " AND NOT EXISTS (SELECT 1 FROM campaigns k WHERE k.parent_id = c.id)"
+	    " ORDER BY status = 'queued', id LIMIT 1",
+	[SQL_CAMPAIGN_CHILD] =
+	    "INSERT INTO campaigns (name, operator, spec, parent_id, rig_id)"
+	    " VALUES (?1, ?2, ?3, ?4, ?5)",
+	[SQL_CAMPAIGN_PARENT] =
+	    "SELECT coalesce(parent_id, 0) FROM campaigns WHERE id = ?1",
+	[SQL_CAMPAIGN_CHILDREN] =
+	    "SELECT count(*), total(status = 'completed'),"
+	    " total(status IN ('queued','running','paused')),"
+	    " total(status = 'aborted'), total(status = 'stopped')"
+	    " FROM campaigns WHERE parent_id = ?1",
 	[SQL_CAMPAIGN_GET_STATUS] = "SELECT status FROM campaigns WHERE id = ?1",
 	[SQL_CAMPAIGN_DELETE] =
 	    "DELETE FROM campaigns WHERE id = ?1 AND status = 'queued'",
 	[SQL_AUDIT] =
 	    "INSERT INTO audit (actor, action, campaign_id, trial_id, note,"
-	    " result) VALUES (?1, ?2, nullif(?3, 0), nullif(?4, 0), ?5, ?6)",
+	    " result, rig_id) VALUES (?1, ?2, nullif(?3, 0), nullif(?4, 0), ?5,"
+	    " ?6, nullif(?7, ''))",
 	[SQL_LATCH_SET] =
-	    "INSERT INTO safety_stops (campaign_id, trial_id, reason)"
-	    " VALUES (nullif(?1, 0), nullif(?2, 0), ?3)",
+	    "INSERT INTO safety_stops (campaign_id, trial_id, reason, rig_id)"
+	    " VALUES (nullif(?1, 0), nullif(?2, 0), ?3, nullif(?4, ''))",
 	[SQL_LATCH_GET] =
 	    "SELECT reason FROM safety_stops WHERE acked_at IS NULL"
+	    " AND (rig_id IS NULL OR ?1 IS NULL OR rig_id = ?1)"
 	    " ORDER BY id DESC LIMIT 1",
 	[SQL_LATCH_ACK] =
 	    "UPDATE safety_stops SET acked_at = " NOW ", acked_by = ?1"
-	    " WHERE acked_at IS NULL",
+	    " WHERE acked_at IS NULL"
+	    " AND (rig_id IS NULL OR ?2 IS NULL OR rig_id = ?2)",
 	[SQL_SAMPLE_INSERT] =
 	    "INSERT INTO samples (id, rig_id, source, properties, loaded_t_ns)"
 	    " VALUES (?1, ?2, ?3, ?4, ?5) ON CONFLICT (id) DO NOTHING",
@@ -803,14 +821,15 @@ store_campaign_status(struct store *st, int64_t id, const char *status,
 }
 
 int
-store_campaign_next(struct store *st, int64_t *id, char **spec_json,
-    char status[16])
+store_campaign_next(struct store *st, const char *rig_id, int64_t *id,
+    char **spec_json, char status[16], int *unbound)
 {
 	sqlite3_stmt	*s = store_stmt(st, SQL_CAMPAIGN_NEXT);
 	const char	*t;
 	int		 rc;
 
 	*spec_json = NULL;
+	store_bind_text(s, 1, rig_id);
 	rc = sqlite3_step(s);
 	if (rc == SQLITE_DONE) {
 		sqlite3_reset(s);
@@ -825,8 +844,60 @@ store_campaign_next(struct store *st, int64_t *id, char **spec_json,
 	*spec_json = strdup(t != NULL ? t : "{}");
 	t = (const char *)sqlite3_column_text(s, 2);
 	snprintf(status, 16, "%s", t != NULL ? t : "");
+	if (unbound != NULL)
+		*unbound = sqlite3_column_int(s, 3);
 	sqlite3_reset(s);
 	return *spec_json != NULL ? 1 : -1;
+}
+
+int64_t
+store_campaign_child(struct store *st, int64_t parent, const char *rig_id,
+    const char *name, const char *operator_, const char *spec_json)
+{
+	sqlite3_stmt	*s = store_stmt(st, SQL_CAMPAIGN_CHILD);
+
+	store_bind_text(s, 1, name);
+	store_bind_text(s, 2, operator_);
+	store_bind_text(s, 3, spec_json);
+	sqlite3_bind_int64(s, 4, parent);
+	store_bind_text(s, 5, rig_id);
+	if (store_exec_stmt(s) == -1)
+		return -1;
+	return sqlite3_last_insert_rowid(st->db);
+}
+
+int64_t
+store_campaign_parent(struct store *st, int64_t id)
+{
+	sqlite3_stmt	*s = store_stmt(st, SQL_CAMPAIGN_PARENT);
+	int64_t		 parent = 0;
+	int		 rc;
+
+	sqlite3_bind_int64(s, 1, id);
+	if ((rc = sqlite3_step(s)) == SQLITE_ROW)
+		parent = sqlite3_column_int64(s, 0);
+	sqlite3_reset(s);
+	return rc == SQLITE_ROW || rc == SQLITE_DONE ? parent : -1;
+}
+
+int
+store_campaign_children(struct store *st, int64_t parent,
+    struct store_children *out)
+{
+	sqlite3_stmt	*s = store_stmt(st, SQL_CAMPAIGN_CHILDREN);
+	int		 rc;
+
+	memset(out, 0, sizeof(*out));
+	sqlite3_bind_int64(s, 1, parent);
+	if ((rc = sqlite3_step(s)) == SQLITE_ROW) {
+		out->sc_n = sqlite3_column_int(s, 0);
+		out->sc_completed = sqlite3_column_int(s, 1);
+		out->sc_live = sqlite3_column_int(s, 2);
+		out->sc_aborted = sqlite3_column_int(s, 3);
+		out->sc_stopped = sqlite3_column_int(s, 4);
+	}
+	sqlite3_reset(s);
+	return rc == SQLITE_ROW ? 0 : -1;
 }
 
 int
@@ -856,12 +927,13 @@ store_campaign_delete_queued(struct store *st, int64_t id)
 }
 
 int
-store_audit(struct store *st, const char *actor, const char *action,
-    int64_t campaign_id, int64_t trial_id, const char *note,
-    const char *result)
+store_audit(struct store *st, const char *rig_id, const char *actor,
+    const char *action, int64_t campaign_id, int64_t trial_id,
+    const char *note, const char *result)
 {
 	sqlite3_stmt	*s = store_stmt(st, SQL_AUDIT);
 
+	store_bind_text(s, 7, rig_id != NULL ? rig_id : "");
 	store_bind_text(s, 1, actor);
 	store_bind_text(s, 2, action);
 	sqlite3_bind_int64(s, 3, campaign_id);
@@ -874,11 +946,12 @@ store_audit(struct store *st, const char *actor, const char *action,
 /* --- safety stops -------------------------------------------------------------- */
 
 int
-store_latch_set(struct store *st, int64_t campaign_id, int64_t trial_id,
-    const char *reason)
+store_latch_set(struct store *st, const char *rig_id, int64_t campaign_id,
+    int64_t trial_id, const char *reason)
 {
 	sqlite3_stmt	*s = store_stmt(st, SQL_LATCH_SET);
 
+	store_bind_text(s, 4, rig_id != NULL ? rig_id : "");
 	sqlite3_bind_int64(s, 1, campaign_id);
 	sqlite3_bind_int64(s, 2, trial_id);
 	store_bind_text(s, 3, reason);
@@ -886,11 +959,13 @@ store_latch_set(struct store *st, int64_t campaign_id, int64_t trial_id,
 }
 
 int
-store_latch_get(struct store *st, char *reason, size_t len)
+store_latch_get(struct store *st, const char *rig_id, char *reason,
+    size_t len)
 {
 	sqlite3_stmt	*s = store_stmt(st, SQL_LATCH_GET);
 	int		 rc;
 
+	store_bind_text(s, 1, rig_id);
 	rc = sqlite3_step(s);
 	if (rc == SQLITE_ROW)
 		snprintf(reason, len, "%s", (const char *)sqlite3_column_text(s,
@@ -900,11 +975,12 @@ store_latch_get(struct store *st, char *reason, size_t len)
 }
 
 int
-store_latch_ack(struct store *st, const char *actor)
+store_latch_ack(struct store *st, const char *rig_id, const char *actor)
 {
 	sqlite3_stmt	*s = store_stmt(st, SQL_LATCH_ACK);
 
 	store_bind_text(s, 1, actor);
+	store_bind_text(s, 2, rig_id);
 	return store_exec_stmt(s);
 }
 

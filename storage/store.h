@@ -13,7 +13,7 @@
 #include <stddef.h>
 #include <stdint.h>
 
-#define STORE_SCHEMA_VERSION	6
+#define STORE_SCHEMA_VERSION	7
 #define STORE_ERR_LEN		1024
 #define STORE_NGRID		30	/* PIV points, [axial 1..5] x [row 1..6] */
 
@@ -153,18 +153,44 @@ int	store_campaign_status(struct store *st, int64_t id, const char *status,
 	    const char *reason);
 
 /*
- * The campaign to run next: the oldest one running or paused, else the
+ * The campaign to run next for rig_id (NULL: any): the oldest one bound
+ * to that rig or to none, running or paused, else the
  * oldest queued.
  *
  * @param[out] id         its id
  * @param[out] spec_json  its document, malloc'ed: the caller frees it
  * @param[out] status     its status, in a buffer of 16
+ * @param[out] unbound    1 if it is bound to no rig and no parent (NULL ok)
  * @retval 1 found
  * @retval 0 none unfinished
  * @retval -1 error
  */
-int	store_campaign_next(struct store *st, int64_t *id, char **spec_json,
-	    char status[16]);
+int	store_campaign_next(struct store *st, const char *rig_id, int64_t *id,
+	    char **spec_json, char status[16], int *unbound);
+
+/*
+ * A lab's campaign split over its rigs (schema 7): queue parent's share
+ * for one rig as a child campaign.  @retval its id, or -1
+ */
+int64_t	store_campaign_child(struct store *st, int64_t parent,
+	    const char *rig_id, const char *name, const char *operator_,
+	    const char *spec_json);
+
+/* The campaign's parent (0: none).  @retval the id, or -1 */
+int64_t	store_campaign_parent(struct store *st, int64_t id);
+
+/* How a split campaign's children stand. */
+struct store_children {
+	int	sc_n;		/* children */
+	int	sc_completed;
+	int	sc_live;	/* queued, running or paused */
+	int	sc_aborted;
+	int	sc_stopped;
+};
+
+/* @retval 0 / -1 */
+int	store_campaign_children(struct store *st, int64_t parent,
+	    struct store_children *out);
 
 /*
  * A campaign's status.
@@ -188,9 +214,9 @@ int	store_campaign_delete_queued(struct store *st, int64_t id);
  * Record an operator action: who, what, on which campaign/trial (0: none),
  * the optional note and the result ("accepted", "refused: ...").
  */
-int	store_audit(struct store *st, const char *actor, const char *action,
-	    int64_t campaign_id, int64_t trial_id, const char *note,
-	    const char *result);
+int	store_audit(struct store *st, const char *rig_id, const char *actor,
+	    const char *action, int64_t campaign_id, int64_t trial_id,
+	    const char *note, const char *result);
 
 /* --- safety stops --------------------------------------------------------- */
 
@@ -198,18 +224,22 @@ int	store_audit(struct store *st, const char *actor, const char *action,
  * Latch a safety stop: it stays until store_latch_ack(), across restarts.
  * @retval 0 / -1
  */
-int	store_latch_set(struct store *st, int64_t campaign_id, int64_t trial_id,
-	    const char *reason);
+int	store_latch_set(struct store *st, const char *rig_id,
+	    int64_t campaign_id, int64_t trial_id, const char *reason);
 
 /*
  * The safety stop still latched, if any.
  * @param[out] reason  its reason (at least 160 bytes)
  * @retval 1 latched, 0 none, -1 error
  */
-int	store_latch_get(struct store *st, char *reason, size_t len);
+int	store_latch_get(struct store *st, const char *rig_id, char *reason,
+	    size_t len);
 
-/* Acknowledge every latched stop, by actor.  @retval 0 / -1 */
-int	store_latch_ack(struct store *st, const char *actor);
+/*
+ * Acknowledge every latched stop of rig_id (NULL: of every rig; stops
+ * bound to no rig go with any), by actor.  @retval 0 / -1
+ */
+int	store_latch_ack(struct store *st, const char *rig_id, const char *actor);
 
 /* --- samples ------------------------------------------------------------- */
 

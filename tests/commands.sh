@@ -29,10 +29,10 @@ echo "== metrics know every state"
 m=$(curl -s "http://127.0.0.1:$PORT/metrics")
 for s in starting waiting_rig idle running pausing paused stopping \
     preflight_failed safety_stop; do
-	printf '%s\n' "$m" | grep -q "probed_state{state=\"$s\"}" ||
+	printf '%s\n' "$m" | grep -q "probed_state{rig=\"[^\"]*\",state=\"$s\"}" ||
 		fail "/metrics lacks state $s"
 done
-printf '%s\n' "$m" | grep -q 'probed_state{state="waiting_rig"} 1' ||
+printf '%s\n' "$m" | grep -q 'probed_state{rig="[^"]*",state="waiting_rig"} 1' ||
 	fail "/metrics: waiting_rig is not the current state"
 
 echo "== a rig: the first runs, one stays queued"

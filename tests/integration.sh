@@ -128,7 +128,7 @@ for tid, want in db.execute("SELECT id, sha256 FROM trials"):
 PY
 # No foreign keys on the sample tables (schema 5, and 6): the README's check,
 # from the shell, finds no row without its trial or source.
-[ "$(q "$T/a.db" "PRAGMA user_version")" = 6 ] || fail "schema version"
+[ "$(q "$T/a.db" "PRAGMA user_version")" = 7 ] || fail "schema version"
 [ "$(q "$T/a.db" "SELECT count(*) FROM force_samples f WHERE NOT EXISTS
     (SELECT 1 FROM trials t WHERE t.id = f.trial_id) OR (f.source_id IS NOT
     NULL AND NOT EXISTS (SELECT 1 FROM sources s WHERE s.id = f.source_id))")" = 0 ] ||

@@ -24,7 +24,7 @@ check() {	# $1: what
 check idle
 grep -q '^probed_trials{method="direct",status="completed"} 2$' "$M" ||
 	api_fail "trials by method and status"
-grep -q '^probed_phase{phase="idle"} 1$' "$M" || api_fail "idle phase"
+grep -q '^probed_phase{rig="[^"]*",phase="idle"} 1$' "$M" || api_fail "idle phase"
 grep -q '^probed_force_samples_lost 0$' "$M" || api_fail "samples lost"
 
 AUTH="Authorization: Bearer $(cat "$API_TOKEN_FILE")"
@@ -39,8 +39,8 @@ until curl -fs "$API_URL/status" | grep -q '"state":"running"'; do
 done
 sleep 0.3
 check running
-grep -q '^probed_state{state="running"} 1$' "$M" || api_fail "running state"
-grep -q '^probed_phase{phase="idle"} 0$' "$M" || api_fail "a phase while running"
+grep -q '^probed_state{rig="[^"]*",state="running"} 1$' "$M" || api_fail "running state"
+grep -q '^probed_phase{rig="[^"]*",phase="idle"} 0$' "$M" || api_fail "a phase while running"
 grep -Eq '^probed_http_requests_total\{route="POST /campaigns",code="201"\} 1$' "$M" ||
 	api_fail "HTTP requests by route and code"
 curl -fs -H "$AUTH" -X POST "$API_URL/campaigns/$id/abort" > /dev/null || api_fail "abort"

@@ -176,7 +176,7 @@ test_store_trial_life_and_series(void **state)
 	res.tr_cut_start_ns = res.tr_relax_start_ns = -1;
 	assert_int_equal(store_trial_finish(st, tid, "completed", NULL, 900,
 	    &res), 0);
-	assert_int_equal(store_audit(st, "tp", "pause", cid, tid, "note",
+	assert_int_equal(store_audit(st, NULL, "tp", "pause", cid, tid, "note",
 	    "202 ok"), 0);
 	assert_int_equal(store_commit(st), 0);
 	assert_int_equal(store_trial_counts(st, cid, &total, &done), 0);
@@ -378,7 +378,7 @@ test_store_migrates_4_to_6(void **state)
 
 	assert_int_equal(store_open(&st, f->path, err), 0);
 	store_close(st);
-	assert_int_equal(raw_count(f->path, "PRAGMA user_version"), 6);
+	assert_int_equal(raw_count(f->path, "PRAGMA user_version"), STORE_SCHEMA_VERSION);
 	assert_int_equal(raw_count(f->path, "SELECT count(*) FROM sqlite_schema"
 	    " WHERE name = 'campaigns' AND sql LIKE '%AUTOINCREMENT%'"), 1);
 	/* Same rows and columns, the view still there, no foreign keys. */

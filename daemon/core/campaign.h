@@ -23,6 +23,8 @@
 #define CAMPAIGN_PROBE_MM	VOCAB_PROBE_MM		/* probe length */
 #define CAMPAIGN_REPEATS_MAX	100
 #define CAMPAIGN_HOLD_MAX_S	3600.0
+#define CAMPAIGN_MAX_RIGS	16	/* rigs a campaign may name */
+#define CAMPAIGN_RIG_ID_LEN	33	/* a rig id and its NUL */
 
 enum campaign_order {
 	CAMPAIGN_ORDER_BLOCKED = 0,	/* all repeats of a method, then the next */
@@ -47,6 +49,9 @@ struct campaign_spec {
 	enum campaign_order	cs_order;
 	uint64_t		cs_order_seed;
 	int			cs_retry_limit;	/* replacement trials, in total */
+	/* the rigs it may use (a lab); none named: every rig that is ready */
+	char			cs_rigs[CAMPAIGN_MAX_RIGS][CAMPAIGN_RIG_ID_LEN];
+	int			cs_nrigs;
 	char			cs_notes[1024];
 };
 

@@ -32,7 +32,7 @@ const char *const vocab_event_names[VOCAB_EV_N] = {
 	"safety_stop", "fault", "incomplete", "sample_refused", "nan_force",
 	"seq_duplicate", "seq_gap", "time_backwards", "force_gap",
 	"foreign_rig", "foreign_sample", "invalid_sample", "daemon_stall",
-	"retract", "retract_failed"
+	"retract", "retract_failed", "campaign_split"
 };
 
 int

@@ -99,6 +99,7 @@ enum vocab_event {
 	VOCAB_EV_DAEMON_STALL,
 	VOCAB_EV_RETRACT,
 	VOCAB_EV_RETRACT_FAILED,
+	VOCAB_EV_CAMPAIGN_SPLIT,	/* a lab's campaign split over its rigs */
 	VOCAB_EV_N
 };
 

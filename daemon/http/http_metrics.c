@@ -40,60 +40,79 @@ enum MHD_Result
 http_get_metrics(struct http_req *rq, struct MHD_Connection *c)
 {
 	struct http		*h = rq->rq_h;
-	struct status_snap	 s;
+	struct status_snap	 s, rigs[STATUS_MAX_RIGS];
 	struct http_buf		 b;
 	struct MHD_Response	*r;
 	struct query		*q;
 	uint64_t		 n;
 	int64_t			 lost = -1;
-	int			 i, k, rc, nr;
+	int			 i, j, k, rc, nr, ns;
 
 	memset(&b, 0, sizeof(b));
 	if ((b.b_s = malloc(b.b_cap = 8192)) == NULL)
 		return http_reply_json(rq, c, 500, NULL);
-	status_read(&h->h_pd->pd_status, &s);
+	ns = status_read_all(&h->h_pd->pd_status, rigs, STATUS_MAX_RIGS);
+	s = rigs[0];
 
 	http_family(&b, "probed_info", "gauge", "The daemon's version.");
 	http_buf_add(&b, "probed_info{version=\"%s\"} 1\n", PROBED_VERSION);
+	http_family(&b, "probed_rigs", "gauge", "Rigs this daemon drives.");
+	http_buf_add(&b, "probed_rigs %d\n", ns);
 	http_family(&b, "probed_state", "gauge",
-	    "The daemon's state (1 for the current one).");
-	for (i = 0; i < VOCAB_STATE_N; i++)
-		http_buf_add(&b, "probed_state{state=\"%s\"} %d\n",
-		    vocab_state_names[i], strcmp(s.ss_state,
-		    vocab_state_names[i]) == 0);
+	    "Each rig's state (1 for the current one).");
+	for (j = 0; j < ns; j++)
+		for (i = 0; i < VOCAB_STATE_N; i++)
+			http_buf_add(&b, "probed_state{rig=\"%s\",state=\"%s\"} "
+			    "%d\n", rigs[j].ss_rig_id, vocab_state_names[i],
+			    strcmp(rigs[j].ss_state, vocab_state_names[i]) == 0);
 	http_family(&b, "probed_state_changes_total", "counter",
 	    "State changes published since start-up (the /status ETag).");
 	http_buf_add(&b, "probed_state_changes_total %" PRIu64 "\n",
 	    s.ss_version);
 	http_family(&b, "probed_phase", "gauge",
-	    "The running trial's phase (1 for the current one; idle: none).");
-	for (i = 0; i < CORE_T_N; i++)
-		http_buf_add(&b, "probed_phase{phase=\"%s\"} %d\n",
-		    core_trial_state_names[i], s.ss_trial_id != 0 ?
-		    strcmp(s.ss_phase, core_trial_state_names[i]) == 0 :
-		    i == CORE_T_IDLE);
+	    "Each rig's running trial's phase (1 for the current one; idle: "
+	    "none).");
+	for (j = 0; j < ns; j++)
+		for (i = 0; i < CORE_T_N; i++)
+			http_buf_add(&b, "probed_phase{rig=\"%s\",phase=\"%s\"} "
+			    "%d\n", rigs[j].ss_rig_id, core_trial_state_names[i],
+			    rigs[j].ss_trial_id != 0 ? strcmp(rigs[j].ss_phase,
+			    core_trial_state_names[i]) == 0 : i == CORE_T_IDLE);
 	http_family(&b, "probed_force_newtons", "gauge",
-	    "The last force sample, tare subtracted (N).");
-	http_buf_add(&b, "probed_force_newtons %.9g\n",
-	    http_finite(s.ss_last_force_n));
+	    "Each rig's last force sample, tare subtracted (N).");
+	for (j = 0; j < ns; j++)
+		http_buf_add(&b, "probed_force_newtons{rig=\"%s\"} %.9g\n",
+		    rigs[j].ss_rig_id, http_finite(rigs[j].ss_last_force_n));
 	http_family(&b, "probed_probe_position_mm", "gauge",
-	    "The mean segment position (mm).");
-	http_buf_add(&b, "probed_probe_position_mm %.9g\n",
-	    http_finite(s.ss_probe_mm));
+	    "Each rig's mean segment position (mm).");
+	for (j = 0; j < ns; j++)
+		http_buf_add(&b, "probed_probe_position_mm{rig=\"%s\"} %.9g\n",
+		    rigs[j].ss_rig_id, http_finite(rigs[j].ss_probe_mm));
 	http_family(&b, "probed_force_samples_recorded_total", "counter",
-	    "Force samples recorded since start-up.");
-	http_buf_add(&b, "probed_force_samples_recorded_total %" PRId64 "\n",
-	    s.ss_force_samples);
+	    "Force samples recorded since start-up, per rig.");
+	for (j = 0; j < ns; j++)
+		http_buf_add(&b, "probed_force_samples_recorded_total{rig=\"%s\"} "
+		    "%" PRId64 "\n", rigs[j].ss_rig_id, rigs[j].ss_force_samples);
 	http_family(&b, "probed_campaign_trials", "gauge",
-	    "Trials of the running campaign: completed and needed.");
-	http_buf_add(&b, "probed_campaign_trials{kind=\"done\"} %d\n",
-	    s.ss_trials_done);
-	http_buf_add(&b, "probed_campaign_trials{kind=\"total\"} %d\n",
-	    s.ss_trials_total);
+	    "Trials of each rig's running campaign: completed and needed.");
+	for (j = 0; j < ns; j++) {
+		http_buf_add(&b, "probed_campaign_trials{rig=\"%s\",kind=\"done\"}"
+		    " %d\n", rigs[j].ss_rig_id, rigs[j].ss_trials_done);
+		http_buf_add(&b, "probed_campaign_trials{rig=\"%s\","
+		    "kind=\"total\"} %d\n", rigs[j].ss_rig_id,
+		    rigs[j].ss_trials_total);
+	}
 	http_family(&b, "probed_campaign_eta_seconds", "gauge",
-	    "Rig seconds left in the running campaign (-1: unknown).");
-	http_buf_add(&b, "probed_campaign_eta_seconds %.6g\n",
-	    s.ss_eta_s >= 0 && isfinite(s.ss_eta_s) ? s.ss_eta_s : -1.0);
+	    "Rig seconds left in each rig's running campaign (-1: unknown).");
+	for (j = 0; j < ns; j++)
+		http_buf_add(&b, "probed_campaign_eta_seconds{rig=\"%s\"} %.6g\n",
+		    rigs[j].ss_rig_id, rigs[j].ss_eta_s >= 0 &&
+		    isfinite(rigs[j].ss_eta_s) ? rigs[j].ss_eta_s : -1.0);
+	http_family(&b, "probed_safety_latched", "gauge",
+	    "1 while a rig's safety stop awaits acknowledgement.");
+	for (j = 0; j < ns; j++)
+		http_buf_add(&b, "probed_safety_latched{rig=\"%s\"} %d\n",
+		    rigs[j].ss_rig_id, rigs[j].ss_safety_latched);
 	http_family(&b, "probed_campaigns_queued", "gauge",
 	    "Campaigns waiting to run.");
 	http_buf_add(&b, "probed_campaigns_queued %d\n", s.ss_campaigns_queued);

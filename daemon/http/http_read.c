@@ -98,21 +98,75 @@ http_last_campaign(struct http *h, uint64_t version, char *out, size_t len)
 	pthread_mutex_unlock(&h->h_last_mtx);
 }
 
+/*
+ * Every rig of the lab, as a JSON array into out (the top level of
+ * /status is the first rig's, for one-rig clients).  @retval 0 / -1
+ */
+static int
+http_status_rigs(const struct status_snap *rigs, int n, char *out, size_t len)
+{
+	const struct status_snap	*r;
+	char				 id[80], kind[40], st[40], why[420];
+	char				 next[420], meth[40], ph[40], smp[140];
+	char				 err[340], force[32], probe[32];
+	size_t				 k = 0;
+	int				 i, m;
+
+	if (len < 3)
+		return -1;
+	out[k++] = '[';
+	for (i = 0; i < n; i++) {
+		r = &rigs[i];
+		if (http_json_str(id, sizeof(id), r->ss_rig_id) == -1 ||
+		    http_json_str(kind, sizeof(kind), r->ss_rig_kind) == -1 ||
+		    http_json_str(st, sizeof(st), r->ss_state) == -1 ||
+		    http_json_str(why, sizeof(why), r->ss_reason) == -1 ||
+		    http_json_str(next, sizeof(next), r->ss_action) == -1 ||
+		    http_json_str(meth, sizeof(meth), r->ss_method) == -1 ||
+		    http_json_str(ph, sizeof(ph), r->ss_trial_id != 0 ?
+		    r->ss_phase : "") == -1 ||
+		    http_json_str(smp, sizeof(smp), r->ss_sample_id) == -1 ||
+		    http_json_str(err, sizeof(err), r->ss_error) == -1)
+			return -1;
+		http_num(force, sizeof(force), r->ss_last_force_n, 6);
+		http_num(probe, sizeof(probe), r->ss_probe_mm, 6);
+		m = snprintf(out + k, len - k, "%s{\"id\":%s,\"kind\":%s,"
+		    "\"state\":%s,\"reason\":%s,\"next_action\":%s,"
+		    "\"campaign_id\":%" PRId64 ",\"trial_id\":%" PRId64 ","
+		    "\"method\":%s,\"phase\":%s,\"sample_id\":%s,"
+		    "\"done\":%d,\"total\":%d,\"last_force_n\":%s,"
+		    "\"probe_mm\":%s,\"safety_latched\":%s,"
+		    "\"force_samples\":%" PRId64 ",\"error\":%s}", i ? "," : "",
+		    id, kind, st, why, next, r->ss_campaign_id, r->ss_trial_id,
+		    meth, ph, smp, r->ss_trials_done, r->ss_trials_total, force,
+		    probe, r->ss_safety_latched ? "true" : "false",
+		    r->ss_force_samples, err);
+		if (m < 0 || (size_t)m >= len - k - 1)
+			return -1;
+		k += (size_t)m;
+	}
+	out[k++] = ']';
+	out[k] = '\0';
+	return 0;
+}
+
 enum MHD_Result
 http_get_status(struct http_req *rq, struct MHD_Connection *c)
 {
 	struct http		*h = rq->rq_h;
 	struct MHD_Response	*r;
-	struct status_snap	 s;
+	struct status_snap	 s, rigs[STATUS_MAX_RIGS];
+	char			 rigsj[STATUS_MAX_RIGS * 1400];
 	const char		*inm;
-	char			 etag[32], tag[28], body[4096], camp[512];
+	char			 etag[32], tag[28], body[4096 + sizeof(rigsj)], camp[512];
 	char			 trial[768], last[512], eta[32], frac[32];
 	char			 force[32], probe[32], tp[32], pace[32];
 	char			 e1[300], e2[80], e3[40], e4[80], e5[40], e6[40];
 	char			 e7[40], e8[400], why[420], next[420];
-	int			 n;
+	int			 n, nrigs;
 
-	status_read(&h->h_pd->pd_status, &s);
+	nrigs = status_read_all(&h->h_pd->pd_status, rigs, STATUS_MAX_RIGS);
+	s = rigs[0];
 	snprintf(tag, sizeof(tag), "\"%" PRIu64 "\"", s.ss_version);
 	snprintf(etag, sizeof(etag), "W/%s", tag);
 	/* (2) */
@@ -180,11 +234,13 @@ http_get_status(struct http_req *rq, struct MHD_Connection *c)
 	    "\"fraction\":%s},\"eta_s\":%s,\"last_force_n\":%s,"
 	    "\"sensor_t_ns\":%" PRId64 ",\"probe_mm\":%s,\"rig\":{\"id\":%s,"
 	    "\"kind\":%s},\"force_samples\":%" PRId64 ",\"campaigns_queued\":%d,"
-	    "\"error\":%s,\"last_campaign\":%s}",
+	    "\"error\":%s,\"last_campaign\":%s,\"rigs\":%s}",
 	    e6, strcmp(s.ss_state, "pausing") == 0 ? "true" : "false", why,
 	    next, pace, s.ss_version, camp, trial, e5, s.ss_trials_done,
 	    s.ss_trials_total, frac, eta, force, s.ss_sensor_t_ns, probe, e1,
-	    e7, s.ss_force_samples, s.ss_campaigns_queued, e8, last);
+	    e7, s.ss_force_samples, s.ss_campaigns_queued, e8, last,
+	    http_status_rigs(rigs, nrigs, rigsj, sizeof(rigsj)) == 0 ? rigsj :
+	    "[]");
 	if (n < 0 || (size_t)n >= sizeof(body))
 		return http_reply_error(rq, c, 500, "internal",
 		    "status too long");

@@ -1,0 +1,41 @@
+/*
+ * lab.h -- a lab of rigs (lab.c): which rig a command names, a campaign
+ * split over the rigs that run it, the split campaign's end.
+ */
+#ifndef LAB_H
+#define LAB_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+struct probed;
+struct probed_rig;
+struct campaign_spec;
+
+/* The rig's id: as it reported, else as configured. */
+const char *lab_rig_name(const struct probed_rig *pr);
+
+/* The rig id the store binds the rig's rows to: NULL on a one-rig daemon. */
+const char *lab_bound(const struct probed_rig *pr);
+
+/* The rig of that id ("" or NULL: the only rig of a one-rig daemon). */
+struct probed_rig *lab_find(struct probed *pd, const char *id);
+
+/* "a, b, c": every rig's id. */
+void	lab_names(const struct probed *pd, char *out, size_t len);
+
+/*
+ * Campaign id (queued, bound to no rig) is at the head of the queue and
+ * rig asker wants work: split it over the rigs that may run it now.
+ * @retval 1 split (every child queued, the parent running)
+ * @retval 0 not split: the asker runs it whole
+ * @retval 2 not for the asker (it names other rigs): leave it queued
+ * @retval -1 a store failure
+ */
+int	lab_split(struct probed_rig *asker, int64_t id,
+	    const struct campaign_spec *cs);
+
+/* Campaign id ended: if it is a child, sum its parent up once all ended. */
+void	lab_campaign_ended(struct probed *pd, int64_t id);
+
+#endif /* LAB_H */
