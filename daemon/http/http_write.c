@@ -198,9 +198,25 @@ http_post_campaigns(struct http_req *rq, struct MHD_Connection *c)
 	return http_call(rq, c, &cmd, "submit");
 }
 
+/* ?rig=ID: which rig of a lab a rig command is for ("" if not given). */
+static int
+http_rig_arg(struct MHD_Connection *c, char out[33])
+{
+	const char	*v = MHD_lookup_connection_value(c, MHD_GET_ARGUMENT_KIND,
+			    "rig");
+
+	out[0] = '\0';
+	if (v == NULL)
+		return 0;
+	if (*v == '\0' || strlen(v) > 32)
+		return -1;
+	snprintf(out, 33, "%s", v);
+	return 0;
+}
+
 /*
- * pause, resume, stop, abort, delete: one campaign by id; safety ack and
- * retract: no id (rq_id is 0).
+ * pause, resume, stop, abort, delete: one campaign by id; safety ack,
+ * retract and the lab-wide stop: no id (rq_id is 0).
  */
 static enum MHD_Result
 http_campaign_cmd(struct http_req *rq, struct MHD_Connection *c,
@@ -217,9 +233,18 @@ http_campaign_cmd(struct http_req *rq, struct MHD_Connection *c,
 	if ((rc = http_note(rq, cmd.pcmd_note, err, sizeof(err))) != 0)
 		return http_reply_error(rq, c, MHD_HTTP_BAD_REQUEST,
 		    "bad_request", err);
+	if (http_rig_arg(c, cmd.pcmd_rig) == -1)
+		return http_reply_error(rq, c, MHD_HTTP_BAD_REQUEST,
+		    "bad_request", "rig: a rig id, 1..32 characters");
 	cmd.pcmd_type = type;
 	cmd.pcmd_id = rq->rq_id;
 	return http_call(rq, c, &cmd, what);
+}
+
+enum MHD_Result
+http_post_stop_all(struct http_req *rq, struct MHD_Connection *c)
+{
+	return http_campaign_cmd(rq, c, PROBED_CMD_STOP_ALL, "stop_all");
 }
 
 enum MHD_Result
@@ -333,6 +358,9 @@ http_post_samples(struct http_req *rq, struct MHD_Connection *c)
 	    sizeof(err))) != 0)
 		return http_reply_error(rq, c, (unsigned int)rc, rc == 422 ?
 		    "out_of_range" : "bad_request", err);
+	if (http_rig_arg(c, cmd.pcmd_rig) == -1)
+		return http_reply_error(rq, c, MHD_HTTP_BAD_REQUEST,
+		    "bad_request", "rig: a rig id, 1..32 characters");
 	cmd.pcmd_type = PROBED_CMD_SAMPLE;
 	return http_call(rq, c, &cmd, "sample");
 }
