@@ -69,6 +69,7 @@ struct pctl {
 	const char	*pc_token_file;
 	const char	*pc_operator;
 	const char	*pc_note;
+	const char	*pc_rig;	/* --rig: which rig of a lab */
 	const char	*pc_out;
 	const char	*pc_campaign, *pc_method, *pc_status;
 	const char	*pc_limit, *pc_offset;
@@ -111,6 +112,7 @@ static const struct pctl_opt {
 	{ "token-file",	PO_STR,	 offsetof(struct pctl, pc_token_file), "bearer token file (see \"token\" below)" },
 	{ "operator",	PO_STR,	 offsetof(struct pctl, pc_operator), "who is acting (X-Operator, for the audit log)" },
 	{ "note",	PO_STR,	 offsetof(struct pctl, pc_note), "a note for the audit log (pause, resume, stop, abort, delete, safety ack, rig retract); a sample's notes" },
+	{ "rig",	PO_STR,	 offsetof(struct pctl, pc_rig),	"safety ack, rig retract, sample confirm: the rig of a lab (see \"rigs\")" },
 	{ "out",	PO_STR,	 offsetof(struct pctl, pc_out),	"write an export to this file (default stdout)" },
 	{ "campaign",	PO_STR,	 offsetof(struct pctl, pc_campaign), "trials list, audit: only this campaign" },
 	{ "method",	PO_STR,	 offsetof(struct pctl, pc_method), "trials list: direct | reciprocal" },
@@ -146,6 +148,7 @@ static int	pctl_audit(struct pctl *);
 static int	pctl_safety_ack(struct pctl *);
 static int	pctl_rig_retract(struct pctl *);
 static int	pctl_rigs(struct pctl *);
+static int	pctl_stop_all(struct pctl *);
 
 static const struct pctl_cmd {
 	const char	*cc_w1, *cc_w2;	/* command words (w2 NULL: one word) */
@@ -171,7 +174,8 @@ static const struct pctl_cmd {
 	{ "audit",	NULL,	  0, pctl_audit,	   "audit [--campaign ID]" },
 	{ "safety",	"ack",	  0, pctl_safety_ack,	   "safety ack [--note TEXT]   acknowledge a safety stop (then resume)" },
 	{ "rig",	"retract", 0, pctl_rig_retract,	   "rig retract [--note TEXT]  pull the probe out (POST /rig/retract)" },
-	{ "rigs",	NULL,	  0, pctl_rigs,		   "rigs                       the rigs the daemon sees (GET /rigs)" },
+	{ "rigs",	NULL,	  0, pctl_rigs,		   "rigs                       the rigs of the lab, each with its state (GET /rigs)" },
+	{ "stop-all",	NULL,	  0, pctl_stop_all,	   "stop-all [--note TEXT]     the lab-wide stop: every rig stops and retracts" },
 	{ NULL,		NULL,	  0, NULL,		   NULL }
 };
 
@@ -1031,7 +1035,7 @@ pctl_sample_confirm(struct pctl *pc)
 {
 	struct pctl_resp	 r;
 	json_t			*body, *props;
-	char			*s, key[64];
+	char			*s, key[64], url[128];
 	const char		*eq, *val;
 	char			*end;
 	double			 d;
@@ -1063,7 +1067,10 @@ pctl_sample_confirm(struct pctl *pc)
 	json_decref(props);
 	s = json_dumps(body, JSON_COMPACT);
 	json_decref(body);
-	pctl_http(pc, "POST", "/samples", 1, s, NULL, NULL, &r);
+	if (pc->pc_rig != NULL)
+		snprintf(url, sizeof(url), "/samples?rig=%s", pc->pc_rig);
+	pctl_http(pc, "POST", pc->pc_rig != NULL ? url : "/samples", 1, s,
+	    NULL, NULL, &r);
 	free(s);
 	if ((rc = pctl_report(&r)) == PCTL_OK)
 		printf(pc->pc_json ? "%s\n" : "sample %s recorded\n",
@@ -1154,7 +1161,7 @@ pctl_action(struct pctl *pc, const char *path, const char *what,
 {
 	struct pctl_resp	 r;
 	json_t			*body, *v;
-	char			*b = NULL;
+	char			*b = NULL, url[160];
 	int			 rc;
 
 	if (pc->pc_note != NULL) {
@@ -1162,9 +1169,13 @@ pctl_action(struct pctl *pc, const char *path, const char *what,
 		b = json_dumps(body, JSON_COMPACT);
 		json_decref(body);
 	}
+	if (pc->pc_rig != NULL) {
+		snprintf(url, sizeof(url), "%s?rig=%s", path, pc->pc_rig);
+		path = url;
+	}
 	pctl_http(pc, "POST", path, 1, b, NULL, NULL, &r);
 	free(b);
-	if (r.pr_status == 404 && missing != NULL) {
+	if (r.pr_status == 404 && missing != NULL && pc->pc_rig == NULL) {
 		fprintf(stderr, "probectl: %s\n", missing);
 		free(r.pr_body);
 		return PCTL_NOTFOUND;
@@ -1206,6 +1217,14 @@ pctl_rig_retract(struct pctl *pc)
 }
 
 static int
+pctl_stop_all(struct pctl *pc)
+{
+	return pctl_action(pc, "/stop-all", "stop all", "this daemon has no "
+	    "POST /stop-all (an older probed); abort each campaign and `probectl "
+	    "rig retract`");
+}
+
+static int
 pctl_rigs(struct pctl *pc)
 {
 	struct pctl_resp	 r;
@@ -1244,11 +1263,18 @@ pctl_rigs(struct pctl *pc)
 	if (v == NULL)
 		return PCTL_SERVER;
 	a = json_is_array(v) ? v : json_object_get(v, "rigs");
-	printf("%-16s %-10s %s\n", "id", "kind", "state");
+	printf("%-16s %-10s %-14s %9s %-12s %8s %s\n", "id", "kind", "state",
+	    "campaign", "phase", "probe_mm", "latched");
 	json_array_foreach(a, i, o)
-		printf("%-16s %-10s %s\n", pctl_str(o, "id"),
-		    pctl_str(o, "kind"), json_is_string(json_object_get(o,
-		    "state")) ? pctl_str(o, "state") : "-");
+		printf("%-16s %-10s %-14s %9" JSON_INTEGER_FORMAT " %-12s %8.2f "
+		    "%s\n", pctl_str(o, "id"), pctl_str(o, "kind"),
+		    json_is_string(json_object_get(o, "state")) ?
+		    pctl_str(o, "state") : "-",
+		    json_integer_value(json_object_get(o, "campaign_id")),
+		    *pctl_str(o, "phase") ? pctl_str(o, "phase") : "-",
+		    json_number_value(json_object_get(o, "probe_mm")),
+		    json_is_true(json_object_get(o, "safety_latched")) ?
+		    "yes" : "no");
 	json_decref(v);
 	return PCTL_OK;
 }

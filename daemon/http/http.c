@@ -103,6 +103,7 @@ const struct http_route http_routes[] = {
 	{ "POST",	"/samples",				http_post_samples,		1,	"rig" },
 	{ "POST",	"/safety/ack",				http_post_ack_safety,		1,	"rig" },
 	{ "POST",	"/rig/retract",				http_post_rig_retract,		1,	"rig" },
+	{ "GET",	"/rigs",				http_get_rigs,			0,	NULL },
 	{ "POST",	"/stop-all",				http_post_stop_all,		1,	NULL },
 	{ "GET",	"/audit",				http_get_audit,			0,	"limit,offset,campaign" },
 	{ "GET",	"/samples/{sid}",			http_get_sample,		0,	NULL },

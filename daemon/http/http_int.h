@@ -283,6 +283,7 @@ enum MHD_Result	http_delete_campaign(struct http_req *,
 		    struct MHD_Connection *);
 enum MHD_Result	http_post_samples(struct http_req *, struct MHD_Connection *);
 enum MHD_Result	http_post_stop_all(struct http_req *, struct MHD_Connection *);
+enum MHD_Result	http_get_rigs(struct http_req *, struct MHD_Connection *);
 enum MHD_Result	http_post_rig_retract(struct http_req *,
 		    struct MHD_Connection *);
 enum MHD_Result	http_post_ack_safety(struct http_req *,

@@ -150,6 +150,23 @@ http_status_rigs(const struct status_snap *rigs, int n, char *out, size_t len)
 	return 0;
 }
 
+/* GET /rigs: {"rigs": [...]} as in /status. */
+enum MHD_Result
+http_get_rigs(struct http_req *rq, struct MHD_Connection *c)
+{
+	struct status_snap	 rigs[STATUS_MAX_RIGS];
+	char			 body[STATUS_MAX_RIGS * 1400 + 16];
+	int			 n;
+
+	n = status_read_all(&rq->rq_h->h_pd->pd_status, rigs, STATUS_MAX_RIGS);
+	memcpy(body, "{\"rigs\":", 8);
+	if (http_status_rigs(rigs, n, body + 8, sizeof(body) - 10) == -1)
+		return http_reply_error(rq, c, 500, "internal", "rigs");
+	strcat(body, "}");
+	return http_reply(rq, c, MHD_HTTP_OK, "application/json", body,
+	    strlen(body));
+}
+
 enum MHD_Result
 http_get_status(struct http_req *rq, struct MHD_Connection *c)
 {
