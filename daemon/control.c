@@ -471,6 +471,7 @@ static int
 control_children(struct probed *pd, const struct probed_cmd *c,
     enum core_cmd_kind kind, struct probed_reply *r)
 {
+	struct probed_cmd	 child = *c;
 	struct probed_reply	 one;
 	struct probed_rig	*pr;
 	char			 all[sizeof(r->pr_detail)] = "";
@@ -482,7 +483,8 @@ control_children(struct probed *pd, const struct probed_cmd *c,
 		    pd->pd_store, pr->pr_core->co_camp.cp_id) != c->pcmd_id)
 			continue;
 		memset(&one, 0, sizeof(one));
-		control_core(pd, pr, c, kind, &one);
+		child.pcmd_id = pr->pr_core->co_camp.cp_id;
+		control_core(pd, pr, &child, kind, &one);
 		control_gather(all, sizeof(all), &one);
 		if (status == 0 || one.pr_status >= 400)
 			status = one.pr_status;

@@ -1,0 +1,144 @@
+#!/bin/sh
+# lab.sh -- a lab, not a bench (issue 13): three probesim processes (rigs a,
+# b, c) on one DDS domain, one probed driving them at once (--rig a,b,c).
+#  1. One campaign of the paper's methods is split over the three rigs:
+#     every trial on a new sample of its rig, each method spread evenly (two
+#     of each on every rig), the parent campaign completed.  The same
+#     campaign on one rig runs first; both wall times and their ratio are
+#     printed (measured, not asserted: speed belongs in make bench).
+#  2. A safety stop on one rig (a force spike on b) pauses b's share only:
+#     a and c complete theirs; b's latch is acknowledged on b alone, its
+#     share resumed through the parent, and the parent completes.
+#  3. The lab-wide stop (POST /stop-all) stops all three in mid-insertion
+#     and retracts each: every probe back at the surface, every share and
+#     the parent aborted.
+# Every wait is for a condition, with a generous bound.
+set -eu
+. "$(dirname "$0")/lib.sh"
+DOMAIN=228
+PACE=200		# rig seconds per wall second: the paper's 3060 s in ~15 s
+
+now_ms() { date +%s%3N; }
+
+# submit DOC: POST /campaigns; the new campaign's id in $id.
+submit() {
+	api POST /campaigns "$1" >"$T/submit.json"
+	[ "$CODE" = 201 ] || fail "submit: $CODE $(cat "$T/submit.json")"
+	id=$(sed -n 's/.*"id":\([0-9]*\).*/\1/p' "$T/submit.json")
+}
+
+# rig_field RIG FIELD: a rig's field from GET /rigs.
+rig_field() {
+	curl -s "http://127.0.0.1:$PORT/rigs" | python3 -c '
+import json, sys
+for r in json.load(sys.stdin)["rigs"]:
+    if r["id"] == sys.argv[1]:
+        print(r[sys.argv[2]])' "$1" "$2"
+}
+
+# wait_rig SECONDS RIG PYTHON-CONDITION-ON-r: until GET /rigs says so.
+wait_rigs() {
+	_end=$(( $(date +%s) + $1 ))
+	until curl -s "http://127.0.0.1:$PORT/rigs" | python3 -c '
+import json, sys
+rigs = {r["id"]: r for r in json.load(sys.stdin)["rigs"]}
+sys.exit(0 if eval(sys.argv[1]) else 1)' "$2" 2>/dev/null; do
+		[ "$(date +%s)" -gt $_end ] && fail "timed out waiting for rigs: $2 ($(curl -s "http://127.0.0.1:$PORT/rigs"))"
+		sleep 0.1
+	done
+}
+
+stop_all_procs() {
+	for p in $pids; do kill "$p" 2>/dev/null || true; done
+	for p in $pids; do wait "$p" 2>/dev/null || true; done
+	pids=
+}
+
+# --- 1a: the campaign on one rig, for the wall time -------------------------
+mkdir -p "$T/one" "$T/lab" "$T/safety" "$T/stop"
+DB="$T/one/probed.db"
+start_sim SA --rig a --seed 11 --pace $PACE
+start_daemon_any --rig a
+t0=$(now_ms)
+submit '{"name":"one rig"}'
+wait_for 120 "SELECT status FROM campaigns WHERE id = $id" completed
+one_ms=$(( $(now_ms) - t0 ))
+stop_all_procs
+
+# --- 1b: the same campaign over three rigs ----------------------------------
+DB="$T/lab/probed.db"
+start_sim SA --rig a --seed 11 --pace $PACE
+start_sim SB --rig b --seed 12 --pace $PACE
+start_sim SC --rig c --seed 13 --pace $PACE
+start_daemon_any --rig a,b,c
+wait_rigs 60 'all(r["kind"] == "simulated" for r in rigs.values()) and len(rigs) == 3'
+t0=$(now_ms)
+submit '{"name":"three rigs"}'
+wait_for 120 "SELECT status FROM campaigns WHERE id = $id" completed
+lab_ms=$(( $(now_ms) - t0 ))
+[ "$(q "SELECT count(*) FROM campaigns WHERE parent_id = $id AND status = 'completed'")" = 3 ] ||
+	fail "not three completed shares: $(q "SELECT id, rig_id, status FROM campaigns")"
+# Methods spread evenly: two completed trials of every method on every rig.
+[ "$(q "SELECT count(*) FROM (SELECT t.rig_id, t.method, t.speed_mm_s, count(*) n
+    FROM trials t JOIN campaigns c ON c.id = t.campaign_id
+    WHERE c.parent_id = $id AND t.status = 'completed'
+    GROUP BY 1, 2, 3) WHERE n = 2")" = 9 ] ||
+	fail "methods not spread evenly: $(q "SELECT rig_id, method, speed_mm_s, status, count(*) FROM trials GROUP BY 1,2,3,4")"
+# Every trial on a new sample, of its own rig.
+[ "$(q "SELECT count(DISTINCT sample_id) FROM trials WHERE status = 'completed'")" = 18 ] ||
+	fail "a sample was used twice"
+[ "$(q "SELECT count(*) FROM trials t JOIN samples s ON s.id = t.sample_id
+    WHERE s.rig_id <> t.rig_id")" = 0 ] || fail "a trial on another rig's sample"
+[ "$(q "SELECT count(*) FROM trials WHERE complete = 1 AND status = 'completed'")" = 18 ] ||
+	fail "a completed trial is not complete"
+# /metrics has a rig label per rig.
+curl -s "http://127.0.0.1:$PORT/metrics" | grep -q '^probed_state{rig="c",state="idle"} 1$' ||
+	fail "/metrics: no rig label"
+echo "ok: the paper's campaign over 3 rigs: 18 trials on 18 samples, 2 of each method per rig;" \
+    "wall $one_ms ms on one rig, $lab_ms ms on three (x$(python3 -c "print(round($lab_ms / $one_ms, 2))"), pace $PACE)"
+stop_all_procs
+
+# --- 2: a safety stop on one rig leaves the other two running ----------------
+DB="$T/safety/probed.db"
+start_sim SA --rig a --seed 21 --pace $PACE
+start_sim SB --rig b --seed 22 --pace $PACE --fault spike@30:9
+start_sim SC --rig c --seed 23 --pace $PACE
+start_daemon_any --rig a,b,c
+wait_rigs 60 'len(rigs) == 3 and all(r["kind"] for r in rigs.values())'
+submit '{"name":"safety","repeats":3}'
+wait_for 120 "SELECT count(*) FROM trials WHERE rig_id = 'b' AND status = 'aborted_safety'"
+wait_rigs 60 'rigs["b"]["safety_latched"] and rigs["b"]["probe_mm"] < 0.1'
+wait_for 120 "SELECT count(*) FROM campaigns WHERE parent_id = $id AND rig_id IN ('a','c') AND status = 'completed'" 2
+[ "$(q "SELECT status FROM campaigns WHERE parent_id = $id AND rig_id = 'b'")" = paused ] ||
+	fail "b's share is not paused: $(q "SELECT rig_id, status, reason FROM campaigns")"
+[ "$(q "SELECT count(*) FROM safety_stops WHERE rig_id = 'b' AND acked_at IS NULL")" = 1 ] ||
+	fail "the safety stop does not name rig b: $(q "SELECT * FROM safety_stops")"
+[ "$(rig_field a safety_latched)" = False ] || fail "rig a latched too"
+# b alone is acknowledged; the parent's resume reaches b's share.
+api POST /safety/ack >/dev/null
+[ "$CODE" = 200 ] || fail "ack (the only latched rig): $CODE"
+api POST "/campaigns/$id/resume" >/dev/null
+[ "$CODE" = 200 ] || [ "$CODE" = 202 ] || fail "resume through the parent: $CODE"
+wait_for 120 "SELECT status FROM campaigns WHERE id = $id" completed
+[ "$(q "SELECT count(*) FROM audit WHERE action = 'ack_safety' AND rig_id = 'b'")" = 1 ] ||
+	fail "the audit log does not name rig b"
+echo "ok: a safety stop on rig b paused b's share only; a and c completed; ack on b, resume, the campaign completed"
+stop_all_procs
+
+# --- 3: the lab-wide stop stops and retracts all three -----------------------
+DB="$T/stop/probed.db"
+start_sim SA --rig a --seed 31 --pace 20
+start_sim SB --rig b --seed 32 --pace 20
+start_sim SC --rig c --seed 33 --pace 20
+start_daemon_any --rig a,b,c
+wait_rigs 60 'len(rigs) == 3 and all(r["kind"] for r in rigs.values())'
+submit '{"name":"stop","methods":[{"method":"direct","speed_mm_s":1}],"repeats":3}'
+wait_rigs 120 'all(r["phase"] == "insert" and r["probe_mm"] > 5 for r in rigs.values())'
+api POST /stop-all >/dev/null
+[ "$CODE" = 202 ] || fail "stop-all: $CODE"
+wait_rigs 120 'all(r["probe_mm"] < 0.1 and r["state"] == "idle" for r in rigs.values())'
+wait_for 60 "SELECT count(*) FROM campaigns WHERE parent_id = $id AND status = 'aborted'" 3
+wait_for 60 "SELECT status FROM campaigns WHERE id = $id" aborted
+[ "$(q "SELECT count(*) FROM trials WHERE status = 'aborted'")" = 3 ] ||
+	fail "not one aborted trial per rig: $(q "SELECT rig_id, status FROM trials")"
+echo "ok: the lab-wide stop stopped all three rigs in mid-insertion and retracted each"
