@@ -2,7 +2,8 @@
  * topics.h -- the topic contract in code: one table row per topic between
  * the daemon and a rig (name, type, direction, QoS), and the one function
  * both sides use to join the domain and create their readers and writers
- * from it.  protocol-defs/README.md is the same contract in prose.
+ * from it, in the rig's own partition.  protocol-defs/README.md is the same
+ * contract in prose.
  */
 #ifndef TOPICS_H
 #define TOPICS_H
@@ -13,6 +14,16 @@
 #include <dds/dds.h>
 
 #include "probe.h"
+
+/*
+ * Every rig's topics live in the DDS partition "probed.rig.<rig_id>"; the
+ * per-rig grants of the secure mode are written against it (security/).
+ * TOPICS_PARTITION_ANY is the wildcard that matches every rig's partition.
+ */
+#define TOPICS_PARTITION_PREFIX	"probed.rig."
+#define TOPICS_PARTITION_ANY	"probed.rig.*"
+#define TOPICS_RIG_ID_MAX	32	/* characters, as the IDL's rig_id */
+#define TOPICS_PARTITION_MAX	(sizeof(TOPICS_PARTITION_PREFIX) + TOPICS_RIG_ID_MAX)
 
 enum topics_id {
 	TOPIC_COMMAND = 0,	/* probe_SegmentCommand, daemon -> rig */
@@ -58,21 +69,54 @@ struct topics_set {
 };
 
 /*
+ * Is id a rig id: 1 to 32 characters of [A-Za-z0-9_.-]?  (A partition
+ * name with '*' or '?' would be a wildcard, and the id is also a file
+ * name, rig-<id>/, and a certificate's CN.)
+ * @retval 1 yes, 0 no
+ */
+int	topics_rig_id_ok(const char *id);
+
+/*
+ * The partition of rig id: "probed.rig.<id>"; NULL or "": the wildcard
+ * TOPICS_PARTITION_ANY.
+ * @param[out] buf  at least TOPICS_PARTITION_MAX bytes
+ * @retval 0 done
+ * @retval -1 id is not a rig id (topics_rig_id_ok())
+ */
+int	topics_partition(char *buf, size_t len, const char *rig_id);
+
+/*
  * Join DDS domain `domain` with the shipped configuration (protocol-defs/
- * cyclonedds.xml, embedded; CYCLONEDDS_URI, if set, replaces it), create a
- * participant and, from topics_tbl, every topic with this side's readers
- * and writers.
+ * cyclonedds.xml, embedded, as changed by topics_net_*(); CYCLONEDDS_URI,
+ * if set and no topics_net_*() was called, replaces it) and create a
+ * participant: in secure mode with the identity of side (the daemon's, or
+ * rig rig_id's: see topics_sec_qos_rig()).
+ * @retval the participant (> 0)
+ * @retval -1 failed (err says why)
+ */
+dds_entity_t topics_participant(uint32_t domain, enum topics_side side,
+	    const char *rig_id, char *err, size_t errlen);
+
+/*
+ * Join the domain (topics_participant()) and create, from topics_tbl,
+ * every topic with this side's readers and writers, all in the partition
+ * of rig_id (one publisher and one subscriber with that partition).
+ * rig_id NULL: readers only, in the wildcard partition (every rig's data;
+ * for tools that watch, such as the latency bench); no writer is ever
+ * created in a wildcard partition.
  *
  * @param[out] ts      the entities; zeroed first
  * @param[in]  domain  DDS domain id
  * @param[in]  side    daemon or rig
+ * @param[in]  rig_id  the rig whose partition to use, or NULL
  * @param[out] err     a one-line reason on failure
  * @param[in]  errlen  size of err
  * @retval 0 done
  * @retval -1 failed; nothing is left created
  */
 int	topics_open(struct topics_set *ts, uint32_t domain,
-	    enum topics_side side, char *err, size_t errlen);
+	    enum topics_side side, const char *rig_id, char *err,
+	    size_t errlen);
 
 /*
  * Wait until every writer of this side has matched a reader (the other
@@ -107,13 +151,35 @@ int	topics_cdr_check(const dds_topic_descriptor_t *desc, void *buf,
  * Secure mode: every participant created afterwards authenticates with,
  * and encrypts under, Cyclone's security plugins, with the files in dir
  * (see protocol-defs/README.md, "Security"): the daemon side with
- * dir/daemon/, the rig side with dir/rig/.  NULL: no security (default).
- * Call before topics_open().
+ * dir/daemon/, rig ID with dir/rig-ID/ (its own grant, made by mkcerts
+ * --rig ID) or, where that does not exist, the shared dir/rig/.  NULL: no
+ * security (default).  Call before topics_open().
  *
  * @retval 0 set
- * @retval -1 a file is missing or unreadable (err says which)
+ * @retval -1 a file is missing or unreadable, or dir holds no identity
+ *     (err says which)
  */
 int	topics_security(const char *dir, char *err, size_t errlen);
+
+/*
+ * Rigs on other hosts: the configuration is the shipped one with the
+ * interface replaced by addr (an IPv4 address or an interface name) and
+ * the peer list (unicast discovery; multicast stays off) replaced by the
+ * addresses given, one call each (at most TOPICS_NET_PEERS).  Call before
+ * the first topics_participant(); without any call, loopback only.
+ * @retval 0 set
+ * @retval -1 a malformed address or too many peers (err says why)
+ */
+#define TOPICS_NET_PEERS	16
+int	topics_net_interface(const char *addr, char *err, size_t errlen);
+int	topics_net_peer(const char *addr, char *err, size_t errlen);
+
+/*
+ * The Cyclone DDS configuration topics_participant() uses: the shipped
+ * XML as changed by topics_net_*().  NULL: out of memory, or the shipped
+ * XML lacks the elements to change.  The caller frees it.
+ */
+char	*topics_net_xml(void);
 
 /* A topic's reader and writer QoS, from its row; NULL: out of memory. */
 dds_qos_t	*topics_qos(const struct topics_ent *te);
@@ -121,9 +187,18 @@ dds_qos_t	*topics_qos(const struct topics_ent *te);
 /*
  * The participant QoS of side in secure mode (its identity, the CA, the
  * signed documents, the plugins); NULL when not secure or out of memory.
- * The caller deletes it.
+ * The caller deletes it.  topics_sec_qos(side) is
+ * topics_sec_qos_rig(side, NULL, ...): the shared rig identity.
  */
 dds_qos_t	*topics_sec_qos(enum topics_side side);
+
+/*
+ * As topics_sec_qos(), for rig rig_id's own identity (dir/rig-<id>/ if it
+ * exists, else the shared dir/rig/).
+ * @retval the QoS, or NULL: not secure (err "") or failed (err says why)
+ */
+dds_qos_t	*topics_sec_qos_rig(enum topics_side side, const char *rig_id,
+	    char *err, size_t errlen);
 
 /* Delete the participant and everything under it.  Safe on a zeroed set. */
 void	topics_close(struct topics_set *ts);

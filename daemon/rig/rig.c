@@ -1,10 +1,33 @@
 /*
- * rig.c -- the daemon side of the topic contract: a participant, readers
- * with read conditions on one waitset, writers for commands and heartbeats.
+ * rig.c -- the daemon side of the topic contract for one rig: a
+ * participant, readers with read conditions on one waitset, writers for
+ * commands and heartbeats, all in the rig's partition (probed.rig.<id>);
+ * and the scan that finds the rigs on a domain (struct rig_scan).
  *
- * Owns struct rig.  Used by the main loop's thread only, except rig_wake().
- * Samples are taken from the read conditions as loans and returned before
- * rig_wait() returns; callbacks must copy what they keep.
+ * Owns struct rig and struct rig_scan; nothing here is global, so any
+ * number of each may live in one process.  A struct rig is used by one
+ * thread, except rig_wake().  Samples are taken from the read conditions
+ * as loans and returned before rig_wait() returns; callbacks must copy
+ * what they keep.
+ *
+ * Design notes:
+ * (1) One participant per struct rig (and one per scan).  A rig link is
+ *     then whole by itself: opening, closing or reopening one touches no
+ *     other, and nothing needs a reference count or a registry.  The cost
+ *     is one more participant in discovery per rig (and, in secure mode,
+ *     one more authentication handshake with each peer), paid once at
+ *     start; Cyclone 0.10 holds one set of security settings per domain in
+ *     a process, which every daemon-side participant shares (the daemon's
+ *     identity), so nothing conflicts.
+ * (2) The waitset and the wake-up guard condition belong to the library
+ *     (DDS_CYCLONEDDS_HANDLE), not to the participant: with rig id "" the
+ *     participant is made only once the scan has found a rig (rig_wait()),
+ *     and the loop may wait and be woken before that.
+ * (3) The scan reads DCPSPublication, the built-in topic of every writer
+ *     on the domain: a rig is there while a probe_rig_status writer sits in
+ *     its partition.  Partitions, not sample contents, are what the grants
+ *     bind (protocol-defs/README.md, "Security"), so a rig that writes
+ *     another's id in its own partition adds nothing to the scan.
  */
 #include <inttypes.h>
 #include <stdio.h>
@@ -22,6 +45,21 @@
 
 #define RIG_TAKE_MAX	64
 #define RIG_WRITERS	16	/* writer GUIDs remembered */
+#define RIG_SCAN_MAX	1024	/* writers on the domain read per poll */
+
+/* Attach values on the waitset besides the topics' (enum topics_id). */
+#define RIG_AT_WAKE	(-1)
+#define RIG_AT_STATE	(-2)
+#define RIG_AT_FORCE	(-3)
+#define RIG_AT_SCAN	(-4)
+
+struct rig_scan {
+	dds_entity_t		 sc_participant;
+	dds_entity_t		 sc_reader;	/* DCPSPublication */
+	dds_entity_t		 sc_rc;		/* its read condition */
+	dds_sample_info_t	*sc_info;	/* RIG_SCAN_MAX */
+	void			**sc_buf;	/* RIG_SCAN_MAX loans */
+};
 
 /* A publication handle and its writer's GUID in hex. */
 struct rig_writer {
@@ -38,7 +76,9 @@ struct rig {
 	uint64_t		rg_incarnation;	/* of the rig we talk to */
 	uint64_t		rg_cmd_id;	/* last sent */
 	uint64_t		rg_hb_seq;
-	int			rg_fixed_id;	/* rig id given, not learnt */
+	uint32_t		rg_domain;
+	int			rg_bound;	/* rg_ts open in rg_id's partition */
+	struct rig_scan		*rg_scan;	/* rig id "": finding the first */
 	char			rg_id[33];
 	struct rig_writer	rg_writers[RIG_WRITERS];
 	unsigned int		rg_nwriters;	/* total ever cached (ring) */
@@ -50,38 +90,141 @@ struct rig {
 };
 
 int
-rig_open(struct rig **out, uint32_t domain, const char *id, char *err,
+rig_scan_open(struct rig_scan **out, uint32_t domain, char *err,
     size_t errlen)
+{
+	struct rig_scan	*sc;
+
+	*out = NULL;
+	if ((sc = calloc(1, sizeof(*sc))) == NULL ||
+	    (sc->sc_info = calloc(RIG_SCAN_MAX, sizeof(*sc->sc_info))) == NULL ||
+	    (sc->sc_buf = calloc(RIG_SCAN_MAX, sizeof(*sc->sc_buf))) == NULL) {
+		snprintf(err, errlen, "rig scan: out of memory");
+		goto fail;
+	}
+	if ((sc->sc_participant = topics_participant(domain,
+	    TOPICS_SIDE_DAEMON, NULL, err, errlen)) < 0) {
+		sc->sc_participant = 0;
+		goto fail;
+	}
+	if ((sc->sc_reader = dds_create_reader(sc->sc_participant,
+	    DDS_BUILTIN_TOPIC_DCPSPUBLICATION, NULL, NULL)) < 0 ||
+	    (sc->sc_rc = dds_create_readcondition(sc->sc_reader,
+	    DDS_ANY_STATE)) < 0) {
+		snprintf(err, errlen, "rig scan: DCPSPublication reader: %s",
+		    dds_strretcode(sc->sc_reader < 0 ? sc->sc_reader :
+		    sc->sc_rc));
+		goto fail;
+	}
+	*out = sc;
+	return 0;
+fail:
+	rig_scan_close(sc);
+	return -1;
+}
+
+dds_entity_t
+rig_scan_condition(const struct rig_scan *sc)
+{
+	return sc->sc_rc;
+}
+
+/* The rig id of a writer's partition list, if it names exactly one rig. */
+static int
+rig_scan_id(const dds_builtintopic_endpoint_t *ep, char id[33])
+{
+	static const char	 pre[] = TOPICS_PARTITION_PREFIX;
+	char			**ps = NULL;
+	uint32_t		 n = 0, i;
+	int			 ok = 0;
+
+	if (strcmp(ep->topic_name, topics_tbl[TOPIC_STATUS].te_name) != 0 ||
+	    !dds_qget_partition(ep->qos, &n, &ps))
+		return 0;
+	if (n == 1 && strncmp(ps[0], pre, sizeof(pre) - 1) == 0 &&
+	    topics_rig_id_ok(ps[0] + sizeof(pre) - 1)) {
+		snprintf(id, 33, "%s", ps[0] + sizeof(pre) - 1);
+		ok = 1;
+	}
+	for (i = 0; i < n; i++)
+		dds_free(ps[i]);
+	dds_free(ps);
+	return ok;
+}
+
+static int
+rig_scan_cmp(const void *a, const void *b)
+{
+	return strcmp(a, b);
+}
+
+int
+rig_scan_poll(struct rig_scan *sc, char ids[][33], int max)
+{
+	const uint32_t	gone = DDS_ANY_SAMPLE_STATE | DDS_ANY_VIEW_STATE |
+			    DDS_NOT_ALIVE_DISPOSED_INSTANCE_STATE |
+			    DDS_NOT_ALIVE_NO_WRITERS_INSTANCE_STATE;
+	const uint32_t	alive = DDS_ANY_SAMPLE_STATE | DDS_ANY_VIEW_STATE |
+			    DDS_ALIVE_INSTANCE_STATE;
+	char		id[33];
+	int		n, i, j, count = 0;
+
+	/* writers that are gone: drop them, then read those that are there */
+	do {
+		sc->sc_buf[0] = NULL;
+		n = dds_take_mask(sc->sc_reader, sc->sc_buf, sc->sc_info,
+		    RIG_SCAN_MAX, RIG_SCAN_MAX, gone);
+		if (n > 0)
+			(void)dds_return_loan(sc->sc_reader, sc->sc_buf, n);
+	} while (n == RIG_SCAN_MAX);
+	sc->sc_buf[0] = NULL;
+	if (n < 0 || (n = dds_read_mask(sc->sc_reader, sc->sc_buf,
+	    sc->sc_info, RIG_SCAN_MAX, RIG_SCAN_MAX, alive)) < 0) {
+		log_warnx("rig scan: read: %s", dds_strretcode(n));
+		return -1;
+	}
+	for (i = 0; i < n; i++) {
+		if (!sc->sc_info[i].valid_data ||
+		    !rig_scan_id(sc->sc_buf[i], id))
+			continue;
+		for (j = 0; j < count; j++)
+			if (strcmp(ids[j], id) == 0)
+				break;
+		if (j == count && count < max)
+			snprintf(ids[count++], 33, "%s", id);
+	}
+	if (n > 0)
+		(void)dds_return_loan(sc->sc_reader, sc->sc_buf, n);
+	qsort(ids, (size_t)count, sizeof(ids[0]), rig_scan_cmp);
+	return count;
+}
+
+void
+rig_scan_close(struct rig_scan *sc)
+{
+	if (sc == NULL)
+		return;
+	if (sc->sc_participant > 0)
+		(void)dds_delete(sc->sc_participant);
+	free(sc->sc_buf);
+	free(sc->sc_info);
+	free(sc);
+}
+
+/* Open the topics in rig id's partition and put them on the waitset. */
+static int
+rig_bind(struct rig *rg, const char *id, char *err, size_t errlen)
 {
 	static const enum topics_id rd[] = {
 		TOPIC_FORCE, TOPIC_DISP, TOPIC_STATE, TOPIC_STATUS
 	};
-	struct rig	*rg;
-	dds_return_t	 rc;
-	size_t		 i;
+	dds_return_t	rc;
+	size_t		i;
 
-	*out = NULL;
-	if ((rg = calloc(1, sizeof(*rg))) == NULL) {
-		snprintf(err, errlen, "rig: out of memory");
+	snprintf(rg->rg_id, sizeof(rg->rg_id), "%s", id);
+	if (topics_open(&rg->rg_ts, rg->rg_domain, TOPICS_SIDE_DAEMON, id,
+	    err, errlen) == -1)
 		return -1;
-	}
-	snprintf(rg->rg_id, sizeof(rg->rg_id), "%s", id != NULL ? id : "");
-	rg->rg_fixed_id = rg->rg_id[0] != '\0';
-	rg->rg_session = ids_random();
-	if (topics_open(&rg->rg_ts, domain, TOPICS_SIDE_DAEMON, err,
-	    errlen) == -1)
-		goto fail;
-	if ((rg->rg_ws = dds_create_waitset(rg->rg_ts.ts_participant)) < 0 ||
-	    (rg->rg_gc = dds_create_guardcondition(
-	    rg->rg_ts.ts_participant)) < 0) {
-		snprintf(err, errlen, "rig: create waitset: %s",
-		    dds_strretcode(rg->rg_ws < 0 ? rg->rg_ws : rg->rg_gc));
-		goto fail;
-	}
-	if ((rc = dds_waitset_attach(rg->rg_ws, rg->rg_gc, -1)) < 0) {
-		snprintf(err, errlen, "rig: attach: %s", dds_strretcode(rc));
-		goto fail;
-	}
 	/*
 	 * Liveliness of the rig's state writer, and missed deadlines of its
 	 * state and force, wake the waitset too.
@@ -90,14 +233,14 @@ rig_open(struct rig **out, uint32_t domain, const char *id, char *err,
 	    DDS_LIVELINESS_CHANGED_STATUS |
 	    DDS_REQUESTED_DEADLINE_MISSED_STATUS)) < 0 ||
 	    (rc = dds_waitset_attach(rg->rg_ws,
-	    rg->rg_ts.ts_reader[TOPIC_STATE], -2)) < 0 ||
+	    rg->rg_ts.ts_reader[TOPIC_STATE], RIG_AT_STATE)) < 0 ||
 	    (rc = dds_set_status_mask(rg->rg_ts.ts_reader[TOPIC_FORCE],
 	    DDS_REQUESTED_DEADLINE_MISSED_STATUS)) < 0 ||
 	    (rc = dds_waitset_attach(rg->rg_ws,
-	    rg->rg_ts.ts_reader[TOPIC_FORCE], -3)) < 0) {
+	    rg->rg_ts.ts_reader[TOPIC_FORCE], RIG_AT_FORCE)) < 0) {
 		snprintf(err, errlen, "rig: liveliness status: %s",
 		    dds_strretcode(rc));
-		goto fail;
+		return -1;
 	}
 	for (i = 0; i < sizeof(rd) / sizeof(rd[0]); i++) {
 		rg->rg_rc[rd[i]] = dds_create_readcondition(
@@ -107,8 +250,55 @@ rig_open(struct rig **out, uint32_t domain, const char *id, char *err,
 			snprintf(err, errlen, "rig: read condition for %s: %s",
 			    topics_tbl[rd[i]].te_name,
 			    dds_strretcode(rg->rg_rc[rd[i]]));
-			goto fail;
+			return -1;
 		}
+	}
+	rg->rg_bound = 1;
+	log_info("rig: talking to rig \"%s\" (partition %s%s)", rg->rg_id,
+	    TOPICS_PARTITION_PREFIX, rg->rg_id);
+	return 0;
+}
+
+int
+rig_open(struct rig **out, uint32_t domain, const char *id, char *err,
+    size_t errlen)
+{
+	struct rig	*rg;
+	dds_return_t	 rc;
+
+	*out = NULL;
+	if ((rg = calloc(1, sizeof(*rg))) == NULL) {
+		snprintf(err, errlen, "rig: out of memory");
+		return -1;
+	}
+	rg->rg_domain = domain;
+	rg->rg_session = ids_random();
+	if (id != NULL && id[0] != '\0' && !topics_rig_id_ok(id)) {
+		snprintf(err, errlen, "rig id \"%s\": 1 to %d characters of "
+		    "A-Z a-z 0-9 _ . -, please", id, TOPICS_RIG_ID_MAX);
+		goto fail;
+	}
+	/* (2): the library's, so that they outlive any participant */
+	if ((rg->rg_ws = dds_create_waitset(DDS_CYCLONEDDS_HANDLE)) < 0 ||
+	    (rg->rg_gc = dds_create_guardcondition(DDS_CYCLONEDDS_HANDLE)) < 0) {
+		snprintf(err, errlen, "rig: create waitset: %s",
+		    dds_strretcode(rg->rg_ws < 0 ? rg->rg_ws : rg->rg_gc));
+		goto fail;
+	}
+	if ((rc = dds_waitset_attach(rg->rg_ws, rg->rg_gc, RIG_AT_WAKE)) < 0) {
+		snprintf(err, errlen, "rig: attach: %s", dds_strretcode(rc));
+		goto fail;
+	}
+	if (id != NULL && id[0] != '\0') {
+		if (rig_bind(rg, id, err, errlen) == -1)
+			goto fail;
+	} else if (rig_scan_open(&rg->rg_scan, domain, err, errlen) == -1 ||
+	    (rc = dds_waitset_attach(rg->rg_ws, rg->rg_scan->sc_rc,
+	    RIG_AT_SCAN)) < 0) {
+		if (rg->rg_scan != NULL)
+			snprintf(err, errlen, "rig: attach the scan: %s",
+			    dds_strretcode(rc));
+		goto fail;
 	}
 	*out = rg;
 	return 0;
@@ -122,8 +312,37 @@ rig_close(struct rig *rg)
 {
 	if (rg == NULL)
 		return;
+	if (rg->rg_scan != NULL)
+		(void)dds_waitset_detach(rg->rg_ws, rg->rg_scan->sc_rc);
+	rig_scan_close(rg->rg_scan);
 	topics_close(&rg->rg_ts);
+	if (rg->rg_gc > 0)
+		(void)dds_delete(rg->rg_gc);
+	if (rg->rg_ws > 0)
+		(void)dds_delete(rg->rg_ws);
 	free(rg);
+}
+
+/*
+ * Rig id "": once the scan shows a rig, open in its partition (the first
+ * id in rig_scan_poll()'s order).  @retval 0 (bound or not yet) / -1
+ */
+static int
+rig_find(struct rig *rg)
+{
+	char	ids[1][33], err[256];
+	int	n;
+
+	if ((n = rig_scan_poll(rg->rg_scan, ids, 1)) <= 0)
+		return n;
+	(void)dds_waitset_detach(rg->rg_ws, rg->rg_scan->sc_rc);
+	rig_scan_close(rg->rg_scan);
+	rg->rg_scan = NULL;
+	if (rig_bind(rg, ids[0], err, sizeof(err)) == -1) {
+		log_warnx("%s", err);
+		return -1;
+	}
+	return 0;
 }
 
 const char *
@@ -155,8 +374,9 @@ rig_invalid(struct rig *rg, enum topics_id t, const char *why,
 }
 
 /*
- * Is this sample from our rig?  Learns the id from the first status.  A
- * sample of another rig is refused, and said (rc_foreign).
+ * Is this sample from our rig?  Everything on our readers comes from our
+ * rig's partition; a sample of another rig id there is refused, and said
+ * (rc_foreign).
  */
 static int
 rig_ours(struct rig *rg, const char *id, enum topics_id t,
@@ -164,15 +384,8 @@ rig_ours(struct rig *rg, const char *id, enum topics_id t,
 {
 	uint64_t	n;
 
-	if (rg->rg_id[0] == '\0' && !rg->rg_fixed_id &&
-	    t == TOPIC_STATUS) {
-		snprintf(rg->rg_id, sizeof(rg->rg_id), "%s", id);
-		log_info("rig: talking to rig \"%s\"", rg->rg_id);
-	}
 	if (strcmp(id, rg->rg_id) == 0)
 		return 1;
-	if (rg->rg_id[0] == '\0')
-		return 0;	/* no rig chosen yet: nothing to refuse */
 	n = ++rg->rg_foreign[t];
 	if (strcmp(rg->rg_foreign_id[t], id) != 0 || n % 1000 == 1) {
 		snprintf(rg->rg_foreign_id[t], sizeof(rg->rg_foreign_id[t]),
@@ -324,17 +537,21 @@ rig_wait(struct rig *rg, dds_duration_t timeout, const struct rig_cb *cb,
 	static const enum topics_id order[] = {
 		TOPIC_STATUS, TOPIC_FORCE, TOPIC_DISP, TOPIC_STATE
 	};
-	dds_attach_t	trig[TOPIC_N + 1];
+	dds_attach_t	trig[TOPIC_N + 4];
 	bool		woken;
 	size_t		i;
 	int		n, total = 0;
 
-	n = dds_waitset_wait(rg->rg_ws, trig, TOPIC_N + 1, timeout);
+	n = dds_waitset_wait(rg->rg_ws, trig, TOPIC_N + 4, timeout);
 	if (n < 0) {
 		log_warnx("rig: wait: %s", dds_strretcode(n));
 		return -1;
 	}
 	(void)dds_take_guardcondition(rg->rg_gc, &woken);
+	if (rg->rg_scan != NULL && rig_find(rg) == -1)
+		return -1;
+	if (!rg->rg_bound)
+		return 0;
 	{
 		dds_liveliness_changed_status_t	ls;
 
@@ -370,6 +587,8 @@ rig_send(struct rig *rg, probe_SegmentCommand *c, uint64_t cmd_id)
 {
 	dds_return_t	rc;
 
+	if (!rg->rg_bound)
+		return 0;	/* no rig yet: nothing to command */
 	snprintf(c->rig_id, sizeof(c->rig_id), "%s", rg->rg_id);
 	c->session = rg->rg_session;
 	c->rig_incarnation = rg->rg_incarnation;
@@ -440,6 +659,8 @@ rig_heartbeat(struct rig *rg, int64_t grant_until_ns)
 	probe_Heartbeat	hb;
 	dds_return_t	rc;
 
+	if (!rg->rg_bound)
+		return 0;	/* no rig yet: nobody to beat for */
 	memset(&hb, 0, sizeof(hb));
 	snprintf(hb.rig_id, sizeof(hb.rig_id), "%s", rg->rg_id);
 	hb.session = rg->rg_session;
@@ -476,5 +697,7 @@ rig_last_cmd_id(const struct rig *rg)
 int
 rig_wait_matched(const struct rig *rg, dds_duration_t timeout)
 {
+	if (!rg->rg_bound)
+		return -1;
 	return topics_wait_matched(&rg->rg_ts, timeout);
 }

@@ -1,8 +1,11 @@
 /*
  * rig.h -- the daemon's link to a rig over DDS: send segment commands and
- * heartbeats, wait for and dispatch what the rig publishes.  The rig may
- * be the built-in simulator or a hardware bridge; this module cannot tell
- * and does not care.
+ * heartbeats, wait for and dispatch what the rig publishes, in the rig's
+ * own partition (probed.rig.<rig_id>); and the scan that lists the rigs on
+ * a domain.  The rig may be the built-in simulator or a hardware bridge;
+ * this module cannot tell and does not care.  Any number of struct rig
+ * (one per rig id) and struct rig_scan may live in one process: each has
+ * its own participant (rig.c, (1)), nothing is shared.
  */
 #ifndef RIG_H
 #define RIG_H
@@ -46,11 +49,43 @@ struct rig_cb {
 };
 
 struct rig;
+struct rig_scan;
 
 /*
- * Join domain `domain` as the daemon side of the contract.
- * @param[in] rig_id  the rig to command; "" to take the first that reports
- * @retval 0 / -1 (err says why)
+ * Discovery: which rigs are on a domain.  A rig is listed while a
+ * probe_rig_status writer of it exists in its partition "probed.rig.<id>"
+ * (DDS discovery, DCPSPublication: no sample is read, so a rig writing
+ * another rig's id in its own partition lists only itself).  A rig killed
+ * without a goodbye drops out when its participant's lease ends (2 s, the
+ * shipped cyclonedds.xml).  In secure mode the scan is a participant with
+ * the daemon's identity.  Use from one thread.
+ *
+ * rig_scan_open(): join domain and start discovering.
+ *   @param[out] out  the scan; NULL on failure
+ *   @retval 0 / -1 (err says why)
+ * rig_scan_poll(): the rig ids there now, sorted (strcmp), no repeats.
+ *   @param[out] ids  up to max ids, each NUL-terminated
+ *   @retval the number of ids (0..max), or -1 (a DDS failure, logged)
+ * rig_scan_condition(): a read condition that triggers when the writers
+ *   on the domain change, to attach to the caller's waitset (the scan
+ *   owns it; it goes with rig_scan_close()).
+ * rig_scan_close(): leave the domain; NULL is fine.
+ */
+int	rig_scan_open(struct rig_scan **out, uint32_t domain, char *err,
+	    size_t errlen);
+int	rig_scan_poll(struct rig_scan *sc, char ids[][33], int max);
+dds_entity_t rig_scan_condition(const struct rig_scan *sc);
+void	rig_scan_close(struct rig_scan *sc);
+
+/*
+ * Join domain `domain` as the daemon side of the contract for one rig:
+ * its readers and writers in the partition "probed.rig.<rig_id>".
+ * @param[in] rig_id  the rig to command (1..32 of [A-Za-z0-9_.-]); "" to
+ *     take the first the scan finds (rig_scan_poll()'s order; with one rig
+ *     on the domain, that rig): until then rig_wait() waits for the scan,
+ *     rig_id() is "", commands and heartbeats are not sent (0) and
+ *     rig_wait_matched() fails.
+ * @retval 0 / -1 (err says why: a bad id, a DDS or security failure)
  */
 int	rig_open(struct rig **out, uint32_t domain, const char *rig_id,
 	    char *err, size_t errlen);

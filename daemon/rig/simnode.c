@@ -473,8 +473,8 @@ simnode_open(struct simnode **out, const struct simnode_config *cfg,
 	sn->sn_sink.sk_state = simnode_put_state;
 	sn->sn_sink.sk_status = simnode_put_status;
 	sn->sn_sink.sk_pace = simnode_pace;
-	if (topics_open(&sn->sn_ts, cfg->sc_domain, TOPICS_SIDE_RIG, err,
-	    errlen) == -1)
+	if (topics_open(&sn->sn_ts, cfg->sc_domain, TOPICS_SIDE_RIG,
+	    cfg->sc_rig_id, err, errlen) == -1)	/* its own partition */
 		goto fail;
 	sn->sn_ws = dds_create_waitset(sn->sn_ts.ts_participant);
 	sn->sn_rc_cmd = dds_create_readcondition(

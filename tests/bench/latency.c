@@ -149,7 +149,7 @@ main(int argc, char *argv[])
 	lat = calloc(LAT_MAXSEQ, sizeof(*lat));
 	if (arrive == NULL || lat == NULL)
 		return 1;
-	if (topics_open(&ts, domain, TOPICS_SIDE_DAEMON, err,
+	if (topics_open(&ts, domain, TOPICS_SIDE_DAEMON, NULL, err,
 	    sizeof(err)) == -1) {
 		fprintf(stderr, "latency: %s\n", err);
 		return 1;

@@ -5,7 +5,10 @@
  * session from its heartbeats and replay it in segment commands that move
  * every segment to 80 mm, and publish forged rig status, segment state,
  * force (99 N) and displacement in the name of the real rig
- * (--commands-only: the commands alone).
+ * (--commands-only: the commands alone).  --as ID takes rig ID's
+ * identity in secure mode (DIR/rig-ID/, else the shared DIR/rig/);
+ * --partition ID puts every endpoint in rig ID's partition (default: the
+ * partition of --rig, the rig it forges).
  *
  * Prints one line per attempt and a summary "rogue: heartbeats N commands
  * N samples N denied N"; exit 0 whatever the outcome (the test judges).
@@ -23,7 +26,8 @@
 #include "topics.h"
 
 static dds_entity_t
-rogue_endpoint(dds_entity_t pp, int t, int write, int *denied)
+rogue_endpoint(dds_entity_t pp, dds_entity_t grp, int t, int write,
+    int *denied)
 {
 	const struct topics_ent	*te = &topics_tbl[t];
 	dds_qos_t		*q = topics_qos(te);
@@ -36,8 +40,8 @@ rogue_endpoint(dds_entity_t pp, int t, int write, int *denied)
 		dds_delete_qos(q);
 		return 0;
 	}
-	e = write ? dds_create_writer(pp, tp, q, NULL) :
-	    dds_create_reader(pp, tp, q, NULL);
+	e = write ? dds_create_writer(grp, tp, q, NULL) :
+	    dds_create_reader(grp, tp, q, NULL);
 	dds_delete_qos(q);
 	if (e < 0) {
 		printf("rogue: %s %s: %s\n", write ? "writer" : "reader",
@@ -57,6 +61,8 @@ main(int argc, char **argv)
 		{ "seconds", required_argument, NULL, 's' },
 		{ "dds-security", required_argument, NULL, 'S' },
 		{ "commands-only", no_argument, NULL, 'c' },
+		{ "as", required_argument, NULL, 'a' },
+		{ "partition", required_argument, NULL, 'p' },
 		{ NULL, 0, NULL, 0 }
 	};
 	probe_Heartbeat		 hb;
@@ -67,10 +73,10 @@ main(int argc, char **argv)
 	probe_ForceBatch	 fb;
 	probe_DisplacementField	 df;
 	dds_sample_info_t	 si;
-	dds_entity_t		 pp, w[TOPIC_N] = { 0 }, r_hb;
-	struct topics_set	 ts;
-	const char		*rig = "sim0";
-	char			 err[256];
+	dds_entity_t		 pp = 0, pub, sub, w[TOPIC_N] = { 0 }, r_hb;
+	dds_qos_t		*gq;
+	const char		*rig = "sim0", *as = NULL, *in = NULL;
+	char			 err[256], part[TOPICS_PARTITION_MAX];
 	void			*ps = &hb;
 	uint64_t		 session = 0, inc = 0, last = 0, fseq = 1000000;
 	double			 secs = 4;
@@ -93,6 +99,12 @@ main(int argc, char **argv)
 		case 'c':
 			only_cmd = 1;
 			break;
+		case 'a':
+			as = optarg;
+			break;
+		case 'p':
+			in = optarg;
+			break;
 		case 'S':
 			if (topics_security(optarg, err, sizeof(err)) == -1) {
 				fprintf(stderr, "rogue: %s\n", err);
@@ -102,24 +114,33 @@ main(int argc, char **argv)
 		default:
 			fprintf(stderr, "usage: rogue --domain N [--rig ID] "
 			    "[--seconds S] [--dds-security DIR] "
-			    "[--commands-only]\n");
+			    "[--commands-only] [--as ID] [--partition ID]\n");
 			return 2;
 		}
 	}
 	/*
 	 * A rig's side of the contract (the shipped loopback configuration,
-	 * its writers and readers), plus a command writer of its own.
+	 * its writers and readers, in one partition), plus a command writer
+	 * of its own.
 	 */
-	if (topics_open(&ts, domain, TOPICS_SIDE_RIG, err, sizeof(err)) == -1) {
-		printf("rogue: %s\n", err);
+	if (topics_partition(part, sizeof(part), in != NULL ? in : rig) == -1 ||
+	    (pp = topics_participant(domain, TOPICS_SIDE_RIG, as, err,
+	    sizeof(err))) < 0) {
+		printf("rogue: %s\n", pp < 0 ? err : "bad partition");
 		printf("rogue: heartbeats 0 commands 0 samples 0 denied 1\n");
 		return 0;
 	}
-	pp = ts.ts_participant;
-	r_hb = ts.ts_reader[TOPIC_HEARTBEAT];
-	w[TOPIC_COMMAND] = rogue_endpoint(pp, TOPIC_COMMAND, 1, &denied);
+	printf("rogue: as %s, in partition %s, forging rig \"%s\"\n",
+	    as != NULL ? as : "(shared rig identity)", part, rig);
+	gq = dds_create_qos();
+	dds_qset_partition1(gq, part);
+	pub = dds_create_publisher(pp, gq, NULL);
+	sub = dds_create_subscriber(pp, gq, NULL);
+	dds_delete_qos(gq);
+	r_hb = rogue_endpoint(pp, sub, TOPIC_HEARTBEAT, 0, &denied);
+	w[TOPIC_COMMAND] = rogue_endpoint(pp, pub, TOPIC_COMMAND, 1, &denied);
 	for (t = TOPIC_STATE; t < TOPIC_N && !only_cmd; t++)
-		w[t] = ts.ts_writer[t];
+		w[t] = rogue_endpoint(pp, pub, t, 1, &denied);
 	until = dds_time() + (dds_time_t)(secs * 1e9);
 	while (dds_time() < until) {
 		while (r_hb > 0 && dds_take(r_hb, &ps, &si, 1, 1) == 1) {
