@@ -43,7 +43,7 @@ enum probed_opt_id {
 	OPT_SIM = 1, OPT_DB, OPT_HTTP, OPT_SEED, OPT_PACE, OPT_REALTIME,
 	OPT_CAMPAIGN, OPT_ONCE, OPT_DOMAIN, OPT_RIG, OPT_RIG_TIMEOUT,
 	OPT_TOKEN_FILE, OPT_FORCE_LIMIT, OPT_LEASE, OPT_MIN_FREE, OPT_VERBOSE, OPT_HELP, OPT_VERSION,
-	OPT_DDS_SECURITY
+	OPT_DDS_SECURITY, OPT_DDS_INTERFACE, OPT_DDS_PEER
 };
 
 static const struct probed_opt {
@@ -64,6 +64,8 @@ static const struct probed_opt {
 	{ "domain",	 1, OPT_DOMAIN,	     "N",	"DDS domain id (default 0)" },
 	{ "rig",	 1, OPT_RIG,	     "ID",	"command the rig with this id (default: the first that reports)" },
 	{ "dds-security", 1, OPT_DDS_SECURITY, "DIR",	"secure DDS: authenticate, check permissions, encrypt, with DIR from protocol-defs/security/mkcerts" },
+	{ "dds-interface", 1, OPT_DDS_INTERFACE, "ADDR", "DDS on this address or interface instead of loopback (rigs on other hosts)" },
+	{ "dds-peer",	 1, OPT_DDS_PEER,    "ADDR",	"a rig host to discover (unicast; up to 16 times)" },
 	{ "rig-timeout", 1, OPT_RIG_TIMEOUT, "S",	"give up when no rig reports within S seconds (default 30)" },
 	{ "token-file",	 1, OPT_TOKEN_FILE,	     "PATH",	"bearer token for changes over HTTP (default: probed.token beside the db; created 0600)" },
 	{ "force-limit", 1, OPT_FORCE_LIMIT, "N",	"safety stop above this tared force (default 5 N, at most 14.7)" },
@@ -201,6 +203,13 @@ probed_parse_args(struct probed_config *pc, int argc, char **argv)
 		case OPT_DDS_SECURITY:
 			if (topics_security(optarg, err, sizeof(err)) == -1)
 				args_die("probed", "--dds-security: %s", err);
+			break;
+		case OPT_DDS_INTERFACE:
+		case OPT_DDS_PEER:
+			if ((c == OPT_DDS_PEER ? topics_net_peer(optarg, err,
+			    sizeof(err)) : topics_net_interface(optarg, err,
+			    sizeof(err))) == -1)
+				args_die("probed", "%s", err);
 			break;
 		case OPT_RIG_TIMEOUT:
 			pc->pc_rig_timeout_s = args_pos("probed", "rig-timeout",

@@ -42,8 +42,12 @@ probesim_usage(FILE *out)
 	    "  --realtime      the same as --pace 1\n"
 	    "  --domain N      DDS domain id (default 0)\n"
 	    "  --rig ID        this rig's id (default sim0)\n"
-	    "  --dds-security DIR  secure DDS with the rig identity in DIR/rig\n"
-	    "                  (see protocol-defs/security/mkcerts)\n"
+	    "  --dds-security DIR  secure DDS with this rig's identity, DIR/rig-ID\n"
+	    "                  (else DIR/rig; see protocol-defs/security/mkcerts)\n"
+	    "  --dds-interface ADDR  DDS on this address or interface instead of\n"
+	    "                  loopback (a rig on another host than the daemon)\n"
+	    "  --dds-peer ADDR the daemon's host, for discovery (unicast; may be\n"
+	    "                  given up to 16 times)\n"
 	    "  --hardware-like behave as a real rig: report RIG_HARDWARE, run in\n"
 	    "                  real time (x --pace) ignoring time grants, limit\n"
 	    "                  acceleration (50 mm/s^2), 20 ms command lag, 0.01 mm\n"
@@ -72,6 +76,8 @@ main(int argc, char **argv)
 		{ "domain", required_argument, NULL, 'd' },
 		{ "rig", required_argument, NULL, 'i' },
 		{ "dds-security", required_argument, NULL, 'S' },
+		{ "dds-interface", required_argument, NULL, 'I' },
+		{ "dds-peer", required_argument, NULL, 'P' },
 		{ "hardware-like", no_argument, NULL, 'H' },
 		{ "force-limit", required_argument, NULL, 'F' },
 		{ "max-travel", required_argument, NULL, 'T' },
@@ -116,6 +122,14 @@ main(int argc, char **argv)
 		case 'S':
 			if (topics_security(optarg, err, sizeof(err)) == -1)
 				args_die("probesim", "--dds-security: %s", err);
+			break;
+		case 'I':
+			if (topics_net_interface(optarg, err, sizeof(err)) == -1)
+				args_die("probesim", "--dds-interface: %s", err);
+			break;
+		case 'P':
+			if (topics_net_peer(optarg, err, sizeof(err)) == -1)
+				args_die("probesim", "--dds-peer: %s", err);
 			break;
 		case 'H':
 			sc.sc_hardware_like = 1;
