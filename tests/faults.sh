@@ -212,11 +212,15 @@ echo "$reason" | grep -q "deadline\|silent" || fail "reason: $reason"
 	fail "the silence was not caught within the lease"
 intact
 
-# --- another rig on the domain: its samples are refused and said ------------
+# --- another rig on the domain: in its own partition, never seen; samples of
+# another rig id in ours (the rogue, tests/tools/rogue.c) are refused and said
 scenario foreign
 start_sim SIM --seed 9
 start_sim OTHER --rig intruder --hardware-like
 start_daemon --rig sim0 --campaign "$T/short.json"
+ASAN_OPTIONS="${ASAN_OPTIONS:+$ASAN_OPTIONS:}detect_leaks=0" "$BUILD/tools/rogue" \
+    --domain "$DOMAIN" --partition sim0 --rig intruder --seconds 3 \
+    >"$T/rogue.log" 2>&1
 finishes 2
 [ "$(q "SELECT count(*) > 0 FROM events WHERE kind = 'foreign_rig' AND
     detail LIKE '%intruder%'")" = 1 ] || fail "foreign rig not recorded"
