@@ -4,8 +4,10 @@
   (the daemon, the built-in simulator, probesim, the tests).  It pins DDS to
   the loopback interface: no multicast, unicast discovery with 127.0.0.1 as
   the only peer.  The binaries embed this file; CYCLONEDDS_URI overrides it.
-  A hardware bridge on another host needs its own configuration: see
-  protocol-defs/README.md.
+  For a rig on another host, probed and probesim replace the
+  NetworkInterface and the Peers below (--dds-interface, --dds-peer; keep
+  both elements as they are written here): see protocol-defs/README.md,
+  "Network configuration".
 -->
 <CycloneDDS xmlns="https://cdds.io/config">
   <Domain Id="any">
