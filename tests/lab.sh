@@ -16,7 +16,7 @@
 set -eu
 . "$(dirname "$0")/lib.sh"
 DOMAIN=228
-PACE=200		# rig seconds per wall second: the paper's 3060 s in ~15 s
+PACE=50		# rig seconds per wall second: the paper's 3060 s in ~61 s on one rig
 
 now_ms() { date +%s%3N; }
 
