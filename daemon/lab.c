@@ -18,8 +18,14 @@
  *     that are there and clear (no latch, no fault, no campaign of their
  *     own).  With one such rig it runs whole, as on a one-rig daemon.
  * (3) The parent is never loaded by a core; once no child is live its
- *     status is completed (every child completed), aborted, stopped or
- *     failed, with a reason counting the children.
+ *     status is completed (every child completed, or handed over its
+ *     rest), aborted, stopped or failed, with a reason counting them.
+ * (4) A rig that faults or trips mid campaign (its share paused by the
+ *     core, not by an operator) hands the rest of its share to the other
+ *     rigs that are clear: per method, the trials it still owes go round
+ *     the other rigs one by one, each as a child for that rig and method;
+ *     its own share ends "stopped" (handed over).  With no other rig clear
+ *     the share stays paused on its rig, resumed there.
  */
 #include <inttypes.h>
 #include <stdio.h>
@@ -73,6 +79,17 @@ lab_names(const struct probed *pd, char *out, size_t len)
 		    lab_rig_name(&pd->pd_rigs[i]));
 }
 
+/* Is rig pr there and clear: seen, alive, no latch, fault or duplicate? */
+static int
+lab_clear(const struct probed_rig *pr)
+{
+	const struct core	*c = pr->pr_core;
+
+	return pr->pr_link.lk_rig_seen && c->co_rig_alive > 0 &&
+	    !c->co_latched && c->co_error[0] == '\0' &&
+	    c->co_duplicate[0] == '\0';
+}
+
 /* May rig pr take a share of campaign cs now?  (2) */
 static int
 lab_eligible(const struct probed_rig *pr, const struct campaign_spec *cs)
@@ -80,8 +97,7 @@ lab_eligible(const struct probed_rig *pr, const struct campaign_spec *cs)
 	const struct core	*c = pr->pr_core;
 	int			 i;
 
-	if (!pr->pr_link.lk_rig_seen || c->co_latched || c->co_error[0] ||
-	    c->co_duplicate[0] || c->co_camp.cp_id != 0)
+	if (!lab_clear(pr) || c->co_camp.cp_id != 0)
 		return 0;
 	if (cs->cs_nrigs == 0)
 		return 1;
@@ -154,10 +170,15 @@ lab_campaign_ended(struct probed *pd, int64_t id)
 	    store_campaign_children(pd->pd_store, parent, &sc) == -1 ||
 	    sc.sc_live > 0)
 		return;
-	st = sc.sc_completed == sc.sc_n ? "completed" : sc.sc_aborted > 0 ?
-	    "aborted" : sc.sc_stopped > 0 ? "stopped" : "failed";
-	snprintf(why, sizeof(why), "%d of %d rigs' shares completed",
-	    sc.sc_completed, sc.sc_n);
+	st = sc.sc_completed > 0 && sc.sc_completed + sc.sc_handed == sc.sc_n ?
+	    "completed" : sc.sc_aborted > 0 ? "aborted" : sc.sc_stopped > 0 ?
+	    "stopped" : "failed";
+	if (sc.sc_handed > 0)
+		snprintf(why, sizeof(why), "%d of %d shares completed, %d handed "
+		    "over to other rigs", sc.sc_completed, sc.sc_n, sc.sc_handed);
+	else
+		snprintf(why, sizeof(why), "%d of %d rigs' shares completed",
+		    sc.sc_completed, sc.sc_n);
 	if (store_campaign_status(pd->pd_store, parent, st, why) == -1) {
 		log_warnx("campaign %" PRId64 ": cannot record its end: %s",
 		    parent, store_errmsg(pd->pd_store));
@@ -166,4 +187,79 @@ lab_campaign_ended(struct probed *pd, int64_t id)
 	log_info("campaign %" PRId64 " %s: %s", parent, st, why);
 	if (pd->pd_nran < PROBED_MAX_RAN)
 		pd->pd_ran[pd->pd_nran++] = parent;
+}
+
+/* Queue n trials of method m of share `from` for rig `to`.  @retval 0 / -1 */
+static int
+lab_hand(struct probed_rig *from, struct probed_rig *to, int64_t parent, int m,
+    int n)
+{
+	struct probed		*pd = from->pr_pd;
+	struct campaign_spec	 cs = from->pr_core->co_camp.cp_spec;
+	char			*spec;
+	int64_t			 cid;
+
+	cs.cs_methods[0] = cs.cs_methods[m];
+	cs.cs_nmethods = 1;
+	cs.cs_repeats = n;
+	snprintf(cs.cs_name, sizeof(cs.cs_name), "%.70s [rig %s, from rig %s]",
+	    from->pr_core->co_camp.cp_spec.cs_name, lab_rig_name(to),
+	    lab_rig_name(from));
+	if ((spec = campaign_spec_dump(&cs)) == NULL)
+		return -1;
+	cid = store_campaign_child(pd->pd_store, parent, lab_rig_name(to),
+	    cs.cs_name, cs.cs_operator[0] ? cs.cs_operator : NULL, spec);
+	free(spec);
+	if (cid == -1)
+		return -1;
+	log_info("campaign %" PRId64 ": rig %s takes %d %s trial(s) of rig %s's "
+	    "share (campaign %" PRId64 ")", parent, lab_rig_name(to), n,
+	    campaign_method_name(cs.cs_methods[0].cm_method), lab_rig_name(from),
+	    cid);
+	core_on_wake(to->pr_core);
+	return 0;
+}
+
+void
+lab_handover(struct probed_rig *pr)
+{
+	struct probed			*pd = pr->pr_pd;
+	const struct core_campaign	*cp = &pr->pr_core->co_camp;
+	struct probed_rig		*to[PROBED_MAX_RIGS];
+	struct core_cmd			 cc;
+	int				 owed[CAMPAIGN_MAX_METHODS][PROBED_MAX_RIGS];
+	char				 detail[256];
+	int64_t				 parent;
+	int				 i, m, k = 0, next = 0, rest;
+
+	if (pd->pd_nrigs < 2 || cp->cp_state != CORE_C_PAUSED ||
+	    (parent = store_campaign_parent(pd->pd_store, cp->cp_id)) <= 0)
+		return;
+	for (i = 0; i < pd->pd_nrigs; i++)
+		if (&pd->pd_rigs[i] != pr && lab_clear(&pd->pd_rigs[i]))
+			to[k++] = &pd->pd_rigs[i];
+	if (k == 0) {
+		log_info("campaign %" PRId64 ": no other rig is clear; rig %s's "
+		    "share waits there", cp->cp_id, lab_rig_name(pr));
+		return;
+	}
+	/* (4): what the share still owes, per method, round the others */
+	memset(owed, 0, sizeof(owed));
+	for (m = 0; m < cp->cp_spec.cs_nmethods; m++)
+		for (rest = cp->cp_spec.cs_repeats - cp->cp_done_of[m];
+		    rest > 0; rest--)
+			owed[m][next++ % k]++;
+	for (m = 0; m < cp->cp_spec.cs_nmethods; m++)
+		for (i = 0; i < k; i++)
+			if (owed[m][i] > 0 &&
+			    lab_hand(pr, to[i], parent, m, owed[m][i]) == -1) {
+				log_warnx("campaign %" PRId64 ": handing over: %s",
+				    parent, store_errmsg(pd->pd_store));
+				return;
+			}
+	memset(&cc, 0, sizeof(cc));
+	cc.cc_kind = CORE_CMD_STOP;
+	cc.cc_campaign = cp->cp_id;
+	snprintf(cc.cc_actor, sizeof(cc.cc_actor), "the lab: handed over");
+	(void)core_command(pr->pr_core, &cc, detail, sizeof(detail));
 }

@@ -35,6 +35,13 @@ void	lab_names(const struct probed *pd, char *out, size_t len);
 int	lab_split(struct probed_rig *asker, int64_t id,
 	    const struct campaign_spec *cs);
 
+/*
+ * Rig pr's share was paused by the core (a fault, a safety stop): hand
+ * the rest to the other rigs that are clear, and stop the share (lab.c
+ * (4)).  The effects are the caller's to carry out.
+ */
+void	lab_handover(struct probed_rig *pr);
+
 /* Campaign id ended: if it is a child, sum its parent up once all ended. */
 void	lab_campaign_ended(struct probed *pd, int64_t id);
 

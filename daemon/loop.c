@@ -323,6 +323,14 @@ loop_effects(struct probed_rig *pr)
 		case CORE_FX_RETRACT:
 			id = rig_retract(pr->pr_rig, fx->fx_cmd_id);
 			break;
+		case CORE_FX_CAMPAIGN_STATUS:
+			/* a share paused by the core, not an operator: (lab.c (4)) */
+			if (pd->pd_nrigs > 1 && fx->fx_reason[0] != '\0' &&
+			    strcmp(fx->fx_text, "paused") == 0)
+				pr->pr_halted = 1;
+			if (loop_tx(pd) == 0)
+				loop_fx_store(pr, fx);
+			break;
 		case CORE_FX_CAMPAIGN_END:
 			if (pd->pd_nran < PROBED_MAX_RAN)
 				pd->pd_ran[pd->pd_nran++] = fx->fx_campaign;
@@ -1276,6 +1284,12 @@ loop_run(struct probed *pd)
 		for (i = 0; i < pd->pd_nrigs; i++) {
 			pr = &pd->pd_rigs[i];
 			loop_advance(pr, &tk);
+			if (pr->pr_halted) {
+				pr->pr_halted = 0;
+				if (loop_tx(pd) == 0)
+					lab_handover(pr);
+				loop_effects(pr);
+			}
 			changed |= loop_changed(pr, &mark[i]);
 			camp_changed |= pr->pr_core->co_camp.cp_id !=
 			    mark[i].lm_camp;

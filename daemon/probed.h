@@ -165,6 +165,7 @@ struct probed_rig {
 	struct simnode		*pr_sim;	/* --sim: its in-process simulator */
 	struct probed_link	 pr_link;
 	int64_t			 pr_last_hb;	/* monotonic ns of the last heartbeat */
+	int			 pr_halted;	/* its share was paused by a halt: lab_handover() */
 };
 
 /*

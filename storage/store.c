@@ -128,7 +128,9 @@ static const char *const store_sql[SQL_N] = {
 	[SQL_CAMPAIGN_CHILDREN] =
 	    "SELECT count(*), total(status = 'completed'),"
 	    " total(status IN ('queued','running','paused')),"
-	    " total(status = 'aborted'), total(status = 'stopped')"
+	    " total(status = 'aborted'),"
+	    " total(status = 'stopped' AND reason NOT LIKE '%handed over%'),"
+	    " total(status = 'stopped' AND reason LIKE '%handed over%')"
 	    " FROM campaigns WHERE parent_id = ?1",
 	[SQL_CAMPAIGN_GET_STATUS] = "SELECT status FROM campaigns WHERE id = ?1",
 	[SQL_CAMPAIGN_DELETE] =
@@ -895,6 +897,7 @@ store_campaign_children(struct store *st, int64_t parent,
 		out->sc_live = sqlite3_column_int(s, 2);
 		out->sc_aborted = sqlite3_column_int(s, 3);
 		out->sc_stopped = sqlite3_column_int(s, 4);
+		out->sc_handed = sqlite3_column_int(s, 5);
 	}
 	sqlite3_reset(s);
 	return rc == SQLITE_ROW ? 0 : -1;

@@ -185,7 +185,8 @@ struct store_children {
 	int	sc_completed;
 	int	sc_live;	/* queued, running or paused */
 	int	sc_aborted;
-	int	sc_stopped;
+	int	sc_stopped;	/* by an operator */
+	int	sc_handed;	/* stopped: the rest handed to other rigs */
 };
 
 /* @retval 0 / -1 */

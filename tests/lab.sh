@@ -6,9 +6,9 @@
 #     of each on every rig), the parent campaign completed.  The same
 #     campaign on one rig runs first; both wall times and their ratio are
 #     printed (measured, not asserted: speed belongs in make bench).
-#  2. A safety stop on one rig (a force spike on b) pauses b's share only:
-#     a and c complete theirs; b's latch is acknowledged on b alone, its
-#     share resumed through the parent, and the parent completes.
+#  2. A safety stop on one rig (a force spike on b) stops b only: the rest
+#     of b's share is handed to a and c, which complete the campaign; b's
+#     latch is acknowledged on b alone.
 #  3. The lab-wide stop (POST /stop-all) stops all three in mid-insertion
 #     and retracts each: every probe back at the surface, every share and
 #     the parent aborted.
@@ -99,6 +99,9 @@ echo "ok: the paper's campaign over 3 rigs: 18 trials on 18 samples, 2 of each m
 stop_all_procs
 
 # --- 2: a safety stop on one rig leaves the other two running ----------------
+# b trips (a force spike): its trial aborted_safety, b latched and retracted;
+# the rest of b's share goes to a and c (lab.c (4)), the campaign completes
+# without b; b is acknowledged alone (the only latched rig).
 DB="$T/safety/probed.db"
 start_sim SA --rig a --seed 21 --pace $PACE
 start_sim SB --rig b --seed 22 --pace $PACE --fault spike@30:9
@@ -108,21 +111,28 @@ wait_rigs 60 'len(rigs) == 3 and all(r["kind"] for r in rigs.values())'
 submit '{"name":"safety","repeats":3}'
 wait_for 120 "SELECT count(*) FROM trials WHERE rig_id = 'b' AND status = 'aborted_safety'"
 wait_rigs 60 'rigs["b"]["safety_latched"] and rigs["b"]["probe_mm"] < 0.1'
-wait_for 120 "SELECT count(*) FROM campaigns WHERE parent_id = $id AND rig_id IN ('a','c') AND status = 'completed'" 2
-[ "$(q "SELECT status FROM campaigns WHERE parent_id = $id AND rig_id = 'b'")" = paused ] ||
-	fail "b's share is not paused: $(q "SELECT rig_id, status, reason FROM campaigns")"
+[ "$(rig_field a safety_latched)" = False ] || fail "rig a latched too"
+wait_for 180 "SELECT status FROM campaigns WHERE id = $id" completed
+q "SELECT reason FROM campaigns WHERE parent_id = $id AND rig_id = 'b' AND
+    name NOT LIKE '%from rig%'" | grep -q "handed over" ||
+	fail "b's share was not handed over: $(q "SELECT id, rig_id, status, reason FROM campaigns")"
+[ "$(q "SELECT count(*) FROM campaigns WHERE parent_id = $id AND name LIKE '%from rig b%'
+    AND rig_id IN ('a','c') AND status = 'completed'")" -ge 1 ] ||
+	fail "no other rig took b's trials: $(q "SELECT id, name, rig_id, status FROM campaigns")"
+# Every method still has its 3 completed trials, each on its own sample.
+[ "$(q "SELECT count(*) FROM (SELECT method, speed_mm_s, count(*) n FROM trials
+    WHERE status = 'completed' GROUP BY 1, 2) WHERE n = 3")" = 3 ] ||
+	fail "methods short: $(q "SELECT rig_id, method, speed_mm_s, status FROM trials")"
+[ "$(q "SELECT count(*) - count(DISTINCT sample_id) FROM trials WHERE sample_id IS NOT NULL")" = 0 ] ||
+	fail "a sample was used twice"
 [ "$(q "SELECT count(*) FROM safety_stops WHERE rig_id = 'b' AND acked_at IS NULL")" = 1 ] ||
 	fail "the safety stop does not name rig b: $(q "SELECT * FROM safety_stops")"
-[ "$(rig_field a safety_latched)" = False ] || fail "rig a latched too"
-# b alone is acknowledged; the parent's resume reaches b's share.
 api POST /safety/ack >/dev/null
 [ "$CODE" = 200 ] || fail "ack (the only latched rig): $CODE"
-api POST "/campaigns/$id/resume" >/dev/null
-[ "$CODE" = 200 ] || [ "$CODE" = 202 ] || fail "resume through the parent: $CODE"
-wait_for 120 "SELECT status FROM campaigns WHERE id = $id" completed
+wait_rigs 60 'not rigs["b"]["safety_latched"]'
 [ "$(q "SELECT count(*) FROM audit WHERE action = 'ack_safety' AND rig_id = 'b'")" = 1 ] ||
 	fail "the audit log does not name rig b"
-echo "ok: a safety stop on rig b paused b's share only; a and c completed; ack on b, resume, the campaign completed"
+echo "ok: a safety stop on rig b: its share handed to a and c ($(q "SELECT group_concat(rig_id || ':' || count, ' ') FROM (SELECT rig_id, count(*) count FROM trials WHERE status = 'completed' GROUP BY 1)")), the campaign completed; b acknowledged alone"
 stop_all_procs
 
 # --- 3: the lab-wide stop stops and retracts all three -----------------------
@@ -134,6 +144,12 @@ start_daemon_any --rig a,b,c
 wait_rigs 60 'len(rigs) == 3 and all(r["kind"] for r in rigs.values())'
 submit '{"name":"stop","methods":[{"method":"direct","speed_mm_s":1}],"repeats":3}'
 wait_rigs 120 'all(r["phase"] == "insert" and r["probe_mm"] > 5 for r in rigs.values())'
+# The submitted campaign's pause and resume reach every rig's share.
+api POST "/campaigns/$id/pause" >"$T/pause.json"
+[ "$CODE" = 202 ] || fail "pause through the parent: $CODE $(cat "$T/pause.json")"
+[ "$(grep -o 'rig [abc]: ' "$T/pause.json" | wc -l)" = 3 ] || fail "pause: not every rig: $(cat "$T/pause.json")"
+api POST "/campaigns/$id/resume" >/dev/null
+[ "$CODE" = 200 ] || fail "resume through the parent: $CODE"
 api POST /stop-all >/dev/null
 [ "$CODE" = 202 ] || fail "stop-all: $CODE"
 wait_rigs 120 'all(r["probe_mm"] < 0.1 and r["state"] == "idle" for r in rigs.values())'
