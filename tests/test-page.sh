@@ -11,7 +11,10 @@
 #    then a hardware-like rig (probesim --hardware-like --pace 20): its
 #    loading phase is a prompt and the page's sample form confirms the
 #    sample, and probectl status asks for it too (DDS domain 68, port
-#    18168).
+#    18168);
+#  - tests/api/lab.mjs: a lab of three rigs (--sim --rig a,b,c, paced): one
+#    row per rig, a campaign on every rig, the lab-wide stop clicked (DDS
+#    domain 229, port 18670).
 # PAGE_SHOT=prefix keeps screenshots (prefix.png, prefix-alarm.png,
 # prefix-end.png, prefix-loading.png).
 set -eu
@@ -76,4 +79,21 @@ done
 node console.mjs --url http://127.0.0.1:18158 --token-file "$C/token" \
     --hw-url http://127.0.0.1:18168 --hw-token-file "$H/token" \
     ${PAGE_SHOT:+--shot "$PAGE_SHOT"} || api_fail "the console (see $C and $H)"
+
+# A lab: three rigs in one daemon.
+L="$API_DIR/lab"
+mkdir -p "$L"
+"$BUILD/probed" --sim --pace 20 --rig a,b,c --db "$L/p.db" \
+    --http 127.0.0.1:18670 --domain 229 --token-file "$L/token" \
+    > "$L/probed.log" 2>&1 &
+API_PIDS="$API_PIDS $!"
+i=0
+while ! curl -fs http://127.0.0.1:18670/rigs 2>/dev/null | grep -q '"id":"c","kind":"simulated"'; do
+	i=$((i + 1))
+	[ $i -gt 200 ] && api_fail "the lab's daemon did not come up (see $L/probed.log)"
+	sleep 0.1
+done
+# shellcheck disable=SC2086
+node lab.mjs --url http://127.0.0.1:18670 --token-file "$L/token" \
+    ${PAGE_SHOT:+--shot "$PAGE_SHOT-lab.png"} || api_fail "the lab's console (see $L)"
 echo "ok"
