@@ -50,10 +50,22 @@ report_add(const struct store_trial_row *r, void *arg)
 {
 	struct report_acc	*ra = arg;
 	struct report_method	*m;
+	int			 i;
 
 	if (r->method_idx < 0 || r->method_idx >= REPORT_MAX_METHODS)
 		return;
+	/*
+	 * Its method index's slot, unless that holds another method (a lab's
+	 * handed-over share runs one method as its index 0): then the slot of
+	 * the same method, speed and stroke, or a free one.
+	 */
 	m = &ra->ra_m[r->method_idx];
+	for (i = 0; m->rm_used && (strcmp(m->rm_method, r->method) != 0 ||
+	    m->rm_speed != r->speed_mm_s || m->rm_stroke != r->stroke_mm); i++) {
+		if (i == REPORT_MAX_METHODS)
+			return;
+		m = &ra->ra_m[i];
+	}
 	if (!m->rm_used) {
 		m->rm_used = 1;
 		snprintf(m->rm_method, sizeof(m->rm_method), "%s", r->method);

@@ -29,13 +29,21 @@
 	p "_4_1," p "_4_2," p "_4_3," p "_4_4," p "_4_5," p "_4_6," \
 	p "_5_1," p "_5_2," p "_5_3," p "_5_4," p "_5_5," p "_5_6"
 
+/* A campaign's trials: its own and, split over a lab's rigs, its children's. */
+#define QUERY_OF_CAMPAIGN(col, id) \
+	" (" col " = " id " OR " col " IN (SELECT k.id FROM campaigns k" \
+	" WHERE k.parent_id = " id "))"
+
 #define QUERY_CAMPAIGN_COLS \
 	"id, name, operator, status, reason, created_at, started_at," \
 	" ended_at," \
-	" (SELECT count(*) FROM trials t WHERE t.campaign_id = c.id)" \
+	" (SELECT count(*) FROM trials t WHERE" \
+	QUERY_OF_CAMPAIGN("t.campaign_id", "c.id") ")" \
 	"  AS trials_total," \
-	" (SELECT count(*) FROM trials t WHERE t.campaign_id = c.id AND" \
-	"  t.status = 'completed') AS trials_completed"
+	" (SELECT count(*) FROM trials t WHERE" \
+	QUERY_OF_CAMPAIGN("t.campaign_id", "c.id") " AND" \
+	"  t.status = 'completed') AS trials_completed," \
+	" parent_id, rig_id"
 
 #define QUERY_TRIAL_COLS \
 	"id, campaign_id, seq, method_idx, method, speed_mm_s, stroke_mm," \
@@ -46,8 +54,8 @@
 	" complete, gaps AS gaps_json, sha256, flags"
 
 #define QUERY_TRIAL_WHERE \
-	" WHERE (?1 IS NULL OR campaign_id = ?1) AND (?2 IS NULL OR" \
-	" method = ?2) AND (?3 IS NULL OR status = ?3)"
+	" WHERE (?1 IS NULL OR" QUERY_OF_CAMPAIGN("campaign_id", "?1") ")" \
+	" AND (?2 IS NULL OR method = ?2) AND (?3 IS NULL OR status = ?3)"
 
 static const char *const query_sql[QUERY_N] = {
 	[QUERY_CAMPAIGNS] =
@@ -111,9 +119,10 @@ static const char *const query_sql[QUERY_N] = {
 	    " ORDER BY id LIMIT ?2 OFFSET ?3",
 	[QUERY_RESULTS] =
 	    "SELECT id, method_idx, method, speed_mm_s, coalesce(stroke_mm, 0),"
-	    " peak_force_n, work_mj, x53_peak_mm, x53_relax_mm, x53_plateau_mm"
-	    " FROM trials WHERE campaign_id = ?1 AND status = 'completed'"
-	    " ORDER BY seq",
+	    " peak_force_n, work_mj, x53_peak_mm, x53_relax_mm, x53_plateau_mm,"
+	    " coalesce(rig_id, '')"
+	    " FROM trials WHERE" QUERY_OF_CAMPAIGN("campaign_id", "?1")
+	    " AND status = 'completed' ORDER BY campaign_id, seq",
 	[QUERY_METRIC_TRIALS] =
 	    "SELECT method, status, count(*) FROM trials GROUP BY 1, 2"
 	    " ORDER BY 1, 2",

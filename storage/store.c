@@ -265,8 +265,9 @@ static const char *const store_sql[SQL_N] = {
 	    "SELECT id, method_idx, method, speed_mm_s, coalesce(stroke_mm, 0),"
 	    " peak_force_n, work_mj, x53_peak_mm, x53_relax_mm, x53_plateau_mm,"
 	    " depth_mm, hold_s"
-	    " FROM trials WHERE campaign_id = ?1 AND status = 'completed'"
-	    " ORDER BY seq",
+	    " FROM trials WHERE (campaign_id = ?1 OR campaign_id IN (SELECT k.id"
+	    " FROM campaigns k WHERE k.parent_id = ?1)) AND status = 'completed'"
+	    " ORDER BY campaign_id, seq",
 	[SQL_TRIAL_LIST] =
 	    "SELECT id, seq, method_idx, status FROM trials"
 	    " WHERE campaign_id = ?1 ORDER BY seq",

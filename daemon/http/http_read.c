@@ -371,13 +371,92 @@ http_get_campaign(struct http_req *rq, struct MHD_Connection *c)
 }
 
 /* One method's trials, gathered for the summary. */
+/* A lab: one method's trials on one rig (the summary's by_rig). */
+struct http_summary_rig {
+	char	sr_rig[33];
+	size_t	sr_n;
+	double	sr_sum[HTTP_NFIG];
+	size_t	sr_nfin[HTTP_NFIG];
+};
+
 struct http_summary_method {
 	int	sm_used;
 	char	sm_method[16];
 	double	sm_speed, sm_stroke;
 	size_t	sm_n;
 	double	sm_v[HTTP_NFIG][HTTP_SUMMARY_MAX];
+	struct http_summary_rig sm_rigs[STATUS_MAX_RIGS];
+	int	sm_nrigs;
 };
+
+/*
+ * The method slot of a row: its method index, unless that slot holds
+ * another method (a lab's handed-over share runs one method as its index
+ * 0): then the slot of the same method, speed and stroke, or a free one.
+ */
+static int
+http_summary_slot(struct http_summary_method *sm, int midx, const char *meth,
+    double speed, double stroke)
+{
+	int	i;
+
+	for (i = -1; i < CAMPAIGN_MAX_METHODS; i++) {
+		struct http_summary_method *m = &sm[i < 0 ? midx : i];
+
+		if (!m->sm_used || (strcmp(m->sm_method, meth) == 0 &&
+		    m->sm_speed == speed && m->sm_stroke == stroke))
+			return i < 0 ? midx : i;
+	}
+	return -1;
+}
+
+/* Count a row's figures into its rig's entry. */
+static void
+http_summary_rig_add(struct http_summary_method *m, const char *rig,
+    const double *v)
+{
+	struct http_summary_rig	*r = NULL;
+	int			 i;
+
+	if (*rig == '\0')
+		return;
+	for (i = 0; i < m->sm_nrigs && r == NULL; i++)
+		if (strcmp(m->sm_rigs[i].sr_rig, rig) == 0)
+			r = &m->sm_rigs[i];
+	if (r == NULL) {
+		if (m->sm_nrigs == STATUS_MAX_RIGS)
+			return;
+		r = &m->sm_rigs[m->sm_nrigs++];
+		snprintf(r->sr_rig, sizeof(r->sr_rig), "%s", rig);
+	}
+	r->sr_n++;
+	for (i = 0; i < HTTP_NFIG; i++)
+		if (isfinite(v[i])) {
+			r->sr_sum[i] += v[i];
+			r->sr_nfin[i]++;
+		}
+}
+
+/* by_rig: [{"rig", "n", "means": {figure: mean}}] of one method. */
+static json_t *
+http_summary_by_rig(const struct http_summary_method *m)
+{
+	const struct http_summary_rig	*r;
+	json_t				*a = json_array(), *means;
+	int				 i, k;
+
+	for (i = 0; a != NULL && i < m->sm_nrigs; i++) {
+		r = &m->sm_rigs[i];
+		means = json_object();
+		for (k = 0; k < HTTP_NFIG; k++)
+			json_object_set_new(means, http_fig_names[k],
+			    r->sr_nfin[k] > 0 ? json_real(r->sr_sum[k] /
+			    (double)r->sr_nfin[k]) : json_null());
+		json_array_append_new(a, json_pack("{s:s, s:I, s:o}", "rig",
+		    r->sr_rig, "n", (json_int_t)r->sr_n, "means", means));
+	}
+	return a;
+}
 
 static json_t *
 http_stat(const double *v, size_t n, double *mean_out)
@@ -400,12 +479,13 @@ http_stat(const double *v, size_t n, double *mean_out)
 enum MHD_Result
 http_get_summary(struct http_req *rq, struct MHD_Connection *c)
 {
-	static const int		 ncols = 10;
+	static const int		 ncols = 11;
 	struct http_summary_method	*sm = NULL, *m;
 	struct query			*q;
 	struct query_arg		 id = QUERY_INT(rq->rq_id);
 	json_t				*methods = NULL, *jm, *fig, *chg, *st;
 	double				 mean[CAMPAIGN_MAX_METHODS][HTTP_NFIG];
+	double				 row[HTTP_NFIG];
 	int				 rc, exists, i, k, midx, direct = -1;
 	char				 label[64];
 
@@ -430,7 +510,9 @@ http_get_summary(struct http_req *rq, struct MHD_Connection *c)
 		if (query_ncols(q) != ncols)
 			break;
 		midx = (int)query_col_int(q, 1);
-		if (midx < 0 || midx >= CAMPAIGN_MAX_METHODS)
+		if (midx < 0 || midx >= CAMPAIGN_MAX_METHODS ||
+		    (midx = http_summary_slot(sm, midx, query_col_text(q, 2,
+		    NULL), query_col_real(q, 3), query_col_real(q, 4))) < 0)
 			continue;
 		m = &sm[midx];
 		if (!m->sm_used) {
@@ -445,6 +527,9 @@ http_get_summary(struct http_req *rq, struct MHD_Connection *c)
 		for (k = 0; k < HTTP_NFIG; k++)
 			m->sm_v[k][m->sm_n] = query_col_type(q, 5 + k) ==
 			    QUERY_T_NULL ? NAN : query_col_real(q, 5 + k);
+		for (k = 0; k < HTTP_NFIG; k++)
+			row[k] = m->sm_v[k][m->sm_n];
+		http_summary_rig_add(m, query_col_text(q, 10, NULL), row);
 		m->sm_n++;
 	}
 	http_db_put(rq->rq_h, q);
@@ -475,6 +560,8 @@ http_get_summary(struct http_req *rq, struct MHD_Connection *c)
 		    "figures", fig);
 		if (jm == NULL || json_array_append_new(methods, jm) == -1)
 			goto fail;
+		if (m->sm_nrigs > 1)
+			json_object_set_new(jm, "by_rig", http_summary_by_rig(m));
 	}
 	/* The change against direct insertion, in percent of direct. */
 	for (i = 0; i < CAMPAIGN_MAX_METHODS; i++) {
