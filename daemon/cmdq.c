@@ -8,6 +8,7 @@
  * caller gave up first: the loop skips it).
  */
 #include <pthread.h>
+#include <stdatomic.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -277,7 +278,7 @@ probed_post(struct probed *pd, const struct probed_cmd *cmd)
 	}
 	pthread_mutex_unlock(&q->cq_mtx);
 	if (rc == 0)
-		rig_wake(pd->pd_rigs != NULL ? pd->pd_rigs[0].pr_rig : NULL);
+		rig_wake(atomic_load(&pd->pd_wake));
 	else {
 		free(cmd->pcmd_spec);
 		free(cmd->pcmd_campaign);

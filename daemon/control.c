@@ -157,7 +157,7 @@ control_load(struct probed_rig *pr)
 		free(spec);
 		spec = NULL;
 		/* A lab splits a new campaign over its rigs (lab.c (2)). */
-		if (pd->pd_nrigs == 1 || !unbound || strcmp(status, "queued") != 0)
+		if (!pd->pd_lab || !unbound || strcmp(status, "queued") != 0)
 			break;
 		if ((split = lab_split(pr, id, &ev.ce_spec)) == -1)
 			return -1;
@@ -404,7 +404,7 @@ control_core(struct probed *pd, struct probed_rig *pr,
 	    control_sample_doc(pd, c->pcmd_spec, &cc, r) == -1)
 		return;
 	res = core_command(pr->pr_core, &cc, detail, sizeof(detail));
-	if (pd->pd_nrigs > 1)
+	if (pd->pd_lab)
 		control_reply(r, http[res], err[res], "rig %s: %s",
 		    lab_rig_name(pr), detail);
 	else
@@ -517,7 +517,7 @@ control_stop_all(struct probed *pd, const struct probed_cmd *c,
 		one_c.pcmd_id = pr->pr_core->co_camp.cp_id;
 		control_core(pd, pr, &one_c, one_c.pcmd_id != 0 ?
 		    CORE_CMD_ABORT : CORE_CMD_RETRACT, &one);
-		if (pd->pd_nrigs == 1) {
+		if (!pd->pd_lab) {
 			snprintf(d, sizeof(d), "%.200s", one.pr_detail);
 			snprintf(one.pr_detail, sizeof(one.pr_detail), "rig %.32s: "
 			    "%.200s", lab_rig_name(pr), d);
@@ -593,7 +593,7 @@ control_command(struct probed *pd, const struct probed_cmd *c,
 			control_core(pd, run, c, kind, r);
 			break;
 		}
-		if (pd->pd_nrigs > 1 && control_children(pd, c, kind, r))
+		if (pd->pd_lab && control_children(pd, c, kind, r))
 			break;
 		/* FALLTHROUGH */
 	default:
@@ -627,7 +627,7 @@ audit:
 	snprintf(a->pa_action, sizeof(a->pa_action), "%s",
 	    control_cmd_names[c->pcmd_type]);
 	snprintf(a->pa_rig, sizeof(a->pa_rig), "%s", pr != NULL &&
-	    pd->pd_nrigs > 1 ? lab_rig_name(pr) : "");
+	    pd->pd_lab ? lab_rig_name(pr) : "");
 	a->pa_campaign_id = c->pcmd_type == PROBED_CMD_SUBMIT ? r->pr_id :
 	    (c->pcmd_type == PROBED_CMD_DELETE && r->pr_status == 200) ||
 	    r->pr_status == 404 ? 0 : c->pcmd_id;

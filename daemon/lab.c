@@ -28,17 +28,109 @@
  *     the share stays paused on its rig, resumed there.
  */
 #include <inttypes.h>
+#include <stdatomic.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
 #include "campaign_doc.h"
+#include "control.h"
 #include "core.h"
 #include "lab.h"
 #include "log.h"
+#include "loop.h"
 #include "probed.h"
 #include "rig.h"
+#include "simnode.h"
 #include "store.h"
+#include "timeline.h"
+
+#define LAB_SCAN_NS	INT64_C(1000000000)	/* lab_discover(): how often */
+
+int
+lab_open_rig(struct probed *pd, const char *id)
+{
+	struct probed_rig	*pr = &pd->pd_rigs[pd->pd_nrigs];
+	const struct core_config *cf = pd->pd_core_cfg;
+	struct simnode_config	 sc;
+	char			 err[STORE_ERR_LEN];
+	int			 i = pd->pd_nrigs;
+
+	pd->pd_nrigs++;		/* closed by lab_close_rig(), whatever it opened */
+	pr->pr_pd = pd;
+	pr->pr_idx = i;
+	pr->pr_link.lk_pend_t_ns = -1;
+	pr->pr_link.lk_pace = -1;
+	if ((pr->pr_core = calloc(1, sizeof(*pr->pr_core))) == NULL ||
+	    core_init(pr->pr_core, cf) == -1 ||
+	    timeline_open(&pr->pr_timeline) == -1) {
+		log_warnx("out of memory");
+		return -1;
+	}
+	if (rig_open(&pr->pr_rig, pd->pd_cfg.pc_domain, id, err,
+	    sizeof(err)) == -1) {
+		log_warnx("%s", err);
+		return -1;
+	}
+	if (i == 0)
+		atomic_store(&pd->pd_wake, pr->pr_rig);
+	if (!pd->pd_cfg.pc_sim)
+		return 0;
+	memset(&sc, 0, sizeof(sc));
+	simnode_config_default(&sc);
+	sc.sc_domain = pd->pd_cfg.pc_domain;
+	sc.sc_seed = pd->pd_cfg.pc_seed + (uint64_t)i;
+	sc.sc_pace = pd->pd_cfg.pc_pace;
+	snprintf(sc.sc_rig_id, sizeof(sc.sc_rig_id), "%s", id[0] ? id : "sim0");
+	if (simnode_open(&pr->pr_sim, &sc, err, sizeof(err)) == -1 ||
+	    simnode_start_thread(pr->pr_sim) == -1) {
+		log_warnx("%s", err);
+		return -1;
+	}
+	return 0;
+}
+
+void
+lab_close_rig(struct probed_rig *pr)
+{
+	simnode_close(pr->pr_sim);
+	rig_close(pr->pr_rig);
+	core_free(pr->pr_core);
+	free(pr->pr_core);
+	free(pr->pr_link.lk_trial_ids);
+	timeline_close(pr->pr_timeline);
+}
+
+/* --rig '*': open a link for every rig the scan finds, once a second. */
+void
+lab_discover(struct probed *pd, int64_t mono_ns)
+{
+	char	ids[PROBED_MAX_RIGS][33];
+	int	i, k, n;
+
+	if (pd->pd_scan == NULL || mono_ns - pd->pd_scan_mono < LAB_SCAN_NS)
+		return;
+	pd->pd_scan_mono = mono_ns;
+	if ((n = rig_scan_poll(pd->pd_scan, ids, PROBED_MAX_RIGS)) <= 0)
+		return;
+	for (k = 0; k < n && pd->pd_nrigs < PROBED_MAX_RIGS; k++) {
+		for (i = 0; i < pd->pd_nrigs; i++)
+			if (strcmp(lab_rig_name(&pd->pd_rigs[i]), ids[k]) == 0)
+				break;
+		if (i < pd->pd_nrigs)
+			continue;
+		snprintf(pd->pd_cfg.pc_rig_ids[pd->pd_nrigs],
+		    sizeof(pd->pd_cfg.pc_rig_ids[0]), "%.32s", ids[k]);
+		if (lab_open_rig(pd, ids[k]) == -1) {
+			log_warnx("lab: cannot open rig \"%s\"", ids[k]);
+			continue;
+		}
+		status_set_rigs(&pd->pd_status, pd->pd_nrigs);
+		log_info("lab: found rig \"%s\" (%d rigs)", ids[k], pd->pd_nrigs);
+		control_restore_latch(&pd->pd_rigs[pd->pd_nrigs - 1]);
+		loop_effects(&pd->pd_rigs[pd->pd_nrigs - 1]);
+	}
+}
 
 const char *
 lab_rig_name(const struct probed_rig *pr)
@@ -51,7 +143,7 @@ lab_rig_name(const struct probed_rig *pr)
 const char *
 lab_bound(const struct probed_rig *pr)
 {
-	return pr->pr_pd->pd_nrigs > 1 ? lab_rig_name(pr) : NULL;
+	return pr->pr_pd->pd_lab ? lab_rig_name(pr) : NULL;
 }
 
 struct probed_rig *

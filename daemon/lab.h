@@ -12,6 +12,19 @@ struct probed;
 struct probed_rig;
 struct campaign_spec;
 
+/*
+ * Open the lab's next rig: its link (rig id; "" the first that reports),
+ * its core, its time line and, with --sim, its simulator (seed --seed +
+ * its index, so each rig's data is its own and the same in every run).
+ * Whatever it opened is closed by lab_close_rig(), also on failure.
+ * @retval 0 / -1 (logged)
+ */
+int	lab_open_rig(struct probed *pd, const char *id);
+void	lab_close_rig(struct probed_rig *pr);
+
+/* --rig '*': open a link for each rig the scan found since (once a second). */
+void	lab_discover(struct probed *pd, int64_t mono_ns);
+
 /* The rig's id: as it reported, else as configured. */
 const char *lab_rig_name(const struct probed_rig *pr);
 

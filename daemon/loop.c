@@ -61,6 +61,7 @@
 #define LOOP_STALL_NS		INT64_C(500000000)	/* (5): a turn this late */
 #define LOOP_STALL_GRACE_NS	INT64_C(1000000000)	/* (5): judged after */
 #define LOOP_LAB_WAIT		DDS_MSECS(2)	/* loop_wait(): a lab's nap */
+#define LOOP_SETTLE_NS		INT64_C(2000000000)	/* --rig '*': who else comes */
 
 static void		loop_stall_now(struct probed_rig *);
 static dds_duration_t	loop_timeout(const struct probed *);
@@ -325,7 +326,7 @@ loop_effects(struct probed_rig *pr)
 			break;
 		case CORE_FX_CAMPAIGN_STATUS:
 			/* a share paused by the core, not an operator: (lab.c (4)) */
-			if (pd->pd_nrigs > 1 && fx->fx_reason[0] != '\0' &&
+			if (pd->pd_lab && fx->fx_reason[0] != '\0' &&
 			    strcmp(fx->fx_text, "paused") == 0)
 				pr->pr_halted = 1;
 			if (loop_tx(pd) == 0)
@@ -334,7 +335,7 @@ loop_effects(struct probed_rig *pr)
 		case CORE_FX_CAMPAIGN_END:
 			if (pd->pd_nran < PROBED_MAX_RAN)
 				pd->pd_ran[pd->pd_nran++] = fx->fx_campaign;
-			if (pd->pd_nrigs > 1 && loop_tx(pd) == 0)
+			if (pd->pd_lab && loop_tx(pd) == 0)
 				lab_campaign_ended(pd, fx->fx_campaign);
 			break;
 		case CORE_FX_LOAD_CAMPAIGN:
@@ -1091,6 +1092,13 @@ loop_wait(struct probed *pd, dds_duration_t timeout)
 	struct probed_rig	*pr;
 	int			 i, n, total = 0;
 
+	if (pd->pd_nrigs == 0) {	/* --rig '*' before the first rig */
+		struct timespec	ts = { 0, (long)(timeout < LOOP_WAIT ? timeout :
+				    LOOP_WAIT) };
+
+		nanosleep(&ts, NULL);
+		return 0;
+	}
 	if (pd->pd_nrigs == 1)
 		return rig_wait(pd->pd_rigs[0].pr_rig, timeout, &loop_cb,
 		    &pd->pd_rigs[0]);
@@ -1117,16 +1125,26 @@ static int
 loop_wait_rigs(struct probed *pd)
 {
 	int64_t	until = loop_mono_ns() + (int64_t)(pd->pd_cfg.pc_rig_timeout_s *
-		    1e9);
+		    1e9), settle = 0;
 	int	i, seen;
 
-	log_info("waiting for %s%s%s%s", pd->pd_nrigs > 1 ? "rigs " : "a rig",
-	    pd->pd_cfg.pc_rig_id[0] ? " \"" : "", pd->pd_nrigs > 1 ?
-	    "" : pd->pd_cfg.pc_rig_id, pd->pd_cfg.pc_rig_id[0] ? "\"" : "");
+	if (pd->pd_scan != NULL)
+		log_info("looking for every rig on DDS domain %u",
+		    (unsigned)pd->pd_cfg.pc_domain);
+	else
+		log_info("waiting for %s%s%s%s", pd->pd_nrigs > 1 ? "rigs " :
+		    "a rig", pd->pd_cfg.pc_rig_id[0] ? " \"" : "",
+		    pd->pd_nrigs > 1 ? "" : pd->pd_cfg.pc_rig_id,
+		    pd->pd_cfg.pc_rig_id[0] ? "\"" : "");
 	for (;;) {
+		lab_discover(pd, loop_mono_ns());
 		for (i = seen = 0; i < pd->pd_nrigs; i++)
 			seen += pd->pd_rigs[i].pr_link.lk_rig_seen != 0;
-		if (seen == pd->pd_nrigs)
+		/* '*': the rigs found in the first LOOP_SETTLE_NS after one */
+		if (pd->pd_scan != NULL && seen > 0 && settle == 0)
+			settle = loop_mono_ns() + LOOP_SETTLE_NS;
+		if (seen == pd->pd_nrigs && seen > 0 && (pd->pd_scan == NULL ||
+		    loop_mono_ns() > settle))
 			break;
 		if (*pd->pd_stop)
 			return 1;	/* asked to stop before a rig came */
@@ -1260,6 +1278,7 @@ loop_run(struct probed *pd)
 	for (;;) {
 		if (*pd->pd_stop)
 			break;
+		lab_discover(pd, loop_mono_ns());
 		for (i = 0; i < pd->pd_nrigs; i++)
 			loop_mark(&pd->pd_rigs[i], &mark[i]);
 		loop_commit_now = 0;

@@ -12,6 +12,7 @@
 #include <limits.h>
 #include <math.h>
 #include <signal.h>
+#include <stdatomic.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -26,6 +27,7 @@
 #include "feed.h"
 #include "http.h"
 #include "interlock.h"
+#include "lab.h"
 #include "log.h"
 #include "loop.h"
 #include "probed.h"
@@ -62,7 +64,7 @@ static const struct probed_opt {
 	{ "campaign",	 1, OPT_CAMPAIGN,    "FILE",	"queue the campaign in this JSON file" },
 	{ "once",	 0, OPT_ONCE,	     NULL,	"queue the paper's campaign if nothing is unfinished, run the queue dry, print the tables, exit" },
 	{ "domain",	 1, OPT_DOMAIN,	     "N",	"DDS domain id (default 0)" },
-	{ "rig",	 1, OPT_RIG,	     "ID[,ID...]", "command the rig with this id, or each rig of a list at once (default: the first that reports)" },
+	{ "rig",	 1, OPT_RIG,	     "ID[,ID...]", "command the rig with this id, or each rig of a list at once, or '*': every rig on the domain, up to 16 (default: the first that reports)" },
 	{ "dds-security", 1, OPT_DDS_SECURITY, "DIR",	"secure DDS: authenticate, check permissions, encrypt, with DIR from protocol-defs/security/mkcerts" },
 	{ "dds-interface", 1, OPT_DDS_INTERFACE, "ADDR", "DDS on this address or interface instead of loopback (rigs on other hosts)" },
 	{ "dds-peer",	 1, OPT_DDS_PEER,    "ADDR",	"a rig host to discover (unicast; up to 16 times)" },
@@ -147,6 +149,13 @@ probed_parse_rigs(struct probed_config *pc, const char *arg)
 	size_t		 len;
 	int		 i, n = 0;
 
+	if (strcmp(arg, "*") == 0) {
+		pc->pc_discover = 1;
+		pc->pc_nrigs = 0;
+		pc->pc_rig_id[0] = '\0';
+		return;
+	}
+	pc->pc_discover = 0;
 	for (;;) {
 		comma = strchr(p, ',');
 		len = comma != NULL ? (size_t)(comma - p) : strlen(p);
@@ -290,6 +299,9 @@ probed_parse_args(struct probed_config *pc, int argc, char **argv)
 		args_die("probed", "--dds-security with --sim: Cyclone 0.10 "
 		    "refuses the in-process simulator's endpoints; run it as "
 		    "probesim --dds-security DIR");
+	if (pc->pc_sim && pc->pc_discover)
+		args_die("probed", "--rig '*' with --sim: name the simulated rigs "
+		    "(--rig a,b,c)");
 	if (optind < argc)
 		args_die("probed", "unexpected argument \"%s\"", argv[optind]);
 }
@@ -373,61 +385,6 @@ probed_queue_default(struct probed *pd)
 	return control_queue(pd, &cs) == -1 ? -1 : 0;
 }
 
-/*
- * Open rig i of the lab: its link, its core, its time line and, with
- * --sim, its simulator (the first one's seed is --seed; the others' follow
- * it, so every rig's data is its own and the same in every run).
- */
-static int
-probed_open_rig(struct probed *pd, int i, const struct core_config *cf)
-{
-	struct probed_rig	*pr = &pd->pd_rigs[i];
-	struct simnode_config	 sc;
-	const char		*id = pd->pd_cfg.pc_rig_ids[i];
-	char			 err[STORE_ERR_LEN];
-
-	pr->pr_pd = pd;
-	pr->pr_idx = i;
-	pr->pr_link.lk_pend_t_ns = -1;
-	pr->pr_link.lk_pace = -1;
-	if ((pr->pr_core = calloc(1, sizeof(*pr->pr_core))) == NULL ||
-	    core_init(pr->pr_core, cf) == -1 ||
-	    timeline_open(&pr->pr_timeline) == -1) {
-		log_warnx("out of memory");
-		return -1;
-	}
-	if (rig_open(&pr->pr_rig, pd->pd_cfg.pc_domain, id, err,
-	    sizeof(err)) == -1) {
-		log_warnx("%s", err);
-		return -1;
-	}
-	if (!pd->pd_cfg.pc_sim)
-		return 0;
-	memset(&sc, 0, sizeof(sc));
-	simnode_config_default(&sc);
-	sc.sc_domain = pd->pd_cfg.pc_domain;
-	sc.sc_seed = pd->pd_cfg.pc_seed + (uint64_t)i;
-	sc.sc_pace = pd->pd_cfg.pc_pace;
-	snprintf(sc.sc_rig_id, sizeof(sc.sc_rig_id), "%s", id[0] ? id : "sim0");
-	if (simnode_open(&pr->pr_sim, &sc, err, sizeof(err)) == -1 ||
-	    simnode_start_thread(pr->pr_sim) == -1) {
-		log_warnx("%s", err);
-		return -1;
-	}
-	return 0;
-}
-
-static void
-probed_close_rig(struct probed_rig *pr)
-{
-	simnode_close(pr->pr_sim);
-	rig_close(pr->pr_rig);
-	core_free(pr->pr_core);
-	free(pr->pr_core);
-	free(pr->pr_link.lk_trial_ids);
-	timeline_close(pr->pr_timeline);
-}
-
 int
 main(int argc, char **argv)
 {
@@ -459,8 +416,9 @@ main(int argc, char **argv)
 	cf.cf_force_limit_n = pd->pd_cfg.pc_force_limit_n;
 	cf.cf_min_free_mb = pd->pd_cfg.pc_min_free_mb;
 	cf.cf_lease_ns = (int64_t)(pd->pd_cfg.pc_lease_s * 1e9);
-	if ((pd->pd_rigs = calloc((size_t)pd->pd_cfg.pc_nrigs,
-	    sizeof(*pd->pd_rigs))) == NULL) {
+	pd->pd_lab = pd->pd_cfg.pc_nrigs > 1 || pd->pd_cfg.pc_discover;
+	if ((pd->pd_rigs = calloc(pd->pd_cfg.pc_discover ? PROBED_MAX_RIGS :
+	    (size_t)pd->pd_cfg.pc_nrigs, sizeof(*pd->pd_rigs))) == NULL) {
 		log_warnx("out of memory");
 		goto out;
 	}
@@ -478,6 +436,7 @@ main(int argc, char **argv)
 		goto out;
 	}
 	status_set_rigs(&pd->pd_status, pd->pd_cfg.pc_nrigs);
+	atomic_init(&pd->pd_wake, NULL);
 	if (feed_open(&pd->pd_feed, 4096) == -1) {
 		log_warnx("cannot allocate the live feed");
 		goto out;
@@ -494,11 +453,15 @@ main(int argc, char **argv)
 	if (store_open_note(pd->pd_store) != NULL)
 		log_warnx("database %s: %s", pd->pd_cfg.pc_db,
 		    store_open_note(pd->pd_store));
-	for (i = 0; i < pd->pd_cfg.pc_nrigs; i++, pd->pd_nrigs++)
-		if (probed_open_rig(pd, i, &cf) == -1) {
-			pd->pd_nrigs++;	/* closed below, whatever it opened */
+	pd->pd_core_cfg = &cf;
+	for (i = 0; i < pd->pd_cfg.pc_nrigs; i++)
+		if (lab_open_rig(pd, pd->pd_cfg.pc_rig_ids[i]) == -1)
 			goto out;
-		}
+	if (pd->pd_cfg.pc_discover && rig_scan_open(&pd->pd_scan,
+	    pd->pd_cfg.pc_domain, err, sizeof(err)) == -1) {
+		log_warnx("%s", err);
+		goto out;
+	}
 	if (http_open(&pd->pd_http, pd, pd->pd_cfg.pc_http_addr,
 	    pd->pd_cfg.pc_http_port, err, sizeof(err)) == -1) {
 		log_warnx("%s", err);
@@ -550,7 +513,8 @@ out:
 	cmdq_close(&pd->pd_cmdq);	/* no write waits for a loop that is gone */
 	http_close(pd->pd_http);
 	for (i = 0; pd->pd_rigs != NULL && i < pd->pd_nrigs; i++)
-		probed_close_rig(&pd->pd_rigs[i]);
+		lab_close_rig(&pd->pd_rigs[i]);
+	rig_scan_close(pd->pd_scan);
 	free(pd->pd_rigs);
 	store_close(pd->pd_store);
 	dbfile_close(pd->pd_dbfile);	/* after the store: see dbfile.h */

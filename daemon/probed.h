@@ -48,6 +48,7 @@ struct probed_config {
 	char		pc_rig_id[33];		/* the first rig's; "" = the first that reports */
 	char		pc_rig_ids[PROBED_MAX_RIGS][33];	/* --rig-id a,b,c */
 	int		pc_nrigs;		/* 1 unless a list was given */
+	int		pc_discover;		/* --rig '*': every rig on the domain */
 	int		pc_verbose;
 	double		pc_rig_timeout_s;	/* wall time to wait for a rig */
 	char		pc_token_file[512];	/* bearer token; "" = beside the db */
@@ -150,6 +151,8 @@ struct probed_link {
 };
 
 struct core;
+struct core_config;
+struct rig_scan;
 struct probed;
 
 /*
@@ -203,8 +206,13 @@ struct probed {
 	struct probed_cmdq	 pd_cmdq;
 	volatile sig_atomic_t	*pd_stop;	/* set by the signal handler */
 	/* the lab: one rig link and one core per rig */
-	struct probed_rig	*pd_rigs;
+	struct probed_rig	*pd_rigs;		/* PROBED_MAX_RIGS when discovering */
 	int			 pd_nrigs;
+	int			 pd_lab;	/* a lab: several rigs, or --rig '*' */
+	struct rig_scan		*pd_scan;	/* --rig '*': finds the rigs */
+	int64_t			 pd_scan_mono;	/* monotonic ns of the last scan */
+	struct core_config	*pd_core_cfg;	/* each new rig's core's */
+	struct rig *_Atomic	 pd_wake;	/* the rig link HTTP wakes (cmdq.c) */
 	unsigned int		 pd_wait_next;	/* loop_wait(): whose turn to nap on */
 	/* the writer's transaction (loop.c (3)) */
 	int			 pd_dirty;	/* uncommitted writes */

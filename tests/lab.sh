@@ -12,6 +12,8 @@
 #  3. The lab-wide stop (POST /stop-all) stops all three in mid-insertion
 #     and retracts each: every probe back at the surface, every share and
 #     the parent aborted.
+#  4. --rig '*' finds every rig on the domain (by its partition) and
+#     splits a campaign over the rigs it found.
 # Every wait is for a condition, with a generous bound.
 set -eu
 . "$(dirname "$0")/lib.sh"
@@ -158,3 +160,17 @@ wait_for 60 "SELECT status FROM campaigns WHERE id = $id" aborted
 [ "$(q "SELECT count(*) FROM trials WHERE status = 'aborted'")" = 3 ] ||
 	fail "not one aborted trial per rig: $(q "SELECT rig_id, status FROM trials")"
 echo "ok: the lab-wide stop stopped all three rigs in mid-insertion and retracted each"
+stop_all_procs
+
+# --- 4: --rig '*' finds every rig on the domain ------------------------------------
+mkdir -p "$T/find"
+DB="$T/find/probed.db"
+start_sim SA --rig x1 --seed 41
+start_sim SB --rig x2 --seed 42
+start_daemon_any --rig '*'
+wait_rigs 60 'set(rigs) == {"x1", "x2"} and all(r["kind"] for r in rigs.values())'
+submit '{"name":"found","methods":[{"method":"direct","speed_mm_s":2}],"depth_mm":10,"hold_s":1,"repeats":2}'
+wait_for 120 "SELECT status FROM campaigns WHERE id = $id" completed
+[ "$(q "SELECT group_concat(rig_id, ',') FROM (SELECT rig_id FROM campaigns WHERE parent_id = $id ORDER BY rig_id)")" = x1,x2 ] ||
+	fail "not split over the rigs found: $(q "SELECT id, rig_id, status FROM campaigns")"
+echo "ok: --rig '*' found rigs x1 and x2 and split the campaign over them"
