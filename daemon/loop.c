@@ -448,13 +448,14 @@ loop_do_force(void *arg, const probe_ForceSample *s, int64_t rx_ns,
 	struct probed_rig	*pr = arg;
 	struct probed		*pd = pr->pr_pd;
 	struct probed_link	*lk = &pr->pr_link;
-	char			 detail[96];
+	char			 detail[160];
 
 	if (s->t_ns - lk->lk_feed_force_t_ns >= LOOP_FEED_FORCE_NS &&
 	    core_trial_active(pr->pr_core) && isfinite(s->force_n)) {
-		snprintf(detail, sizeof(detail), "{\"trial_id\":%" PRId64
-		    ",\"t_ns\":%" PRId64 ",\"force_n\":%.5f}",
-		    loop_trial_id(pr), s->t_ns, s->force_n -
+		/* rig ids are [A-Za-z0-9_.-] (rig.h): safe in JSON as they are */
+		snprintf(detail, sizeof(detail), "{\"rig\":\"%s\",\"trial_id\":%"
+		    PRId64 ",\"t_ns\":%" PRId64 ",\"force_n\":%.5f}",
+		    lab_rig_name(pr), loop_trial_id(pr), s->t_ns, s->force_n -
 		    pr->pr_core->co_trial.tr_tare_n_value);
 		(void)feed_push(pd->pd_feed, "force", detail);
 		lk->lk_feed_force_t_ns = s->t_ns;
