@@ -20,6 +20,16 @@
 set -eu
 . "$(dirname "$0")/api/daemon.sh"
 
+# wait_up URL PATTERN TRIES WHAT: until URL's body matches PATTERN (0.1 s apart).
+wait_up() {
+	i=0
+	while ! curl -fs "$1" 2>/dev/null | grep -q "$2"; do
+		i=$((i + 1))
+		[ $i -gt "$3" ] && api_fail "$4"
+		sleep 0.1
+	done
+}
+
 command -v chromium >/dev/null || api_fail "chromium is not installed (.ci/install-deps)"
 api_npm
 api_start 18148 48
@@ -35,12 +45,8 @@ mkdir -p "$C"
     --http 127.0.0.1:18158 --domain 58 --token-file "$C/token" \
     > "$C/probed.log" 2>&1 &
 API_PIDS="$API_PIDS $!"
-i=0
-while ! curl -fs http://127.0.0.1:18158/status 2>/dev/null | grep -q '"idle"'; do
-	i=$((i + 1))
-	[ $i -gt 100 ] && api_fail "the console's daemon did not come up (see $C/probed.log)"
-	sleep 0.1
-done
+wait_up http://127.0.0.1:18158/status '"idle"' 100 \
+    "the console's daemon did not come up (see $C/probed.log)"
 H="$API_DIR/hardware"
 mkdir -p "$H"
 "$BUILD/probesim" --hardware-like --pace 20 --seed 11 --domain 68 \
@@ -49,12 +55,8 @@ API_PIDS="$API_PIDS $!"
 "$BUILD/probed" --db "$H/p.db" --http 127.0.0.1:18168 --domain 68 \
     --token-file "$H/token" > "$H/probed.log" 2>&1 &
 API_PIDS="$API_PIDS $!"
-i=0
-while ! curl -fs http://127.0.0.1:18168/status 2>/dev/null | grep -q '"hardware"'; do
-	i=$((i + 1))
-	[ $i -gt 200 ] && api_fail "the hardware-like rig did not come up (see $H)"
-	sleep 0.1
-done
+wait_up http://127.0.0.1:18168/status '"hardware"' 200 \
+    "the hardware-like rig did not come up (see $H)"
 # probectl says the same: the loading phase asks for a sample
 ctl() { "$BUILD/probectl" --url http://127.0.0.1:18168 --token-file "$H/token" "$@"; }
 echo '{"name":"ctl hw","repeats":1,"hold_s":1,"depth_mm":5,"methods":[{"method":"direct"}]}' |
@@ -87,12 +89,8 @@ mkdir -p "$L"
     --http 127.0.0.1:18670 --domain 229 --token-file "$L/token" \
     > "$L/probed.log" 2>&1 &
 API_PIDS="$API_PIDS $!"
-i=0
-while ! curl -fs http://127.0.0.1:18670/rigs 2>/dev/null | grep -q '"id":"c","kind":"simulated"'; do
-	i=$((i + 1))
-	[ $i -gt 200 ] && api_fail "the lab's daemon did not come up (see $L/probed.log)"
-	sleep 0.1
-done
+wait_up http://127.0.0.1:18670/rigs '"id":"c","kind":"simulated"' 200 \
+    "the lab's daemon did not come up (see $L/probed.log)"
 # shellcheck disable=SC2086
 node lab.mjs --url http://127.0.0.1:18670 --token-file "$L/token" \
     ${PAGE_SHOT:+--shot "$PAGE_SHOT-lab.png"} || api_fail "the lab's console (see $L)"
