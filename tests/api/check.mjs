@@ -117,6 +117,7 @@ await req("GET", "/status", { headers: { "If-None-Match": st.headers.get("etag")
 await req("GET", "/", { expect: 200 });
 await req("GET", "/index.html", { expect: 200 });
 await req("GET", "/metrics", { expect: 200 });
+await req("GET", "/rigs", { expect: 200 });
 await req("GET", "/openapi.json", { expect: 200 });
 await req("GET", "/campaigns", { expect: 200 });
 await req("GET", "/campaigns?status=completed&limit=5", { expect: 200 });
@@ -174,6 +175,8 @@ const bad = [
 	["POST", "/samples", { body: { id: "s" } }, 401],
 	["POST", "/safety/ack", {}, 401],
 	["POST", "/rig/retract", {}, 401],
+	["POST", "/stop-all", {}, 401],
+	["POST", "/rig/retract?rig=nope", { auth: true }, 404],
 	["POST", "/campaigns", { body: SHORT, headers: { Authorization: "Bearer nope" } }, 401],
 	["GET", "/campaigns/999", {}, 404],
 	["GET", "/campaigns/999/summary", {}, 404],
@@ -220,6 +223,9 @@ await req("POST", `/campaigns/${b}/stop`, { auth: true, expect: 200 });
 await req("DELETE", `/campaigns/${c2}`, { auth: true, expect: 200 });
 await req("POST", `/campaigns/${a}/abort`, { body: { note: "check over" }, auth: true, expect: [200, 202] });
 await waitStatus(a, "aborted");
+await waitIdle();
+// the lab-wide stop on a one-rig daemon: that rig stops and retracts
+await req("POST", "/stop-all", { auth: true, expect: 202 });
 await waitIdle();
 {
 	const au = await req("GET", `/audit?campaign=${a}`, { expect: 200 });
