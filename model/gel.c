@@ -249,6 +249,7 @@ gel_law(const struct gel_const *gc, double len, double wk,
 	fl->fl_viscous_n_s_m = gc->gc_viscous_pa_s_m * area;
 	fl->fl_stribeck_m_s = gc->gc_stribeck_m_s;
 	fl->fl_stick_m_s = gc->gc_stick_m_s;
+	fl->fl_rate_exp = gc->gc_rate_exp;
 }
 
 static double
@@ -310,13 +311,13 @@ static void
 gel_slip_lin(const struct friction_law *fl, int cs, double vh, double dp,
     double q_old, double dt, double *c0, double *c1)
 {
-	double	sg = cs == GEL_C_SLIP_POS ? 1.0 : -1.0, d, f;
+	double	sg = cs == GEL_C_SLIP_POS ? 1.0 : -1.0, d, f, dr;
 
 	if (sg * vh < fl->fl_stick_m_s)
 		vh = sg * fl->fl_stick_m_s;
-	friction_slip_both(fl, vh, &f, &d);
-	if (d < fl->fl_viscous_n_s_m)
-		d = fl->fl_viscous_n_s_m;	/* no negative stiffness */
+	friction_slip_both(fl, vh, &f, &d, &dr);
+	if (d < dr)
+		d = dr;		/* no negative stiffness */
 	/* v = (dp - (q - q_old)) / dt */
 	*c1 = d / dt;
 	*c0 = f - d * vh + d * (dp + q_old) / dt;

@@ -36,8 +36,12 @@ double	rng_lognormal1(struct rng *r, double cv);	/* mean 1, CV cv */
  * A friction element's levels for its present contact area.  The sliding
  * force at relative velocity v (segment minus tissue) is
  *
- *     F(v) = sgn(v) [F_C + (F_brk - F_C) exp(-(v / v_St)^2)] + f v,
+ *     F(v) = sgn(v) [F_C + (F_brk - F_C) exp(-(v / v_St)^2)] + R(v),
+ *     R(v) = f v_ref sgn(v) (|v| / v_ref)^n,   v_ref = FRICTION_VREF,
  *
+ * the rate term R: linear viscous friction f v when n = 1, the sub-linear
+ * rise of hydrogel friction with sliding speed when n < 1 (f is then the
+ * slope of the linear term that gives the same force at v_ref),
  * and a stuck element holds any force up to F_brk times its grip factor;
  * a sliding element whose |v| falls inside the stick band v_stick sticks.
  */
@@ -47,60 +51,92 @@ struct friction_law {
 	double	fl_viscous_n_s_m;	/* f */
 	double	fl_stribeck_m_s;	/* v_St */
 	double	fl_stick_m_s;		/* v_stick */
+	double	fl_rate_exp;		/* n, 1 = linear viscous */
 };
+
+/* The rate term's reference speed: 1 mm/s, the paper's insertion speed. */
+#define FRICTION_VREF	1.0e-3
 
 /* Beyond 6 Stribeck velocities the Stribeck term is below 3e-16 of itself. */
 #define FRICTION_XMAX	6.0
 
 /*
+ * The rate term R(v) and its slope dR/dv (> 0 at v != 0).  n = 1 takes the
+ * plain f v, bit for bit what the linear law always gave.
+ */
+static inline void
+friction_rate(const struct friction_law *fl, double v, double *r,
+    double *slope)
+{
+	double	a, e;
+
+	if (fl->fl_rate_exp == 1.0) {
+		*r = fl->fl_viscous_n_s_m * v;
+		*slope = fl->fl_viscous_n_s_m;
+		return;
+	}
+	a = fabs(v) / FRICTION_VREF;
+	e = a > 0 ? exp(fl->fl_rate_exp * log(a)) : 0;
+	*r = fl->fl_viscous_n_s_m * FRICTION_VREF * (v >= 0 ? e : -e);
+	*slope = a > 0 ? fl->fl_viscous_n_s_m * fl->fl_rate_exp * e / a :
+	    fl->fl_viscous_n_s_m;
+}
+
+/*
  * Sliding force at relative velocity v (segment minus tissue, m/s):
- * sgn(v) [F_C + (F_brk - F_C) exp(-(v / v_St)^2)] + f v.  F(0+) = F_brk,
- * the breakaway level; F -> F_C + f v at speeds well above v_St.
+ * sgn(v) [F_C + (F_brk - F_C) exp(-(v / v_St)^2)] + R(v).  F(0+) = F_brk,
+ * the breakaway level; F -> F_C + R(v) at speeds well above v_St.
  */
 static inline double
 friction_slip_force(const struct friction_law *fl, double v)
 {
-	double	a = fabs(v), x, g;
+	double	a = fabs(v), x, g, r, d;
 
 	x = a / fl->fl_stribeck_m_s;
 	g = fl->fl_coulomb_n;
 	if (x < FRICTION_XMAX)
 		g += (fl->fl_breakaway_n - fl->fl_coulomb_n) * exp(-x * x);
-	return (v >= 0 ? g : -g) + fl->fl_viscous_n_s_m * v;
+	friction_rate(fl, v, &r, &d);
+	return (v >= 0 ? g : -g) + r;
 }
 
 /* dF/dv of the sliding force at v != 0. */
 static inline double
 friction_slip_slope(const struct friction_law *fl, double v)
 {
-	double	x = fabs(v) / fl->fl_stribeck_m_s;
+	double	x = fabs(v) / fl->fl_stribeck_m_s, r, d;
 
+	friction_rate(fl, v, &r, &d);
 	if (x >= FRICTION_XMAX)
-		return fl->fl_viscous_n_s_m;
+		return d;
 	return (fl->fl_breakaway_n - fl->fl_coulomb_n) * exp(-x * x) *
-	    (-2.0 * x / fl->fl_stribeck_m_s) + fl->fl_viscous_n_s_m;
+	    (-2.0 * x / fl->fl_stribeck_m_s) + d;
 }
 
 /*
- * Both at once, with one exp(): the same values, bit for bit, as
- * friction_slip_force(fl, v) and friction_slip_slope(fl, v).
+ * Both at once, with one exp() for the Stribeck term: the same values,
+ * bit for bit, as friction_slip_force(fl, v) and friction_slip_slope(fl,
+ * v); rate_slope gets dR/dv alone (the slope without the falling Stribeck
+ * branch).
  */
 static inline void
 friction_slip_both(const struct friction_law *fl, double v, double *force,
-    double *slope)
+    double *slope, double *rate_slope)
 {
-	double	a = fabs(v), x, g, e;
+	double	a = fabs(v), x, g, e, r, d;
 
 	x = a / fl->fl_stribeck_m_s;
 	g = fl->fl_coulomb_n;
+	friction_rate(fl, v, &r, &d);
 	if (x < FRICTION_XMAX) {
 		e = exp(-x * x);
 		g += (fl->fl_breakaway_n - fl->fl_coulomb_n) * e;
 		*slope = (fl->fl_breakaway_n - fl->fl_coulomb_n) * e *
-		    (-2.0 * x / fl->fl_stribeck_m_s) + fl->fl_viscous_n_s_m;
+		    (-2.0 * x / fl->fl_stribeck_m_s) + d;
 	} else
-		*slope = fl->fl_viscous_n_s_m;
-	*force = (v >= 0 ? g : -g) + fl->fl_viscous_n_s_m * v;
+		*slope = d;
+	*rate_slope = d;
+	*force = (v >= 0 ? g : -g) + r;
 }
 
 int	friction_holds(const struct friction_law *fl, double grip,
@@ -201,6 +237,7 @@ struct gel_const {
 	double	gc_coulomb_pa;
 	double	gc_breakaway_pa;
 	double	gc_viscous_pa_s_m;
+	double	gc_rate_exp;		/* the rate term's exponent n */
 	double	gc_stribeck_m_s;
 	double	gc_stick_m_s;
 	double	gc_grip_inf;

@@ -70,6 +70,7 @@ struct model_params {
 	double	mp_y_split;		/* radial push a lone quarter tip leaves to its cut, 1, [C] */
 	double	mp_weak_inf;		/* interface friction left after long sliding, 1, [C] */
 	double	mp_weak_m;		/* slid distance of that run-in, m, [C] */
+	double	mp_rate_exp;		/* friction's rate term ~ v^n (1: linear viscous), 1, [C] */
 };
 
 /*

@@ -12,8 +12,11 @@ set -eu
 BUILD=${BUILD:-build}
 T=${TEST_TMP:-$(mktemp -d)}
 fail() { echo "FAIL: $*"; exit 1; }
-"$BUILD/probed" --sim --once --db "$T/run.db" --domain 141 \
-    --http 127.0.0.1:18441 >"$T/out" 2>"$T/log" || { tail "$T/log"; fail "probed"; }
+# The DDS domain and HTTP port: this script's own (141, 18441) unless
+# MC_DOMAIN / MC_PORT name another (a session's reserved range); MC_SEED
+# runs a replicate (the daemon's default seed is 1).
+"$BUILD/probed" --sim --once --db "$T/run.db" --domain "${MC_DOMAIN:-141}" \
+    --http "127.0.0.1:${MC_PORT:-18441}" ${MC_SEED:+--seed "$MC_SEED"} >"$T/out" 2>"$T/log" || { tail "$T/log"; fail "probed"; }
 KNOWN=$(sed -n 's/^known: *//p' "$0")
 set --
 for k in $KNOWN; do set -- "$@" --expect-fail "$k"; done

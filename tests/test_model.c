@@ -96,7 +96,7 @@ test_drive(struct model *m, const struct plan_spec *ps, uint32_t index,
 static void
 test_friction_slip_closed_form(void **state)
 {
-	struct friction_law	fl = { 0.010, 0.015, 2.0, 1e-4, 1e-5 };
+	struct friction_law	fl = { 0.010, 0.015, 2.0, 1e-4, 1e-5, 1.0 };
 	static const double	v[] = { 1e-5, 5e-5, 1e-4, 3e-4, 1e-3, 4e-3,
 	    -2e-4, -1e-3 };
 	double			a, want;
@@ -121,10 +121,40 @@ test_friction_slip_closed_form(void **state)
 	    fabs(a) + 1e-6);
 }
 
+/*
+ * The sub-linear rate term: f v_ref (|v| / v_ref)^n, so the force at v_ref
+ * is the linear law's, at 4 v_ref only 4^n of its rate part; its slope is
+ * the derivative, and no negative stiffness hides in it.
+ */
+static void
+test_friction_rate_power_law(void **state)
+{
+	struct friction_law	fl = { 0.010, 0.012, 2.0, 1e-4, 1e-5, 0.5 };
+	struct friction_law	lin = fl;
+	double			want, a, f, d, dr;
+
+	(void)state;
+	lin.fl_rate_exp = 1.0;
+	assert_true(fabs(friction_slip_force(&fl, FRICTION_VREF) -
+	    friction_slip_force(&lin, FRICTION_VREF)) < 1e-15);
+	want = 0.010 + 2.0 * FRICTION_VREF * 2.0;	/* 4^0.5 = 2 */
+	assert_true(fabs(friction_slip_force(&fl, 4 * FRICTION_VREF) - want) <
+	    1e-12);
+	assert_true(fabs(friction_slip_force(&fl, -4 * FRICTION_VREF) +
+	    want) < 1e-12);
+	a = (friction_slip_force(&fl, 2.0001e-3) -
+	    friction_slip_force(&fl, 1.9999e-3)) / 2e-7;
+	assert_true(fabs(friction_slip_slope(&fl, 2e-3) - a) < 1e-4 * a);
+	friction_slip_both(&fl, 2e-3, &f, &d, &dr);
+	assert_true(f == friction_slip_force(&fl, 2e-3));
+	assert_true(d == friction_slip_slope(&fl, 2e-3));
+	assert_true(dr > 0 && dr >= d - 1e-12);
+}
+
 static void
 test_friction_stick_breakaway(void **state)
 {
-	struct friction_law	fl = { 0.010, 0.015, 2.0, 1e-4, 1e-5 };
+	struct friction_law	fl = { 0.010, 0.015, 2.0, 1e-4, 1e-5, 1.0 };
 
 	(void)state;
 	assert_true(friction_holds(&fl, 1.0, 0.0));
@@ -431,6 +461,7 @@ main(void)
 {
 	const struct CMUnitTest tests[] = {
 		cmocka_unit_test(test_friction_slip_closed_form),
+		cmocka_unit_test(test_friction_rate_power_law),
 		cmocka_unit_test(test_friction_stick_breakaway),
 		cmocka_unit_test(test_kelvin_step_relaxation),
 		cmocka_unit_test(test_kelvin_creep),

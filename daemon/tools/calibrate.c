@@ -511,13 +511,15 @@ struct calib_free {
 
 /*
  * The default structure's fit (the feasibility study's mechanism: static
- * friction below sliding, see model/README.md), on its original bounds.
+ * friction below sliding, see model/README.md), on its original bounds,
+ * with the friction's rate exponent beside them.
  */
 static const struct calib_free calib_free_default[] = {
 	{ "shear_mod_pa",	100,	5000 },
 	{ "coulomb_pa",		10,	5000 },
 	{ "breakaway_pa",	10,	5000 },
 	{ "viscous_pa_s_m",	1e3,	1e7 },
+	{ "rate_exp",		0.2,	1.0 },	/* hydrogel: sub-linear in speed */
 	{ "g_inf",		0.05,	0.95 },
 	{ "relax_time_s",	1,	600 },
 	{ "grip_inf",		0.3,	1.0 },
@@ -541,6 +543,7 @@ static const struct calib_free calib_free_stribeck[] = {
 	{ "coulomb_pa",		50,	2000 },
 	{ "static_ratio",	1.05,	3.0 },	/* breakaway / Coulomb */
 	{ "viscous_pa_s_m",	1e3,	1e6 },
+	{ "rate_exp",		0.2,	1.0 },	/* hydrogel: sub-linear in speed */
 	{ "stribeck_m_s",	5e-5,	2e-2 },	/* hydrogel friction transition */
 	{ "g_inf",		0.2,	0.97 },
 	{ "relax_time_s",	1,	300 },
@@ -553,6 +556,9 @@ static const struct calib_free calib_free_stribeck[] = {
 	{ "y_split",		0.02,	0.6 },
 	{ "weak_inf",		0.1,	0.9 },
 	{ "weak_m",		2e-3,	0.1 },
+	/* the shear-lag profile's energy-consistent area (model/README.md) */
+	{ "bulk_area_m2",	1.2e-4,	6e-4 },
+	{ "circ_coupling",	0.1,	3.0 },
 };
 
 static const struct calib_free	*calib_free = calib_free_default;
@@ -561,7 +567,8 @@ static size_t			 calib_nfree = sizeof(calib_free_default) /
 #define CALIB_NFREE_MAX	20
 
 #define CALIB_NSHAPE	27
-#define CALIB_SHAPE_W	3.0	/* shapes weigh a third of a table cell */
+/* Shapes weigh a third of a table cell, unless -w says otherwise. */
+static double			 calib_shape_w = 3.0;
 #define CALIB_TABLE1_W	2.0	/* Table I cells weigh double */
 #define CALIB_NRES	(CALIB_NMETH * 5 + 1 + CALIB_NSHAPE)
 #define CALIB_ONSET_S	7.0	/* the paper, III.B */
@@ -646,13 +653,13 @@ calib_residuals(const struct calib_fig mean[CALIB_NMETH], double *r)
 	 * Shapes (the paper's observations; tests/tools/model_curves.py
 	 * checks them on the recorded data).  Hinges are 0 when they hold.
 	 */
-#define HINGE(x, sc) r[j++] = (x) > 0 ? (x) / (sc) / CALIB_SHAPE_W : 0
+#define HINGE(x, sc) r[j++] = (x) > 0 ? (x) / (sc) / calib_shape_w : 0
 	for (k = 0; k < CALIB_NMETH; k++) {
 		double	m = (mean[0].cf_hold + mean[1].cf_hold +
 		    mean[2].cf_hold) / 3;
 
-		r[j++] = mean[k].cf_rise53 / 0.50 / CALIB_SHAPE_W;	/* plateau */
-		r[j++] = mean[k].cf_rise13 / 0.50 / CALIB_SHAPE_W;
+		r[j++] = mean[k].cf_rise53 / 0.50 / calib_shape_w;	/* plateau */
+		r[j++] = mean[k].cf_rise13 / 0.50 / calib_shape_w;
 		HINGE(1.02 - mean[k].cf_grad, 0.05);	/* [5,3] largest */
 		HINGE(mean[k].cf_d13 - mean[k].cf_d53 + 1, 10.0);
 		if (k == 0)				/* Y either side of 1.5 */
@@ -661,7 +668,7 @@ calib_residuals(const struct calib_fig mean[CALIB_NMETH], double *r)
 			HINGE(mean[k].cf_ycomp - 1.45, 0.05);
 		HINGE(mean[k].cf_yrel - 0.95, 0.02);	/* Y relaxes */
 		HINGE(mean[k].cf_step - 0.007, 0.003);	/* no step */
-		r[j++] = (mean[k].cf_hold - m) / 0.05 / CALIB_SHAPE_W;
+		r[j++] = (mean[k].cf_hold - m) / 0.05 / calib_shape_w;
 		HINGE(0.6 - mean[k].cf_drop53, 0.1);	/* immediate drop */
 	}
 #undef HINGE
@@ -895,7 +902,7 @@ calib_print_residuals(const struct calib_fig mean[CALIB_NMETH])
 	}
 	printf("residuals (model - paper) / SD (r1 peak, work: / 5%% of the "
 	    "value); shapes: hinge / scale / %g (0 when the observation "
-	    "holds):\n", CALIB_SHAPE_W);
+	    "holds):\n", calib_shape_w);
 	for (k = 0; k < CALIB_NMETH; k++) {
 		printf("  %-16s", calib_targets[k].ct_name);
 		for (j = 0; j < 5; j++) {
@@ -1025,7 +1032,7 @@ main(int argc, char *argv[])
 	int			 iters = 30;
 
 	model_params_default(&p);
-	while ((ch = getopt(argc, argv, "d:ei:n:p:st")) != -1) {
+	while ((ch = getopt(argc, argv, "d:ei:n:p:stw:")) != -1) {
 		switch (ch) {
 		case 'd':
 			mode = ch;
@@ -1042,6 +1049,13 @@ main(int argc, char *argv[])
 			break;
 		case 'i':
 			iters = atoi(optarg);
+			break;
+		case 'w':
+			calib_shape_w = atof(optarg);
+			if (!(calib_shape_w > 0)) {
+				fprintf(stderr, "calibrate: -w > 0\n");
+				return 2;
+			}
 			break;
 		case 's':
 			calib_free = calib_free_stribeck;
@@ -1072,7 +1086,7 @@ main(int argc, char *argv[])
 			}
 			break;
 		default:
-			fprintf(stderr, "usage: calibrate [-e | -t | -d method] [-s] [-i iters] [-n reps] "
+			fprintf(stderr, "usage: calibrate [-e | -t | -d method] [-s] [-i iters] [-n reps] [-w shape_w] "
 			    "[-p name=value ...]\n");
 			return 2;
 		}
