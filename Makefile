@@ -158,6 +158,11 @@ $(BUILD)/tools/%: $(call obj,tests/tools/%.c) $(LIBS)
 # carrying -fsanitize=fuzzer-no-link (see `fuzz` below).
 # Cyclone's CDR stream header uses GNU asm: that harness is gnu11.
 $(BUILD)/obj/tests/fuzz/fuzz_rig_topics.o: ALL_CFLAGS += -std=gnu11
+# The simulator's own objects at -O3 (issue 14): about 17% fewer
+# instructions per trial, output bit for bit the same as at -O2 (make
+# bench's digests); `make MODEL_OPT=` builds them with CFLAGS alone.
+MODEL_OPT ?= -O3
+$(call obj,$(MODEL_SRC)): ALL_CFLAGS += $(MODEL_OPT)
 
 $(BUILD)/fuzz/%: $(call obj,tests/fuzz/%.c) $(LIBS)
 	$(call say,LD,$@)
