@@ -108,9 +108,18 @@ model_gel_const(struct model *m)
 	gc->gc_g_inf = p->mp_g_inf;
 	gc->gc_tau_s = sm->ms_relax_time_s;
 	gc->gc_coulomb_pa = p->mp_coulomb_pa * sm->ms_friction_scale;
-	/* The static level varies on its own beside the sliding one. */
-	gc->gc_breakaway_pa = p->mp_breakaway_pa * sm->ms_friction_scale *
-	    sm->ms_static_scale;
+	/*
+	 * The static level varies on its own beside the sliding one: in a
+	 * Stribeck law (breakaway above Coulomb) the excess varies, so no
+	 * sample falls below its Coulomb level; otherwise the level itself.
+	 */
+	if (p->mp_breakaway_pa > p->mp_coulomb_pa)
+		gc->gc_breakaway_pa = gc->gc_coulomb_pa + (p->mp_breakaway_pa -
+		    p->mp_coulomb_pa) * sm->ms_friction_scale *
+		    sm->ms_static_scale;
+	else
+		gc->gc_breakaway_pa = p->mp_breakaway_pa *
+		    sm->ms_friction_scale * sm->ms_static_scale;
 	gc->gc_viscous_pa_s_m = p->mp_viscous_pa_s_m * sm->ms_friction_scale;
 	gc->gc_rate_exp = p->mp_rate_exp;
 	gc->gc_stribeck_m_s = p->mp_stribeck_m_s;
@@ -420,6 +429,19 @@ model_segment(const struct model *m, int seg, double *pos_m, double *vel_m_s)
 }
 
 /*
+ * What the light sheet sees of a side's two quadrants (values v0 of the
+ * one it faces most, v1 of the other): mp_piv_face of v0.  0.5 (the sheet
+ * along the split between them) is their mean, bit for bit as before.
+ */
+static double
+model_side(const struct model_params *p, double v0, double v1)
+{
+	if (p->mp_piv_face == 0.5)
+		return 0.5 * (v0 + v1);
+	return p->mp_piv_face * v0 + (1 - p->mp_piv_face) * v1;
+}
+
+/*
  * The PIV field of one gel state.  X: the axial displacement, from the
  * near field at the probe surface to the bulk at R_n by the shear-lag
  * (logarithmic) profile, then to zero at the walls.  Y: the radial push of
@@ -449,7 +471,7 @@ model_piv_state(const struct model *m, const struct gel_state *gs,
 			    row - MODEL_PIV_ROWS / 2;
 			r = a + p->mp_piv_gap_m + k * p->mp_piv_row_m;
 			s0 = 2 * side;
-			qs = 0.5 * (q[s0] + q[s0 + 1]);
+			qs = model_side(p, q[s0], q[s0 + 1]);
 			if (r <= rn)
 				u = qs + (bb - qs) * log(r / a) / log(rn / a);
 			else if (r < rw)	/* the walls move with the box */
@@ -458,7 +480,7 @@ model_piv_state(const struct model *m, const struct gel_state *gs,
 			else
 				u = gs->gs_ubox;
 			x_m[ia][row] = u;
-			t = 0.5 * (gs->gs_p[s0] + gs->gs_p[s0 + 1]) - x;
+			t = model_side(p, gs->gs_p[s0], gs->gs_p[s0 + 1]) - x;
 			ac = gc->gc_tip_m > 0 ? t / gc->gc_tip_m : (t > 0);
 			if (ac < 0)
 				ac = 0;
@@ -466,7 +488,7 @@ model_piv_state(const struct model *m, const struct gel_state *gs,
 				ac = 1;
 			ac *= a;
 			y_m[ia][row] = (r - sqrt(fmax(0, r * r - ac * ac))) *
-			    (1 - p->mp_y_split * 0.5 * (gs->gs_ysp[ia][s0] +
+			    (1 - p->mp_y_split * model_side(p, gs->gs_ysp[ia][s0],
 			    gs->gs_ysp[ia][s0 + 1])) * (1 - gs->gs_ydr[ia][side]);
 		}
 	}

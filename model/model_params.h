@@ -71,6 +71,7 @@ struct model_params {
 	double	mp_weak_inf;		/* interface friction left after long sliding, 1, [C] */
 	double	mp_weak_m;		/* slid distance of that run-in, m, [C] */
 	double	mp_rate_exp;		/* friction's rate term ~ v^n (1: linear viscous), 1, [C] */
+	double	mp_piv_face;		/* weight of the quadrant the light sheet faces on each side, 0.5-1, [S] */
 };
 
 /*

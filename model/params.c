@@ -62,6 +62,7 @@ model_params_default(struct model_params *p)
 	p->mp_weak_inf = 1.0;
 	p->mp_weak_m = 0.02;
 	p->mp_rate_exp = 1.0;
+	p->mp_piv_face = 0.5;
 }
 
 /* One row per field: its offset, the open lower bound, the upper bound. */
@@ -115,6 +116,7 @@ static const struct params_range {
 	R(mp_weak_inf,		0.05,	1,	1),
 	R(mp_weak_m,		1e-4,	10,	1),
 	R(mp_rate_exp,		0.05,	1,	1),
+	R(mp_piv_face,		0.5,	1,	1),
 #undef R
 };
 

@@ -390,6 +390,43 @@ test_model_sensor_range(void **state)
 	model_destroy(m);
 }
 
+/*
+ * The light sheet's azimuth: with the sheet facing segment 0 (piv_face 1)
+ * row 3 sees that segment's drag alone; along the split (0.5) half of it.
+ * After all four have cut to 20 mm, segment 0 alone advances 5 mm: its
+ * side's X at [1,3] grows more when the sheet faces it (by 0.19 mm with
+ * the defaults), the other side's (row 4, segments 2 and 3 at rest) far
+ * less (0.02 mm: segment 2 alone instead of the mean of 2 and 3).
+ */
+static void
+test_model_piv_face(void **state)
+{
+	struct model_params	 p;
+	struct model		*m[2];
+	double			 x[2][MODEL_PIV_AXIAL][MODEL_PIV_ROWS];
+	double			 y[MODEL_PIV_AXIAL][MODEL_PIV_ROWS];
+	int			 i, s;
+
+	(void)state;
+	for (i = 0; i < 2; i++) {
+		model_params_default(&p);
+		p.mp_piv_x0_m = 10e-3;
+		p.mp_piv_face = i == 0 ? 0.5 : 1.0;
+		assert_non_null(m[i] = model_create(&p, TEST_SEED));
+		for (s = 0; s < MODEL_NSEG; s++)
+			assert_int_equal(model_move(m[i], s, 0.02, 1e-3), 0);
+		assert_int_equal(model_run(m[i], 20000, NULL), 0);
+		assert_int_equal(model_move(m[i], 0, 0.025, 1e-3), 0);
+		assert_int_equal(model_run(m[i], 5000, NULL), 0);
+		model_piv(m[i], x[i], y);
+	}
+	assert_true(x[1][0][2] > x[0][0][2] + 1e-5);
+	assert_true(fabs(x[1][0][3] - x[0][0][3]) <
+	    0.2 * (x[1][0][2] - x[0][0][2]));
+	model_destroy(m[0]);
+	model_destroy(m[1]);
+}
+
 static void
 test_model_move_kinematics(void **state)
 {
@@ -470,6 +507,7 @@ main(void)
 		cmocka_unit_test(test_model_energy_retraction),
 		cmocka_unit_test(test_model_deterministic_seed),
 		cmocka_unit_test(test_model_sensor_range),
+		cmocka_unit_test(test_model_piv_face),
 		cmocka_unit_test(test_model_move_kinematics),
 		cmocka_unit_test(test_model_direct_above_reciprocal),
 		cmocka_unit_test(test_model_params_check),

@@ -9,6 +9,10 @@
  *   calibrate -e       evaluate the defaults: the campaign's table vs the
  *                      paper (quick)
  *   calibrate -t       time one direct trial (speed figure)
+ *   -m n               fit the mean of n samples per method, with their
+ *                      spread (default: the one nominal sample, no spread)
+ *   -w w               the shapes' weight divisor (default 3: a third of
+ *                      a table cell)
  *
  * Drives the model exactly as the daemon's simulator node does (see
  * calib_trial()) and analyses each trial with daemon/core/analysis.c, so the
@@ -559,6 +563,10 @@ static const struct calib_free calib_free_stribeck[] = {
 	/* the shear-lag profile's energy-consistent area (model/README.md) */
 	{ "bulk_area_m2",	1.2e-4,	6e-4 },
 	{ "circ_coupling",	0.1,	3.0 },
+	/* the quadrant's own field: its n = 2 and n = 1 modes' decay, a e^(1/n) */
+	{ "near_radius_m",	4.5e-3,	8.5e-3 },
+	/* the light sheet's azimuth: along a split (0.5) .. a segment's middle */
+	{ "piv_face",		0.5,	1.0 },
 };
 
 static const struct calib_free	*calib_free = calib_free_default;
@@ -569,6 +577,8 @@ static size_t			 calib_nfree = sizeof(calib_free_default) /
 #define CALIB_NSHAPE	27
 /* Shapes weigh a third of a table cell, unless -w says otherwise. */
 static double			 calib_shape_w = 3.0;
+/* The fit's samples per method: 1 the nominal one, else the mean (-m). */
+static int			 calib_fit_nrep = 1;
 #define CALIB_TABLE1_W	2.0	/* Table I cells weigh double */
 #define CALIB_NRES	(CALIB_NMETH * 5 + 1 + CALIB_NSHAPE)
 #define CALIB_ONSET_S	7.0	/* the paper, III.B */
@@ -689,9 +699,11 @@ calib_cost(const struct model_params *base, const double *u, double *r)
 	int			i;
 
 	calib_to_params(u, &p);
-	p.mp_cv_shear = p.mp_cv_relax = p.mp_cv_friction = p.mp_cv_cut = 0;
+	if (calib_fit_nrep <= 1)	/* the nominal sample */
+		p.mp_cv_shear = p.mp_cv_relax = p.mp_cv_friction =
+		    p.mp_cv_cut = p.mp_cv_static = p.mp_cv_indent = 0;
 	if (model_params_check(&p, NULL) == -1 ||
-	    calib_campaign(&p, 1, mean, sd) == -1) {
+	    calib_campaign(&p, calib_fit_nrep, mean, sd) == -1) {
 		for (i = 0; i < (int)CALIB_NRES; i++)
 			r[i] = 1e3;
 		return 1e9;
@@ -1021,6 +1033,20 @@ done:
 	return rc;
 }
 
+/* A count of samples per method from option -opt: 1..CALIB_NREP. */
+static int
+calib_reps(int opt, const char *arg, int *out)
+{
+	int	n = atoi(arg);
+
+	if (n < 1 || n > CALIB_NREP) {
+		fprintf(stderr, "calibrate: -%c 1..%d\n", opt, CALIB_NREP);
+		return -1;
+	}
+	*out = n;
+	return 0;
+}
+
 int
 main(int argc, char *argv[])
 {
@@ -1032,7 +1058,7 @@ main(int argc, char *argv[])
 	int			 iters = 30;
 
 	model_params_default(&p);
-	while ((ch = getopt(argc, argv, "d:ei:n:p:stw:")) != -1) {
+	while ((ch = getopt(argc, argv, "d:ei:m:n:p:stw:")) != -1) {
 		switch (ch) {
 		case 'd':
 			mode = ch;
@@ -1050,6 +1076,10 @@ main(int argc, char *argv[])
 		case 'i':
 			iters = atoi(optarg);
 			break;
+		case 'm':
+			if (calib_reps('m', optarg, &calib_fit_nrep) == -1)
+				return 2;
+			break;
 		case 'w':
 			calib_shape_w = atof(optarg);
 			if (!(calib_shape_w > 0)) {
@@ -1063,12 +1093,8 @@ main(int argc, char *argv[])
 			    sizeof(calib_free_stribeck[0]);
 			break;
 		case 'n':
-			nrep = atoi(optarg);
-			if (nrep < 1 || nrep > CALIB_NREP) {
-				fprintf(stderr, "calibrate: -n 1..%d\n",
-				    CALIB_NREP);
+			if (calib_reps('n', optarg, &nrep) == -1)
 				return 2;
-			}
 			break;
 		case 'p':
 			if ((eq = strchr(optarg, '=')) == NULL) {
@@ -1086,7 +1112,7 @@ main(int argc, char *argv[])
 			}
 			break;
 		default:
-			fprintf(stderr, "usage: calibrate [-e | -t | -d method] [-s] [-i iters] [-n reps] [-w shape_w] "
+			fprintf(stderr, "usage: calibrate [-e | -t | -d method] [-s] [-i iters] [-m fit_reps] [-n reps] [-w shape_w] "
 			    "[-p name=value ...]\n");
 			return 2;
 		}
