@@ -96,7 +96,7 @@ test_drive(struct model *m, const struct plan_spec *ps, uint32_t index,
 static void
 test_friction_slip_closed_form(void **state)
 {
-	struct friction_law	fl = { 0.010, 0.015, 2.0, 1e-4, 1e-5 };
+	struct friction_law	fl = { 0.010, 0.015, 2.0, 1e-4, 1e-5, 1.0 };
 	static const double	v[] = { 1e-5, 5e-5, 1e-4, 3e-4, 1e-3, 4e-3,
 	    -2e-4, -1e-3 };
 	double			a, want;
@@ -121,10 +121,40 @@ test_friction_slip_closed_form(void **state)
 	    fabs(a) + 1e-6);
 }
 
+/*
+ * The sub-linear rate term: f v_ref (|v| / v_ref)^n, so the force at v_ref
+ * is the linear law's, at 4 v_ref only 4^n of its rate part; its slope is
+ * the derivative, and no negative stiffness hides in it.
+ */
+static void
+test_friction_rate_power_law(void **state)
+{
+	struct friction_law	fl = { 0.010, 0.012, 2.0, 1e-4, 1e-5, 0.5 };
+	struct friction_law	lin = fl;
+	double			want, a, f, d, dr;
+
+	(void)state;
+	lin.fl_rate_exp = 1.0;
+	assert_true(fabs(friction_slip_force(&fl, FRICTION_VREF) -
+	    friction_slip_force(&lin, FRICTION_VREF)) < 1e-15);
+	want = 0.010 + 2.0 * FRICTION_VREF * 2.0;	/* 4^0.5 = 2 */
+	assert_true(fabs(friction_slip_force(&fl, 4 * FRICTION_VREF) - want) <
+	    1e-12);
+	assert_true(fabs(friction_slip_force(&fl, -4 * FRICTION_VREF) +
+	    want) < 1e-12);
+	a = (friction_slip_force(&fl, 2.0001e-3) -
+	    friction_slip_force(&fl, 1.9999e-3)) / 2e-7;
+	assert_true(fabs(friction_slip_slope(&fl, 2e-3) - a) < 1e-4 * a);
+	friction_slip_both(&fl, 2e-3, &f, &d, &dr);
+	assert_true(f == friction_slip_force(&fl, 2e-3));
+	assert_true(d == friction_slip_slope(&fl, 2e-3));
+	assert_true(dr > 0 && dr >= d - 1e-12);
+}
+
 static void
 test_friction_stick_breakaway(void **state)
 {
-	struct friction_law	fl = { 0.010, 0.015, 2.0, 1e-4, 1e-5 };
+	struct friction_law	fl = { 0.010, 0.015, 2.0, 1e-4, 1e-5, 1.0 };
 
 	(void)state;
 	assert_true(friction_holds(&fl, 1.0, 0.0));
@@ -360,6 +390,43 @@ test_model_sensor_range(void **state)
 	model_destroy(m);
 }
 
+/*
+ * The light sheet's azimuth: with the sheet facing segment 0 (piv_face 1)
+ * row 3 sees that segment's drag alone; along the split (0.5) half of it.
+ * After all four have cut to 20 mm, segment 0 alone advances 5 mm: its
+ * side's X at [1,3] grows more when the sheet faces it (by 0.19 mm with
+ * the defaults), the other side's (row 4, segments 2 and 3 at rest) far
+ * less (0.02 mm: segment 2 alone instead of the mean of 2 and 3).
+ */
+static void
+test_model_piv_face(void **state)
+{
+	struct model_params	 p;
+	struct model		*m[2];
+	double			 x[2][MODEL_PIV_AXIAL][MODEL_PIV_ROWS];
+	double			 y[MODEL_PIV_AXIAL][MODEL_PIV_ROWS];
+	int			 i, s;
+
+	(void)state;
+	for (i = 0; i < 2; i++) {
+		model_params_default(&p);
+		p.mp_piv_x0_m = 10e-3;
+		p.mp_piv_face = i == 0 ? 0.5 : 1.0;
+		assert_non_null(m[i] = model_create(&p, TEST_SEED));
+		for (s = 0; s < MODEL_NSEG; s++)
+			assert_int_equal(model_move(m[i], s, 0.02, 1e-3), 0);
+		assert_int_equal(model_run(m[i], 20000, NULL), 0);
+		assert_int_equal(model_move(m[i], 0, 0.025, 1e-3), 0);
+		assert_int_equal(model_run(m[i], 5000, NULL), 0);
+		model_piv(m[i], x[i], y);
+	}
+	assert_true(x[1][0][2] > x[0][0][2] + 1e-5);
+	assert_true(fabs(x[1][0][3] - x[0][0][3]) <
+	    0.2 * (x[1][0][2] - x[0][0][2]));
+	model_destroy(m[0]);
+	model_destroy(m[1]);
+}
+
 static void
 test_model_move_kinematics(void **state)
 {
@@ -431,6 +498,7 @@ main(void)
 {
 	const struct CMUnitTest tests[] = {
 		cmocka_unit_test(test_friction_slip_closed_form),
+		cmocka_unit_test(test_friction_rate_power_law),
 		cmocka_unit_test(test_friction_stick_breakaway),
 		cmocka_unit_test(test_kelvin_step_relaxation),
 		cmocka_unit_test(test_kelvin_creep),
@@ -439,6 +507,7 @@ main(void)
 		cmocka_unit_test(test_model_energy_retraction),
 		cmocka_unit_test(test_model_deterministic_seed),
 		cmocka_unit_test(test_model_sensor_range),
+		cmocka_unit_test(test_model_piv_face),
 		cmocka_unit_test(test_model_move_kinematics),
 		cmocka_unit_test(test_model_direct_above_reciprocal),
 		cmocka_unit_test(test_model_params_check),
