@@ -256,7 +256,7 @@ probed_parse_args(struct probed_config *pc, int argc, char **argv)
 			    probed_bad_opt(argv, sh));
 		}
 	}
-	if (pc->pc_sim && topics_sec_qos(TOPICS_SIDE_RIG) != NULL)
+	if (pc->pc_sim && topics_secure())
 		args_die("probed", "--dds-security with --sim: Cyclone 0.10 "
 		    "refuses the in-process simulator's endpoints; run it as "
 		    "probesim --dds-security DIR");

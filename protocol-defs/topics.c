@@ -321,12 +321,10 @@ topics_security(const char *dir, char *err, size_t errlen)
 	return 0;
 }
 
-dds_qos_t *
-topics_sec_qos(enum topics_side side)
+int
+topics_secure(void)
 {
-	char	err[16];
-
-	return topics_sec_qos_rig(side, NULL, err, sizeof(err));
+	return topics_conf.sec_dir[0] != '\0';
 }
 
 dds_qos_t *

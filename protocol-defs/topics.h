@@ -161,6 +161,9 @@ int	topics_cdr_check(const dds_topic_descriptor_t *desc, void *buf,
  */
 int	topics_security(const char *dir, char *err, size_t errlen);
 
+/* Is the secure mode on (topics_security() took a directory)?  1 / 0 */
+int	topics_secure(void);
+
 /*
  * Rigs on other hosts: the configuration is the shipped one with the
  * interface replaced by addr (an IPv4 address or an interface name) and
@@ -186,15 +189,9 @@ dds_qos_t	*topics_qos(const struct topics_ent *te);
 
 /*
  * The participant QoS of side in secure mode (its identity, the CA, the
- * signed documents, the plugins); NULL when not secure or out of memory.
- * The caller deletes it.  topics_sec_qos(side) is
- * topics_sec_qos_rig(side, NULL, ...): the shared rig identity.
- */
-dds_qos_t	*topics_sec_qos(enum topics_side side);
-
-/*
- * As topics_sec_qos(), for rig rig_id's own identity (dir/rig-<id>/ if it
- * exists, else the shared dir/rig/).
+ * signed documents, the plugins): the daemon's identity, or rig rig_id's
+ * own (dir/rig-<id>/ if it exists, else the shared dir/rig/; rig_id NULL:
+ * the shared one).  The caller deletes it.
  * @retval the QoS, or NULL: not secure (err "") or failed (err says why)
  */
 dds_qos_t	*topics_sec_qos_rig(enum topics_side side, const char *rig_id,
