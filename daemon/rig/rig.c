@@ -16,9 +16,10 @@
  *     other, and nothing needs a reference count or a registry.  The cost
  *     is one more participant in discovery per rig (and, in secure mode,
  *     one more authentication handshake with each peer), paid once at
- *     start; Cyclone 0.10 holds one set of security settings per domain in
- *     a process, which every daemon-side participant shares (the daemon's
- *     identity), so nothing conflicts.
+ *     start.  In secure mode every daemon-side participant carries the
+ *     same identity, the daemon's (Cyclone 0.10 refuses a second identity
+ *     in one process: see probed.c on --sim), and several links to rigs of
+ *     their own identities work side by side.
  * (2) The waitset and the wake-up guard condition belong to the library
  *     (DDS_CYCLONEDDS_HANDLE), not to the participant: with rig id "" the
  *     participant is made only once the scan has found a rig (rig_wait()),
