@@ -456,11 +456,8 @@ int
 topics_open(struct topics_set *ts, uint32_t domain, enum topics_side side,
     const char *rig_id, char *err, size_t errlen)
 {
-	const struct topics_ent	*te;
-	dds_qos_t		*q = NULL;
-	dds_entity_t		 e, pub = 0, sub;
-	char			 part[TOPICS_PARTITION_MAX];
-	int			 i, write;
+	char		part[TOPICS_PARTITION_MAX];
+	dds_entity_t	pp;
 
 	memset(ts, 0, sizeof(*ts));
 	if (topics_partition(part, sizeof(part), rig_id) == -1) {
@@ -468,9 +465,26 @@ topics_open(struct topics_set *ts, uint32_t domain, enum topics_side side,
 		    "A-Z a-z 0-9 _ . -, please", rig_id, TOPICS_RIG_ID_MAX);
 		return -1;
 	}
-	if ((ts->ts_participant = topics_participant(domain, side, rig_id,
-	    err, errlen)) < 0) {
-		ts->ts_participant = 0;
+	if ((pp = topics_participant(domain, side, rig_id, err, errlen)) < 0)
+		return -1;
+	return topics_open_in(ts, pp, side, rig_id, err, errlen);
+}
+
+int
+topics_open_in(struct topics_set *ts, dds_entity_t pp, enum topics_side side,
+    const char *rig_id, char *err, size_t errlen)
+{
+	const struct topics_ent	*te;
+	dds_qos_t		*q = NULL;
+	dds_entity_t		 e, pub = 0, sub;
+	char			 part[TOPICS_PARTITION_MAX];
+	int			 i, write;
+
+	memset(ts, 0, sizeof(*ts));
+	ts->ts_participant = pp;
+	if (topics_partition(part, sizeof(part), rig_id) == -1) {
+		snprintf(err, errlen, "rig id \"%s\": 1 to %d characters of "
+		    "A-Z a-z 0-9 _ . -, please", rig_id, TOPICS_RIG_ID_MAX);
 		goto fail;
 	}
 	if ((rig_id != NULL && rig_id[0] != '\0' &&

@@ -119,6 +119,15 @@ int	topics_open(struct topics_set *ts, uint32_t domain,
 	    size_t errlen);
 
 /*
+ * As topics_open(), on participant pp (from topics_participant(), of the
+ * same side), which ts takes over: topics_close() deletes it, and so does
+ * a failure here.
+ */
+int	topics_open_in(struct topics_set *ts, dds_entity_t pp,
+	    enum topics_side side, const char *rig_id, char *err,
+	    size_t errlen);
+
+/*
  * Wait until every writer of this side has matched a reader (the other
  * side is up).
  *

@@ -21,9 +21,11 @@
  *     in one process: see probed.c on --sim), and several links to rigs of
  *     their own identities work side by side.
  * (2) The waitset and the wake-up guard condition belong to the library
- *     (DDS_CYCLONEDDS_HANDLE), not to the participant: with rig id "" the
- *     participant is made only once the scan has found a rig (rig_wait()),
- *     and the loop may wait and be woken before that.
+ *     (DDS_CYCLONEDDS_HANDLE), not to the participant, so they are there
+ *     before the link's topics and outlive them.  With rig id "" the scan
+ *     runs on the link's own participant, and the topics are made on it
+ *     once the scan has found a rig (rig_wait()): no participant comes and
+ *     goes in discovery at that moment.
  * (3) The scan reads DCPSPublication, the built-in topic of every writer
  *     on the domain: a rig is there while a probe_rig_status writer sits in
  *     its partition.  Partitions, not sample contents, are what the grants
@@ -56,6 +58,7 @@
 
 struct rig_scan {
 	dds_entity_t		 sc_participant;
+	int			 sc_own;	/* the participant is the scan's */
 	dds_entity_t		 sc_reader;	/* DCPSPublication */
 	dds_entity_t		 sc_rc;		/* its read condition */
 	dds_sample_info_t	*sc_info;	/* RIG_SCAN_MAX */
@@ -80,6 +83,7 @@ struct rig {
 	uint32_t		rg_domain;
 	int			rg_bound;	/* rg_ts open in rg_id's partition */
 	struct rig_scan		*rg_scan;	/* rig id "": finding the first */
+	dds_entity_t		 rg_pp;		/* its participant, until bound */
 	char			rg_id[33];
 	struct rig_writer	rg_writers[RIG_WRITERS];
 	unsigned int		rg_nwriters;	/* total ever cached (ring) */
@@ -90,8 +94,9 @@ struct rig {
 	char			rg_foreign_id[TOPIC_N][33];	/* the last refused id */
 };
 
-int
-rig_scan_open(struct rig_scan **out, uint32_t domain, char *err,
+/* A scan on participant pp; own: the scan deletes pp at close. */
+static int
+rig_scan_init(struct rig_scan **out, dds_entity_t pp, int own, char *err,
     size_t errlen)
 {
 	struct rig_scan	*sc;
@@ -101,13 +106,12 @@ rig_scan_open(struct rig_scan **out, uint32_t domain, char *err,
 	    (sc->sc_info = calloc(RIG_SCAN_MAX, sizeof(*sc->sc_info))) == NULL ||
 	    (sc->sc_buf = calloc(RIG_SCAN_MAX, sizeof(*sc->sc_buf))) == NULL) {
 		snprintf(err, errlen, "rig scan: out of memory");
+		if (own)
+			(void)dds_delete(pp);
 		goto fail;
 	}
-	if ((sc->sc_participant = topics_participant(domain,
-	    TOPICS_SIDE_DAEMON, NULL, err, errlen)) < 0) {
-		sc->sc_participant = 0;
-		goto fail;
-	}
+	sc->sc_participant = pp;
+	sc->sc_own = own;
 	if ((sc->sc_reader = dds_create_reader(sc->sc_participant,
 	    DDS_BUILTIN_TOPIC_DCPSPUBLICATION, NULL, NULL)) < 0 ||
 	    (sc->sc_rc = dds_create_readcondition(sc->sc_reader,
@@ -122,6 +126,19 @@ rig_scan_open(struct rig_scan **out, uint32_t domain, char *err,
 fail:
 	rig_scan_close(sc);
 	return -1;
+}
+
+int
+rig_scan_open(struct rig_scan **out, uint32_t domain, char *err,
+    size_t errlen)
+{
+	dds_entity_t	pp;
+
+	*out = NULL;
+	if ((pp = topics_participant(domain, TOPICS_SIDE_DAEMON, NULL, err,
+	    errlen)) < 0)
+		return -1;
+	return rig_scan_init(out, pp, 1, err, errlen);
 }
 
 dds_entity_t
@@ -205,14 +222,19 @@ rig_scan_close(struct rig_scan *sc)
 {
 	if (sc == NULL)
 		return;
-	if (sc->sc_participant > 0)
+	if (sc->sc_own && sc->sc_participant > 0)
 		(void)dds_delete(sc->sc_participant);
+	else if (sc->sc_reader > 0)
+		(void)dds_delete(sc->sc_reader);	/* and its condition */
 	free(sc->sc_buf);
 	free(sc->sc_info);
 	free(sc);
 }
 
-/* Open the topics in rig id's partition and put them on the waitset. */
+/*
+ * Open the topics in rig id's partition, on the scan's participant if
+ * there is one (rg_pp, taken over), and put them on the waitset.
+ */
 static int
 rig_bind(struct rig *rg, const char *id, char *err, size_t errlen)
 {
@@ -222,9 +244,13 @@ rig_bind(struct rig *rg, const char *id, char *err, size_t errlen)
 	dds_return_t	rc;
 	size_t		i;
 
+	dds_entity_t	pp = rg->rg_pp;
+
 	snprintf(rg->rg_id, sizeof(rg->rg_id), "%s", id);
-	if (topics_open(&rg->rg_ts, rg->rg_domain, TOPICS_SIDE_DAEMON, id,
-	    err, errlen) == -1)
+	rg->rg_pp = 0;
+	if ((pp > 0 ? topics_open_in(&rg->rg_ts, pp, TOPICS_SIDE_DAEMON, id,
+	    err, errlen) : topics_open(&rg->rg_ts, rg->rg_domain,
+	    TOPICS_SIDE_DAEMON, id, err, errlen)) == -1)
 		return -1;
 	/*
 	 * Liveliness of the rig's state writer, and missed deadlines of its
@@ -293,9 +319,13 @@ rig_open(struct rig **out, uint32_t domain, const char *id, char *err,
 	if (id != NULL && id[0] != '\0') {
 		if (rig_bind(rg, id, err, errlen) == -1)
 			goto fail;
-	} else if (rig_scan_open(&rg->rg_scan, domain, err, errlen) == -1 ||
+	} else if ((rg->rg_pp = topics_participant(domain, TOPICS_SIDE_DAEMON,
+	    NULL, err, errlen)) < 0 ||
+	    rig_scan_init(&rg->rg_scan, rg->rg_pp, 0, err, errlen) == -1 ||
 	    (rc = dds_waitset_attach(rg->rg_ws, rg->rg_scan->sc_rc,
 	    RIG_AT_SCAN)) < 0) {
+		if (rg->rg_pp < 0)
+			rg->rg_pp = 0;
 		if (rg->rg_scan != NULL)
 			snprintf(err, errlen, "rig: attach the scan: %s",
 			    dds_strretcode(rc));
@@ -316,6 +346,8 @@ rig_close(struct rig *rg)
 	if (rg->rg_scan != NULL)
 		(void)dds_waitset_detach(rg->rg_ws, rg->rg_scan->sc_rc);
 	rig_scan_close(rg->rg_scan);
+	if (rg->rg_pp > 0)
+		(void)dds_delete(rg->rg_pp);	/* not bound yet */
 	topics_close(&rg->rg_ts);
 	if (rg->rg_gc > 0)
 		(void)dds_delete(rg->rg_gc);
