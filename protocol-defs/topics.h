@@ -119,6 +119,15 @@ int	topics_open(struct topics_set *ts, uint32_t domain,
 	    size_t errlen);
 
 /*
+ * As topics_open(), on participant pp (from topics_participant(), of the
+ * same side), which ts takes over: topics_close() deletes it, and so does
+ * a failure here.
+ */
+int	topics_open_in(struct topics_set *ts, dds_entity_t pp,
+	    enum topics_side side, const char *rig_id, char *err,
+	    size_t errlen);
+
+/*
  * Wait until every writer of this side has matched a reader (the other
  * side is up).
  *
@@ -161,6 +170,9 @@ int	topics_cdr_check(const dds_topic_descriptor_t *desc, void *buf,
  */
 int	topics_security(const char *dir, char *err, size_t errlen);
 
+/* Is the secure mode on (topics_security() took a directory)?  1 / 0 */
+int	topics_secure(void);
+
 /*
  * Rigs on other hosts: the configuration is the shipped one with the
  * interface replaced by addr (an IPv4 address or an interface name) and
@@ -186,15 +198,9 @@ dds_qos_t	*topics_qos(const struct topics_ent *te);
 
 /*
  * The participant QoS of side in secure mode (its identity, the CA, the
- * signed documents, the plugins); NULL when not secure or out of memory.
- * The caller deletes it.  topics_sec_qos(side) is
- * topics_sec_qos_rig(side, NULL, ...): the shared rig identity.
- */
-dds_qos_t	*topics_sec_qos(enum topics_side side);
-
-/*
- * As topics_sec_qos(), for rig rig_id's own identity (dir/rig-<id>/ if it
- * exists, else the shared dir/rig/).
+ * signed documents, the plugins): the daemon's identity, or rig rig_id's
+ * own (dir/rig-<id>/ if it exists, else the shared dir/rig/; rig_id NULL:
+ * the shared one).  The caller deletes it.
  * @retval the QoS, or NULL: not secure (err "") or failed (err says why)
  */
 dds_qos_t	*topics_sec_qos_rig(enum topics_side side, const char *rig_id,
