@@ -1,5 +1,6 @@
 /*
- * cmdq.c -- the command queue of cmdq.h and probed_post()/probed_call().
+ * cmdq.c -- the command queue of cmdq.h, probed_post() and
+ * probed_call_async().
  *
  * Owns struct probed_cmdq and every struct probed_call.  A call is shared
  * by its caller and the main loop and freed by whichever lets go last, so
@@ -25,7 +26,6 @@ enum cmdq_call_state {
 
 struct probed_call {
 	pthread_mutex_t		pc_mtx;
-	pthread_cond_t		pc_cond;	/* on CLOCK_MONOTONIC */
 	enum cmdq_call_state	pc_state;
 	int			pc_refs;
 	struct probed_reply	pc_reply;
@@ -106,7 +106,6 @@ cmdq_release(struct probed_call *call)
 	pthread_mutex_unlock(&call->pc_mtx);
 	if (!last)
 		return;
-	pthread_cond_destroy(&call->pc_cond);
 	pthread_mutex_destroy(&call->pc_mtx);
 	free(call);
 }
@@ -156,7 +155,6 @@ cmdq_answer(struct probed_cmd *c, const struct probed_reply *r)
 	pthread_mutex_lock(&call->pc_mtx);
 	call->pc_reply = *r;
 	call->pc_state = CMDQ_DONE;
-	pthread_cond_broadcast(&call->pc_cond);
 	tell = cmdq_tell(call);
 	pthread_mutex_unlock(&call->pc_mtx);
 	if (tell.ct_done != NULL)
@@ -212,7 +210,6 @@ probed_call_async(struct probed *pd, struct probed_cmd *cmd,
 		return -1;
 	}
 	pthread_mutex_init(&call->pc_mtx, NULL);
-	pthread_cond_init(&call->pc_cond, NULL);
 	call->pc_refs = 2;	/* the caller and the main loop */
 	call->pc_done = done;
 	call->pc_arg = arg;
@@ -282,67 +279,5 @@ probed_post(struct probed *pd, const struct probed_cmd *cmd)
 		free(cmd->pcmd_spec);
 		free(cmd->pcmd_campaign);
 	}
-	return rc;
-}
-
-int
-probed_call(struct probed *pd, struct probed_cmd *cmd,
-    struct probed_reply *reply, int timeout_ms)
-{
-	struct probed_call	*call;
-	pthread_condattr_t	 ca;
-	struct timespec		 until;
-	int			 rc = 0;
-
-	memset(reply, 0, sizeof(*reply));
-	reply->pr_status = 503;
-	snprintf(reply->pr_error, sizeof(reply->pr_error), "unavailable");
-	if ((call = calloc(1, sizeof(*call))) == NULL) {
-		free(cmd->pcmd_spec);
-		free(cmd->pcmd_campaign);
-		snprintf(reply->pr_detail, sizeof(reply->pr_detail),
-		    "out of memory");
-		return -1;
-	}
-	pthread_mutex_init(&call->pc_mtx, NULL);
-	pthread_condattr_init(&ca);
-	pthread_condattr_setclock(&ca, CLOCK_MONOTONIC);
-	pthread_cond_init(&call->pc_cond, &ca);
-	pthread_condattr_destroy(&ca);
-	call->pc_refs = 2;	/* the caller and the main loop */
-	cmd->pcmd_call = call;
-	if (probed_post(pd, cmd) == -1) {
-		call->pc_refs = 1;
-		cmdq_release(call);
-		snprintf(reply->pr_detail, sizeof(reply->pr_detail),
-		    "the command queue is full; not carried out");
-		return -1;
-	}
-	clock_gettime(CLOCK_MONOTONIC, &until);
-	until.tv_sec += timeout_ms / 1000;
-	until.tv_nsec += (long)(timeout_ms % 1000) * 1000000L;
-	if (until.tv_nsec >= 1000000000L) {
-		until.tv_sec++;
-		until.tv_nsec -= 1000000000L;
-	}
-	pthread_mutex_lock(&call->pc_mtx);
-	while (call->pc_state == CMDQ_PENDING && rc == 0)
-		rc = pthread_cond_timedwait(&call->pc_cond, &call->pc_mtx,
-		    &until);
-	if (call->pc_state == CMDQ_PENDING) {
-		/* Not taken in time: cancelled, never carried out. */
-		call->pc_state = CMDQ_CANCELLED;
-		snprintf(reply->pr_detail, sizeof(reply->pr_detail),
-		    "the main loop did not take the command in %d ms; it was "
-		    "cancelled and not carried out", timeout_ms);
-	} else {
-		/* Taken: it is carried out once; wait for its answer. */
-		while (call->pc_state == CMDQ_TAKEN)
-			pthread_cond_wait(&call->pc_cond, &call->pc_mtx);
-		*reply = call->pc_reply;
-	}
-	rc = call->pc_state == CMDQ_DONE ? 0 : -1;
-	pthread_mutex_unlock(&call->pc_mtx);
-	cmdq_release(call);
 	return rc;
 }

@@ -1,9 +1,9 @@
 /*
  * cmdq.h -- the command queue between HTTP threads and the main loop:
- * bounded, and exactly once or not at all.  A caller that waits for its
- * answer (probed_call(), probed.h) and gives up in time cancels the
- * command if the loop has not taken it yet, and is told so; once taken, a
- * command is carried out and answered, and the caller waits for that.
+ * bounded, and exactly once or not at all.  A call that waits for its
+ * answer (probed_call_async(), probed.h) and is not taken by its deadline
+ * is cancelled (cmdq_expire()), and its caller told so; once taken, a
+ * command is carried out and answered, and the caller is told then.
  * Deadlines are on CLOCK_MONOTONIC.
  */
 #ifndef CMDQ_H

@@ -22,6 +22,7 @@
 #include "log.h"
 #include "loop.h"
 #include "probed.h"
+#include "record.h"
 #include "rig.h"
 #include "store.h"
 
@@ -45,8 +46,11 @@ control_reply(struct probed_reply *r, int status, const char *error,
 int
 control_queued(struct probed *pd)
 {
-	int	n = store_campaign_queued(pd->pd_store);
+	int	n;
 
+	if (record_own(pd) == -1)
+		return 0;
+	n = store_campaign_queued(pd->pd_store);
 	return n < 0 ? 0 : n;
 }
 
@@ -182,7 +186,8 @@ control_restore_latch(struct probed *pd)
 {
 	char	reason[160];
 
-	if (store_latch_get(pd->pd_store, reason, sizeof(reason)) == 1)
+	if (record_own(pd) == 0 &&
+	    store_latch_get(pd->pd_store, reason, sizeof(reason)) == 1)
 		core_restore_latch(pd->pd_core, reason);
 }
 
@@ -496,7 +501,8 @@ control_audit_flush(struct probed *pd)
 
 	if (pd->pd_naudit_backlog == 0)
 		return 0;
-	if (pd->pd_dirty || pd->pd_db_lost || store_begin(pd->pd_store) == -1)
+	if (pd->pd_dirty || pd->pd_db_lost || record_own(pd) == -1 ||
+	    store_begin(pd->pd_store) == -1)
 		return -1;
 	for (i = 0; i < pd->pd_naudit_backlog; i++) {
 		a = &pd->pd_audit_backlog[i];

@@ -46,6 +46,7 @@
 #include "log.h"
 #include "loop.h"
 #include "probed.h"
+#include "record.h"
 #include "rig.h"
 #include "store.h"
 #include "timeline.h"
@@ -102,7 +103,8 @@ loop_trial_of(const struct probed *pd, int64_t campaign, int seq)
 static void
 loop_write_failed(struct probed *pd, const char *what)
 {
-	log_warnx("store: %s: %s", what, store_errmsg(pd->pd_store));
+	log_warnx("store: %s: %s", what, pd->pd_store_failed ?
+	    pd->pd_store_errmsg : store_errmsg(pd->pd_store));
 	if (!pd->pd_store_failed)
 		snprintf(pd->pd_store_errmsg, sizeof(pd->pd_store_errmsg), "%s",
 		    store_errmsg(pd->pd_store));
@@ -112,6 +114,11 @@ loop_write_failed(struct probed *pd, const char *what)
 int
 loop_tx(struct probed *pd)
 {
+	/* Take the store back from the writer first (record.h). */
+	if (!pd->pd_dirty && record_own(pd) == -1) {
+		loop_write_failed(pd, "begin");
+		return -1;
+	}
 	if (store_begin(pd->pd_store) == -1) {
 		loop_write_failed(pd, "begin");
 		return -1;
@@ -125,9 +132,8 @@ static void
 loop_event(struct probed *pd, int64_t t_ns, enum vocab_event kind,
     const char *detail)
 {
-	if (loop_tx(pd) == 0 && store_event(pd->pd_store,
-	    pd->pd_core->co_camp.cp_id, loop_trial_id(pd), t_ns,
-	    vocab_event_names[kind], detail) == -1)
+	if (record_event(pd, pd->pd_core->co_camp.cp_id, loop_trial_id(pd),
+	    t_ns, vocab_event_names[kind], detail) == -1)
 		loop_write_failed(pd, "event");
 }
 
@@ -140,6 +146,8 @@ loop_fx_trial_insert(struct probed *pd, const struct core_fx *fx)
 	struct store_trial	 tr;
 	int64_t			*ids;
 
+	if (loop_tx(pd) == -1)	/* the new id is needed now */
+		return;
 	memset(&tr, 0, sizeof(tr));
 	tr.st_campaign_id = fx->fx_campaign;
 	tr.st_seq = fx->fx_seq;
@@ -170,116 +178,18 @@ loop_fx_trial_insert(struct probed *pd, const struct core_fx *fx)
 	lk->lk_ntrial_ids = fx->fx_seq + 1;
 }
 
-static void
-loop_fx_finish(struct probed *pd, const struct core_fx *fx, int64_t trial)
-{
-	struct store_trial_result	 res;
-	const struct core_trial_result	*cr = fx->fx_result;
-
-	if (cr != NULL) {
-		memset(&res, 0, sizeof(res));
-		res.tr_n_force = cr->cr_n_force;
-		res.tr_peak_force_n = cr->cr_peak_force_n;
-		res.tr_work_mj = cr->cr_work_mj;
-		res.tr_x53_peak_mm = cr->cr_x53_peak_mm;
-		res.tr_x53_relax_mm = cr->cr_x53_relax_mm;
-		res.tr_x53_plateau_mm = cr->cr_x53_plateau_mm;
-		res.tr_cut_start_ns = cr->cr_cut_start_ns;
-		res.tr_relax_start_ns = cr->cr_relax_start_ns;
-		res.tr_expected = cr->cr_expected;
-		res.tr_complete = cr->cr_complete;
-		snprintf(res.tr_gaps, sizeof(res.tr_gaps), "%s", cr->cr_gaps);
-		snprintf(res.tr_sha256, sizeof(res.tr_sha256), "%s",
-		    cr->cr_sha256);
-		snprintf(res.tr_flags, sizeof(res.tr_flags), "%s", cr->cr_flags);
-	}
-	if (store_trial_finish(pd->pd_store, trial, fx->fx_text,
-	    fx->fx_reason[0] ? fx->fx_reason : NULL, fx->fx_t_ns,
-	    cr != NULL ? &res : NULL) == -1)
-		loop_write_failed(pd, "finish a trial");
-}
-
-/* One store effect; the transaction is open. */
+/* One store effect: handed to the writer, or written now (record.h). */
 static void
 loop_fx_store(struct probed *pd, const struct core_fx *fx)
 {
-	struct store	*st = pd->pd_store;
-	int64_t		 trial = loop_trial_of(pd, fx->fx_campaign, fx->fx_seq);
-	const char	*reason = fx->fx_reason[0] ? fx->fx_reason : NULL;
-	int		 rc = 0, n;
+	int64_t	trial = loop_trial_of(pd, fx->fx_campaign, fx->fx_seq);
 
-	switch (fx->fx_kind) {
-	case CORE_FX_TRIAL_INSERT:
+	if (fx->fx_kind == CORE_FX_TRIAL_INSERT)
 		loop_fx_trial_insert(pd, fx);
-		return;
-	case CORE_FX_TRIAL_START:
-		rc = store_trial_start(st, trial, rig_id(pd->pd_rig), fx->fx_text,
-		    fx->fx_t_ns);
-		break;
-	case CORE_FX_TRIAL_TARE:
-		rc = store_trial_tare(st, trial, fx->fx_value);
-		break;
-	case CORE_FX_TRIAL_PHASE:
-		rc = store_trial_phase(st, trial, fx->fx_text, fx->fx_t_ns);
-		break;
-	case CORE_FX_TRIAL_FINISH:
-		loop_fx_finish(pd, fx, trial);
-		return;
-	case CORE_FX_TRIAL_FAIL_RUNNING:
-		rc = store_trial_mark_running(st, fx->fx_campaign, fx->fx_text,
-		    reason) < 0 ? -1 : 0;
-		break;
-	case CORE_FX_EVENT:
-		rc = store_event(st, fx->fx_campaign, trial, fx->fx_t_ns,
-		    fx->fx_text, reason);
-		break;
-	case CORE_FX_SAMPLE_INSERT:
-		if ((n = store_sample_insert(st, fx->fx_text, rig_id(pd->pd_rig),
-		    fx->fx_origin, fx->fx_reason, fx->fx_t_ns)) == 1)
-			log_warnx("store: sample %s was recorded already",
-			    fx->fx_text);
-		rc = n == -1 ? -1 : 0;
-		break;
-	case CORE_FX_FORCE_ROWS:
-		n = store_force_rows(st, trial, fx->fx_src,
-		    (const struct store_force_row *)(const void *)fx->fx_rows,
-		    fx->fx_nrows);
-		if (n >= 0 && (size_t)n != fx->fx_nrows)
-			log_warnx("trial %" PRId64 ": %zu force samples were "
-			    "recorded already", trial, fx->fx_nrows - (size_t)n);
-		rc = n == -1 ? -1 : 0;
-		break;
-	case CORE_FX_DISP_ROW:
-		rc = store_displacement(st, trial, fx->fx_disp->cd_seq,
-		    fx->fx_disp->cd_t_ns, fx->fx_disp->cd_x_mm,
-		    fx->fx_disp->cd_y_mm, fx->fx_disp->cd_rx_ns,
-		    fx->fx_disp->cd_src);
-		break;
-	case CORE_FX_STATE_ROW:
-		rc = store_segment_state(st, trial, fx->fx_t_ns, fx->fx_pos,
-		    fx->fx_vel);
-		break;
-	case CORE_FX_CAMPAIGN_STATUS:
-		rc = store_campaign_status(st, fx->fx_campaign, fx->fx_text,
-		    reason);
-		break;
-	case CORE_FX_LATCH_SET:
-		rc = store_latch_set(st, fx->fx_campaign, trial, fx->fx_reason);
-		break;
-	case CORE_FX_LATCH_ACK:
-		rc = store_latch_ack(st, fx->fx_text);
-		break;
-	default:
-		return;
-	}
-	if (rc == -1)
+	else if (record_fx(pd, fx, trial) == -1)
 		loop_write_failed(pd, fx->fx_kind == CORE_FX_EVENT ? fx->fx_text :
 		    "record");
 }
-
-/* The layouts of a force row must agree for the cast in loop_fx_store(). */
-_Static_assert(sizeof(struct core_force_row) == sizeof(struct store_force_row),
-    "core and store force rows differ");
 
 static int	loop_commit_now;
 
@@ -335,8 +245,7 @@ loop_effects(struct probed *pd)
 				log_info("%s", fx->fx_reason);
 			break;
 		default:
-			if (loop_tx(pd) == 0)
-				loop_fx_store(pd, fx);
+			loop_fx_store(pd, fx);
 			break;
 		}
 		if (kind <= CORE_FX_RETRACT && id == 0)
@@ -347,24 +256,30 @@ loop_effects(struct probed *pd)
 
 /* --- arrival: counters now, the core later (see timeline.h) ------------ */
 
-/* The store's id for a sample's source, cached for the last writer. */
+/*
+ * The store's id for a sample's source, cached for the last few writers:
+ * a look-up takes the store back from the writer (record.h).
+ */
 static int64_t
 loop_source(struct probed *pd, const struct rig_src *src)
 {
 	struct probed_link	*lk = &pd->pd_link;
+	int64_t			 id;
+	int			 i;
 
-	if (strcmp(src->rs_writer, lk->lk_src_writer) == 0 && lk->lk_src_id > 0)
-		return lk->lk_src_id;
-	if (loop_tx(pd) == -1)
+	for (i = 0; i < PROBED_NSRC; i++)
+		if (lk->lk_src_id[i] > 0 &&
+		    strcmp(src->rs_writer, lk->lk_src_writer[i]) == 0)
+			return lk->lk_src_id[i];
+	if (loop_tx(pd) == -1 || (id = store_source(pd->pd_store,
+	    src->rs_rig_id, src->rs_writer)) <= 0)
 		return 0;
-	if ((lk->lk_src_id = store_source(pd->pd_store, src->rs_rig_id,
-	    src->rs_writer)) <= 0) {
-		lk->lk_src_id = 0;
-		return 0;
-	}
-	snprintf(lk->lk_src_writer, sizeof(lk->lk_src_writer), "%s",
+	i = lk->lk_src_next;
+	lk->lk_src_next = (i + 1) % PROBED_NSRC;
+	lk->lk_src_id[i] = id;
+	snprintf(lk->lk_src_writer[i], sizeof(lk->lk_src_writer[i]), "%s",
 	    src->rs_writer);
-	return lk->lk_src_id;
+	return id;
 }
 
 static void
@@ -583,7 +498,6 @@ loop_on_status(void *arg, const probe_RigStatus *s, const struct rig_src *rsrc)
 	struct probed		*pd = arg;
 	struct probed_link	*lk = &pd->pd_link;
 	struct core_status_ev	 ev;
-	char			 src[16];
 
 	if (loop_duplicate(pd, s, rsrc))
 		return;
@@ -626,8 +540,7 @@ loop_on_status(void *arg, const probe_RigStatus *s, const struct rig_src *rsrc)
 	    strcmp(ev.se_sample_id, lk->lk_known_sample) != 0) {
 		snprintf(lk->lk_known_sample, sizeof(lk->lk_known_sample), "%s",
 		    ev.se_sample_id);
-		lk->lk_known = store_sample_exists(pd->pd_store,
-		    ev.se_sample_id, src) != 0;
+		lk->lk_known = record_sample_known(pd, ev.se_sample_id);
 	}
 	ev.se_sample_known = strcmp(ev.se_sample_id, lk->lk_known_sample) == 0 &&
 	    lk->lk_known;
@@ -940,7 +853,8 @@ loop_store_failed(struct probed *pd, const char *what)
 	pd->pd_store_failed = 0;
 	core_on_store_failed(pd->pd_core, why);
 	loop_effects(pd);
-	pd->pd_store_failed = 0;	/* what the effects wrote fails again */
+	record_settle(pd);		/* what the effects wrote fails again */
+	pd->pd_store_failed = 0;
 }
 
 /* How long to wait for the rig: no longer than the open transaction may. */
@@ -964,23 +878,24 @@ loop_timeout(const struct probed *pd)
 static int
 loop_commit(struct probed *pd, int force)
 {
-	int64_t	now = loop_mono_ns();
 	int	rc = 0;
 
 	if (pd->pd_store_failed) {
 		loop_store_failed(pd, "write");
 		rc = -1;
 	}
-	if (!pd->pd_dirty)
-		return rc;
-	if (pd->pd_tx_mono == 0)
-		pd->pd_tx_mono = now;
-	if (!force && now - pd->pd_tx_mono < LOOP_COMMIT_NS)
-		return rc;
-	pd->pd_dirty = 0;
-	pd->pd_tx_mono = 0;
-	if (store_commit(pd->pd_store) == -1) {
-		loop_store_failed(pd, "commit");
+	/* The loop's own transaction ends with the turn (record.h). */
+	if (pd->pd_dirty) {
+		pd->pd_dirty = 0;
+		pd->pd_tx_mono = 0;
+		if (store_commit(pd->pd_store) == -1) {
+			loop_store_failed(pd, "commit");
+			rc = -1;
+		}
+	}
+	/* The rows of this turn to the writer; its failures since the last. */
+	if (record_submit(pd, force) > 0) {
+		loop_store_failed(pd, "write");
 		rc = -1;
 	}
 	return rc;

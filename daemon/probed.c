@@ -29,6 +29,7 @@
 #include "log.h"
 #include "loop.h"
 #include "probed.h"
+#include "record.h"
 #include "report.h"
 #include "rig.h"
 #include "simnode.h"
@@ -441,13 +442,18 @@ main(int argc, char **argv)
 		goto out;
 	if (store_commit(pd->pd_store) == -1)
 		goto out;
+	/* From here the writer thread records (record.h, storage/writer.h). */
+	if (record_open(pd) == -1)
+		goto out;
 
 	if (loop_run(pd) == -1) {
 		/* A DDS or store failure ended the loop: leave the rig at rest. */
 		(void)rig_stop_all(pd->pd_rig, 0);
+		(void)record_close(pd);
 		(void)store_commit(pd->pd_store);
 		goto out;
 	}
+	(void)record_close(pd);	/* the report reads what it committed */
 	/*
 	 * A signal is an orderly end: 0, whatever campaigns ended before.
 	 * --once promises 0 only if every campaign it ran completed.
@@ -466,6 +472,7 @@ out:
 	http_close(pd->pd_http);
 	simnode_close(pd->pd_sim);
 	rig_close(pd->pd_rig);
+	(void)record_close(pd);
 	store_close(pd->pd_store);
 	core_free(pd->pd_core);
 	free(pd->pd_core);

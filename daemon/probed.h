@@ -20,6 +20,8 @@
 
 #define PROBED_VERSION		"0.1.0"
 #define PROBED_MAX_RAN		64
+#define PROBED_NSRC		4	/* sources cached (loop_source()) */
+#define PROBED_NPEND		8	/* samples the writer may not have committed */
 #define PROBED_GRANT_NS		INT64_C(1000000000)	/* lock-step window: 1 s */
 
 struct rig;
@@ -51,8 +53,8 @@ struct probed_config {
 
 /*
  * Commands posted by other threads (HTTP) to the main loop (see STYLE.md
- * (9)): a type, a fixed payload, and a reply the caller may wait for with
- * probed_call().  The main loop validates every field on receipt.
+ * (9)): a type, a fixed payload, and a reply the caller is told of with
+ * probed_call_async().  The main loop validates every field on receipt.
  */
 enum probed_cmd_type {
 	PROBED_CMD_NONE = 0,
@@ -78,7 +80,7 @@ struct probed_reply {
 	int64_t		pr_id;		/* SUBMIT: the new campaign's id */
 };
 
-struct probed_call;		/* private to cmdq.c: a pending probed_call() */
+struct probed_call;		/* private to cmdq.c: a pending probed_call_async() */
 struct campaign_spec;
 
 struct probed_cmd {
@@ -88,7 +90,7 @@ struct probed_cmd {
 	char			 pcmd_note[256];	/* optional operator note */
 	char			*pcmd_spec;	/* SAMPLE: malloc'ed; the loop frees it */
 	struct campaign_spec	*pcmd_campaign;	/* SUBMIT: malloc'ed, validated; likewise */
-	struct probed_call	*pcmd_call;	/* set by probed_call(); NULL otherwise */
+	struct probed_call	*pcmd_call;	/* set by probed_call_async(); else NULL */
 };
 
 #define PROBED_CMDQ_LEN	64
@@ -120,8 +122,10 @@ struct probed_link {
 	int64_t		 lk_force_lost;		/* seqs missing, since start-up */
 	int64_t		 lk_last_rx_mono;	/* monotonic ns of the last force batch */
 	int64_t		 lk_grant_mono;		/* monotonic ns of the last grant */
-	int64_t		 lk_src_id;		/* store source of lk_src_writer */
-	char		 lk_src_writer[33];
+	/* store sources of the last writers (force and displacement differ) */
+	int64_t		 lk_src_id[PROBED_NSRC];
+	char		 lk_src_writer[PROBED_NSRC][33];
+	int		 lk_src_next;		/* the entry replaced next */
 	char		 lk_known_sample[65];	/* last sample id looked up */
 	int		 lk_known;		/* ... and whether the store has it */
 	int64_t		 lk_feed_force_t_ns;	/* last force pushed to the feed */
@@ -169,7 +173,15 @@ struct probed {
 	/* handles */
 	struct dbfile		*pd_dbfile;	/* the database file, locked */
 	struct rig		*pd_rig;
-	struct store		*pd_store;
+	struct store		*pd_store;	/* the writer's while it runs: record.h */
+	struct writer		*pd_writer;	/* recording thread (storage/writer.h) */
+	struct store		*pd_ro_store;	/* the loop's reads of what is committed */
+	/* samples handed to the writer, by the batch they went in (record.c) */
+	struct probed_pend {
+		char		 pp_id[65];
+		int64_t		 pp_seq;
+	}			 pd_pend[PROBED_NPEND];
+	int			 pd_npend;
 	struct http		*pd_http;
 	struct simnode		*pd_sim;
 	struct status		 pd_status;
@@ -180,8 +192,8 @@ struct probed {
 	/* the experiment of the rig: one core instance per rig */
 	struct core		*pd_core;
 	struct probed_link	 pd_link;
-	/* the writer's transaction (loop.c (3)) */
-	int			 pd_dirty;	/* uncommitted writes */
+	/* the loop's own transaction (loop.c (3), record.h) */
+	int			 pd_dirty;	/* the loop holds the store: uncommitted writes */
 	int64_t			 pd_tx_mono;	/* monotonic ns the transaction began */
 	int			 pd_store_failed; /* a write failed: stop, pause */
 	char			 pd_store_errmsg[128];
@@ -207,18 +219,6 @@ struct probed {
  * @retval -1 the queue is full
  */
 int	probed_post(struct probed *pd, const struct probed_cmd *cmd);
-
-/*
- * Post a command and wait for the main loop's reply (any thread but the
- * main loop's).
- * @param[in,out] cmd    its pcmd_call is set here
- * @param[out]    reply  filled in from the main loop's answer
- * @param[in]     timeout_ms  how long to wait
- * @retval 0 replied
- * @retval -1 queue full or no reply in time (reply->pr_status 503)
- */
-int	probed_call(struct probed *pd, struct probed_cmd *cmd,
-	    struct probed_reply *reply, int timeout_ms);
 
 /*
  * Post a command without waiting (any thread but the main loop's): done(arg)

@@ -60,10 +60,6 @@ enum store_stmt {
 	SQL_SAMPLE_INSERT,
 	SQL_SAMPLE_EXISTS,
 	SQL_TRIAL_INSERT,
-	SQL_TRIAL_NEXT_PENDING,
-	SQL_TRIAL_COUNTS,
-	SQL_TRIAL_DONE_OF,
-	SQL_TRIAL_OUTSTANDING_OF,
 	SQL_TRIAL_INTERRUPT,
 	SQL_TRIAL_MARK_RUNNING,
 	SQL_TRIAL_START,
@@ -138,20 +134,6 @@ static const char *const store_sql[SQL_N] = {
 	    "INSERT INTO trials (campaign_id, seq, method_idx, method,"
 	    " speed_mm_s, stroke_mm, depth_mm, hold_s)"
 	    " VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8)",
-	[SQL_TRIAL_NEXT_PENDING] =
-	    "SELECT id, seq, method_idx, method, speed_mm_s,"
-	    " coalesce(stroke_mm, 0), depth_mm, hold_s, status FROM trials"
-	    " WHERE campaign_id = ?1 AND status = 'pending' ORDER BY seq"
-	    " LIMIT 1",
-	[SQL_TRIAL_COUNTS] =
-	    "SELECT count(*), coalesce(sum(status = 'completed'), 0)"
-	    " FROM trials WHERE campaign_id = ?1",
-	[SQL_TRIAL_DONE_OF] =
-	    "SELECT count(*) FROM trials WHERE campaign_id = ?1 AND"
-	    " method_idx = ?2 AND status = 'completed'",
-	[SQL_TRIAL_OUTSTANDING_OF] =
-	    "SELECT count(*) FROM trials WHERE campaign_id = ?1 AND"
-	    " method_idx = ?2 AND status IN ('completed','pending','running')",
 	[SQL_TRIAL_INTERRUPT] =
 	    "UPDATE trials SET status = 'interrupted', ended_at = " NOW ","
 	    " reason = 'the daemon stopped during the trial' WHERE"
@@ -963,84 +945,6 @@ store_trial_insert(struct store *st, struct store_trial *tr)
 	tr->st_id = sqlite3_last_insert_rowid(st->db);
 	snprintf(tr->st_status, sizeof(tr->st_status), "pending");
 	return 0;
-}
-
-int
-store_trial_next_pending(struct store *st, int64_t campaign_id,
-    struct store_trial *tr)
-{
-	sqlite3_stmt	*s = store_stmt(st, SQL_TRIAL_NEXT_PENDING);
-	int		 rc;
-
-	sqlite3_bind_int64(s, 1, campaign_id);
-	rc = sqlite3_step(s);
-	if (rc != SQLITE_ROW) {
-		sqlite3_reset(s);
-		return rc == SQLITE_DONE ? 0 : -1;
-	}
-	memset(tr, 0, sizeof(*tr));
-	tr->st_id = sqlite3_column_int64(s, 0);
-	tr->st_campaign_id = campaign_id;
-	tr->st_seq = sqlite3_column_int(s, 1);
-	tr->st_method_idx = sqlite3_column_int(s, 2);
-	snprintf(tr->st_method, sizeof(tr->st_method), "%s",
-	    (const char *)sqlite3_column_text(s, 3));
-	tr->st_speed_mm_s = sqlite3_column_double(s, 4);
-	tr->st_stroke_mm = sqlite3_column_double(s, 5);
-	tr->st_depth_mm = sqlite3_column_double(s, 6);
-	tr->st_hold_s = sqlite3_column_double(s, 7);
-	snprintf(tr->st_status, sizeof(tr->st_status), "%s",
-	    (const char *)sqlite3_column_text(s, 8));
-	sqlite3_reset(s);
-	return 1;
-}
-
-int
-store_trial_counts(struct store *st, int64_t campaign_id, int *total,
-    int *completed)
-{
-	sqlite3_stmt	*s = store_stmt(st, SQL_TRIAL_COUNTS);
-
-	sqlite3_bind_int64(s, 1, campaign_id);
-	if (sqlite3_step(s) != SQLITE_ROW) {
-		sqlite3_reset(s);
-		return -1;
-	}
-	*total = sqlite3_column_int(s, 0);
-	*completed = sqlite3_column_int(s, 1);
-	sqlite3_reset(s);
-	return 0;
-}
-
-static int
-store_count2(struct store *st, enum store_stmt id, int64_t a, int b)
-{
-	sqlite3_stmt	*s = store_stmt(st, id);
-	int		 n;
-
-	sqlite3_bind_int64(s, 1, a);
-	sqlite3_bind_int(s, 2, b);
-	if (sqlite3_step(s) != SQLITE_ROW) {
-		sqlite3_reset(s);
-		return -1;
-	}
-	n = sqlite3_column_int(s, 0);
-	sqlite3_reset(s);
-	return n;
-}
-
-int
-store_trial_done_of(struct store *st, int64_t campaign_id, int method_idx)
-{
-	return store_count2(st, SQL_TRIAL_DONE_OF, campaign_id, method_idx);
-}
-
-int
-store_trial_outstanding_of(struct store *st, int64_t campaign_id,
-    int method_idx)
-{
-	return store_count2(st, SQL_TRIAL_OUTSTANDING_OF, campaign_id,
-	    method_idx);
 }
 
 int

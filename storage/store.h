@@ -243,34 +243,6 @@ int	store_sample_exists(struct store *st, const char *sample_id,
 int	store_trial_insert(struct store *st, struct store_trial *tr);
 
 /*
- * The campaign's next pending trial (lowest seq).
- * @retval 1 found (*tr filled)
- * @retval 0 none pending
- * @retval -1 error
- */
-int	store_trial_next_pending(struct store *st, int64_t campaign_id,
-	    struct store_trial *tr);
-
-/*
- * Counts in a campaign: trials in total, completed, and with status
- * `status` (may be NULL).
- * @retval 0 / -1
- */
-int	store_trial_counts(struct store *st, int64_t campaign_id,
-	    int *total, int *completed);
-
-/*
- * Count the campaign's trials of method index method_idx that completed
- * (store_trial_done_of) or that completed or may still (pending, running:
- * store_trial_outstanding_of).
- * @retval the count, or -1
- */
-int	store_trial_done_of(struct store *st, int64_t campaign_id,
-	    int method_idx);
-int	store_trial_outstanding_of(struct store *st, int64_t campaign_id,
-	    int method_idx);
-
-/*
  * Mark every trial of the campaign left 'running' (the daemon died in it)
  * as 'interrupted', its sample consumed.
  * @retval the number marked, or -1

@@ -120,25 +120,6 @@ test_taken(void **state)
 	free(pd);
 }
 
-/* The synchronous call gives up, cancelled; the loop then skips it. */
-static void
-test_sync_timeout(void **state)
-{
-	struct probed		*pd = new_pd();
-	struct probed_cmd	 cmd, got;
-	struct probed_reply	 r;
-
-	(void)state;
-	memset(&cmd, 0, sizeof(cmd));
-	cmd.pcmd_type = PROBED_CMD_STOP;
-	assert_int_equal(probed_call(pd, &cmd, &r, 20), -1);
-	assert_int_equal(r.pr_status, 503);
-	assert_non_null(strstr(r.pr_detail, "not carried out"));
-	assert_int_equal(cmdq_take(&pd->pd_cmdq, &got), 0);
-	cmdq_destroy(&pd->pd_cmdq);
-	free(pd);
-}
-
 /* A closed queue answers what waits with 503 and refuses more. */
 static void
 test_closed(void **state)
@@ -170,7 +151,6 @@ main(void)
 	const struct CMUnitTest tests[] = {
 		cmocka_unit_test(test_cancelled),
 		cmocka_unit_test(test_taken),
-		cmocka_unit_test(test_sync_timeout),
 		cmocka_unit_test(test_closed),
 	};
 

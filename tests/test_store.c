@@ -57,6 +57,28 @@ teardown(void **state)
 	return 0;
 }
 
+/* store_trial_list()'s rows: the last one's id and status, and how many. */
+struct trial_seen {
+	int64_t	ts_id;
+	int	ts_n, ts_completed;
+	char	ts_status[16];
+};
+
+static int
+trial_seen_row(void *arg, int64_t id, int seq, int method_idx,
+    const char *status)
+{
+	struct trial_seen	*ts = arg;
+
+	(void)seq;
+	(void)method_idx;
+	ts->ts_id = id;
+	ts->ts_n++;
+	ts->ts_completed += strcmp(status, "completed") == 0;
+	snprintf(ts->ts_status, sizeof(ts->ts_status), "%s", status);
+	return 0;
+}
+
 static int64_t
 add_trial(struct store *st, int64_t cid, int seq, const char *method)
 {
@@ -139,19 +161,21 @@ test_store_trial_life_and_series(void **state)
 	struct store			*st, *ro;
 	struct store_series		 ss;
 	struct store_trial_result	 res;
-	struct store_trial		 next;
+	struct trial_seen		 seen;
 	char				 err[STORE_ERR_LEN];
 	double				 x[STORE_NGRID], y[STORE_NGRID];
 	double				 pos[4] = { 1, 2, 3, 4 }, vel[4] = { 0 };
 	int64_t				 cid, tid;
-	int				 i, total, done;
+	int				 i;
 
 	assert_int_equal(store_open(&st, f->path, err), 0);
 	assert_int_equal(store_begin(st), 0);
 	cid = store_campaign_insert(st, "c", "op", "{}");
 	tid = add_trial(st, cid, 0, "reciprocal");
-	assert_int_equal(store_trial_next_pending(st, cid, &next), 1);
-	assert_true(next.st_id == tid);
+	memset(&seen, 0, sizeof(seen));
+	assert_int_equal(store_trial_list(st, cid, trial_seen_row, &seen), 1);
+	assert_true(seen.ts_id == tid);
+	assert_string_equal(seen.ts_status, "pending");
 	assert_int_equal(store_sample_insert(st, "s-2", "sim0", "simulator",
 	    NULL, 5), 0);
 	assert_int_equal(store_trial_start(st, tid, "sim0", "s-2", 10), 0);
@@ -179,11 +203,11 @@ test_store_trial_life_and_series(void **state)
 	assert_int_equal(store_audit(st, "tp", "pause", cid, tid, "note",
 	    "202 ok"), 0);
 	assert_int_equal(store_commit(st), 0);
-	assert_int_equal(store_trial_counts(st, cid, &total, &done), 0);
-	assert_int_equal(total, 1);
-	assert_int_equal(done, 1);
-	assert_int_equal(store_trial_done_of(st, cid, 0), 1);
-	assert_int_equal(store_trial_next_pending(st, cid, &next), 0);
+	memset(&seen, 0, sizeof(seen));
+	assert_int_equal(store_trial_list(st, cid, trial_seen_row, &seen), 1);
+	assert_int_equal(seen.ts_n, 1);
+	assert_int_equal(seen.ts_completed, 1);
+	assert_string_equal(seen.ts_status, "completed");
 
 	/* A read-only connection beside the writer sees it all. */
 	assert_int_equal(store_open_readonly(&ro, f->path, err), 0);

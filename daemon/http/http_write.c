@@ -1,7 +1,7 @@
 /*
  * http_write.c -- the API's state-changing requests: submit a campaign,
  * pause/resume/stop/abort/delete one, record an operator sample.  Each is
- * validated here, then posted to the main loop with probed_call(), whose
+ * validated here, then posted to the main loop with probed_call_async(), whose
  * reply (status, error, detail) becomes ours.
  *
  * Borrows struct http.  Invariants:
