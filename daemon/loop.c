@@ -13,11 +13,14 @@
  *     the trial's next deadline, and only while a trial needs it; while the
  *     daemon is idle the simulator's clock stands still.  A hardware rig
  *     runs free (grant -1) and gets a heartbeat every 50 ms.
- * (3) Writes are batched in one transaction that is committed 20 ms after
- *     it began (monotonic time), and at once on every change of state (a
- *     trial's phase, an operator command), when the rig is quiet, and at
- *     the end: a sample is committed within ~20 ms of its arrival, and a
- *     fast simulation does not pay a commit per 100 ms window.
+ * (3) Writes go to the writer thread (record.h): handed over each turn,
+ *     committed by it 20 ms after its transaction began, and at once on
+ *     every change of state (a trial's phase, an operator command), when
+ *     the rig is quiet, and at the end; the next grant leaves without
+ *     waiting for them.  What needs the store's answer (a new id, a read,
+ *     an operator command) takes the store back first and writes in the
+ *     loop's own transaction, committed before the turn ends (and before
+ *     a command's reply).
  * (4) Effects are carried out after each call into the core, in the order
  *     the core made them; the core never waits for one.
  * (5) Whose stall was it?  A turn waits at most 50 ms for the rig; one
