@@ -30,6 +30,7 @@ status_same_state(const struct status_snap *a, const struct status_snap *b)
 	struct status_snap	x = *a, y = *b;
 
 	x.ss_version = y.ss_version = 0;
+	x.ss_gen = y.ss_gen = 0;
 	x.ss_last_force_n = y.ss_last_force_n = 0;
 	x.ss_sensor_t_ns = y.ss_sensor_t_ns = 0;
 	x.ss_probe_mm = y.ss_probe_mm = 0;
@@ -43,14 +44,16 @@ status_same_state(const struct status_snap *a, const struct status_snap *b)
 void
 status_publish(struct status *s, const struct status_snap *snap)
 {
-	uint64_t	v;
+	uint64_t	v, g;
 
 	pthread_mutex_lock(&s->st_mtx);
 	v = s->st_snap.ss_version;
+	g = s->st_snap.ss_gen + 1;
 	if (!status_same_state(&s->st_snap, snap))
 		v++;
 	s->st_snap = *snap;
 	s->st_snap.ss_version = v;
+	s->st_snap.ss_gen = g;
 	pthread_mutex_unlock(&s->st_mtx);
 }
 

@@ -11,6 +11,7 @@
 
 struct status_snap {
 	uint64_t	ss_version;		/* +1 on every change */
+	uint64_t	ss_gen;			/* +1 on every publication */
 	char		ss_state[24];		/* daemon: vocab_state_names (core/vocab.h) */
 	char		ss_reason[200];		/* why not running ("" when running) */
 	char		ss_action[200];		/* what clears it, the next step */

@@ -585,6 +585,8 @@ http_close(struct http *h)
 	for (i = 0; i < h->h_db.hd_nidle; i++)
 		query_close(h->h_db.hd_idle[i]);
 	pthread_mutex_destroy(&h->h_db.hd_mtx);
+	if (h->h_status_resp != NULL)
+		MHD_destroy_response(h->h_status_resp);
 	pthread_mutex_destroy(&h->h_last_mtx);
 	explicit_bzero(h->h_token, sizeof(h->h_token));
 	free(h);

@@ -58,10 +58,13 @@ struct http {
 	struct http_db		 h_db;
 	struct http_sse		*h_sse;
 	struct http_guard	*h_guard;
-	/* the last ended campaign, looked up once per status version */
+	/* the last ended campaign, looked up once per status version, and
+	   the last /status answer, built once per publication (ss_gen) */
 	pthread_mutex_t		 h_last_mtx;
 	uint64_t		 h_last_version;	/* 0: not looked up */
 	char			 h_last_json[512];
+	struct MHD_Response	*h_status_resp;		/* NULL: none yet */
+	uint64_t		 h_status_gen;
 	/* GET /metrics: requests by route and status */
 	atomic_uint_fast64_t	 h_nreq[HTTP_NROUTES_MAX + 1][HTTP_NCODES];
 };

@@ -9,6 +9,10 @@
  *     so a finished campaign is never taken for an idle gap), one copy.
  * (2) The ETag is W/"<ss_version>": it changes when the state does, not
  *     with the live force, so a poller's 304 means "nothing happened".
+ * (3) The answer is built once per publication of the snapshot (ss_gen)
+ *     and the response object shared by every request until the next
+ *     one (MHD counts its references): pollers between two loop turns
+ *     cost one look at the snapshot.
  */
 #include <inttypes.h>
 #include <math.h>
@@ -102,8 +106,9 @@ enum MHD_Result
 http_get_status(struct http_req *rq, struct MHD_Connection *c)
 {
 	struct http		*h = rq->rq_h;
-	struct MHD_Response	*r;
+	struct MHD_Response	*r, *old;
 	struct status_snap	 s;
+	enum MHD_Result		 ret;
 	const char		*inm;
 	char			 etag[32], tag[28], body[4096], camp[512];
 	char			 trial[768], last[512], eta[32], frac[32];
@@ -129,6 +134,15 @@ http_get_status(struct http_req *rq, struct MHD_Connection *c)
 		    "no-cache");
 		return http_queue(rq, c, MHD_HTTP_NOT_MODIFIED, r);
 	}
+	/* (3) */
+	pthread_mutex_lock(&h->h_last_mtx);
+	if (h->h_status_resp != NULL && h->h_status_gen == s.ss_gen) {
+		rq->rq_status = MHD_HTTP_OK;
+		ret = MHD_queue_response(c, MHD_HTTP_OK, h->h_status_resp);
+		pthread_mutex_unlock(&h->h_last_mtx);
+		return ret;
+	}
+	pthread_mutex_unlock(&h->h_last_mtx);
 	http_last_campaign(h, s.ss_version, last, sizeof(last));
 	snprintf(camp, sizeof(camp), "null");
 	if (s.ss_campaign_id != 0 &&
@@ -196,7 +210,20 @@ http_get_status(struct http_req *rq, struct MHD_Connection *c)
 	    "application/json");
 	MHD_add_response_header(r, MHD_HTTP_HEADER_CACHE_CONTROL, "no-cache");
 	MHD_add_response_header(r, MHD_HTTP_HEADER_ETAG, etag);
-	return http_queue(rq, c, MHD_HTTP_OK, r);
+	rq->rq_status = MHD_HTTP_OK;
+	ret = MHD_queue_response(c, MHD_HTTP_OK, r);
+	/* (3): our reference goes to the cache if this is the newest. */
+	pthread_mutex_lock(&h->h_last_mtx);
+	if (h->h_status_resp == NULL || s.ss_gen > h->h_status_gen) {
+		old = h->h_status_resp;
+		h->h_status_resp = r;
+		h->h_status_gen = s.ss_gen;
+		r = old;
+	}
+	pthread_mutex_unlock(&h->h_last_mtx);
+	if (r != NULL)
+		MHD_destroy_response(r);
+	return ret;
 }
 
 /* limit and offset, or a 400 already queued (*ret set, -1). */
