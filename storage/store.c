@@ -522,13 +522,17 @@ store_open_flags(struct store **out, const char *path, int readonly,
 	/*
 	 * WAL, durable against a crash of the process; a 16 MiB page cache;
 	 * the page size for a new file (it takes effect only before the first
-	 * table); no automatic checkpoints, see (5).
+	 * table); no automatic checkpoints, see (5).  Temporary files in
+	 * memory: a multi-row INSERT keeps a statement journal of the pages
+	 * it changes (so a failed one undoes only itself), and with 16 KiB
+	 * pages it passed SQLite's 64 KiB spill size: the default campaign
+	 * wrote 966 MiB to a temp file (strace: 167k pwrite calls, 47k now).
 	 */
 	if (!readonly && (sqlite3_exec(st->db, "PRAGMA page_size = "
 	    STORE_STR(STORE_PAGE_SIZE) ";", NULL, NULL, NULL) != SQLITE_OK ||
 	    sqlite3_exec(st->db, "PRAGMA journal_mode = WAL;"
 	    "PRAGMA synchronous = NORMAL; PRAGMA cache_size = -16384;"
-	    "PRAGMA wal_autocheckpoint = 0;"
+	    "PRAGMA wal_autocheckpoint = 0; PRAGMA temp_store = MEMORY;"
 	    "PRAGMA journal_size_limit = 67108864;", NULL, NULL, NULL) !=
 	    SQLITE_OK)) {
 		store_fail(st, err, "set WAL mode");
