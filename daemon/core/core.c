@@ -176,7 +176,7 @@ core_init(struct core *c, const struct core_config *cfg)
 void
 core_free(struct core *c)
 {
-	core_trial_reset(&c->co_trial);
+	core_trial_free(&c->co_trial);
 	free(c->co_camp.cp_trials);
 	free(c->co_fx);
 	free(c->co_arena);

@@ -28,7 +28,8 @@ uint64_t core_rig_move(struct core *c, int seg, double target_mm,
 uint64_t core_rig_plain(struct core *c, enum core_fx_kind k);
 
 /* The trial machine (core_trial.c). */
-void	core_trial_reset(struct core_trial *t);
+void	core_trial_reset(struct core_trial *t);	/* keeps the series' memory */
+void	core_trial_free(struct core_trial *t);	/* and frees it */
 int	core_trial_fsm(struct core *c, enum core_trial_event ev, int64_t t_ns);
 int	core_trial_start(struct core *c, int seq);
 void	core_trial_fault(struct core *c, int64_t t_ns, const char *reason);

@@ -137,18 +137,36 @@ series_free(struct core_series *s)
 	memset(s, 0, sizeof(*s));
 }
 
+/*
+ * The series' memory is kept, emptied, for the next trial: a trial's
+ * 300,000 samples would otherwise fault in 5 MB of fresh pages each time.
+ */
 void
 core_trial_reset(struct core_trial *t)
 {
+	struct core_series	keep[3] = { t->tr_force, t->tr_probe, t->tr_x53 };
+	int			i;
+
 	free(t->tr_cmd);
 	sha256_free(&t->tr_sha_force);	/* a digest never finished */
 	sha256_free(&t->tr_sha_disp);
+	memset(t, 0, sizeof(*t));
+	for (i = 0; i < 3; i++)
+		keep[i].cs_n = 0;
+	t->tr_force = keep[0];
+	t->tr_probe = keep[1];
+	t->tr_x53 = keep[2];
+	t->tr_state = CORE_T_IDLE;
+	t->tr_end_status = VOCAB_TRIAL_RUNNING;
+}
+
+void
+core_trial_free(struct core_trial *t)
+{
+	core_trial_reset(t);
 	series_free(&t->tr_force);
 	series_free(&t->tr_probe);
 	series_free(&t->tr_x53);
-	memset(t, 0, sizeof(*t));
-	t->tr_state = CORE_T_IDLE;
-	t->tr_end_status = VOCAB_TRIAL_RUNNING;
 }
 
 static void
