@@ -26,6 +26,7 @@
  * (4) One mutex guards the queue, the free list, the sequence numbers, the
  *     error and the counters; the store is the writer thread's alone.
  */
+#define _GNU_SOURCE		/* pthread_setname_np() */
 #include <errno.h>
 #include <pthread.h>
 #include <stdint.h>
@@ -384,6 +385,7 @@ writer_open(struct writer **out, struct store *st, const struct writer_opts *o)
 	if (pthread_create(&w->w_thread, NULL, writer_main, w) != 0)
 		goto fail;
 	w->w_started = 1;
+	(void)pthread_setname_np(w->w_thread, "writer");	/* for top, perf */
 	*out = w;
 	return 0;
 fail:
