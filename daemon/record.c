@@ -35,7 +35,6 @@
 #include "writer.h"
 
 #define RECORD_COMMIT_MS	20	/* the writer commits this often: loop.c (3) */
-#define RECORD_HOLD_MS		5	/* a batch gathers rows this long (writer.h) */
 
 /* An effect, copied for the writer thread (pointers into the core: gone). */
 struct record_call {
@@ -55,7 +54,6 @@ record_open(struct probed *pd)
 
 	memset(&wo, 0, sizeof(wo));
 	wo.wo_commit_ms = RECORD_COMMIT_MS;
-	wo.wo_hold_ms = RECORD_HOLD_MS;
 	if (pd->pd_dirty && store_commit(pd->pd_store) == -1)
 		log_warnx("store: commit: %s", store_errmsg(pd->pd_store));
 	pd->pd_dirty = 0;

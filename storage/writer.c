@@ -89,7 +89,6 @@ struct writer_batch {
 	size_t			 wb_force_off;	/* last entry, if a force run */
 	int64_t			 wb_seq;
 	int			 wb_commit;
-	int64_t			 wb_t0_ms;	/* the owner took it (monotonic) */
 };
 
 struct writer {
@@ -451,7 +450,6 @@ writer_cur(struct writer *w)
 	w->w_cur = w->w_free;
 	w->w_free = w->w_cur->wb_next;
 	w->w_cur->wb_next = NULL;
-	w->w_cur->wb_t0_ms = w->w_o.wo_hold_ms > 0 ? writer_now_ms() : 0;
 	pthread_mutex_unlock(&w->w_mu);
 	return w->w_cur;
 }
@@ -679,10 +677,6 @@ writer_submit(struct writer *w, int commit)
 	struct writer_batch	*b = w->w_cur;
 	size_t			 len;
 
-	if (!commit && b != NULL && b->wb_len > 0 && w->w_o.wo_hold_ms > 0 &&
-	    b->wb_len < w->w_o.wo_batch_bytes &&
-	    writer_now_ms() - b->wb_t0_ms < w->w_o.wo_hold_ms)
-		return w->w_seq;	/* more rows to come: see wo_hold_ms */
 	if (b == NULL || b->wb_len == 0) {
 		/* Nothing new: a barrier still commits what is pending. */
 		pthread_mutex_lock(&w->w_mu);

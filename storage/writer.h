@@ -32,8 +32,6 @@ struct writer_opts {
 	int	wo_block_ms;	/* the owner's longest wait for a batch: 2000 */
 	int	wo_nbatch;	/* batches in flight: 8 */
 	size_t	wo_batch_bytes;	/* a batch is handed over past this: 256 KiB */
-	int	wo_hold_ms;	/* writer_submit(w, 0) keeps a batch younger
-				   than this (fewer, fuller batches): 0 */
 };
 
 /* Counters (any thread; a snapshot). */
@@ -119,8 +117,6 @@ int	writer_call_sync(struct writer *w, writer_fn fn, const void *arg,
  * Hand the current batch to the writer (nothing if empty) and return the
  * sequence number that covers everything appended so far.  commit != 0
  * asks the writer to commit right after it (no wo_commit_ms wait).
- * commit == 0 keeps a batch begun less than wo_hold_ms ago for more rows
- * (then the last sequence handed over is returned).
  * Waits only when every batch is in flight (at most wo_block_ms).
  * @retval the sequence (> 0, or 0 if nothing was ever appended), or -1
  */

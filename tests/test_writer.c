@@ -2,7 +2,7 @@
  * test_writer.c -- the recording thread (storage/writer.h) on a real SQLite
  * file: rows of every kind in order and committed at the barrier, the
  * same rows as the store writes directly; the owner never waits for
- * SQLite; a bounded barrier; young batches held for more rows; errors (a locked database, a full disk)
+ * SQLite; a bounded barrier; errors (a locked database, a full disk)
  * reported back for the owner to poll; memory bounded by the batch pool.
  */
 #include <math.h>
@@ -288,37 +288,6 @@ test_writer_memory_bounded(void **state)
 	assert_int_equal(writer_close(w), 0);
 }
 
-/*
- * wo_hold_ms: writer_submit(w, 0) keeps a young batch for more rows (a
- * minute: it cannot age meanwhile), a full one goes at once, a barrier
- * hands everything over.
- */
-static void
-test_writer_hold(void **state)
-{
-	struct fixture		*f = *state;
-	struct writer		*w = NULL;
-	struct writer_opts	 o = { .wo_hold_ms = 60000,
-				       .wo_batch_bytes = 16384 };
-	struct writer_stats	 ws;
-	struct store_force_row	 rows[1000];
-
-	assert_int_equal(writer_open(&w, f->st, &o), 0);
-	fill(rows, 10, 0);
-	assert_int_equal(writer_force(w, f->tid, f->src, rows, 10), 0);
-	assert_int_equal(writer_submit(w, 0), 0);	/* kept */
-	writer_stats(w, &ws);
-	assert_int_equal((int)ws.ws_submitted, 0);
-	fill(rows, 1000, 10);			/* > 16 KiB: handed over */
-	assert_int_equal(writer_force(w, f->tid, f->src, rows, 1000), 0);
-	writer_stats(w, &ws);
-	assert_true(ws.ws_submitted >= 1);
-	assert_int_equal(writer_barrier(w, 10000), 0);
-	assert_int_equal(raw_count(f->path, "SELECT count(*) FROM "
-	    "force_samples"), 1010);
-	assert_int_equal(writer_close(w), 0);
-}
-
 static void
 test_writer_errors_reported(void **state)
 {
@@ -413,8 +382,6 @@ main(void)
 		    teardown),
 		cmocka_unit_test_setup_teardown(test_writer_memory_bounded,
 		    setup, teardown),
-		cmocka_unit_test_setup_teardown(test_writer_hold, setup,
-		    teardown),
 		cmocka_unit_test_setup_teardown(test_writer_errors_reported,
 		    setup, teardown),
 		cmocka_unit_test_setup_teardown(test_writer_disk_full, setup,
