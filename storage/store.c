@@ -467,6 +467,13 @@ store_wal_hook(void *arg, sqlite3 *db, const char *name, int frames)
 /*
  * fstmt[k]: INSERT of STORE_FORCE_CHUNK >> k rows; ?1 the trial, ?2 the
  * source, then seq, t_ns, force_n, rx_ns per row (4 binds a row, not 6).
+ * OR IGNORE, not ON CONFLICT DO NOTHING: a statement that may abort half
+ * way (a NOT NULL the upsert does not cover) keeps a statement journal of
+ * every page it changes; this one cannot, so SQLite keeps none (the writer
+ * thread's CPU for the default campaign: 1.59-1.62 s against 1.73-2.04 s
+ * in three alternating runs each).  The one row OR IGNORE would skip
+ * where the upsert aborted, a NaN force (bound as NULL), is refused
+ * before, in store_force_exec(): still an error, never a silent gap.
  */
 static int
 store_prepare_force(struct store *st, int k)
@@ -478,13 +485,12 @@ store_prepare_force(struct store *st, int k)
 	cap = 160 + rows * 48;
 	if ((sql = malloc(cap)) == NULL)
 		return -1;
-	n += (size_t)snprintf(sql, cap, "INSERT INTO force_samples (trial_id,"
-	    " seq, t_ns, force_n, rx_ns, source_id) VALUES ");
+	n += (size_t)snprintf(sql, cap, "INSERT OR IGNORE INTO force_samples"
+	    " (trial_id, seq, t_ns, force_n, rx_ns, source_id) VALUES ");
 	for (i = 0; i < rows; i++)
 		n += (size_t)snprintf(sql + n, cap - n, "%s(?1,?%zu,?%zu,?%zu,"
 		    "?%zu,?2)", i ? "," : "", 3 + 4 * i, 4 + 4 * i, 5 + 4 * i,
 		    6 + 4 * i);
-	snprintf(sql + n, cap - n, " ON CONFLICT (trial_id, seq) DO NOTHING");
 	rc = sqlite3_prepare_v3(st->db, sql, -1, SQLITE_PREPARE_PERSISTENT,
 	    &st->fstmt[k], NULL);
 	free(sql);
@@ -1083,6 +1089,12 @@ store_force_exec(struct store *st, int k, int64_t trial_id, int64_t source_id,
 	else
 		sqlite3_bind_null(s, 2);
 	for (i = 0; i < n; i++) {
+		if (isnan(rows[i].fr_force_n)) {
+			snprintf(st->lasterr, sizeof(st->lasterr), "force row "
+			    "seq %llu: NaN is not a force (force_n NOT NULL)",
+			    (unsigned long long)rows[i].fr_seq);
+			return -1;
+		}
 		sqlite3_bind_int64(s, p++, (sqlite3_int64)rows[i].fr_seq);
 		sqlite3_bind_int64(s, p++, rows[i].fr_t_ns);
 		sqlite3_bind_double(s, p++, rows[i].fr_force_n);

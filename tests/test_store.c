@@ -321,6 +321,16 @@ test_store_force_rows_carry_and_orphans(void **state)
 	assert_int_equal(store_force_rows(st, tid, src, rows, 1), 1);
 	assert_int_equal(store_force_flush(st), 0);
 	assert_int_equal(store_force_duplicates(st), 1);
+	/* A NaN force is an error, as the NOT NULL column makes it: the
+	 * chunk holding it is refused, not written without that row. */
+	for (i = 0; i < 256; i++) {
+		rows[i].fr_seq = 1000 + i;
+		rows[i].fr_t_ns = (int64_t)(1000 + i) * 1000000;
+		rows[i].fr_force_n = i == 100 ? NAN : 1.0;
+		rows[i].fr_rx_ns = 5;
+	}
+	assert_int_equal(store_force_rows(st, tid2, src, rows, 256), -1);
+	assert_non_null(strstr(store_errmsg(st), "NaN"));
 	/* A read on the writing connection sees every row. */
 	assert_int_equal(store_series_load(st, tid, &ss), 0);
 	store_series_free(&ss);
