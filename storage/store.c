@@ -529,10 +529,11 @@ store_open_flags(struct store **out, const char *path, int readonly,
 	 * WAL, durable against a crash of the process; a 16 MiB page cache;
 	 * the page size for a new file (it takes effect only before the first
 	 * table); no automatic checkpoints, see (5).  Temporary files in
-	 * memory: a multi-row INSERT keeps a statement journal of the pages
-	 * it changes (so a failed one undoes only itself), and with 16 KiB
-	 * pages it passed SQLite's 64 KiB spill size: the default campaign
-	 * wrote 966 MiB to a temp file (strace: 167k pwrite calls, 47k now).
+	 * memory: a statement journal (the force INSERT's was one, before it
+	 * became OR IGNORE, see store_prepare_force()) or a sort never
+	 * becomes a file write; with 16 KiB pages the journals passed
+	 * SQLite's 64 KiB spill size, and the default campaign wrote 966 MiB
+	 * to a temp file (strace: 167k pwrite calls in all, 47k without).
 	 */
 	if (!readonly && (sqlite3_exec(st->db, "PRAGMA page_size = "
 	    STORE_STR(STORE_PAGE_SIZE) ";", NULL, NULL, NULL) != SQLITE_OK ||
