@@ -396,7 +396,8 @@ control_command(struct probed *pd, const struct probed_cmd *c,
 	current = c->pcmd_id != 0 && c->pcmd_id == co->co_camp.cp_id;
 	if (loop_tx(pd) == -1) {
 		control_reply(r, 503, "store_failed", "database %s: %s",
-		    pd->pd_cfg.pc_db, store_errmsg(pd->pd_store));
+		    pd->pd_cfg.pc_db, pd->pd_store_failed ? pd->pd_store_errmsg :
+		    store_errmsg(pd->pd_store));
 		goto audit;
 	}
 	switch (c->pcmd_type) {
@@ -461,7 +462,11 @@ audit:
 	snprintf(a->pa_note, sizeof(a->pa_note), "%s", c->pcmd_note);
 	snprintf(a->pa_result, sizeof(a->pa_result), "%s", result);
 	pd->pd_audit_unwritten = 0;
-	if (store_audit(pd->pd_store, a->pa_actor, a->pa_action,
+	/* Not holding the store (loop_tx() failed): the writer may be in it. */
+	if (!pd->pd_dirty) {
+		log_warnx("control: audit: the database is not ours now");
+		pd->pd_audit_unwritten = 1;	/* the loop defers it */
+	} else if (store_audit(pd->pd_store, a->pa_actor, a->pa_action,
 	    a->pa_campaign_id, a->pa_trial_id, a->pa_note, a->pa_result) ==
 	    -1) {
 		log_warnx("control: audit: %s", store_errmsg(pd->pd_store));
