@@ -23,6 +23,7 @@
 #include "log.h"
 #include "loop.h"
 #include "probed.h"
+#include "record.h"
 #include "rig.h"
 #include "store.h"
 
@@ -46,8 +47,11 @@ control_reply(struct probed_reply *r, int status, const char *error,
 int
 control_queued(struct probed *pd)
 {
-	int	n = store_campaign_queued(pd->pd_store);
+	int	n;
 
+	if (record_own(pd) == -1)
+		return 0;
+	n = store_campaign_queued(pd->pd_store);
 	return n < 0 ? 0 : n;
 }
 
@@ -199,7 +203,8 @@ control_restore_latch(struct probed_rig *pr)
 {
 	char	reason[160];
 
-	if (store_latch_get(pr->pr_pd->pd_store, lab_bound(pr), reason,
+	if (record_own(pr->pr_pd) == 0 &&
+	    store_latch_get(pr->pr_pd->pd_store, lab_bound(pr), reason,
 	    sizeof(reason)) == 1)
 		core_restore_latch(pr->pr_core, reason);
 }
@@ -561,7 +566,8 @@ control_command(struct probed *pd, const struct probed_cmd *c,
 	current = run != NULL;
 	if (loop_tx(pd) == -1) {
 		control_reply(r, 503, "store_failed", "database %s: %s",
-		    pd->pd_cfg.pc_db, store_errmsg(pd->pd_store));
+		    pd->pd_cfg.pc_db, pd->pd_store_failed ? pd->pd_store_errmsg :
+		    store_errmsg(pd->pd_store));
 		goto audit;
 	}
 	kind = c->pcmd_type == PROBED_CMD_PAUSE ? CORE_CMD_PAUSE :
@@ -635,7 +641,12 @@ audit:
 	snprintf(a->pa_note, sizeof(a->pa_note), "%s", c->pcmd_note);
 	snprintf(a->pa_result, sizeof(a->pa_result), "%s", result);
 	pd->pd_audit_unwritten = 0;
-	if (store_audit(pd->pd_store, a->pa_rig, a->pa_actor, a->pa_action,
+	/* Not holding the store (loop_tx() failed): the writer may be in it. */
+	if (!pd->pd_dirty) {
+		log_warnx("control: audit: the database is not ours now");
+		pd->pd_audit_unwritten = 1;	/* the loop defers it */
+	} else if (store_audit(pd->pd_store, a->pa_rig, a->pa_actor,
+	    a->pa_action,
 	    a->pa_campaign_id, a->pa_trial_id, a->pa_note, a->pa_result) ==
 	    -1) {
 		log_warnx("control: audit: %s", store_errmsg(pd->pd_store));
@@ -675,7 +686,8 @@ control_audit_flush(struct probed *pd)
 
 	if (pd->pd_naudit_backlog == 0)
 		return 0;
-	if (pd->pd_dirty || pd->pd_db_lost || store_begin(pd->pd_store) == -1)
+	if (pd->pd_dirty || pd->pd_db_lost || record_own(pd) == -1 ||
+	    store_begin(pd->pd_store) == -1)
 		return -1;
 	for (i = 0; i < pd->pd_naudit_backlog; i++) {
 		a = &pd->pd_audit_backlog[i];

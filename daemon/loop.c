@@ -13,11 +13,14 @@
  *     the trial's next deadline, and only while a trial needs it; while the
  *     daemon is idle the simulator's clock stands still.  A hardware rig
  *     runs free (grant -1) and gets a heartbeat every 50 ms.
- * (3) Writes are batched in one transaction that is committed 20 ms after
- *     it began (monotonic time), and at once on every change of state (a
- *     trial's phase, an operator command), when the rig is quiet, and at
- *     the end: a sample is committed within ~20 ms of its arrival, and a
- *     fast simulation does not pay a commit per 100 ms window.
+ * (3) Writes go to the writer thread (record.h): handed over each turn,
+ *     committed by it 20 ms after its transaction began, and at once on
+ *     every change of state (a trial's phase, an operator command), when
+ *     the rig is quiet, and at the end; the next grant leaves without
+ *     waiting for them.  What needs the store's answer (a new id, a read,
+ *     an operator command) takes the store back first and writes in the
+ *     loop's own transaction, committed before the turn ends (and before
+ *     a command's reply).
  * (4) Effects are carried out after each call into the core, in the order
  *     the core made them; the core never waits for one.
  * (5) Whose stall was it?  A turn waits at most 50 ms for the rig; one
@@ -47,6 +50,7 @@
 #include "log.h"
 #include "loop.h"
 #include "probed.h"
+#include "record.h"
 #include "rig.h"
 #include "store.h"
 #include "timeline.h"
@@ -105,7 +109,8 @@ loop_trial_of(const struct probed_rig *pr, int64_t campaign, int seq)
 static void
 loop_write_failed(struct probed *pd, const char *what)
 {
-	log_warnx("store: %s: %s", what, store_errmsg(pd->pd_store));
+	log_warnx("store: %s: %s", what, pd->pd_store_failed ?
+	    pd->pd_store_errmsg : store_errmsg(pd->pd_store));
 	if (!pd->pd_store_failed)
 		snprintf(pd->pd_store_errmsg, sizeof(pd->pd_store_errmsg), "%s",
 		    store_errmsg(pd->pd_store));
@@ -115,6 +120,11 @@ loop_write_failed(struct probed *pd, const char *what)
 int
 loop_tx(struct probed *pd)
 {
+	/* Take the store back from the writer first (record.h). */
+	if (!pd->pd_dirty && record_own(pd) == -1) {
+		loop_write_failed(pd, "begin");
+		return -1;
+	}
 	if (store_begin(pd->pd_store) == -1) {
 		loop_write_failed(pd, "begin");
 		return -1;
@@ -129,9 +139,9 @@ loop_event(struct probed_rig *pr, int64_t t_ns, enum vocab_event kind,
     const char *detail)
 {
 	struct probed		*pd = pr->pr_pd;
-	if (loop_tx(pd) == 0 && store_event(pd->pd_store,
-	    pr->pr_core->co_camp.cp_id, loop_trial_id(pr), t_ns,
-	    vocab_event_names[kind], detail) == -1)
+
+	if (record_event(pd, pr->pr_core->co_camp.cp_id, loop_trial_id(pr),
+	    t_ns, vocab_event_names[kind], detail) == -1)
 		loop_write_failed(pd, "event");
 }
 
@@ -145,6 +155,8 @@ loop_fx_trial_insert(struct probed_rig *pr, const struct core_fx *fx)
 	struct store_trial	 tr;
 	int64_t			*ids;
 
+	if (loop_tx(pd) == -1)	/* the new id is needed now */
+		return;
 	memset(&tr, 0, sizeof(tr));
 	tr.st_campaign_id = fx->fx_campaign;
 	tr.st_seq = fx->fx_seq;
@@ -175,119 +187,19 @@ loop_fx_trial_insert(struct probed_rig *pr, const struct core_fx *fx)
 	lk->lk_ntrial_ids = fx->fx_seq + 1;
 }
 
-static void
-loop_fx_finish(struct probed_rig *pr, const struct core_fx *fx, int64_t trial)
-{
-	struct probed		*pd = pr->pr_pd;
-	struct store_trial_result	 res;
-	const struct core_trial_result	*cr = fx->fx_result;
-
-	if (cr != NULL) {
-		memset(&res, 0, sizeof(res));
-		res.tr_n_force = cr->cr_n_force;
-		res.tr_peak_force_n = cr->cr_peak_force_n;
-		res.tr_work_mj = cr->cr_work_mj;
-		res.tr_x53_peak_mm = cr->cr_x53_peak_mm;
-		res.tr_x53_relax_mm = cr->cr_x53_relax_mm;
-		res.tr_x53_plateau_mm = cr->cr_x53_plateau_mm;
-		res.tr_cut_start_ns = cr->cr_cut_start_ns;
-		res.tr_relax_start_ns = cr->cr_relax_start_ns;
-		res.tr_expected = cr->cr_expected;
-		res.tr_complete = cr->cr_complete;
-		snprintf(res.tr_gaps, sizeof(res.tr_gaps), "%s", cr->cr_gaps);
-		snprintf(res.tr_sha256, sizeof(res.tr_sha256), "%s",
-		    cr->cr_sha256);
-		snprintf(res.tr_flags, sizeof(res.tr_flags), "%s", cr->cr_flags);
-	}
-	if (store_trial_finish(pd->pd_store, trial, fx->fx_text,
-	    fx->fx_reason[0] ? fx->fx_reason : NULL, fx->fx_t_ns,
-	    cr != NULL ? &res : NULL) == -1)
-		loop_write_failed(pd, "finish a trial");
-}
-
-/* One store effect; the transaction is open. */
+/* One store effect: handed to the writer, or written now (record.h). */
 static void
 loop_fx_store(struct probed_rig *pr, const struct core_fx *fx)
 {
-	struct probed		*pd = pr->pr_pd;
-	struct store	*st = pd->pd_store;
+	struct probed	*pd = pr->pr_pd;
 	int64_t		 trial = loop_trial_of(pr, fx->fx_campaign, fx->fx_seq);
-	const char	*reason = fx->fx_reason[0] ? fx->fx_reason : NULL;
-	int		 rc = 0, n;
 
-	switch (fx->fx_kind) {
-	case CORE_FX_TRIAL_INSERT:
+	if (fx->fx_kind == CORE_FX_TRIAL_INSERT)
 		loop_fx_trial_insert(pr, fx);
-		return;
-	case CORE_FX_TRIAL_START:
-		rc = store_trial_start(st, trial, rig_id(pr->pr_rig), fx->fx_text,
-		    fx->fx_t_ns);
-		break;
-	case CORE_FX_TRIAL_TARE:
-		rc = store_trial_tare(st, trial, fx->fx_value);
-		break;
-	case CORE_FX_TRIAL_PHASE:
-		rc = store_trial_phase(st, trial, fx->fx_text, fx->fx_t_ns);
-		break;
-	case CORE_FX_TRIAL_FINISH:
-		loop_fx_finish(pr, fx, trial);
-		return;
-	case CORE_FX_TRIAL_FAIL_RUNNING:
-		rc = store_trial_mark_running(st, fx->fx_campaign, fx->fx_text,
-		    reason) < 0 ? -1 : 0;
-		break;
-	case CORE_FX_EVENT:
-		rc = store_event(st, fx->fx_campaign, trial, fx->fx_t_ns,
-		    fx->fx_text, reason);
-		break;
-	case CORE_FX_SAMPLE_INSERT:
-		if ((n = store_sample_insert(st, fx->fx_text, rig_id(pr->pr_rig),
-		    fx->fx_origin, fx->fx_reason, fx->fx_t_ns)) == 1)
-			log_warnx("store: sample %s was recorded already",
-			    fx->fx_text);
-		rc = n == -1 ? -1 : 0;
-		break;
-	case CORE_FX_FORCE_ROWS:
-		n = store_force_rows(st, trial, fx->fx_src,
-		    (const struct store_force_row *)(const void *)fx->fx_rows,
-		    fx->fx_nrows);
-		if (n >= 0 && (size_t)n != fx->fx_nrows)
-			log_warnx("trial %" PRId64 ": %zu force samples were "
-			    "recorded already", trial, fx->fx_nrows - (size_t)n);
-		rc = n == -1 ? -1 : 0;
-		break;
-	case CORE_FX_DISP_ROW:
-		rc = store_displacement(st, trial, fx->fx_disp->cd_seq,
-		    fx->fx_disp->cd_t_ns, fx->fx_disp->cd_x_mm,
-		    fx->fx_disp->cd_y_mm, fx->fx_disp->cd_rx_ns,
-		    fx->fx_disp->cd_src);
-		break;
-	case CORE_FX_STATE_ROW:
-		rc = store_segment_state(st, trial, fx->fx_t_ns, fx->fx_pos,
-		    fx->fx_vel);
-		break;
-	case CORE_FX_CAMPAIGN_STATUS:
-		rc = store_campaign_status(st, fx->fx_campaign, fx->fx_text,
-		    reason);
-		break;
-	case CORE_FX_LATCH_SET:
-		rc = store_latch_set(st, lab_bound(pr), fx->fx_campaign, trial,
-		    fx->fx_reason);
-		break;
-	case CORE_FX_LATCH_ACK:
-		rc = store_latch_ack(st, lab_bound(pr), fx->fx_text);
-		break;
-	default:
-		return;
-	}
-	if (rc == -1)
+	else if (record_fx(pd, fx, trial, lab_rig_name(pr), lab_bound(pr)) == -1)
 		loop_write_failed(pd, fx->fx_kind == CORE_FX_EVENT ? fx->fx_text :
 		    "record");
 }
-
-/* The layouts of a force row must agree for the cast in loop_fx_store(). */
-_Static_assert(sizeof(struct core_force_row) == sizeof(struct store_force_row),
-    "core and store force rows differ");
 
 static int	loop_commit_now;
 
@@ -354,8 +266,7 @@ loop_effects(struct probed_rig *pr)
 				log_info("%s", fx->fx_reason);
 			break;
 		default:
-			if (loop_tx(pd) == 0)
-				loop_fx_store(pr, fx);
+			loop_fx_store(pr, fx);
 			break;
 		}
 		if (kind <= CORE_FX_RETRACT && id == 0)
@@ -376,25 +287,31 @@ loop_effects_all(struct probed *pd)
 
 /* --- arrival: counters now, the core later (see timeline.h) ------------ */
 
-/* The store's id for a sample's source, cached for the last writer. */
+/*
+ * The store's id for a sample's source, cached for the last few writers:
+ * a look-up takes the store back from the writer (record.h).
+ */
 static int64_t
 loop_source(struct probed_rig *pr, const struct rig_src *src)
 {
 	struct probed		*pd = pr->pr_pd;
 	struct probed_link	*lk = &pr->pr_link;
+	int64_t			 id;
+	int			 i;
 
-	if (strcmp(src->rs_writer, lk->lk_src_writer) == 0 && lk->lk_src_id > 0)
-		return lk->lk_src_id;
-	if (loop_tx(pd) == -1)
+	for (i = 0; i < PROBED_NSRC; i++)
+		if (lk->lk_src_id[i] > 0 &&
+		    strcmp(src->rs_writer, lk->lk_src_writer[i]) == 0)
+			return lk->lk_src_id[i];
+	if (loop_tx(pd) == -1 || (id = store_source(pd->pd_store,
+	    src->rs_rig_id, src->rs_writer)) <= 0)
 		return 0;
-	if ((lk->lk_src_id = store_source(pd->pd_store, src->rs_rig_id,
-	    src->rs_writer)) <= 0) {
-		lk->lk_src_id = 0;
-		return 0;
-	}
-	snprintf(lk->lk_src_writer, sizeof(lk->lk_src_writer), "%s",
+	i = lk->lk_src_next;
+	lk->lk_src_next = (i + 1) % PROBED_NSRC;
+	lk->lk_src_id[i] = id;
+	snprintf(lk->lk_src_writer[i], sizeof(lk->lk_src_writer[i]), "%s",
 	    src->rs_writer);
-	return lk->lk_src_id;
+	return id;
 }
 
 static void
@@ -616,7 +533,6 @@ loop_on_status(void *arg, const probe_RigStatus *s, const struct rig_src *rsrc)
 	struct probed		*pd = pr->pr_pd;
 	struct probed_link	*lk = &pr->pr_link;
 	struct core_status_ev	 ev;
-	char			 src[16];
 
 	if (loop_duplicate(pr, s, rsrc))
 		return;
@@ -659,8 +575,7 @@ loop_on_status(void *arg, const probe_RigStatus *s, const struct rig_src *rsrc)
 	    strcmp(ev.se_sample_id, lk->lk_known_sample) != 0) {
 		snprintf(lk->lk_known_sample, sizeof(lk->lk_known_sample), "%s",
 		    ev.se_sample_id);
-		lk->lk_known = store_sample_exists(pd->pd_store,
-		    ev.se_sample_id, src) != 0;
+		lk->lk_known = record_sample_known(pd, ev.se_sample_id);
 	}
 	ev.se_sample_known = strcmp(ev.se_sample_id, lk->lk_known_sample) == 0 &&
 	    lk->lk_known;
@@ -984,7 +899,8 @@ loop_store_failed(struct probed *pd, const char *what)
 		core_on_store_failed(pd->pd_rigs[i].pr_core, why);
 		loop_effects(&pd->pd_rigs[i]);
 	}
-	pd->pd_store_failed = 0;	/* what the effects wrote fails again */
+	record_settle(pd);		/* what the effects wrote fails again */
+	pd->pd_store_failed = 0;
 }
 
 /* How long to wait for the rig: no longer than the open transaction may. */
@@ -1008,23 +924,24 @@ loop_timeout(const struct probed *pd)
 static int
 loop_commit(struct probed *pd, int force)
 {
-	int64_t	now = loop_mono_ns();
 	int	rc = 0;
 
 	if (pd->pd_store_failed) {
 		loop_store_failed(pd, "write");
 		rc = -1;
 	}
-	if (!pd->pd_dirty)
-		return rc;
-	if (pd->pd_tx_mono == 0)
-		pd->pd_tx_mono = now;
-	if (!force && now - pd->pd_tx_mono < LOOP_COMMIT_NS)
-		return rc;
-	pd->pd_dirty = 0;
-	pd->pd_tx_mono = 0;
-	if (store_commit(pd->pd_store) == -1) {
-		loop_store_failed(pd, "commit");
+	/* The loop's own transaction ends with the turn (record.h). */
+	if (pd->pd_dirty) {
+		pd->pd_dirty = 0;
+		pd->pd_tx_mono = 0;
+		if (store_commit(pd->pd_store) == -1) {
+			loop_store_failed(pd, "commit");
+			rc = -1;
+		}
+	}
+	/* The rows of this turn to the writer; its failures since the last. */
+	if (record_submit(pd, force) > 0) {
+		loop_store_failed(pd, "write");
 		rc = -1;
 	}
 	return rc;

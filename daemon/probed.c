@@ -31,6 +31,7 @@
 #include "log.h"
 #include "loop.h"
 #include "probed.h"
+#include "record.h"
 #include "report.h"
 #include "rig.h"
 #include "simnode.h"
@@ -485,14 +486,19 @@ main(int argc, char **argv)
 		goto out;
 	if (store_commit(pd->pd_store) == -1)
 		goto out;
+	/* From here the writer thread records (record.h, storage/writer.h). */
+	if (record_open(pd) == -1)
+		goto out;
 
 	if (loop_run(pd) == -1) {
 		/* A DDS or store failure ended the loop: leave the rigs at rest. */
 		for (i = 0; i < pd->pd_nrigs; i++)
 			(void)rig_stop_all(pd->pd_rigs[i].pr_rig, 0);
+		(void)record_close(pd);
 		(void)store_commit(pd->pd_store);
 		goto out;
 	}
+	(void)record_close(pd);	/* the report reads what it committed */
 	/*
 	 * A signal is an orderly end: 0, whatever campaigns ended before.
 	 * --once promises 0 only if every campaign it ran completed.
@@ -515,6 +521,7 @@ out:
 	for (i = 0; pd->pd_rigs != NULL && i < pd->pd_nrigs; i++)
 		lab_close_rig(&pd->pd_rigs[i]);
 	rig_scan_close(pd->pd_scan);
+	(void)record_close(pd);
 	free(pd->pd_rigs);
 	store_close(pd->pd_store);
 	dbfile_close(pd->pd_dbfile);	/* after the store: see dbfile.h */

@@ -15,6 +15,7 @@ status_init(struct status *s)
 {
 	memset(s->st_rigs, 0, sizeof(s->st_rigs));
 	s->st_version = 0;
+	s->st_gen = 0;
 	s->st_nrigs = 1;
 	return pthread_mutex_init(&s->st_mtx, NULL) == 0 ? 0 : -1;
 }
@@ -52,6 +53,7 @@ status_same_state(const struct status_snap *a, const struct status_snap *b)
 	struct status_snap	x = *a, y = *b;
 
 	x.ss_version = y.ss_version = 0;
+	x.ss_gen = y.ss_gen = 0;
 	x.ss_last_force_n = y.ss_last_force_n = 0;
 	x.ss_sensor_t_ns = y.ss_sensor_t_ns = 0;
 	x.ss_probe_mm = y.ss_probe_mm = 0;
@@ -70,8 +72,10 @@ status_publish(struct status *s, int idx, const struct status_snap *snap)
 	pthread_mutex_lock(&s->st_mtx);
 	if (!status_same_state(&s->st_rigs[idx], snap))
 		s->st_version++;
+	s->st_gen++;
 	s->st_rigs[idx] = *snap;
 	s->st_rigs[idx].ss_version = s->st_version;
+	s->st_rigs[idx].ss_gen = s->st_gen;
 	pthread_mutex_unlock(&s->st_mtx);
 }
 
@@ -83,6 +87,7 @@ status_read(struct status *s, int idx, struct status_snap *out)
 	pthread_mutex_lock(&s->st_mtx);
 	*out = s->st_rigs[idx];
 	out->ss_version = s->st_version;
+	out->ss_gen = s->st_gen;
 	pthread_mutex_unlock(&s->st_mtx);
 }
 
@@ -96,6 +101,7 @@ status_read_all(struct status *s, struct status_snap *out, int max)
 	for (i = 0; i < n; i++) {
 		out[i] = s->st_rigs[i];
 		out[i].ss_version = s->st_version;
+		out[i].ss_gen = s->st_gen;
 	}
 	pthread_mutex_unlock(&s->st_mtx);
 	return n;

@@ -14,6 +14,7 @@
 
 struct status_snap {
 	uint64_t	ss_version;		/* +1 on every change of any rig's */
+	uint64_t	ss_gen;			/* +1 on every publication of any rig's */
 	char		ss_state[24];		/* daemon: vocab_state_names (core/vocab.h) */
 	char		ss_reason[200];		/* why not running ("" when running) */
 	char		ss_action[200];		/* what clears it, the next step */
@@ -47,6 +48,7 @@ struct status_snap {
 struct status {
 	pthread_mutex_t		st_mtx;
 	uint64_t		st_version;
+	uint64_t		st_gen;
 	int			st_nrigs;
 	struct status_snap	st_rigs[STATUS_MAX_RIGS];
 };

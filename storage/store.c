@@ -60,10 +60,6 @@ enum store_stmt {
 	SQL_SAMPLE_INSERT,
 	SQL_SAMPLE_EXISTS,
 	SQL_TRIAL_INSERT,
-	SQL_TRIAL_NEXT_PENDING,
-	SQL_TRIAL_COUNTS,
-	SQL_TRIAL_DONE_OF,
-	SQL_TRIAL_OUTSTANDING_OF,
 	SQL_TRIAL_INTERRUPT,
 	SQL_TRIAL_MARK_RUNNING,
 	SQL_TRIAL_START,
@@ -158,20 +154,6 @@ static const char *const store_sql[SQL_N] = {
 	    "INSERT INTO trials (campaign_id, seq, method_idx, method,"
 	    " speed_mm_s, stroke_mm, depth_mm, hold_s)"
 	    " VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8)",
-	[SQL_TRIAL_NEXT_PENDING] =
-	    "SELECT id, seq, method_idx, method, speed_mm_s,"
-	    " coalesce(stroke_mm, 0), depth_mm, hold_s, status FROM trials"
-	    " WHERE campaign_id = ?1 AND status = 'pending' ORDER BY seq"
-	    " LIMIT 1",
-	[SQL_TRIAL_COUNTS] =
-	    "SELECT count(*), coalesce(sum(status = 'completed'), 0)"
-	    " FROM trials WHERE campaign_id = ?1",
-	[SQL_TRIAL_DONE_OF] =
-	    "SELECT count(*) FROM trials WHERE campaign_id = ?1 AND"
-	    " method_idx = ?2 AND status = 'completed'",
-	[SQL_TRIAL_OUTSTANDING_OF] =
-	    "SELECT count(*) FROM trials WHERE campaign_id = ?1 AND"
-	    " method_idx = ?2 AND status IN ('completed','pending','running')",
 	[SQL_TRIAL_INTERRUPT] =
 	    "UPDATE trials SET status = 'interrupted', ended_at = " NOW ","
 	    " reason = 'the daemon stopped during the trial' WHERE"
@@ -506,6 +488,13 @@ store_wal_hook(void *arg, sqlite3 *db, const char *name, int frames)
 /*
  * fstmt[k]: INSERT of STORE_FORCE_CHUNK >> k rows; ?1 the trial, ?2 the
  * source, then seq, t_ns, force_n, rx_ns per row (4 binds a row, not 6).
+ * OR IGNORE, not ON CONFLICT DO NOTHING: a statement that may abort half
+ * way (a NOT NULL the upsert does not cover) keeps a statement journal of
+ * every page it changes; this one cannot, so SQLite keeps none (the writer
+ * thread's CPU for the default campaign: 1.59-1.62 s against 1.73-2.04 s
+ * in three alternating runs each).  The one row OR IGNORE would skip
+ * where the upsert aborted, a NaN force (bound as NULL), is refused
+ * before, in store_force_exec(): still an error, never a silent gap.
  */
 static int
 store_prepare_force(struct store *st, int k)
@@ -517,13 +506,12 @@ store_prepare_force(struct store *st, int k)
 	cap = 160 + rows * 48;
 	if ((sql = malloc(cap)) == NULL)
 		return -1;
-	n += (size_t)snprintf(sql, cap, "INSERT INTO force_samples (trial_id,"
-	    " seq, t_ns, force_n, rx_ns, source_id) VALUES ");
+	n += (size_t)snprintf(sql, cap, "INSERT OR IGNORE INTO force_samples"
+	    " (trial_id, seq, t_ns, force_n, rx_ns, source_id) VALUES ");
 	for (i = 0; i < rows; i++)
 		n += (size_t)snprintf(sql + n, cap - n, "%s(?1,?%zu,?%zu,?%zu,"
 		    "?%zu,?2)", i ? "," : "", 3 + 4 * i, 4 + 4 * i, 5 + 4 * i,
 		    6 + 4 * i);
-	snprintf(sql + n, cap - n, " ON CONFLICT (trial_id, seq) DO NOTHING");
 	rc = sqlite3_prepare_v3(st->db, sql, -1, SQLITE_PREPARE_PERSISTENT,
 	    &st->fstmt[k], NULL);
 	free(sql);
@@ -561,13 +549,18 @@ store_open_flags(struct store **out, const char *path, int readonly,
 	/*
 	 * WAL, durable against a crash of the process; a 16 MiB page cache;
 	 * the page size for a new file (it takes effect only before the first
-	 * table); no automatic checkpoints, see (5).
+	 * table); no automatic checkpoints, see (5).  Temporary files in
+	 * memory: a statement journal (the force INSERT's was one, before it
+	 * became OR IGNORE, see store_prepare_force()) or a sort never
+	 * becomes a file write; with 16 KiB pages the journals passed
+	 * SQLite's 64 KiB spill size, and the default campaign wrote 966 MiB
+	 * to a temp file (strace: 167k pwrite calls in all, 47k without).
 	 */
 	if (!readonly && (sqlite3_exec(st->db, "PRAGMA page_size = "
 	    STORE_STR(STORE_PAGE_SIZE) ";", NULL, NULL, NULL) != SQLITE_OK ||
 	    sqlite3_exec(st->db, "PRAGMA journal_mode = WAL;"
 	    "PRAGMA synchronous = NORMAL; PRAGMA cache_size = -16384;"
-	    "PRAGMA wal_autocheckpoint = 0;"
+	    "PRAGMA wal_autocheckpoint = 0; PRAGMA temp_store = MEMORY;"
 	    "PRAGMA journal_size_limit = 67108864;", NULL, NULL, NULL) !=
 	    SQLITE_OK)) {
 		store_fail(st, err, "set WAL mode");
@@ -1046,84 +1039,6 @@ store_trial_insert(struct store *st, struct store_trial *tr)
 }
 
 int
-store_trial_next_pending(struct store *st, int64_t campaign_id,
-    struct store_trial *tr)
-{
-	sqlite3_stmt	*s = store_stmt(st, SQL_TRIAL_NEXT_PENDING);
-	int		 rc;
-
-	sqlite3_bind_int64(s, 1, campaign_id);
-	rc = sqlite3_step(s);
-	if (rc != SQLITE_ROW) {
-		sqlite3_reset(s);
-		return rc == SQLITE_DONE ? 0 : -1;
-	}
-	memset(tr, 0, sizeof(*tr));
-	tr->st_id = sqlite3_column_int64(s, 0);
-	tr->st_campaign_id = campaign_id;
-	tr->st_seq = sqlite3_column_int(s, 1);
-	tr->st_method_idx = sqlite3_column_int(s, 2);
-	snprintf(tr->st_method, sizeof(tr->st_method), "%s",
-	    (const char *)sqlite3_column_text(s, 3));
-	tr->st_speed_mm_s = sqlite3_column_double(s, 4);
-	tr->st_stroke_mm = sqlite3_column_double(s, 5);
-	tr->st_depth_mm = sqlite3_column_double(s, 6);
-	tr->st_hold_s = sqlite3_column_double(s, 7);
-	snprintf(tr->st_status, sizeof(tr->st_status), "%s",
-	    (const char *)sqlite3_column_text(s, 8));
-	sqlite3_reset(s);
-	return 1;
-}
-
-int
-store_trial_counts(struct store *st, int64_t campaign_id, int *total,
-    int *completed)
-{
-	sqlite3_stmt	*s = store_stmt(st, SQL_TRIAL_COUNTS);
-
-	sqlite3_bind_int64(s, 1, campaign_id);
-	if (sqlite3_step(s) != SQLITE_ROW) {
-		sqlite3_reset(s);
-		return -1;
-	}
-	*total = sqlite3_column_int(s, 0);
-	*completed = sqlite3_column_int(s, 1);
-	sqlite3_reset(s);
-	return 0;
-}
-
-static int
-store_count2(struct store *st, enum store_stmt id, int64_t a, int b)
-{
-	sqlite3_stmt	*s = store_stmt(st, id);
-	int		 n;
-
-	sqlite3_bind_int64(s, 1, a);
-	sqlite3_bind_int(s, 2, b);
-	if (sqlite3_step(s) != SQLITE_ROW) {
-		sqlite3_reset(s);
-		return -1;
-	}
-	n = sqlite3_column_int(s, 0);
-	sqlite3_reset(s);
-	return n;
-}
-
-int
-store_trial_done_of(struct store *st, int64_t campaign_id, int method_idx)
-{
-	return store_count2(st, SQL_TRIAL_DONE_OF, campaign_id, method_idx);
-}
-
-int
-store_trial_outstanding_of(struct store *st, int64_t campaign_id,
-    int method_idx)
-{
-	return store_count2(st, SQL_TRIAL_OUTSTANDING_OF, campaign_id,
-	    method_idx);
-}
-
-int
 store_trial_mark_interrupted(struct store *st, int64_t campaign_id)
 {
 	sqlite3_stmt	*s = store_stmt(st, SQL_TRIAL_INTERRUPT);
@@ -1255,6 +1170,12 @@ store_force_exec(struct store *st, int k, int64_t trial_id, int64_t source_id,
 	else
 		sqlite3_bind_null(s, 2);
 	for (i = 0; i < n; i++) {
+		if (isnan(rows[i].fr_force_n)) {
+			snprintf(st->lasterr, sizeof(st->lasterr), "force row "
+			    "seq %llu: NaN is not a force (force_n NOT NULL)",
+			    (unsigned long long)rows[i].fr_seq);
+			return -1;
+		}
 		sqlite3_bind_int64(s, p++, (sqlite3_int64)rows[i].fr_seq);
 		sqlite3_bind_int64(s, p++, rows[i].fr_t_ns);
 		sqlite3_bind_double(s, p++, rows[i].fr_force_n);
