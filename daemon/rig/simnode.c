@@ -418,10 +418,23 @@ simnode_run(struct simnode *sn)
 		if (simnode_wall_ns() - sn->sn_status_wall_ns > SIM_STATUS_WALL_NS &&
 		    simrig_status(sn->sn_rig, sk) == -1)
 			return -1;
-		/* A free-running rig runs to real time x pace. */
+		/*
+		 * A free-running rig runs to real time x pace.  Time it did
+		 * not run (SIGSTOP, a stalled machine) is not banked either
+		 * (see SIM_PACE_SLACK_NS): caught up, a 5 s stall would be
+		 * run in one simrig_advance(), deaf to commands and heartbeats
+		 * all along, and the daemon would see its moves "stuck" and
+		 * the watchdog stop it.
+		 */
 		wall = simnode_wall_ns();
 		rt_until = sn->sn_sim0_ns + (int64_t)((double)(wall -
 		    sn->sn_wall0_ns) * sn->sn_cfg.sc_pace);
+		if (sn->sn_cfg.sc_hardware_like && rt_until -
+		    simrig_now_ns(sn->sn_rig) > (int64_t)((double)
+		    SIM_PACE_SLACK_NS * sn->sn_cfg.sc_pace)) {
+			sn->sn_wall0_ns = wall;
+			sn->sn_sim0_ns = rt_until = simrig_now_ns(sn->sn_rig);
+		}
 		if (simrig_advance(sn->sn_rig, sk, wall, rt_until) == -1)
 			return -1;
 	}
