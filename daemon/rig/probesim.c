@@ -16,6 +16,7 @@
 #include "args.h"
 #include "log.h"
 #include "simnode.h"
+#include "simrig.h"
 #include "vocab.h"
 #include "topics.h"
 
@@ -58,6 +59,12 @@ probesim_usage(FILE *out)
 	    "                  domain), silent@S, stuck@S:SEG, spike@S:NEWTONS,\n"
 	    "                  nan@S, gap@S, dup@S, backwards@S, or nostart;\n"
 	    "                  may be given up to 8 times\n"
+	    "  --break WHAT    break the contract as a bad bridge would, to see\n"
+	    "                  build/rigcheck fail: retract (CMD_RETRACT ignored),\n"
+	    "                  completed (completed_cmd_id never set), backwards\n"
+	    "                  (every 10th state 150 ms in the past), travel\n"
+	    "                  (moves beyond --max-travel run), staterate (states\n"
+	    "                  every 200 ms), watchdog (none); may be repeated\n"
 	    "  --verbose       log more\n"
 	    "  --help          print this help and exit\n");
 }
@@ -78,6 +85,7 @@ main(int argc, char **argv)
 		{ "max-lead", required_argument, NULL, 'L' },
 		{ "max-speed", required_argument, NULL, 'V' },
 		{ "fault", required_argument, NULL, 'f' },
+		{ "break", required_argument, NULL, 'B' },
 		{ "verbose", no_argument, NULL, 'v' },
 		{ "help", no_argument, NULL, 'h' },
 		{ NULL, 0, NULL, 0 }
@@ -147,6 +155,11 @@ main(int argc, char **argv)
 			    sizeof(err)) == -1)
 				args_die("probesim", "%s", err);
 			break;
+		case 'B':
+			if (simrig_break_parse(optarg, &sc.sc_breaks) == -1)
+				args_die("probesim", "--break: unknown \"%s\"",
+				    optarg);
+			break;
 		case 'v':
 			sc.sc_verbose = 1;
 			break;
@@ -171,8 +184,9 @@ main(int argc, char **argv)
 	sigemptyset(&sa.sa_mask);
 	sigaction(SIGINT, &sa, NULL);
 	sigaction(SIGTERM, &sa, NULL);
-	log_info("rig \"%s\" on DDS domain %u, seed %" PRIu64, sc.sc_rig_id,
-	    sc.sc_domain, sc.sc_seed);
+	log_info("rig \"%s\" on DDS domain %u, seed %" PRIu64 "%s",
+	    sc.sc_rig_id, sc.sc_domain, sc.sc_seed, sc.sc_breaks != 0 ?
+	    ", breaking the contract (--break)" : "");
 	rc = simnode_run(node) == 0 ? 0 : 1;
 	simnode_close(node);
 	return rc;

@@ -470,6 +470,7 @@ simnode_open(struct simnode **out, const struct simnode_config *cfg,
 	rc.cf_max_lead_mm = sn->sn_cfg.sc_max_lead_mm;
 	rc.cf_max_speed_mm_s = sn->sn_cfg.sc_max_speed_mm_s;
 	rc.cf_nfaults = sn->sn_cfg.sc_nfaults;
+	rc.cf_breaks = sn->sn_cfg.sc_breaks;
 	for (i = 0; i < sn->sn_cfg.sc_nfaults; i++) {
 		rc.cf_faults[i].fl_kind =
 		    (enum simrig_fault_kind)sn->sn_cfg.sc_faults[i].sf_kind;

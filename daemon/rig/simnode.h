@@ -58,6 +58,8 @@ struct simnode_config {
 	double		sc_max_speed_mm_s;	/* no move faster */
 	struct simnode_fault sc_faults[SIMNODE_MAX_FAULTS];
 	int		sc_nfaults;
+	/* Contract breaks, for rigcheck's tests: simrig.h enum simrig_break. */
+	unsigned int	sc_breaks;
 	/*
 	 * Polled on every turn (at least every 100 ms): non-zero stops
 	 * simnode_run().  For a signal handler, which may only set a

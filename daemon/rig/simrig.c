@@ -44,6 +44,10 @@
  *     CMD_NEW_SAMPLE (the operator loads samples): the gel and the
  *     segments' positions stay as they are.  Motion follows a trapezoidal
  *     profile after a command lag, and encoders are quantised.
+ * (7) Breaks (cf_breaks, enum simrig_break): on demand only, the rig
+ *     breaks one rule of the contract as a bad bridge would, so that
+ *     build/rigcheck is seen to fail; with no break bit set nothing here
+ *     differs.
  */
 #include <inttypes.h>
 #include <math.h>
@@ -69,6 +73,23 @@ static const char *const simrig_fault_names[SIMRIG_F_N] = {
 	"none", "dropout", "silent", "stuck", "spike", "nan", "gap", "dup",
 	"backwards", "nostart"
 };
+
+const char *const simrig_break_names[SIMRIG_B_N] = {
+	"retract", "completed", "backwards", "travel", "staterate", "watchdog"
+};
+
+int
+simrig_break_parse(const char *name, unsigned int *mask)
+{
+	int	b;
+
+	for (b = 0; b < SIMRIG_B_N; b++)
+		if (strcmp(name, simrig_break_names[b]) == 0) {
+			*mask |= 1u << b;
+			return 0;
+		}
+	return -1;
+}
 
 struct simrig {
 	struct simrig_config	 rg_cfg;
@@ -99,6 +120,7 @@ struct simrig {
 	uint64_t		 rg_force_seq;
 	uint64_t		 rg_disp_seq;
 	int64_t			 rg_state_t_ns;		/* last state published */
+	uint64_t		 rg_nstates;		/* states published */
 	int64_t			 rg_status_t_ns;
 	uint32_t		 rg_sample_index;
 	int			 rg_sample_loaded;
@@ -187,7 +209,9 @@ simrig_get_state(const struct simrig *r, struct simrig_state *ss)
 			moving = 1;	/* lagging, ramping, retracting: not done */
 		ss->ss_velocity_mm_s[s] = vel_m_s * 1e3;
 		ss->ss_moving[s] = moving == 1;
-		ss->ss_completed[s] = r->rg_completed[s];
+		/* (7): a bridge that never fills the field */
+		ss->ss_completed[s] = r->rg_cfg.cf_breaks & SIMRIG_B_COMPLETED ?
+		    0 : r->rg_completed[s];
 	}
 	ss->ss_last_cmd_id = r->rg_last_cmd_id;
 	ss->ss_session = r->rg_session;
@@ -203,6 +227,10 @@ simrig_publish_state(struct simrig *r, const struct simrig_sink *sk)
 	if (simrig_flush_force(r, sk) == -1)
 		return -1;
 	simrig_get_state(r, &ss);
+	/* (7): a bridge stamping some states from another clock */
+	if (r->rg_cfg.cf_breaks & SIMRIG_B_BACKWARDS &&
+	    ++r->rg_nstates % 10 == 0)
+		ss.ss_t_ns -= 150 * SIMRIG_MS_NS;
 	if (sk->sk_state(sk->sk_arg, &ss) == -1)
 		return -1;
 	r->rg_state_t_ns = r->rg_now_ns;
@@ -260,19 +288,22 @@ simrig_completed(const struct simrig *r, uint64_t cmd_id)
 static int
 simrig_move_ok(const struct simrig *r, const struct simrig_cmd *c)
 {
-	double	pos[SIMRIG_NSEG], p, v, lo, hi;
+	double	pos[SIMRIG_NSEG], p, v, lo, hi, travel;
 	int	s;
 
+	/* (7): a bridge that checks only the probe's own 130 mm */
+	travel = r->rg_cfg.cf_breaks & SIMRIG_B_TRAVEL ? 130.0 :
+	    r->rg_cfg.cf_max_travel_mm;
 	for (s = 0; s < SIMRIG_NSEG; s++) {
 		(void)model_segment(r->rg_model, s, &p, &v);
 		pos[s] = r->rg_active[s] ? r->rg_target_mm[s] : p * 1e3;
 	}
 	if (c->cm_segment < SIMRIG_SEG_ALL || c->cm_segment >= SIMRIG_NSEG ||
 	    !isfinite(c->cm_target_mm) || c->cm_target_mm < 0 ||
-	    c->cm_target_mm > r->rg_cfg.cf_max_travel_mm) {
+	    c->cm_target_mm > travel) {
 		log_warnx("simnode: interlock: command %" PRIu64 " refused: "
 		    "target %.3f mm outside [0, %.1f]", c->cm_id,
-		    c->cm_target_mm, r->rg_cfg.cf_max_travel_mm);
+		    c->cm_target_mm, travel);
 		return -1;
 	}
 	if (!isfinite(c->cm_speed_mm_s) || c->cm_speed_mm_s <= 0 ||
@@ -485,8 +516,8 @@ simrig_execute(struct simrig *r)
 		    c->cm_kind == SIMRIG_CMD_STOP_ALL ? "stop all" : "retract");
 		if (c->cm_kind == SIMRIG_CMD_STOP_ALL)
 			simrig_do_stop(r, c->cm_id);
-		else
-			simrig_do_retract(r, c->cm_id);
+		else if (!(r->rg_cfg.cf_breaks & SIMRIG_B_RETRACT))
+			simrig_do_retract(r, c->cm_id);	/* (7): else ignored */
 		r->rg_last_cmd_id = c->cm_id;
 		r->rg_qhead = (r->rg_qhead + i + 1) % SIM_QUEUE_MAX;
 		r->rg_qlen -= i + 1;
@@ -780,7 +811,8 @@ simrig_watchdog(struct simrig *r, const struct simrig_sink *sk,
 	int64_t	quiet;
 	int	s, moving = 0;
 
-	if (!r->rg_cfg.cf_hardware_like || r->rg_watchdog_ms == 0)
+	if (!r->rg_cfg.cf_hardware_like || r->rg_watchdog_ms == 0 ||
+	    r->rg_cfg.cf_breaks & SIMRIG_B_WATCHDOG)	/* (7) */
 		return 0;
 	for (s = 0; s < SIMRIG_NSEG; s++)
 		moving |= r->rg_active[s] != 0;
@@ -876,6 +908,8 @@ simrig_run_to_grant(struct simrig *r, const struct simrig_sink *sk)
 		}
 		if (r->rg_now_ns % SIMRIG_PERIOD_NS == 0 &&
 		    r->rg_state_t_ns != r->rg_now_ns &&
+		    (!(r->rg_cfg.cf_breaks & SIMRIG_B_STATERATE) ||
+		    r->rg_now_ns / SIMRIG_PERIOD_NS % 2 == 0) &&	/* (7) */
 		    simrig_publish_state(r, sk) == -1)
 			return -1;
 		if (r->rg_now_ns - r->rg_status_t_ns >= SIM_STATUS_NS &&

@@ -139,6 +139,30 @@ enum simrig_fault_kind {
 	SIMRIG_F_N
 };
 
+/*
+ * Contract-breaking behaviour on demand (probesim --break WHAT), to prove
+ * that a conformance kit (build/rigcheck) can fail: each is something a
+ * bad bridge does.  A mask of these bits; 0 is the faithful rig.
+ */
+enum simrig_break {
+	SIMRIG_B_RETRACT = 1 << 0,	/* CMD_RETRACT taken and ignored */
+	SIMRIG_B_COMPLETED = 1 << 1,	/* completed_cmd_id always 0 */
+	SIMRIG_B_BACKWARDS = 1 << 2,	/* every 10th state 150 ms in the past */
+	SIMRIG_B_TRAVEL = 1 << 3,	/* moves beyond max_travel_mm run */
+	SIMRIG_B_STATERATE = 1 << 4,	/* states every 200 ms, not 100 */
+	SIMRIG_B_WATCHDOG = 1 << 5,	/* no heartbeat watchdog */
+	SIMRIG_B_N = 6			/* how many */
+};
+
+/* The names of the bits above, in bit order ("retract", ...). */
+extern const char *const simrig_break_names[SIMRIG_B_N];
+
+/*
+ * Add the break named name to *mask.
+ * @retval 0 / -1 (no such break)
+ */
+int	simrig_break_parse(const char *name, unsigned int *mask);
+
 struct simrig_fault {
 	enum simrig_fault_kind	fl_kind;
 	double			fl_at_s;	/* rig s after the first move */
@@ -157,6 +181,7 @@ struct simrig_config {
 	double		cf_max_speed_mm_s;
 	struct simrig_fault cf_faults[SIMRIG_MAX_FAULTS];
 	int		cf_nfaults;
+	unsigned int	cf_breaks;		/* enum simrig_break bits */
 };
 
 struct simrig;
