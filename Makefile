@@ -76,7 +76,7 @@ STORE_LIB	:= $(BUILD)/libstore.a
 DAEMON_LIB	:= $(BUILD)/libprobed.a
 LIBS		:= $(DAEMON_LIB) $(STORE_LIB) $(MODEL_LIB)
 
-PROGS		:= $(BUILD)/probed $(BUILD)/probesim \
+PROGS		:= $(BUILD)/probed $(BUILD)/probesim $(BUILD)/rigcheck \
 		   $(if $(wildcard daemon/cli/probectl.c),$(BUILD)/probectl)
 TESTS		:= $(patsubst tests/%.c,$(BUILD)/tests/%,$(TEST_SRC)) \
 		   $(patsubst tests/tools/%.c,$(BUILD)/tools/%,$(TOOL_SRC))
@@ -141,6 +141,10 @@ $(BUILD)/probesim: $(call obj,daemon/rig/probesim.c) $(LIBS)
 $(BUILD)/probectl: $(call obj,daemon/cli/probectl.c) $(LIBS)
 	$(call say,LD,$@)
 	$(Q)$(CC) $(CFLAGS) -o $@ $^ $(LDLIBS_ALL) $(CURL_LIBS)
+
+$(BUILD)/rigcheck: $(call obj,daemon/tools/rigcheck.c) $(LIBS)
+	$(call say,LD,$@)
+	$(Q)$(CC) $(CFLAGS) -o $@ $^ $(LDLIBS_ALL)
 
 $(BUILD)/calibrate: $(call obj,daemon/tools/calibrate.c) $(LIBS)
 	$(call say,LD,$@)
