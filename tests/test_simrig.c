@@ -809,6 +809,60 @@ t_script(uint64_t seed, char hex[65])
 	t_close(&t);
 }
 
+/* (7): each break breaks its rule, and the names parse. */
+static void
+test_simrig_breaks(void **state)
+{
+	struct t_rig		t;
+	struct simrig_config	cf;
+	struct simrig_state	ss;
+	unsigned int		mask = 0;
+	int			b;
+
+	(void)state;
+	for (b = 0; b < SIMRIG_B_N; b++)
+		assert_int_equal(simrig_break_parse(simrig_break_names[b],
+		    &mask), 0);
+	assert_int_equal(mask, (1u << SIMRIG_B_N) - 1);
+	assert_int_equal(simrig_break_parse("nothing", &mask), -1);
+
+	/* completed: a move reaches its target, the field stays 0 */
+	t_config(&cf);
+	cf.cf_breaks = SIMRIG_B_COMPLETED;
+	t_open(&t, &cf);
+	assert_int_equal(t_move(&t, 1, 0, 2.0, 10.0, 0), 0);
+	t_run(&t, 500);
+	t_state(&t, &ss);
+	assert_true(fabs(ss.ss_position_mm[0] - 2.0) < 1e-6);
+	assert_all_completed(&ss, 0);
+	t_close(&t);
+
+	/* retract: taken, nothing moves, nothing completes */
+	t_config(&cf);
+	cf.cf_breaks = SIMRIG_B_RETRACT;
+	t_open(&t, &cf);
+	assert_int_equal(t_move(&t, 1, SIMRIG_SEG_ALL, 3.0, 10.0, 0), 0);
+	t_run(&t, 500);
+	assert_int_equal(t_plain(&t, 2, SIMRIG_CMD_RETRACT), 0);
+	t_run(&t, 1000);
+	t_state(&t, &ss);
+	assert_all_at(&ss, 3.0, 1e-6);
+	assert_all_completed(&ss, 1);
+	assert_int_equal(ss.ss_last_cmd_id, 2);
+	t_close(&t);
+
+	/* travel: a move beyond max_travel_mm runs */
+	t_config(&cf);
+	cf.cf_breaks = SIMRIG_B_TRAVEL;
+	cf.cf_max_travel_mm = 1.0;
+	t_open(&t, &cf);
+	assert_int_equal(t_move(&t, 1, SIMRIG_SEG_ALL, 2.0, 10.0, 0), 0);
+	t_run(&t, 500);
+	t_state(&t, &ss);
+	assert_all_at(&ss, 2.0, 1e-6);
+	t_close(&t);
+}
+
 /* (1): the same seed and commands give the same published data. */
 static void
 test_simrig_same_seed_same_data(void **state)
@@ -842,6 +896,7 @@ main(void)
 		cmocka_unit_test(test_simrig_faults_on_demand),
 		cmocka_unit_test(test_simrig_hardware_watchdog),
 		cmocka_unit_test(test_simrig_hardware_retract),
+		cmocka_unit_test(test_simrig_breaks),
 		cmocka_unit_test(test_simrig_same_seed_same_data),
 	};
 
