@@ -1248,6 +1248,11 @@ rc_c_watchdog(struct rigcheck *rc, char *why, size_t len)
 	int64_t			t0, t1 = 0;
 	int			rv = -1;
 
+	if (rc->rc_st.kind == probe_RIG_SIMULATED) {
+		snprintf(why, len, "a lock-step simulator stops with its grants "
+		    "(contract 10)");
+		return 1;
+	}
 	if (rc_home(rc, why, len) == -1)
 		return -1;
 	a = rc_move(rc, 0, 9.0, 2.0, 0);
