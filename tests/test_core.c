@@ -609,6 +609,38 @@ test_waits_for_first_state(void **state)
 	tc_free(c);
 }
 
+/* A rig back after a lapse is sent the retract again (it may have lost it). */
+static void
+test_retract_again_after_lapse(void **state)
+{
+	struct core		*c = calloc(1, sizeof(*c));
+	struct core_config	 cf = { 5.0, 0, INT64_C(250000000) };
+
+	(void)state;
+	assert_non_null(c);
+	assert_int_equal(core_init(c, &cf), 0);
+	core_on_rig_seen(c, 0, 1);
+	core_on_liveliness(c, 1);
+	core_on_state(c, &(struct core_state_ev){ .te_pos_mm = { 5, 5, 5, 5 } });
+	core_effects_clear(c);
+	core_on_tick(c, &(struct core_tick){ .tk_complete_ns = 1 });
+	assert_true(tc_has(c, CORE_FX_RETRACT, NULL));
+	/* the rig lapses, nothing is sent; it comes back, still inside */
+	core_on_liveliness(c, 0);
+	core_effects_clear(c);
+	core_on_tick(c, &(struct core_tick){ .tk_complete_ns = 2 });
+	assert_false(tc_has(c, CORE_FX_RETRACT, NULL));
+	core_on_liveliness(c, 1);
+	core_on_tick(c, &(struct core_tick){ .tk_complete_ns = 3 });
+	assert_true(tc_has(c, CORE_FX_RETRACT, NULL));
+	assert_int_equal(core_state(c), VOCAB_STATE_RETRACTING);
+	/* once: the next turn sends nothing more */
+	core_effects_clear(c);
+	core_on_tick(c, &(struct core_tick){ .tk_complete_ns = 4 });
+	assert_false(tc_has(c, CORE_FX_RETRACT, NULL));
+	tc_free(c);
+}
+
 int
 main(void)
 {
@@ -623,6 +655,7 @@ main(void)
 		cmocka_unit_test(test_replacement_keeps_order),
 		cmocka_unit_test(test_plan_fits),
 		cmocka_unit_test(test_waits_for_first_state),
+		cmocka_unit_test(test_retract_again_after_lapse),
 	};
 
 	return cmocka_run_group_tests(tests, NULL, NULL);

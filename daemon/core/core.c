@@ -408,8 +408,22 @@ core_on_batch_end(struct core *c)
 void
 core_on_liveliness(struct core *c, unsigned int alive)
 {
+	unsigned int	was = c->co_rig_alive;
+
 	c->co_rig_alive = alive;
 	core_log(c, 0, "rig: %u live writer(s) of segment state", alive);
+	/*
+	 * (3) A rig back after a lapse (stalled, hung) may never have got the
+	 * retract sent meanwhile: DDS drops what a writer holds for a reader
+	 * it lost, and commands are volatile.  Send it again (its budget
+	 * starts again too).
+	 */
+	if (was == 0 && alive > 0 && c->co_retract_cmd != 0) {
+		core_log(c, 1, "rig: back after a lapse, the probe still inside: "
+		    "retracting again");
+		c->co_retract_cmd = 0;
+		c->co_retract_failed[0] = '\0';
+	}
 	/* During the daemon's own stall the verdict waits (core_on_tick). */
 	if (alive == 0 && core_trial_active(c) && !c->co_stalled)
 		core_trial_fault(c, c->co_complete_ns, "rig lost: its liveliness "
