@@ -418,10 +418,23 @@ simnode_run(struct simnode *sn)
 		if (simnode_wall_ns() - sn->sn_status_wall_ns > SIM_STATUS_WALL_NS &&
 		    simrig_status(sn->sn_rig, sk) == -1)
 			return -1;
-		/* A free-running rig runs to real time x pace. */
+		/*
+		 * A free-running rig runs to real time x pace.  Time it did
+		 * not run (SIGSTOP, a stalled machine) is not banked either
+		 * (see SIM_PACE_SLACK_NS): caught up, a 5 s stall would be
+		 * run in one simrig_advance(), deaf to commands and heartbeats
+		 * all along, and the daemon would see its moves "stuck" and
+		 * the watchdog stop it.
+		 */
 		wall = simnode_wall_ns();
 		rt_until = sn->sn_sim0_ns + (int64_t)((double)(wall -
 		    sn->sn_wall0_ns) * sn->sn_cfg.sc_pace);
+		if (sn->sn_cfg.sc_hardware_like && rt_until -
+		    simrig_now_ns(sn->sn_rig) > (int64_t)((double)
+		    SIM_PACE_SLACK_NS * sn->sn_cfg.sc_pace)) {
+			sn->sn_wall0_ns = wall;
+			sn->sn_sim0_ns = rt_until = simrig_now_ns(sn->sn_rig);
+		}
 		if (simrig_advance(sn->sn_rig, sk, wall, rt_until) == -1)
 			return -1;
 	}
@@ -457,6 +470,7 @@ simnode_open(struct simnode **out, const struct simnode_config *cfg,
 	rc.cf_max_lead_mm = sn->sn_cfg.sc_max_lead_mm;
 	rc.cf_max_speed_mm_s = sn->sn_cfg.sc_max_speed_mm_s;
 	rc.cf_nfaults = sn->sn_cfg.sc_nfaults;
+	rc.cf_breaks = sn->sn_cfg.sc_breaks;
 	for (i = 0; i < sn->sn_cfg.sc_nfaults; i++) {
 		rc.cf_faults[i].fl_kind =
 		    (enum simrig_fault_kind)sn->sn_cfg.sc_faults[i].sf_kind;
