@@ -48,6 +48,7 @@
 #include "args.h"
 #include "ids.h"
 #include "log.h"
+#include "rig.h"
 #include "topics.h"
 
 #define RC_NSEG		probe_NSEG
@@ -1586,11 +1587,28 @@ rc_open(struct rigcheck *rc, uint32_t domain, char *err, size_t errlen)
 	static const enum topics_id rd[] = {
 		TOPIC_FORCE, TOPIC_DISP, TOPIC_STATE, TOPIC_STATUS
 	};
-	dds_return_t	ret;
-	size_t		i;
+	struct rig_scan	*sc = NULL;
+	char		 ids[1][33];
+	dds_return_t	 ret;
+	size_t		 i;
+	int		 n = 0;
 
-	if (topics_open(&rc->rc_ts, domain, TOPICS_SIDE_DAEMON, err,
-	    errlen) == -1)
+	/* A rig's topics are in its partition: find the first rig if none named. */
+	if (rc->rc_rig_id[0] == '\0') {
+		if (rig_scan_open(&sc, domain, err, errlen) == -1)
+			return -1;
+		for (i = 0; i < 200 && (n = rig_scan_poll(sc, ids, 1)) == 0; i++)
+			dds_sleepfor(DDS_MSECS(50));
+		rig_scan_close(sc);
+		if (n <= 0) {
+			snprintf(err, errlen, "no rig on DDS domain %u within 10 s",
+			    (unsigned)domain);
+			return -1;
+		}
+		snprintf(rc->rc_rig_id, sizeof(rc->rc_rig_id), "%s", ids[0]);
+	}
+	if (topics_open(&rc->rc_ts, domain, TOPICS_SIDE_DAEMON, rc->rc_rig_id,
+	    err, errlen) == -1)
 		return -1;
 	if ((rc->rc_ws = dds_create_waitset(rc->rc_ts.ts_participant)) < 0) {
 		snprintf(err, errlen, "waitset: %s", dds_strretcode(rc->rc_ws));
