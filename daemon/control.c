@@ -172,6 +172,14 @@ control_load(struct probed_rig *pr)
 		if (split == 0)
 			break;
 	}
+	/*
+	 * A lab runs a campaign bound to no rig whole on this rig (no other
+	 * rig was clear to share it, or it ran on a one-rig daemon before):
+	 * bind it here, so that no other rig loads it too.
+	 */
+	if (pd->pd_lab && unbound && store_campaign_bind(pd->pd_store, id,
+	    lab_rig_name(pr)) == -1)
+		return -1;
 	st = vocab_find(vocab_campaign_status_names, VOCAB_CAMPAIGN_N, status);
 	ev.ce_id = id;
 	ev.ce_status = st < 0 ? VOCAB_CAMPAIGN_QUEUED :

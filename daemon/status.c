@@ -6,6 +6,7 @@
  * ETag built from it changes only when the state does.
  */
 #include <pthread.h>
+#include <stdio.h>
 #include <string.h>
 
 #include "status.h"
@@ -13,7 +14,13 @@
 int
 status_init(struct status *s)
 {
+	int	i;
+
 	memset(s->st_rigs, 0, sizeof(s->st_rigs));
+	/* before the loop's first publication: "starting", never "" */
+	for (i = 0; i < STATUS_MAX_RIGS; i++)
+		snprintf(s->st_rigs[i].ss_state, sizeof(s->st_rigs[i].ss_state),
+		    "starting");
 	s->st_version = 0;
 	s->st_gen = 0;
 	s->st_nrigs = 1;

@@ -83,6 +83,7 @@ enum store_stmt {
 	SQL_CAMPAIGN_CHILD,
 	SQL_CAMPAIGN_PARENT,
 	SQL_CAMPAIGN_CHILDREN,
+	SQL_CAMPAIGN_BIND,
 	SQL_N
 };
 
@@ -119,6 +120,8 @@ static const char *const store_sql[SQL_N] = {
 	[SQL_CAMPAIGN_CHILD] =
 	    "INSERT INTO campaigns (name, operator, spec, parent_id, rig_id)"
 	    " VALUES (?1, ?2, ?3, ?4, ?5)",
+	[SQL_CAMPAIGN_BIND] =
+	    "UPDATE campaigns SET rig_id = ?2 WHERE id = ?1 AND rig_id IS NULL",
 	[SQL_CAMPAIGN_PARENT] =
 	    "SELECT coalesce(parent_id, 0) FROM campaigns WHERE id = ?1",
 	[SQL_CAMPAIGN_CHILDREN] =
@@ -860,6 +863,16 @@ store_campaign_child(struct store *st, int64_t parent, const char *rig_id,
 	if (store_exec_stmt(s) == -1)
 		return -1;
 	return sqlite3_last_insert_rowid(st->db);
+}
+
+int
+store_campaign_bind(struct store *st, int64_t id, const char *rig_id)
+{
+	sqlite3_stmt	*s = store_stmt(st, SQL_CAMPAIGN_BIND);
+
+	sqlite3_bind_int64(s, 1, id);
+	store_bind_text(s, 2, rig_id);
+	return store_exec_stmt(s);
 }
 
 int64_t

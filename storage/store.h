@@ -176,6 +176,12 @@ int64_t	store_campaign_child(struct store *st, int64_t parent,
 	    const char *rig_id, const char *name, const char *operator_,
 	    const char *spec_json);
 
+/*
+ * Bind a campaign bound to no rig to rig_id (a lab runs it whole on that
+ * rig: no other rig loads it).  @retval 0 / -1
+ */
+int	store_campaign_bind(struct store *st, int64_t id, const char *rig_id);
+
 /* The campaign's parent (0: none).  @retval the id, or -1 */
 int64_t	store_campaign_parent(struct store *st, int64_t id);
 
