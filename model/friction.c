@@ -9,6 +9,7 @@
  * (friction_slip_force() and friction_slip_slope()) is static inline in
  * model_int.h: gel.c calls it in its innermost loop, and inlining it there
  * is a third of the step's cost (see model/README.md, Speed).
+ * friction_pow_init() builds the rate term's power table.
  */
 #include <math.h>
 
@@ -22,4 +23,25 @@ int
 friction_holds(const struct friction_law *fl, double grip, double force_n)
 {
 	return fabs(force_n) <= fl->fl_breakaway_n * grip;
+}
+
+/*
+ * The table of friction_pow() for the exponent n: m^n and its slope (times
+ * the cell width) at the FRICTION_POW_NM + 1 cell ends of [0.5, 1], and
+ * 2^(n e) for every tabulated binary exponent e.
+ */
+void
+friction_pow_init(struct friction_pow *fp, double n)
+{
+	double	h = 0.5 / FRICTION_POW_NM, m;
+	int	i;
+
+	fp->fp_n = n;
+	for (i = 0; i <= FRICTION_POW_NM; i++) {
+		m = 0.5 + i * h;
+		fp->fp_m[i] = pow(m, n);
+		fp->fp_dm[i] = h * n * pow(m, n - 1);
+	}
+	for (i = -FRICTION_POW_E; i <= FRICTION_POW_E; i++)
+		fp->fp_e[i + FRICTION_POW_E] = pow(2.0, n * i);
 }

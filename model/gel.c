@@ -250,6 +250,7 @@ gel_law(const struct gel_const *gc, double len, double wk,
 	fl->fl_stribeck_m_s = gc->gc_stribeck_m_s;
 	fl->fl_stick_m_s = gc->gc_stick_m_s;
 	fl->fl_rate_exp = gc->gc_rate_exp;
+	fl->fl_pow = &gc->gc_pow;
 }
 
 static double

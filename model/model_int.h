@@ -45,6 +45,50 @@ double	rng_lognormal1(struct rng *r, double cv);	/* mean 1, CV cv */
  * and a stuck element holds any force up to F_brk times its grip factor;
  * a sliding element whose |v| falls inside the stick band v_stick sticks.
  */
+/*
+ * The power a^n of the rate term without exp() and log(): a = m 2^e
+ * (frexp, m in [0.5, 1)), a^n = 2^(n e) m^n, 2^(n e) from a table over
+ * e and m^n a cubic Hermite interpolant on FRICTION_POW_NM cells of
+ * [0.5, 1] (relative error below 1e-11 for 0 < n <= 1).  Built once per
+ * sample (friction_pow_init()); a pure function of n, so the same n gives
+ * the same forces bit for bit on any machine.  Exponents outside the
+ * table take exp(n log a).
+ */
+#define FRICTION_POW_NM	128
+#define FRICTION_POW_E	64	/* 2^-64 .. 2^64 tabulated */
+struct friction_pow {
+	double	fp_n;
+	double	fp_m[FRICTION_POW_NM + 1];	/* m^n at the cell ends */
+	double	fp_dm[FRICTION_POW_NM + 1];	/* h n m^(n-1) there */
+	double	fp_e[2 * FRICTION_POW_E + 1];	/* 2^(n e), e = -64..64 */
+};
+
+void	friction_pow_init(struct friction_pow *fp, double n);
+
+/* a^n for a > 0 through the table. */
+static inline double
+friction_pow(const struct friction_pow *fp, double a)
+{
+	double	m, t, s, s2, s3;
+	int	e, i;
+
+	m = frexp(a, &e);
+	if (e < -FRICTION_POW_E || e > FRICTION_POW_E)
+		return exp(fp->fp_n * log(a));
+	t = (m - 0.5) * (2 * FRICTION_POW_NM);
+	i = (int)t;
+	if (i >= FRICTION_POW_NM)
+		i = FRICTION_POW_NM - 1;
+	s = t - i;
+	s2 = s * s;
+	s3 = s2 * s;
+	return fp->fp_e[e + FRICTION_POW_E] *
+	    ((2 * s3 - 3 * s2 + 1) * fp->fp_m[i] +
+	    (s3 - 2 * s2 + s) * fp->fp_dm[i] +
+	    (3 * s2 - 2 * s3) * fp->fp_m[i + 1] +
+	    (s3 - s2) * fp->fp_dm[i + 1]);
+}
+
 struct friction_law {
 	double	fl_coulomb_n;		/* F_C */
 	double	fl_breakaway_n;		/* F_brk */
@@ -52,6 +96,7 @@ struct friction_law {
 	double	fl_stribeck_m_s;	/* v_St */
 	double	fl_stick_m_s;		/* v_stick */
 	double	fl_rate_exp;		/* n, 1 = linear viscous */
+	const struct friction_pow *fl_pow;	/* a^n for n != 1 */
 };
 
 /* The rate term's reference speed: 1 mm/s, the paper's insertion speed. */
@@ -76,7 +121,7 @@ friction_rate(const struct friction_law *fl, double v, double *r,
 		return;
 	}
 	a = fabs(v) / FRICTION_VREF;
-	e = a > 0 ? exp(fl->fl_rate_exp * log(a)) : 0;
+	e = a > 0 ? friction_pow(fl->fl_pow, a) : 0;
 	*r = fl->fl_viscous_n_s_m * FRICTION_VREF * (v >= 0 ? e : -e);
 	*slope = a > 0 ? fl->fl_viscous_n_s_m * fl->fl_rate_exp * e / a :
 	    fl->fl_viscous_n_s_m;
@@ -238,6 +283,7 @@ struct gel_const {
 	double	gc_breakaway_pa;
 	double	gc_viscous_pa_s_m;
 	double	gc_rate_exp;		/* the rate term's exponent n */
+	struct friction_pow gc_pow;	/* its power table */
 	double	gc_stribeck_m_s;
 	double	gc_stick_m_s;
 	double	gc_grip_inf;

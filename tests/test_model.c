@@ -7,6 +7,7 @@
  *
  * Uses the real library (the model/ sources) and the real motion plan (plan.c).
  */
+#include <float.h>
 #include <math.h>
 #include <setjmp.h>
 #include <stdarg.h>
@@ -96,7 +97,7 @@ test_drive(struct model *m, const struct plan_spec *ps, uint32_t index,
 static void
 test_friction_slip_closed_form(void **state)
 {
-	struct friction_law	fl = { 0.010, 0.015, 2.0, 1e-4, 1e-5, 1.0 };
+	struct friction_law	fl = { 0.010, 0.015, 2.0, 1e-4, 1e-5, 1.0, NULL };
 	static const double	v[] = { 1e-5, 5e-5, 1e-4, 3e-4, 1e-3, 4e-3,
 	    -2e-4, -1e-3 };
 	double			a, want;
@@ -129,11 +130,13 @@ test_friction_slip_closed_form(void **state)
 static void
 test_friction_rate_power_law(void **state)
 {
-	struct friction_law	fl = { 0.010, 0.012, 2.0, 1e-4, 1e-5, 0.5 };
+	struct friction_pow	fp;
+	struct friction_law	fl = { 0.010, 0.012, 2.0, 1e-4, 1e-5, 0.5, &fp };
 	struct friction_law	lin = fl;
 	double			want, a, f, d, dr;
 
 	(void)state;
+	friction_pow_init(&fp, 0.5);
 	lin.fl_rate_exp = 1.0;
 	assert_true(fabs(friction_slip_force(&fl, FRICTION_VREF) -
 	    friction_slip_force(&lin, FRICTION_VREF)) < 1e-15);
@@ -151,10 +154,42 @@ test_friction_rate_power_law(void **state)
 	assert_true(dr > 0 && dr >= d - 1e-12);
 }
 
+/*
+ * The rate term's power table against pow(): within 1e-11 of it over
+ * twenty decades, inside the table and through its exp-log fallback
+ * beyond, for exponents across the rate law's range; exact where the
+ * mantissa is a cell end (a power of two has the table's own 2^(n e)).
+ */
+static void
+test_friction_pow_table(void **state)
+{
+	static const double	ns[] = { 0.2, 0.5, 0.741, 0.95, 1.0 };
+	struct friction_pow	fp;
+	double			a, want, got, worst;
+	size_t			i;
+
+	(void)state;
+	for (i = 0; i < sizeof(ns) / sizeof(ns[0]); i++) {
+		friction_pow_init(&fp, ns[i]);
+		worst = 0;
+		for (a = 1e-25; a < 1e25; a *= 1.0137) {
+			want = pow(a, ns[i]);
+			got = friction_pow(&fp, a);
+			if (fabs(got - want) / want > worst)
+				worst = fabs(got - want) / want;
+		}
+		assert_true(worst < 1e-11);
+		assert_true(fabs(friction_pow(&fp, 4.0) - pow(4.0, ns[i])) <=
+		    4 * DBL_EPSILON * pow(4.0, ns[i]));
+		assert_true(friction_pow(&fp, 0.75) ==
+		    friction_pow(&fp, 0.75));	/* a pure function */
+	}
+}
+
 static void
 test_friction_stick_breakaway(void **state)
 {
-	struct friction_law	fl = { 0.010, 0.015, 2.0, 1e-4, 1e-5, 1.0 };
+	struct friction_law	fl = { 0.010, 0.015, 2.0, 1e-4, 1e-5, 1.0, NULL };
 
 	(void)state;
 	assert_true(friction_holds(&fl, 1.0, 0.0));
@@ -499,6 +534,7 @@ main(void)
 	const struct CMUnitTest tests[] = {
 		cmocka_unit_test(test_friction_slip_closed_form),
 		cmocka_unit_test(test_friction_rate_power_law),
+		cmocka_unit_test(test_friction_pow_table),
 		cmocka_unit_test(test_friction_stick_breakaway),
 		cmocka_unit_test(test_kelvin_step_relaxation),
 		cmocka_unit_test(test_kelvin_creep),

@@ -13,6 +13,9 @@
  *                      spread (default: the one nominal sample, no spread)
  *   -w w               the shapes' weight divisor (default 3: a third of
  *                      a table cell)
+ *   -h step            the Jacobian's step in the fit's variables (0.05)
+ *   -S seed            the model's seed (the daemon's seed, e.g. 1, gives
+ *                      the samples `make run` records)
  *
  * Drives the model exactly as the daemon's simulator node does (see
  * calib_trial()) and analyses each trial with daemon/core/analysis.c, so the
@@ -59,6 +62,15 @@ static const struct calib_target {
 	{ "recip Vs 1 mm/s", { PLAN_RECIPROCAL, 1.0, 5.0, 70.0 },
 	    0.37, 0, 12.92, 0, 2.96, 0.21, 2.29, 0.18, 2.24, 0.17 },
 };
+
+/* The model's seed (-S): the daemon's seed reproduces `make run`'s samples. */
+static uint64_t	calib_seed = CALIB_SEED;
+/*
+ * The Jacobian's forward-difference step in the transformed variables
+ * (-h): a step wider than the stick/slip switches' jitter averages the
+ * cost's small steps out (a secant, not a tangent).
+ */
+static double	calib_hstep = 0.05;
 
 /* One trial's recording. */
 struct calib_rec {
@@ -442,7 +454,7 @@ calib_campaign(const struct model_params *p, int nrep,
 
 	if (calib_rec_alloc(&r) == -1)
 		goto done;
-	if ((m = model_create(p, CALIB_SEED)) == NULL)
+	if ((m = model_create(p, calib_seed)) == NULL)
 		goto done;
 	for (k = 0; k < CALIB_NMETH; k++) {
 		for (j = 0; j < nrep; j++)
@@ -766,7 +778,7 @@ calib_fit(struct model_params *p, int maxit)
 	double	u[CALIB_NFREE_MAX], un[CALIB_NFREE_MAX], r[CALIB_NRES];
 	double	rn[CALIB_NRES], J[CALIB_NRES][CALIB_NFREE_MAX];
 	double	A[CALIB_NFREE_MAX * CALIB_NFREE_MAX], g[CALIB_NFREE_MAX];
-	double	c, cn, lambda = 1e-2, hstep = 0.05;
+	double	c, cn, lambda = 1e-2, hstep = calib_hstep;
 	int	it, i, j, k, tries, n = (int)calib_nfree;
 	int	fd[2];
 	pid_t	pid;
@@ -975,7 +987,7 @@ calib_time(void)
 	int			 k, j, reps = 5;
 
 	if (calib_rec_alloc(&r) == -1 || (m = model_create(NULL,
-	    CALIB_SEED)) == NULL) {
+	    calib_seed)) == NULL) {
 		calib_rec_free(&r);
 		return -1;
 	}
@@ -1008,7 +1020,7 @@ calib_dump(const struct model_params *p, int k)
 	int			 rc = -1;
 
 	if (calib_rec_alloc(&r) == -1 || (m = model_create(p,
-	    CALIB_SEED)) == NULL) {
+	    calib_seed)) == NULL) {
 		calib_rec_free(&r);
 		return -1;
 	}
@@ -1058,7 +1070,7 @@ main(int argc, char *argv[])
 	int			 iters = 30;
 
 	model_params_default(&p);
-	while ((ch = getopt(argc, argv, "d:ei:m:n:p:stw:")) != -1) {
+	while ((ch = getopt(argc, argv, "d:eh:i:m:n:p:sS:tw:")) != -1) {
 		switch (ch) {
 		case 'd':
 			mode = ch;
@@ -1072,6 +1084,13 @@ main(int argc, char *argv[])
 		case 'e':
 		case 't':
 			mode = ch;
+			break;
+		case 'h':
+			calib_hstep = atof(optarg);
+			if (!(calib_hstep > 0 && calib_hstep < 2)) {
+				fprintf(stderr, "calibrate: -h 0..2\n");
+				return 2;
+			}
 			break;
 		case 'i':
 			iters = atoi(optarg);
@@ -1091,6 +1110,9 @@ main(int argc, char *argv[])
 			calib_free = calib_free_stribeck;
 			calib_nfree = sizeof(calib_free_stribeck) /
 			    sizeof(calib_free_stribeck[0]);
+			break;
+		case 'S':
+			calib_seed = strtoull(optarg, NULL, 0);
 			break;
 		case 'n':
 			if (calib_reps('n', optarg, &nrep) == -1)
@@ -1112,7 +1134,7 @@ main(int argc, char *argv[])
 			}
 			break;
 		default:
-			fprintf(stderr, "usage: calibrate [-e | -t | -d method] [-s] [-i iters] [-m fit_reps] [-n reps] [-w shape_w] "
+			fprintf(stderr, "usage: calibrate [-e | -t | -d method] [-s] [-S seed] [-h step] [-i iters] [-m fit_reps] [-n reps] [-w shape_w] "
 			    "[-p name=value ...]\n");
 			return 2;
 		}
