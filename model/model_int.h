@@ -12,6 +12,7 @@
 
 #include <math.h>
 #include <stdint.h>
+#include <string.h>
 
 #include "model.h"
 #include "model_params.h"
@@ -47,7 +48,7 @@ double	rng_lognormal1(struct rng *r, double cv);	/* mean 1, CV cv */
  */
 /*
  * The power a^n of the rate term without exp() and log(): a = m 2^e
- * (frexp, m in [0.5, 1)), a^n = 2^(n e) m^n, 2^(n e) from a table over
+ * (frexp's split, from the bits, m in [0.5, 1)), a^n = 2^(n e) m^n, 2^(n e) from a table over
  * e and m^n a cubic Hermite interpolant on FRICTION_POW_NM cells of
  * [0.5, 1] (relative error below 1e-11 for 0 < n <= 1).  Built once per
  * sample (friction_pow_init()); a pure function of n, so the same n gives
@@ -69,12 +70,17 @@ void	friction_pow_init(struct friction_pow *fp, double n);
 static inline double
 friction_pow(const struct friction_pow *fp, double a)
 {
-	double	m, t, s, s2, s3;
-	int	e, i;
+	uint64_t	b;
+	double		m, t, s, s2, s3;
+	int		e, i;
 
-	m = frexp(a, &e);
+	/* frexp() inline: the biased exponent, the mantissa set to 2^-1. */
+	memcpy(&b, &a, sizeof(b));
+	e = (int)((b >> 52) & 0x7ff) - 1022;
 	if (e < -FRICTION_POW_E || e > FRICTION_POW_E)
-		return exp(fp->fp_n * log(a));
+		return exp(fp->fp_n * log(a));	/* also 0, inf, subnormals */
+	b = (b & 0x000fffffffffffffULL) | 0x3fe0000000000000ULL;
+	memcpy(&m, &b, sizeof(m));
 	t = (m - 0.5) * (2 * FRICTION_POW_NM);
 	i = (int)t;
 	if (i >= FRICTION_POW_NM)
