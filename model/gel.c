@@ -257,9 +257,9 @@ static double
 gel_grip(const struct gel_const *gc, double age_s)
 {
 	if (gc->gc_grip_time_s <= 0)
-		return 1.0;
-	return gc->gc_grip_inf + (1.0 - gc->gc_grip_inf) *
-	    exp(-age_s / gc->gc_grip_time_s);
+		return gc->gc_static_hold;
+	return gc->gc_static_hold * (gc->gc_grip_inf + (1.0 -
+	    gc->gc_grip_inf) * exp(-age_s / gc->gc_grip_time_s));
 }
 
 /*
@@ -682,7 +682,7 @@ gel_step(const struct gel_const *gc, struct gel_work *w,
 					/* The grip's decay only matters near the limit. */
 					if (w->gw_flips[ix] < 2 &&
 					    fabs(req) > fl.fl_breakaway_n *
-					    gc->gc_grip_inf &&
+					    gc->gc_grip_inf * gc->gc_static_hold &&
 					    !friction_holds(&fl, gel_grip(gc,
 					    b->gs_age[ix]), req)) {
 						b->gs_cs[ix] = req > 0 ?

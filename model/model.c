@@ -127,6 +127,7 @@ model_gel_const(struct model *m)
 	gc->gc_stick_m_s = p->mp_stick_band_m_s;
 	gc->gc_grip_inf = p->mp_grip_inf;
 	gc->gc_grip_time_s = p->mp_grip_time_s;
+	gc->gc_static_hold = p->mp_static_hold;
 	gc->gc_cut_n = sm->ms_cut_force_n;
 	gc->gc_indent_k = p->mp_indent_k_n_m2 * sm->ms_indent_scale / NS;
 	gc->gc_puncture_n = p->mp_puncture_n * sm->ms_toughness_scale;

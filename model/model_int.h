@@ -294,6 +294,7 @@ struct gel_const {
 	double	gc_stick_m_s;
 	double	gc_grip_inf;
 	double	gc_grip_time_s;
+	double	gc_static_hold;		/* stuck threshold / F_brk, >= 1 */
 	double	gc_cut_n;		/* per segment */
 	double	gc_indent_k;		/* per segment, N/m^2 */
 	double	gc_puncture_n;		/* whole probe */

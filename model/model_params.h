@@ -72,6 +72,7 @@ struct model_params {
 	double	mp_weak_m;		/* slid distance of that run-in, m, [C] */
 	double	mp_rate_exp;		/* friction's rate term ~ v^n (1: linear viscous), 1, [C] */
 	double	mp_piv_face;		/* weight of the quadrant the light sheet faces on each side, 0.5-1, [S] */
+	double	mp_static_hold;		/* stuck contacts hold static_hold x F_brk (x grip); >= 1, [F] */
 };
 
 /*

@@ -63,6 +63,7 @@ model_params_default(struct model_params *p)
 	p->mp_weak_m = 0.02;
 	p->mp_rate_exp = 1.0;
 	p->mp_piv_face = 0.5;
+	p->mp_static_hold = 1.0;
 }
 
 /* One row per field: its offset, the open lower bound, the upper bound. */
@@ -117,6 +118,7 @@ static const struct params_range {
 	R(mp_weak_m,		1e-4,	10,	1),
 	R(mp_rate_exp,		0.05,	1,	1),
 	R(mp_piv_face,		0.5,	1,	1),
+	R(mp_static_hold,	1,	3,	1),
 #undef R
 };
 

@@ -462,6 +462,46 @@ test_model_piv_face(void **state)
 	model_destroy(m[1]);
 }
 
+/*
+ * A stuck contact holds static_hold x F_brk: with 2 the three resting
+ * segments' contacts keep holding where with 1 they slip as a fourth
+ * segment drags the gel past them, so the force on the sensor differs
+ * (by 4%: 0.274 -> 0.286 N); a threshold below the sliding law's start
+ * is refused.
+ */
+static void
+test_model_static_hold(void **state)
+{
+	struct model_params	 p;
+	struct model		*m;
+	double			 f[2000], peak[2];
+	int			 i, s, k;
+
+	(void)state;
+	for (i = 0; i < 2; i++) {
+		model_params_default(&p);
+		p.mp_breakaway_pa = 1.1 * p.mp_coulomb_pa;	/* a Stribeck law */
+		p.mp_grip_inf = 1;
+		p.mp_static_hold = i == 0 ? 1.0 : 2.0;
+		assert_non_null(m = model_create(&p, TEST_SEED));
+		for (s = 0; s < MODEL_NSEG; s++)
+			assert_int_equal(model_move(m, s, 0.03, 1e-3), 0);
+		assert_int_equal(model_run(m, 35000, NULL), 0);
+		assert_int_equal(model_move(m, 0, 0.035, 1e-3), 0);
+		peak[i] = 0;
+		for (k = 0; k < 3; k++) {
+			assert_int_equal(model_run(m, 2000, f), 0);
+			if (f[1999] > peak[i])
+				peak[i] = f[1999];
+		}
+		model_destroy(m);
+	}
+	assert_true(peak[0] > 0);
+	assert_true(fabs(peak[1] - peak[0]) > 0.01 * peak[0]);
+	p.mp_static_hold = 0.9;
+	assert_null(model_create(&p, TEST_SEED));
+}
+
 static void
 test_model_move_kinematics(void **state)
 {
@@ -544,6 +584,7 @@ main(void)
 		cmocka_unit_test(test_model_deterministic_seed),
 		cmocka_unit_test(test_model_sensor_range),
 		cmocka_unit_test(test_model_piv_face),
+		cmocka_unit_test(test_model_static_hold),
 		cmocka_unit_test(test_model_move_kinematics),
 		cmocka_unit_test(test_model_direct_above_reciprocal),
 		cmocka_unit_test(test_model_params_check),

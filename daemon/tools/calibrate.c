@@ -551,8 +551,9 @@ static const struct calib_free calib_free_default[] = {
 
 /*
  * calibrate -s: the Stribeck structure (breakaway above Coulomb, friction
- * run-in, walls where the box's walls are, the box's section, no decay of
- * the grip), every bound a physical range model/README.md sources.
+ * run-in, walls where the box's walls are, the box's section, a stuck
+ * contact's threshold above the sliding law's start), every bound a physical range
+ * model/README.md sources.
  */
 static const struct calib_free calib_free_stribeck[] = {
 	{ "shear_mod_pa",	300,	4000 },	/* 6% gelatin */
@@ -579,12 +580,14 @@ static const struct calib_free calib_free_stribeck[] = {
 	{ "near_radius_m",	4.5e-3,	8.5e-3 },
 	/* the light sheet's azimuth: along a split (0.5) .. a segment's middle */
 	{ "piv_face",		0.5,	1.0 },
+	/* a stuck contact's threshold over the sliding law's F(0+) */
+	{ "static_hold",	1.0,	3.0 },
 };
 
 static const struct calib_free	*calib_free = calib_free_default;
 static size_t			 calib_nfree = sizeof(calib_free_default) /
 				    sizeof(calib_free_default[0]);
-#define CALIB_NFREE_MAX	20
+#define CALIB_NFREE_MAX	24
 
 #define CALIB_NSHAPE	27
 /* Shapes weigh a third of a table cell, unless -w says otherwise. */
