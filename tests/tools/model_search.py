@@ -4,13 +4,13 @@
 `calibrate -e`, whose cost has steps where contacts switch between stick
 and slip (the Levenberg-Marquardt fit of `calibrate -s` stalls on them).
 
-    model_search.py CALIBRATE START_ARGS_FILE [-S seed ...] [-r rounds]
+    model_search.py CALIBRATE START_ARGS_FILE [-S seed ...] [-r rounds] [-H sd] [-g]
 
 START_ARGS_FILE holds `-p name=value` words (the starting set).  Each round
 tries every free parameter up and down by its step, two trials at a time
 (two processes), keeps the best move, and halves a parameter's step when
 neither direction helps.  The cost (search_cost()): every Table I/II cell's
-(model - paper) / SD squared, and heavily once it passes 0.75 SD (the
+(model - paper) / SD squared, and heavily once it passes 0.75 SD (-H; the
 goal is every cell inside one SD with a margin); what
 tests/default_campaign.sh checks (the reductions against direct within
 10 percentage points of the paper's, Table II's order between methods);
@@ -40,7 +40,10 @@ FREE = {
     # a stuck contact's threshold over the sliding law's F(0+) (README)
     'static_hold': (1.0, 3.0),
 }
+# -g: the grip's decay at rest freed too (the defaults' mechanism)
+GRIP = {'grip_inf': (0.5, 1.0), 'grip_time_s': (5, 300)}
 MARGIN = 1.03
+HINGE = [0.75]	# -H: where a cell's heavy penalty starts, in SD
 CELLS = ['peak', 'work', 'X53 peak', 'X53 relax', 'X53 plateau']
 # The paper's values and SDs (Table I / II; r1 peak, work: 5% steps).
 PAPER = [[(0.69, 0.04), (25.23, 0.73), (3.68, 0.28), (1.78, 0.13), (3.63, 0.25)],
@@ -80,21 +83,21 @@ def search_cost(res):
         return 1e9
     z, shapes, onset = res
     # The direct onset, 7 +- 1 s (the paper, III.B), like a cell.
-    c = onset * onset + 40 * max(0, abs(onset) - 0.75) ** 2
+    c = onset * onset + 40 * max(0, abs(onset) - HINGE[0]) ** 2
     val = [[PAPER[k][j][0] + z[k][j] * PAPER[k][j][1] for j in range(5)]
            for k in range(3)]
     for k in range(3):
         for j in range(5):
             a = abs(z[k][j]) * (0.5 if k == 2 and j < 2 else 1)
             w = 2 if j < 2 else 1
-            c += w * a * a + 40 * max(0, a - 0.75) ** 2
+            c += w * a * a + 40 * max(0, a - HINGE[0]) ** 2
     # tests/default_campaign.sh: reductions within 10 points (margin 2).
     for k, j, paper in ((1, 0, -19), (1, 1, -22), (2, 0, -46), (2, 1, -49)):
         red = 100 * (val[k][j] / val[0][j] - 1)
         c += 2 * max(0, abs(red - paper) - 8) ** 2
     # Table II's order: peak and plateau r1 < r4 < d, relax r4 < d < r1.
-    def less(a, b, m=0.02):
-        return 400 * max(0, a - b + m) ** 2
+    def less(a, b, m=0.03):
+        return 4000 * max(0, a - b + m) ** 2
     c += less(val[2][2], val[1][2]) + less(val[1][2], val[0][2])
     c += less(val[2][4], val[1][4]) + less(val[1][4], val[0][4])
     c += less(val[1][3], val[0][3]) + less(val[0][3], val[2][3])
@@ -115,6 +118,11 @@ def main():
             seeds.append(int(sys.argv[i + 1]))
         elif sys.argv[i] == '-r':
             rounds = int(sys.argv[i + 1])
+        elif sys.argv[i] == '-H':
+            HINGE[0] = float(sys.argv[i + 1])
+        elif sys.argv[i] == '-g':
+            FREE.update(GRIP)
+            i -= 1
         i += 2
     seeds = seeds or [1]
     words = open(start).read().split()
