@@ -37,7 +37,9 @@ try {
 	if (rows !== 3) fail("summary rows: " + rows);
 	// not the paper's protocol (10 mm deep): no paper values beside it
 	if (await page.$$eval("#summary tr.paper", (r) => r.length) !== 0) fail("paper rows beside a 10 mm campaign");
-	if (!/Not the paper's protocol/.test(await page.textContent("#paper-note"))) fail("paper note: " + await page.textContent("#paper-note"));
+	// the note is written once the campaign's trials are fetched too: wait for it
+	await page.waitForFunction(() => /Not the paper's protocol/.test(document.getElementById("paper-note").textContent),
+		null, { timeout: 15000 }).catch(async () => fail("paper note: " + await page.textContent("#paper-note")));
 	// the rule itself (70 mm, 30 s hold, the paper's three methods)
 	const rule = await page.evaluate(() => [
 		paperFor({ depth_mm: 70, hold_s: 30 }, { method: "direct", speed_mm_s: 1, stroke_mm: null }) !== null,
