@@ -19,6 +19,15 @@ if [ "$(id -u)" -ne 0 ] || ! command -v ip >/dev/null 2>&1; then
 	echo "SKIP: netns.sh needs root and ip(8) (iproute2) to make network namespaces"
 	exit 77
 fi
+# Root in a container without CAP_NET_ADMIN cannot make namespaces: say so.
+if ! ip netns add "probed-t-p$$" 2>"${TMPDIR:-/tmp}/netns-probe.$$"; then
+	echo "SKIP: netns.sh cannot create a network namespace here:" \
+	    "$(cat "${TMPDIR:-/tmp}/netns-probe.$$")"
+	rm -f "${TMPDIR:-/tmp}/netns-probe.$$"
+	exit 77
+fi
+ip netns del "probed-t-p$$"
+rm -f "${TMPDIR:-/tmp}/netns-probe.$$"
 NS_D=probed-t-d$$ NS_R=probed-t-r$$ NS_R2=probed-t-s$$
 ADDR_D=198.18.13.1 ADDR_R=198.18.13.2 ADDR_R2=198.18.13.3
 DOMAIN=224 PORT=18644
