@@ -232,6 +232,7 @@ SAN_LOGS	= $(abspath $(BUILD)/asan/sanitizer-reports)
 test-asan: asan
 	$(Q)echo "sanitizer suite ($(BUILD)/asan):"
 	$(Q)rm -rf $(SAN_LOGS) && mkdir -p $(SAN_LOGS) && rc=0; \
+	PROBED_TEST_SANITIZERS=1 \
 	ASAN_OPTIONS=detect_leaks=1:abort_on_error=1:log_path=$(SAN_LOGS)/asan \
 	UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1:log_path=$(SAN_LOGS)/ubsan \
 	LSAN_OPTIONS=suppressions=$(abspath tests/lsan.supp):print_suppressions=0 \

@@ -18,7 +18,7 @@
 set -eu
 . "$(dirname "$0")/lib.sh"
 DOMAIN=228
-PACE=50		# rig seconds per wall second: the paper's 3060 s in ~61 s on one rig
+PACE=100		# rig seconds per wall second: the paper's 3060 s in ~31 s on one rig
 
 now_ms() { date +%s%3N; }
 
@@ -57,15 +57,19 @@ stop_all_procs() {
 }
 
 # --- 1a: the campaign on one rig, for the wall time -------------------------
+# (not under the sanitizers, make test-asan: a time measured there says nothing)
 mkdir -p "$T/one" "$T/lab" "$T/safety" "$T/stop"
-DB="$T/one/probed.db"
-start_sim SA --rig a --seed 11 --pace $PACE
-start_daemon_any --rig a
-t0=$(now_ms)
-submit '{"name":"one rig"}'
-wait_for 120 "SELECT status FROM campaigns WHERE id = $id" completed
-one_ms=$(( $(now_ms) - t0 ))
-stop_all_procs
+one_ms=
+if [ -z "${PROBED_TEST_SANITIZERS:-}" ]; then
+	DB="$T/one/probed.db"
+	start_sim SA --rig a --seed 11 --pace $PACE
+	start_daemon_any --rig a
+	t0=$(now_ms)
+	submit '{"name":"one rig"}'
+	wait_for 120 "SELECT status FROM campaigns WHERE id = $id" completed
+	one_ms=$(( $(now_ms) - t0 ))
+	stop_all_procs
+fi
 
 # --- 1b: the same campaign over three rigs ----------------------------------
 DB="$T/lab/probed.db"
@@ -96,8 +100,12 @@ lab_ms=$(( $(now_ms) - t0 ))
 # /metrics has a rig label per rig.
 curl -s "http://127.0.0.1:$PORT/metrics" | grep -q '^probed_state{rig="c",state="idle"} 1$' ||
 	fail "/metrics: no rig label"
-echo "ok: the paper's campaign over 3 rigs: 18 trials on 18 samples, 2 of each method per rig;" \
-    "wall $one_ms ms on one rig, $lab_ms ms on three (x$(python3 -c "print(round($lab_ms / $one_ms, 2))"), pace $PACE)"
+if [ -n "$one_ms" ]; then
+	walls="wall $one_ms ms on one rig, $lab_ms ms on three (x$(python3 -c "print(round($lab_ms / $one_ms, 2))"), pace $PACE)"
+else
+	walls="wall $lab_ms ms on three rigs (pace $PACE; the one-rig run is skipped under the sanitizers)"
+fi
+echo "ok: the paper's campaign over 3 rigs: 18 trials on 18 samples, 2 of each method per rig; $walls"
 stop_all_procs
 
 # --- 2: a safety stop on one rig leaves the other two running ----------------

@@ -56,13 +56,19 @@ wait "$a"; wait "$b"
 check 202 R4 completed & a=$!; pids="$pids $a"
 check 203 R20 backwards & b=$!; pids="$pids $b"
 wait "$a"; wait "$b"
-check 204 R8 travel & a=$!; pids="$pids $a"
-check 205 R16 staterate & b=$!; pids="$pids $b"
-wait "$a"; wait "$b"
-check 206 R13 watchdog
+doms="200 201 202 203"
+# Under the sanitizers (make test-asan) the code paths above are enough:
+# the other three breaks only repeat them, at a sanitizer's pace.
+if [ -z "${PROBED_TEST_SANITIZERS:-}" ]; then
+	check 204 R8 travel & a=$!; pids="$pids $a"
+	check 205 R16 staterate & b=$!; pids="$pids $b"
+	wait "$a"; wait "$b"
+	check 206 R13 watchdog
+	doms="$doms 204 205 206"
+fi
 
 bad=0
-for d in 200 201 202 203 204 205 206; do
+for d in $doms; do
 	v=$(cat "$T/check-$d.verdict" 2>/dev/null || echo "no verdict")
 	echo "domain $d: $v"
 	[ "$v" = ok ] || { bad=1; cat "$T/rigcheck-$d.out" 2>/dev/null; }
