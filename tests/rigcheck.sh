@@ -3,7 +3,7 @@
 # passes against probesim --hardware-like (its force limit at 1 N, so that
 # the latch clause R14 sees the interlock trip in the gel), and against
 # probesim breaking the contract (--break) it fails, naming the clause each
-# break violates.  Two checks run at a time, each on its own DDS domain
+# break violates.  Three checks run at a time, each on its own DDS domain
 # (200-206, this test's range).  A run whose failures are all void (exit 3:
 # rigcheck itself stalled on a loaded host) is run once more.
 set -eu
@@ -50,21 +50,22 @@ for c in R1 R4 R8 R10 R13 R16 R20 R22; do
 		fail "protocol-defs/README.md does not number clause $c"
 done
 
+# Three at a time: each check waits on a real-time rig far more than it
+# computes.
 check 200 "" & a=$!; pids="$pids $a"
 check 201 R10 retract & b=$!; pids="$pids $b"
-wait "$a"; wait "$b"
-check 202 R4 completed & a=$!; pids="$pids $a"
-check 203 R20 backwards & b=$!; pids="$pids $b"
-wait "$a"; wait "$b"
-doms="200 201 202 203"
+check 202 R4 completed & c=$!; pids="$pids $c"
+wait "$a"; wait "$b"; wait "$c"
+doms="200 201 202"
 # Under the sanitizers (make test-asan) the code paths above are enough:
-# the other three breaks only repeat them, at a sanitizer's pace.
+# the other four breaks only repeat them, at a sanitizer's pace.
 if [ -z "${PROBED_TEST_SANITIZERS:-}" ]; then
-	check 204 R8 travel & a=$!; pids="$pids $a"
-	check 205 R16 staterate & b=$!; pids="$pids $b"
-	wait "$a"; wait "$b"
+	check 203 R20 backwards & a=$!; pids="$pids $a"
+	check 204 R8 travel & b=$!; pids="$pids $b"
+	check 205 R16 staterate & c=$!; pids="$pids $c"
+	wait "$a"; wait "$b"; wait "$c"
 	check 206 R13 watchdog
-	doms="$doms 204 205 206"
+	doms="$doms 203 204 205 206"
 fi
 
 bad=0
