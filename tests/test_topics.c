@@ -89,7 +89,7 @@ test_topics_net_refuses_bad_words(void **state)
 	assert_int_equal(topics_net_interface("a\"/><x", err, sizeof(err)), -1);
 	assert_non_null(strstr(err, "dds interface"));
 	assert_int_equal(topics_net_peer("", err, sizeof(err)), -1);
-	assert_int_equal(topics_net_peer("10.0.0.1 10.0.0.2", err,
+	assert_int_equal(topics_net_peer("127.0.0.1 127.0.0.2", err,
 	    sizeof(err)), -1);
 	/* nothing of it was taken */
 	{
@@ -137,14 +137,14 @@ test_topics_net_builds_from_shipped(void **state)
 		fail_msg("participant: %s", err);
 	(void)dds_delete(dom);
 	/* an address is an address="..." */
-	assert_int_equal(topics_net_interface("198.18.0.1", err, sizeof(err)), 0);
+	assert_int_equal(topics_net_interface("127.0.0.1", err, sizeof(err)), 0);
 	assert_non_null(xml = topics_net_xml());
-	assert_non_null(strstr(xml, "<NetworkInterface address=\"198.18.0.1\"/>"));
+	assert_non_null(strstr(xml, "<NetworkInterface address=\"127.0.0.1\"/>"));
 	free(xml);
 	/* at most TOPICS_NET_PEERS */
 	for (i = 2; i < TOPICS_NET_PEERS; i++)
-		assert_int_equal(topics_net_peer("10.0.0.9", err, sizeof(err)), 0);
-	assert_int_equal(topics_net_peer("10.0.0.9", err, sizeof(err)), -1);
+		assert_int_equal(topics_net_peer("127.0.0.9", err, sizeof(err)), 0);
+	assert_int_equal(topics_net_peer("127.0.0.9", err, sizeof(err)), -1);
 }
 
 int
