@@ -67,8 +67,7 @@
 #define LOOP_LAB_WAIT		DDS_MSECS(2)	/* loop_wait(): a lab's nap */
 #define LOOP_SETTLE_NS		INT64_C(2000000000)	/* --rig '*': who else comes */
 
-static void		loop_stall_now(struct probed_rig *);
-static dds_duration_t	loop_timeout(const struct probed *);
+static void		loop_stall(struct probed_rig *, int64_t);
 
 int64_t
 loop_mono_ns(void)
@@ -437,7 +436,7 @@ loop_on_liveliness(void *arg, unsigned int alive)
 {
 	struct probed_rig	*pr = arg;
 
-	loop_stall_now(pr);
+	loop_stall(pr, pr->pr_link.lk_turn_mono);
 	core_on_liveliness(pr->pr_core, alive);
 	loop_effects(pr);
 }
@@ -598,29 +597,12 @@ loop_on_invalid(void *arg, const char *topic, const char *why, uint64_t count)
 	loop_event(pr, -1, VOCAB_EV_INVALID_SAMPLE, detail);
 }
 
-/* (5): inside a turn that is already late, the core hears of the stall first. */
-static void
-loop_stall_now(struct probed_rig *pr)
-{
-	struct probed_link	*lk = &pr->pr_link;
-	int64_t			 now = loop_mono_ns();
-
-	if (lk->lk_turn_mono == 0 || now < lk->lk_stall_until ||
-	    now - lk->lk_turn_mono < LOOP_STALL_NS + LOOP_WAIT)
-		return;
-	lk->lk_stall_until = now + LOOP_STALL_GRACE_NS;
-	lk->lk_last_rx_mono = now;
-	lk->lk_grant_mono = now;
-	core_on_stall(pr->pr_core, (now - lk->lk_turn_mono) / 1000000);
-	loop_effects(pr);
-}
-
 static void
 loop_on_deadline(void *arg, const char *topic)
 {
 	struct probed_rig	*pr = arg;
 
-	loop_stall_now(pr);
+	loop_stall(pr, pr->pr_link.lk_turn_mono);
 	core_on_deadline(pr->pr_core, topic,
 	    topics_tbl[TOPIC_FORCE].te_deadline_ms);
 	loop_effects(pr);
@@ -764,21 +746,24 @@ loop_pace(struct probed_rig *pr, int64_t mono)
 	lk->lk_pace_rig = lk->lk_complete_ns;
 }
 
-/* (5): did this turn end late because the daemon itself did not run? */
+/*
+ * (5): did the daemon itself not run since `since` (a turn's start: the
+ * turn ended late, or is late already inside a callback)?  The core hears
+ * of the stall once, before what DDS says of the rig meanwhile.
+ */
 static void
-loop_stall(struct probed_rig *pr, int64_t turn_mono)
+loop_stall(struct probed_rig *pr, int64_t since)
 {
-	struct probed		*pd = pr->pr_pd;
 	struct probed_link	*lk = &pr->pr_link;
-	int64_t			 now = loop_mono_ns(), late;
+	int64_t			 now = loop_mono_ns();
 
-	late = now - turn_mono - loop_timeout(pd);
-	if (late < LOOP_STALL_NS)
+	if (since == 0 || now < lk->lk_stall_until ||
+	    now - since < LOOP_STALL_NS + LOOP_WAIT)
 		return;
 	lk->lk_stall_until = now + LOOP_STALL_GRACE_NS;
 	lk->lk_last_rx_mono = now;	/* the silence is ours */
 	lk->lk_grant_mono = now;
-	core_on_stall(pr->pr_core, (now - turn_mono) / 1000000);
+	core_on_stall(pr->pr_core, (now - since) / 1000000);
 	loop_effects(pr);
 }
 
@@ -903,20 +888,6 @@ loop_store_failed(struct probed *pd, const char *what)
 	pd->pd_store_failed = 0;
 }
 
-/* How long to wait for the rig: no longer than the open transaction may. */
-static dds_duration_t
-loop_timeout(const struct probed *pd)
-{
-	int64_t	left;
-
-	if (!pd->pd_dirty || pd->pd_tx_mono == 0)
-		return LOOP_WAIT;
-	left = pd->pd_tx_mono + LOOP_COMMIT_NS - loop_mono_ns();
-	if (left < DDS_MSECS(1))
-		left = DDS_MSECS(1);
-	return left < LOOP_WAIT ? left : LOOP_WAIT;
-}
-
 /*
  * (3): commit once the transaction is old enough, or now when forced.
  * @retval 0 committed or nothing due, -1 a write or the commit failed
@@ -933,7 +904,6 @@ loop_commit(struct probed *pd, int force)
 	/* The loop's own transaction ends with the turn (record.h). */
 	if (pd->pd_dirty) {
 		pd->pd_dirty = 0;
-		pd->pd_tx_mono = 0;
 		if (store_commit(pd->pd_store) == -1) {
 			loop_store_failed(pd, "commit");
 			rc = -1;
@@ -1208,7 +1178,7 @@ loop_run(struct probed *pd)
 		turn = loop_mono_ns();
 		for (i = 0; i < pd->pd_nrigs; i++)
 			pd->pd_rigs[i].pr_link.lk_turn_mono = turn;
-		if ((n = loop_wait(pd, loop_timeout(pd))) == -1)
+		if ((n = loop_wait(pd, LOOP_WAIT)) == -1)
 			return -1;
 		for (i = 0; i < pd->pd_nrigs; i++)
 			loop_stall(&pd->pd_rigs[i], turn);

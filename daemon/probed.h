@@ -228,7 +228,6 @@ struct probed {
 	unsigned int		 pd_wait_next;	/* loop_wait(): whose turn to nap on */
 	/* the loop's own transaction (loop.c (3), record.h) */
 	int			 pd_dirty;	/* the loop holds the store: uncommitted writes */
-	int64_t			 pd_tx_mono;	/* monotonic ns the transaction began */
 	int			 pd_store_failed; /* a write failed: stop, pause */
 	char			 pd_store_errmsg[128];
 	int			 pd_db_lost;	/* the file was deleted or replaced */

@@ -59,7 +59,6 @@ record_open(struct probed *pd)
 	if (pd->pd_dirty && store_commit(pd->pd_store) == -1)
 		log_warnx("store: commit: %s", store_errmsg(pd->pd_store));
 	pd->pd_dirty = 0;
-	pd->pd_tx_mono = 0;
 	if (store_open_readonly(&pd->pd_ro_store, pd->pd_cfg.pc_db, err) == -1) {
 		log_warnx("%s", err);
 		return -1;
