@@ -11,8 +11,10 @@
  *     every run (simnode.c (1)).  The core's timers run on that time only.
  * (2) A simulated rig gets time in grants of PROBED_GRANT_NS, cut short at
  *     the trial's next deadline, and only while a trial needs it; while the
- *     daemon is idle the simulator's clock stands still.  A hardware rig
- *     runs free (grant -1) and gets a heartbeat every 50 ms.
+ *     daemon is idle the simulator's clock stands still.  Where the core
+ *     allows, one window is in flight while the loop records the last, and
+ *     commands that must not land mid-window wait for its end (grant.c).
+ *     A hardware rig runs free (grant -1) and gets a heartbeat every 50 ms.
  * (3) Writes go to the writer thread (record.h): handed over each turn,
  *     committed by it 20 ms after its transaction began, and at once on
  *     every change of state (a trial's phase, an operator command), when
@@ -57,7 +59,6 @@
 #include "topics.h"
 
 #define LOOP_WAIT		DDS_MSECS(50)
-#define LOOP_HEARTBEAT_NS	INT64_C(50000000)
 #define LOOP_FEED_FORCE_NS	INT64_C(50000000)	/* live force: 20 Hz of rig time */
 #define LOOP_COMMIT_NS		INT64_C(20000000)	/* see (3) */
 #define LOOP_DISK_NS		INT64_C(1000000000)	/* free disk, checked each second */
@@ -68,6 +69,7 @@
 #define LOOP_SETTLE_NS		INT64_C(2000000000)	/* --rig '*': who else comes */
 
 static void		loop_stall(struct probed_rig *, int64_t);
+static void		loop_status_release(struct probed_rig *, int64_t);
 
 int64_t
 loop_mono_ns(void)
@@ -207,33 +209,20 @@ loop_effects(struct probed_rig *pr)
 {
 	struct probed		*pd = pr->pr_pd;
 	const struct core_fx	*fx;
-	enum core_fx_kind	 kind;
 	size_t			 i, n;
-	uint64_t		 id = 0, cmd;
 
 	for (i = 0;; i++) {
 		fx = core_effects(pr->pr_core, &n);
 		if (i >= n)
 			break;
-		fx += i;
-		kind = fx->fx_kind;
-		cmd = fx->fx_cmd_id;	/* fx may move: loading appends */
+		fx += i;	/* fx may move: loading appends */
 		switch (fx->fx_kind) {
 		case CORE_FX_MOVE:
-			id = rig_move(pr->pr_rig, fx->fx_cmd_id, fx->fx_seg,
-			    fx->fx_mm, fx->fx_speed, fx->fx_after);
-			break;
 		case CORE_FX_STOP_ALL:
-			id = rig_stop_all(pr->pr_rig, fx->fx_cmd_id);
-			break;
 		case CORE_FX_NEW_SAMPLE:
-			id = rig_new_sample(pr->pr_rig, fx->fx_cmd_id);
-			break;
 		case CORE_FX_ACK_SAFETY:
-			id = rig_ack_safety(pr->pr_rig, fx->fx_cmd_id);
-			break;
 		case CORE_FX_RETRACT:
-			id = rig_retract(pr->pr_rig, fx->fx_cmd_id);
+			grant_command(pr, fx);	/* now, or held (grant.c) */
 			break;
 		case CORE_FX_CAMPAIGN_STATUS:
 			/* a share paused by the core, not an operator: (lab.c (4)) */
@@ -268,8 +257,6 @@ loop_effects(struct probed_rig *pr)
 			loop_fx_store(pr, fx);
 			break;
 		}
-		if (kind <= CORE_FX_RETRACT && id == 0)
-			log_warnx("rig: command %" PRIu64 " not sent", cmd);
 	}
 	core_effects_clear(pr->pr_core);
 }
@@ -403,6 +390,7 @@ loop_do_state(void *arg, const probe_SegmentState *s)
 	struct probed_rig	*pr = arg;
 	struct core_state_ev	 ev;
 
+	loop_status_release(pr, s->t_ns);
 	memset(&ev, 0, sizeof(ev));
 	ev.te_t_ns = s->t_ns;
 	memcpy(ev.te_pos_mm, s->position_mm, sizeof(ev.te_pos_mm));
@@ -413,6 +401,7 @@ loop_do_state(void *arg, const probe_SegmentState *s)
 		    sizeof(ev.te_completed));
 	core_on_state(pr->pr_core, &ev);
 	loop_effects(pr);
+	(void)grant_on_state(pr, s->t_ns);	/* logged */
 }
 
 static void
@@ -526,6 +515,42 @@ loop_duplicate(struct probed_rig *pr, const probe_RigStatus *s,
 }
 
 static void
+loop_status_to_core(struct probed_rig *pr, const struct core_status_ev *ev)
+{
+	struct probed_link	*lk = &pr->pr_link;
+
+	core_on_status(pr->pr_core, ev);
+	loop_effects(pr);
+	/* A sample the core took is the store's now. */
+	if (strcmp(pr->pr_core->co_trial.tr_sample_id, ev->se_sample_id) == 0 &&
+	    ev->se_sample_id[0] != '\0')
+		lk->lk_known = 1;
+}
+
+/* The held status i goes to the core now. */
+static void
+loop_status_core(struct probed_rig *pr, int i)
+{
+	struct probed_link	*lk = &pr->pr_link;
+	struct core_status_ev	 ev = lk->lk_stq[i];
+
+	memmove(&lk->lk_stq[i], &lk->lk_stq[i + 1], (size_t)(lk->lk_nstq -
+	    i - 1) * sizeof(lk->lk_stq[0]));
+	lk->lk_nstq--;
+	loop_status_to_core(pr, &ev);
+}
+
+/* (1): every held status stamped up to t_ns goes to the core, oldest first. */
+static void
+loop_status_release(struct probed_rig *pr, int64_t t_ns)
+{
+	struct probed_link	*lk = &pr->pr_link;
+
+	while (lk->lk_nstq > 0 && lk->lk_stq[0].se_t_ns <= t_ns)
+		loop_status_core(pr, 0);
+}
+
+static void
 loop_on_status(void *arg, const probe_RigStatus *s, const struct rig_src *rsrc)
 {
 	struct probed_rig	*pr = arg;
@@ -539,6 +564,7 @@ loop_on_status(void *arg, const probe_RigStatus *s, const struct rig_src *rsrc)
 		/* Another incarnation: the rig restarted.  A new session. */
 		core_on_rig_restart(pr->pr_core);
 		loop_effects(pr);
+		lk->lk_nstq = 0;	/* the old incarnation's */
 		lk->lk_rig_seen = 0;
 		lk->lk_force_next = lk->lk_disp_next = 0;
 		lk->lk_seq_synced = 0;
@@ -578,12 +604,19 @@ loop_on_status(void *arg, const probe_RigStatus *s, const struct rig_src *rsrc)
 	}
 	ev.se_sample_known = strcmp(ev.se_sample_id, lk->lk_known_sample) == 0 &&
 	    lk->lk_known;
-	core_on_status(pr->pr_core, &ev);
-	loop_effects(pr);
-	/* A sample the core took is the store's now. */
-	if (strcmp(pr->pr_core->co_trial.tr_sample_id, ev.se_sample_id) == 0 &&
-	    ev.se_sample_id[0] != '\0')
-		lk->lk_known = 1;
+	/*
+	 * (1): a lock-step rig that may be running past this status: the
+	 * core hears of it when its time is released, not when it came.
+	 */
+	if (!lk->lk_rig_hardware && lk->lk_granted_ns > lk->lk_complete_ns &&
+	    ev.se_t_ns > lk->lk_complete_ns) {
+		if (lk->lk_nstq == PROBED_STQ_MAX)
+			loop_status_core(pr, 0);
+		lk->lk_stq[lk->lk_nstq++] = ev;
+		return;
+	}
+	loop_status_release(pr, INT64_MAX);
+	loop_status_to_core(pr, &ev);
 }
 
 static void
@@ -691,6 +724,8 @@ loop_publish(struct probed_rig *pr)
 		s.ss_probe_mm += c->co_pos_mm[s4] / CORE_NSEG;
 	s.ss_force_samples = lk->lk_nforce;
 	s.ss_force_lost = lk->lk_force_lost;
+	memcpy(s.ss_grants, lk->lk_ngrants, sizeof(s.ss_grants));
+	s.ss_cmds_held = lk->lk_ncmds_held;
 	s.ss_safety_latched = c->co_latched;
 	s.ss_campaigns_queued = pd->pd_queued;
 	snprintf(s.ss_error, sizeof(s.ss_error), "%.159s", c->co_duplicate[0] ?
@@ -823,46 +858,6 @@ loop_drain_commands(struct probed *pd)
 		cmdq_answer(&c, &r);
 	}
 	return n;
-}
-
-/* (2): grant the simulator its next window once it used the last. */
-static int
-loop_grant(struct probed_rig *pr)
-{
-	struct probed_link	*lk = &pr->pr_link;
-	int64_t			*last_hb = &pr->pr_last_hb;
-	int64_t			 next, dl, now = loop_mono_ns();
-
-	if (lk->lk_rig_hardware) {
-		if (now - *last_hb < LOOP_HEARTBEAT_NS)
-			return 0;
-		*last_hb = now;
-		return rig_heartbeat(pr->pr_rig, -1);
-	}
-	/*
-	 * No time while a trial waits for its sample or its pre-flight
-	 * check: the simulator would run on and send samples before the
-	 * trial could use them.
-	 */
-	if (core_wants_time(pr->pr_core) && lk->lk_complete_ns >=
-	    lk->lk_granted_ns) {
-		/* The rig's clock may be ahead of our last grant (a rig that
-		 * served another daemon before): grant from where it is. */
-		next = lk->lk_complete_ns + PROBED_GRANT_NS;
-		next -= next % PROBED_GRANT_NS;
-		dl = core_next_deadline(pr->pr_core);
-		if (dl > lk->lk_complete_ns && dl < next)
-			next = dl;
-		lk->lk_granted_ns = next;
-		*last_hb = now;
-		lk->lk_grant_mono = now;
-		return rig_heartbeat(pr->pr_rig, next);
-	}
-	if (now - *last_hb >= LOOP_HEARTBEAT_NS) {
-		*last_hb = now;
-		return rig_heartbeat(pr->pr_rig, lk->lk_granted_ns);
-	}
-	return 0;
 }
 
 /*
@@ -1117,6 +1112,8 @@ loop_advance(struct probed_rig *pr, struct core_tick *tk)
 	 */
 	timeline_release(pr->pr_timeline, lk->lk_rig_hardware ? INT64_MAX :
 	    lk->lk_complete_ns, &loop_tl_cb, pr);
+	loop_status_release(pr, lk->lk_granted_ns <= lk->lk_complete_ns ?
+	    INT64_MAX : lk->lk_complete_ns);
 	tk->tk_complete_ns = lk->lk_complete_ns;
 	tk->tk_mono_ns = loop_mono_ns();
 	tk->tk_last_rx_mono_ns = lk->lk_last_rx_mono;
@@ -1208,7 +1205,7 @@ loop_run(struct probed *pd)
 		loop_watch_db(pd);
 		for (i = 0; i < pd->pd_nrigs; i++) {
 			pr = &pd->pd_rigs[i];
-			if (loop_grant(pr) == -1)
+			if (grant_turn(pr) == -1)
 				return -1;
 			loop_pace(pr, tk.tk_mono_ns);
 			loop_publish(pr);
@@ -1220,6 +1217,7 @@ loop_run(struct probed *pd)
 	for (i = 0; i < pd->pd_nrigs; i++) {
 		core_on_shutdown(pd->pd_rigs[i].pr_core);
 		loop_effects(&pd->pd_rigs[i]);
+		grant_flush(&pd->pd_rigs[i]);
 	}
 	loop_commit(pd, 1);
 	return 0;

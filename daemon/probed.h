@@ -20,6 +20,8 @@
 #include <stddef.h>
 #include <stdint.h>
 
+#include "core.h"
+#include "grant.h"
 #include "status.h"
 
 #define PROBED_VERSION		"0.1.0"
@@ -27,6 +29,7 @@
 #define PROBED_NSRC		4	/* sources cached (loop_source()) */
 #define PROBED_NPEND		8	/* samples the writer may not have committed */
 #define PROBED_GRANT_NS		INT64_C(1000000000)	/* lock-step window: 1 s */
+#define PROBED_STQ_MAX		4	/* rig statuses held (loop.c (1)) */
 #define PROBED_MAX_RIGS		STATUS_MAX_RIGS		/* rigs one daemon drives */
 
 struct rig;
@@ -124,6 +127,16 @@ struct probed_link {
 	uint64_t	 lk_incarnation;	/* RigStatus.incarnation */
 	int64_t		 lk_complete_ns;	/* all data up to here is in */
 	int64_t		 lk_granted_ns;		/* granted up to here */
+	int64_t		 lk_granted_prev_ns;	/* the grant before (grant.c (2)) */
+	struct grant_cmd lk_held[GRANT_HELD_MAX];	/* grant.c (3) */
+	int		 lk_nheld;
+	int64_t		 lk_hold_ns;		/* ... until the rig stands here */
+	int64_t		 lk_hold_mono;		/* ... held since (mono) */
+	int64_t		 lk_ngrants[2];		/* grants: drained, ahead */
+	int64_t		 lk_ncmds_held;		/* commands held, since start-up */
+	/* a lock-step rig's status, held until its time is released (loop.c (1)) */
+	struct core_status_ev lk_stq[PROBED_STQ_MAX];
+	int		 lk_nstq;
 	uint64_t	 lk_force_next;		/* next force seq expected */
 	uint64_t	 lk_disp_next;
 	int		 lk_seq_synced;		/* the counters follow this rig */

@@ -66,6 +66,9 @@ status_same_state(const struct status_snap *a, const struct status_snap *b)
 	x.ss_probe_mm = y.ss_probe_mm = 0;
 	x.ss_force_samples = y.ss_force_samples = 0;
 	x.ss_force_lost = y.ss_force_lost = 0;
+	memset(x.ss_grants, 0, sizeof(x.ss_grants));
+	memset(y.ss_grants, 0, sizeof(y.ss_grants));
+	x.ss_cmds_held = y.ss_cmds_held = 0;
 	x.ss_eta_s = y.ss_eta_s = 0;
 	x.ss_trial_progress = y.ss_trial_progress = 0;
 	return memcmp(&x, &y, sizeof(x)) == 0;

@@ -37,6 +37,8 @@ struct status_snap {
 	double		ss_probe_mm;		/* mean segment position */
 	int64_t		ss_force_samples;	/* recorded since start-up */
 	int64_t		ss_force_lost;		/* seq numbers missing, since start-up */
+	int64_t		ss_grants[2];		/* lock-step grants: drained, ahead (grant.c) */
+	int64_t		ss_cmds_held;		/* commands held to a window's end */
 	int		ss_safety_latched;	/* a safety stop awaits acknowledgement */
 	char		ss_error[160];		/* the last fault the daemon could not fix */
 	int		ss_campaigns_queued;

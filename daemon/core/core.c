@@ -1019,6 +1019,15 @@ core_wants_time(const struct core *c)
 	    c->co_trial.tr_state != CORE_T_PREFLIGHT;
 }
 
+int
+core_may_run_ahead(const struct core *c, int64_t horizon_ns)
+{
+	if (c->co_rig_hardware || c->co_retract_cmd != 0 ||
+	    !core_wants_time(c))
+		return 0;
+	return core_trial_may_run_ahead(c, horizon_ns);
+}
+
 /* Rig seconds one trial of method m takes: tare, insert, hold, retract. */
 static double
 core_trial_s(const struct campaign_spec *cs, int m)

@@ -554,6 +554,16 @@ int64_t	core_next_deadline(const struct core *c);
 /* May the simulated rig be given time now (lock-step, see loop.c)? */
 int	core_wants_time(const struct core *c);
 
+/*
+ * May a lock-step rig run horizon_ns of rig time past the data the core
+ * has seen, without changing what it records?  Only where nothing the
+ * core does next depends on when the rig hears it: in the tare and the
+ * hold (their timers' deadlines cut the grants), and in an insertion
+ * whose queued moves outlast the horizon and whose hold is longer.  Never
+ * while retracting, nor for a hardware rig (it runs free).  See grant.c.
+ */
+int	core_may_run_ahead(const struct core *c, int64_t horizon_ns);
+
 /* Rig seconds left in the campaign, and the trial's progress 0..1. */
 void	core_eta(const struct core *c, double *eta_s, double *trial_frac);
 

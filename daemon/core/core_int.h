@@ -35,6 +35,7 @@ int	core_trial_start(struct core *c, int seq);
 void	core_trial_fault(struct core *c, int64_t t_ns, const char *reason);
 void	core_trial_flush(struct core *c);
 void	core_trial_tick(struct core *c, int advanced);
+int	core_trial_may_run_ahead(const struct core *c, int64_t horizon_ns);
 void	core_trial_on_state(struct core *c, const struct core_state_ev *ev);
 void	core_trial_on_sample(struct core *c, const struct core_status_ev *ev);
 void	core_trial_use_pending(struct core *c);

@@ -19,6 +19,10 @@
  * (3) In INSERT moves are queued on the rig ahead of the one running: two,
  *     or as many as 2.5 s of rig time holds (short strokes), so the rig
  *     chains them without a pause, and a stop-all never has much to cancel.
+ *     A lock-step rig may run two grants past the data we have seen
+ *     (grant.c): for it, 3.5 s, so that after any completion the moves
+ *     still queued outlast those two grants (two moves of d seconds, or
+ *     3.5 s - d: never under 2.33 s) and the refill is always in time.
  */
 #include <assert.h>
 #include <inttypes.h>
@@ -31,7 +35,9 @@
 #include "core_int.h"
 
 #define CORE_LOOKAHEAD	2	/* see (3) */
-#define CORE_AHEAD_S	2.5	/* see (3): two lock-step grants and some */
+#define CORE_AHEAD_S	2.5	/* see (3): rig seconds queued ahead */
+#define CORE_AHEAD_LOCKSTEP_S	3.5	/* see (3): the same for a lock-step rig */
+#define CORE_AHEAD_MARGIN_S	0.1	/* see core_trial_may_run_ahead() */
 
 const char *const core_trial_state_names[CORE_T_N] = {
 	"idle", "loading", "tare", "preflight", "insert", "hold", "retract",
@@ -235,14 +241,15 @@ trial_send_moves(struct core *c)
 	struct plan_move	 mv;
 	uint64_t		 after;
 	char			 why[160];
-	double			 ahead_s = 0;
+	double			 ahead_s = 0, want_s;
 	int			 s, i;
 
+	want_s = c->co_rig_hardware ? CORE_AHEAD_S : CORE_AHEAD_LOCKSTEP_S;
 	for (i = t->tr_done; i < t->tr_sent; i++)
 		ahead_s += trial_move_s(t, i);
 	while (t->tr_sent < t->tr_nmoves &&
 	    (t->tr_sent - t->tr_done < CORE_LOOKAHEAD + 1 ||
-	    ahead_s < CORE_AHEAD_S)) {
+	    ahead_s < want_s)) {
 		ahead_s += trial_move_s(t, t->tr_sent);
 		if (plan_move(&t->tr_plan, t->tr_sent, &mv) == -1)
 			return -1;
@@ -261,6 +268,39 @@ trial_send_moves(struct core *c)
 		    mv.pm_target_mm, mv.pm_speed_mm_s, after);
 	}
 	return 0;
+}
+
+/*
+ * core_may_run_ahead() for the trial: the tare and the hold end on their
+ * timers, which cut the grants; an insertion only while the moves queued
+ * behind the running one outlast the horizon (or all are sent), and only
+ * if its hold does too, so that the hold's deadline, set when the last
+ * move completes, lies beyond any grant already given.
+ */
+int
+core_trial_may_run_ahead(const struct core *c, int64_t horizon_ns)
+{
+	const struct core_trial	*t = &c->co_trial;
+	double			 need_s, queued_s = 0;
+	int			 i;
+
+	need_s = (double)horizon_ns * 1e-9 + CORE_AHEAD_MARGIN_S;
+	switch (t->tr_state) {
+	case CORE_T_TARE:
+	case CORE_T_HOLD:
+		return 1;
+	case CORE_T_INSERT:
+		break;
+	default:
+		return 0;
+	}
+	if (t->tr_hold_s < need_s)
+		return 0;
+	if (t->tr_sent == t->tr_nmoves)
+		return 1;
+	for (i = t->tr_done + 1; i < t->tr_sent; i++)
+		queued_s += trial_move_s(t, i);
+	return queued_s >= need_s;
 }
 
 /* --- actions ------------------------------------------------------------ */

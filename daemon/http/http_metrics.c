@@ -93,6 +93,21 @@ http_get_metrics(struct http_req *rq, struct MHD_Connection *c)
 	for (j = 0; j < ns; j++)
 		http_buf_add(&b, "probed_force_samples_recorded_total{rig=\"%s\"} "
 		    "%" PRId64 "\n", rigs[j].ss_rig_id, rigs[j].ss_force_samples);
+	http_family(&b, "probed_grants_total", "counter",
+	    "Time grants to a lock-step rig, per rig: kind drained (the rig "
+	    "had used its time), ahead (a window granted while one ran).");
+	for (j = 0; j < ns; j++) {
+		http_buf_add(&b, "probed_grants_total{rig=\"%s\",kind=\"drained\"} "
+		    "%" PRId64 "\n", rigs[j].ss_rig_id, rigs[j].ss_grants[0]);
+		http_buf_add(&b, "probed_grants_total{rig=\"%s\",kind=\"ahead\"} "
+		    "%" PRId64 "\n", rigs[j].ss_rig_id, rigs[j].ss_grants[1]);
+	}
+	http_family(&b, "probed_commands_held_total", "counter",
+	    "Commands held until a lock-step rig stood at the end of its "
+	    "grant, per rig.");
+	for (j = 0; j < ns; j++)
+		http_buf_add(&b, "probed_commands_held_total{rig=\"%s\"} %" PRId64
+		    "\n", rigs[j].ss_rig_id, rigs[j].ss_cmds_held);
 	http_family(&b, "probed_campaign_trials", "gauge",
 	    "Trials of each rig's running campaign: completed and needed.");
 	for (j = 0; j < ns; j++) {
