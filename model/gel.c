@@ -119,6 +119,7 @@ gel_state_reset(struct gel_state *gs, int n)
 	memset(cs, 0, (size_t)n * NS * sizeof(int));
 	memset(gs->gs_p, 0, sizeof(gs->gs_p));
 	memset(gs->gs_tool_f, 0, sizeof(gs->gs_tool_f));
+	memset(gs->gs_rest_s, 0, sizeof(gs->gs_rest_s));
 	gs->gs_crack_m = 0;
 	gs->gs_punctured = 0;
 	gs->gs_nact = 0;
@@ -137,6 +138,7 @@ gel_state_copy(struct gel_state *dst, const struct gel_state *src, int n)
 
 	memcpy(dst->gs_p, src->gs_p, sizeof(dst->gs_p));
 	memcpy(dst->gs_tool_f, src->gs_tool_f, sizeof(dst->gs_tool_f));
+	memcpy(dst->gs_rest_s, src->gs_rest_s, sizeof(dst->gs_rest_s));
 	dst->gs_crack_m = src->gs_crack_m;
 	dst->gs_punctured = src->gs_punctured;
 	dst->gs_nact = src->gs_nact;
@@ -235,6 +237,22 @@ gel_runin(const struct gel_const *gc, double slip_m)
 		return 1;
 	return gc->gc_weak_inf + (1 - gc->gc_weak_inf) *
 	    exp(-slip_m / gc->gc_weak_m);
+}
+
+/*
+ * The interface factor of a resting segment whose neighbours have slid
+ * for rest_s since it stopped: its levels relax towards rest_inf of
+ * themselves over gc_rest_s (the gel the moving segments drag past a held
+ * interface pulls its adsorbed chains off); back to 1 as soon as the
+ * segment moves.  Nothing moving (the hold), nothing changes.
+ */
+static double
+gel_rest(const struct gel_const *gc, double rest_s)
+{
+	if (gc->gc_rest_inf >= 1 || rest_s <= 0)
+		return 1;
+	return gc->gc_rest_inf + (1 - gc->gc_rest_inf) *
+	    exp(-rest_s / gc->gc_rest_s);
 }
 
 /* The levels for contact length len and run-in factor wk. */
@@ -339,7 +357,8 @@ gel_step(const struct gel_const *gc, struct gel_work *w,
 	double			 hw, hsum = 0, fb, ub;
 	int			 i, s, j, it, nact, changed, cs, imax, nstuck;
 	int			 tslice[NS];
-	double			 twt[NS];
+	double			 twt[NS], rf[NS];
+	int			 nmove;
 	size_t			 ix;
 
 	gel_state_copy(b, a, n);
@@ -349,9 +368,16 @@ gel_step(const struct gel_const *gc, struct gel_work *w,
 	ka = kelvin_k_eff(&ks, gc->gc_k_axial);
 	kr = kelvin_k_eff(&ks, gc->gc_k_radial);
 	kc = kelvin_k_eff(&ks, gc->gc_k_circ);
+	nmove = 0;
 	for (s = 0; s < NS; s++) {
 		b->gs_p[s] = p_new[s];
 		dp[s] = p_new[s] - a->gs_p[s];
+		nmove += dp[s] != 0;
+	}
+	for (s = 0; s < NS; s++) {
+		b->gs_rest_s[s] = dp[s] != 0 ? 0 : a->gs_rest_s[s] +
+		    (nmove > 0 ? dt : 0);
+		rf[s] = gel_rest(gc, b->gs_rest_s[s]);
 	}
 
 	/*
@@ -480,7 +506,7 @@ gel_step(const struct gel_const *gc, struct gel_work *w,
 			ix = (size_t)i * NS + s;
 			w->gw_vhat[ix] = b->gs_cv[ix];
 			w->gw_flips[ix] = 0;
-			w->gw_wk[ix] = gel_runin(gc, b->gs_slip[ix]);
+			w->gw_wk[ix] = gel_runin(gc, b->gs_slip[ix]) * rf[s];
 		}
 
 	/*

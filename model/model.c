@@ -133,6 +133,8 @@ model_gel_const(struct model *m)
 	gc->gc_puncture_n = p->mp_puncture_n * sm->ms_toughness_scale;
 	gc->gc_weak_inf = p->mp_weak_inf;
 	gc->gc_weak_m = p->mp_weak_m;
+	gc->gc_rest_inf = p->mp_rest_inf;
+	gc->gc_rest_s = p->mp_rest_s;
 }
 
 struct model *

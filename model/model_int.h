@@ -300,6 +300,8 @@ struct gel_const {
 	double	gc_puncture_n;		/* whole probe */
 	double	gc_weak_inf;		/* friction left after long sliding */
 	double	gc_weak_m;		/* its slid distance scale */
+	double	gc_rest_inf;		/* resting interface levels, long rest */
+	double	gc_rest_s;		/* their relaxation time at rest */
 };
 
 /*
@@ -316,6 +318,7 @@ struct gel_state {
 	double	 gs_m_front;		/* front wall arm */
 	double	 gs_ubox;		/* box travel off the sensor (<= 0) */
 	double	 gs_tool_f[MODEL_NSEG];	/* tip force (cut + indent) on tissue */
+	double	 gs_rest_s[MODEL_NSEG];	/* time each segment has rested */
 	double	 gs_e_act_j;		/* actuator work */
 	double	 gs_e_diss_j;		/* dissipated */
 	double	 gs_e_ind_j;		/* stored in the surface indentation */

@@ -73,6 +73,8 @@ struct model_params {
 	double	mp_rate_exp;		/* friction's rate term ~ v^n (1: linear viscous), 1, [C] */
 	double	mp_piv_face;		/* weight of the quadrant the light sheet faces on each side, 0.5-1, [S] */
 	double	mp_static_hold;		/* stuck contacts hold static_hold x F_brk (x grip); >= 1, [F] */
+	double	mp_rest_inf;		/* a resting segment's interface levels after long rest, 1 (1: off), [F] */
+	double	mp_rest_s;		/* their relaxation time at rest, s, [F] */
 };
 
 /*

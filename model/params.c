@@ -64,6 +64,8 @@ model_params_default(struct model_params *p)
 	p->mp_rate_exp = 1.0;
 	p->mp_piv_face = 0.5;
 	p->mp_static_hold = 1.0;
+	p->mp_rest_inf = 1.0;
+	p->mp_rest_s = 5.0;
 }
 
 /* One row per field: its offset, the open lower bound, the upper bound. */
@@ -119,6 +121,8 @@ static const struct params_range {
 	R(mp_rate_exp,		0.05,	1,	1),
 	R(mp_piv_face,		0.5,	1,	1),
 	R(mp_static_hold,	1,	3,	1),
+	R(mp_rest_inf,		0.05,	1,	1),
+	R(mp_rest_s,		0,	1e6,	0),
 #undef R
 };
 

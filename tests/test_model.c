@@ -463,6 +463,29 @@ test_model_piv_face(void **state)
 }
 
 /*
+ * A model on the defaults with a Stribeck law (breakaway 1.1 x Coulomb, no
+ * grip decay), one parameter set by name, its four segments sent to 30 mm
+ * at 1 mm/s together.
+ */
+static struct model *
+test_stribeck_cut(const char *name, double v)
+{
+	struct model_params	 p;
+	struct model		*m;
+	int			 s;
+
+	model_params_default(&p);
+	p.mp_breakaway_pa = 1.1 * p.mp_coulomb_pa;
+	p.mp_grip_inf = 1;
+	p.mp_rest_s = 5;
+	assert_int_equal(model_params_set(&p, name, v), 0);
+	assert_non_null(m = model_create(&p, TEST_SEED));
+	for (s = 0; s < MODEL_NSEG; s++)
+		assert_int_equal(model_move(m, s, 0.03, 1e-3), 0);
+	return m;
+}
+
+/*
  * A stuck contact holds static_hold x F_brk: with 2 the three resting
  * segments' contacts keep holding where with 1 they slip as a fourth
  * segment drags the gel past them, so the force on the sensor differs
@@ -475,17 +498,11 @@ test_model_static_hold(void **state)
 	struct model_params	 p;
 	struct model		*m;
 	double			 f[2000], peak[2];
-	int			 i, s, k;
+	int			 i, k;
 
 	(void)state;
 	for (i = 0; i < 2; i++) {
-		model_params_default(&p);
-		p.mp_breakaway_pa = 1.1 * p.mp_coulomb_pa;	/* a Stribeck law */
-		p.mp_grip_inf = 1;
-		p.mp_static_hold = i == 0 ? 1.0 : 2.0;
-		assert_non_null(m = model_create(&p, TEST_SEED));
-		for (s = 0; s < MODEL_NSEG; s++)
-			assert_int_equal(model_move(m, s, 0.03, 1e-3), 0);
+		m = test_stribeck_cut("static_hold", i == 0 ? 1.0 : 2.0);
 		assert_int_equal(model_run(m, 35000, NULL), 0);
 		assert_int_equal(model_move(m, 0, 0.035, 1e-3), 0);
 		peak[i] = 0;
@@ -498,7 +515,49 @@ test_model_static_hold(void **state)
 	}
 	assert_true(peak[0] > 0);
 	assert_true(fabs(peak[1] - peak[0]) > 0.01 * peak[0]);
+	model_params_default(&p);
 	p.mp_static_hold = 0.9;
+	assert_null(model_create(&p, TEST_SEED));
+}
+
+/*
+ * A resting segment's interface relaxes while its neighbours slide
+ * (rest_inf < 1): all four segments cut to 30 mm together and hold 20 s
+ * exactly as with the interface unchanged (1, bit for bit the old law:
+ * no segment rested while another moved, and nothing moves in a hold);
+ * then segment 0 alone advances 10 mm, the three resting ones hold less,
+ * and the force on the sensor is lower (0.262 -> 0.225 N); the energy books
+ * still balance within 1% of the actuator work.
+ */
+static void
+test_model_rest_relaxation(void **state)
+{
+	struct model_params	 p;
+	struct model		*m;
+	struct model_energy	 e;
+	double			 f[1000], hold[2], lone[2], bal;
+	int			 i, k;
+
+	(void)state;
+	for (i = 0; i < 2; i++) {
+		m = test_stribeck_cut("rest_inf", i == 0 ? 1.0 : 0.5);
+		for (k = 0; k < 50; k++)	/* 30 s to 30 mm, 20 s hold */
+			assert_int_equal(model_run(m, 1000, f), 0);
+		hold[i] = f[999];
+		assert_int_equal(model_move(m, 0, 0.04, 1e-3), 0);
+		for (k = 0; k < 10; k++)
+			assert_int_equal(model_run(m, 1000, f), 0);
+		lone[i] = f[999];
+		model_energy(m, &e);
+		bal = e.me_actuator_work_j - e.me_dissipated_j - e.me_stored_j;
+		assert_true(fabs(bal) < 0.01 * e.me_actuator_work_j);
+		model_destroy(m);
+	}
+	assert_true(hold[0] > 0.05);
+	assert_true(hold[1] == hold[0]);
+	assert_true(lone[1] < 0.95 * lone[0]);
+	model_params_default(&p);
+	p.mp_rest_inf = 0.01;
 	assert_null(model_create(&p, TEST_SEED));
 }
 
@@ -585,6 +644,7 @@ main(void)
 		cmocka_unit_test(test_model_sensor_range),
 		cmocka_unit_test(test_model_piv_face),
 		cmocka_unit_test(test_model_static_hold),
+		cmocka_unit_test(test_model_rest_relaxation),
 		cmocka_unit_test(test_model_move_kinematics),
 		cmocka_unit_test(test_model_direct_above_reciprocal),
 		cmocka_unit_test(test_model_params_check),

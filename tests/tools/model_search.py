@@ -4,7 +4,7 @@
 `calibrate -e`, whose cost has steps where contacts switch between stick
 and slip (the Levenberg-Marquardt fit of `calibrate -s` stalls on them).
 
-    model_search.py CALIBRATE START_ARGS_FILE [-S seed ...] [-r rounds] [-H sd] [-g]
+    model_search.py CALIBRATE START_ARGS_FILE [-S seed ...] [-r rounds] [-H sd] [-g] [-R]
 
 START_ARGS_FILE holds `-p name=value` words (the starting set).  Each round
 tries every free parameter up and down by its step, two trials at a time
@@ -42,6 +42,8 @@ FREE = {
 }
 # -g: the grip's decay at rest freed too (the defaults' mechanism)
 GRIP = {'grip_inf': (0.5, 1.0), 'grip_time_s': (5, 300)}
+# -R: a resting segment's interface relaxing (rest_inf, rest_s) freed too
+REST = {'rest_inf': (0.3, 1.0), 'rest_s': (1, 60)}
 MARGIN = 1.03
 HINGE = [0.75]	# -H: where a cell's heavy penalty starts, in SD
 CELLS = ['peak', 'work', 'X53 peak', 'X53 relax', 'X53 plateau']
@@ -122,6 +124,9 @@ def main():
             HINGE[0] = float(sys.argv[i + 1])
         elif sys.argv[i] == '-g':
             FREE.update(GRIP)
+            i -= 1
+        elif sys.argv[i] == '-R':
+            FREE.update(REST)
             i -= 1
         i += 2
     seeds = seeds or [1]
