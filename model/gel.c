@@ -68,6 +68,15 @@ struct gel_work {
 	int	*gw_dirty;	/* [n] slice must be condensed again */
 	double	*gw_x2;		/* [n] response to a unit box travel */
 	double	*gw_wk;		/* [4n] run-in factor of each contact, this step */
+	/*
+	 * [4n] the sliding law at the velocity the active-set check last
+	 * found (its force, slope and rate slope), for the next iteration's
+	 * linearisation about the same velocity: one evaluation, not two.
+	 * gw_fv is NAN when none is valid.
+	 */
+	double	*gw_fv, *gw_ff, *gw_fd, *gw_fdr;
+	/* [4n] the run-in factor gw_rw at the slid distance gw_rs (NAN: none) */
+	double	*gw_rs, *gw_rw;
 };
 
 struct gel_state *
@@ -169,6 +178,7 @@ gel_work_new(int n)
 {
 	struct gel_work	*w;
 	double		*d;
+	size_t		 i;
 
 	if ((w = calloc(1, sizeof(*w))) == NULL)
 		return NULL;
@@ -194,8 +204,16 @@ gel_work_new(int n)
 	if ((w->gw_dirty = calloc((size_t)n, sizeof(int))) == NULL)
 		goto fail;
 	if ((w->gw_x2 = calloc((size_t)n, sizeof(double))) == NULL ||
-	    (w->gw_wk = calloc((size_t)n * NS, sizeof(double))) == NULL)
+	    (w->gw_wk = calloc((size_t)n * NS, sizeof(double))) == NULL ||
+	    (w->gw_fv = calloc((size_t)n * NS * 6, sizeof(double))) == NULL)
 		goto fail;
+	w->gw_ff = w->gw_fv + (size_t)n * NS;
+	w->gw_fd = w->gw_fv + 2 * (size_t)n * NS;
+	w->gw_fdr = w->gw_fv + 3 * (size_t)n * NS;
+	w->gw_rs = w->gw_fv + 4 * (size_t)n * NS;
+	w->gw_rw = w->gw_fv + 5 * (size_t)n * NS;
+	for (i = 0; i < (size_t)n * NS; i++)
+		w->gw_rs[i] = NAN;
 	if ((w->gw_flips = calloc((size_t)n * NS, sizeof(int))) == NULL)
 		goto fail;
 	return w;
@@ -214,6 +232,7 @@ gel_work_free(struct gel_work *w)
 	free(w->gw_dirty);
 	free(w->gw_x2);
 	free(w->gw_wk);
+	free(w->gw_fv);
 	free(w);
 }
 
@@ -327,14 +346,22 @@ gel_solve4(double a[NS][NS], double r1[NS], double r2[NS])
  * iterate vh: F ~ c0 - c1 q, returned as (c0, c1).
  */
 static void
-gel_slip_lin(const struct friction_law *fl, int cs, double vh, double dp,
-    double q_old, double dt, double *c0, double *c1)
+gel_slip_lin(const struct friction_law *fl, const struct gel_work *w,
+    size_t ix, int cs, double vh, double dp, double q_old, double dt,
+    double *c0, double *c1)
 {
 	double	sg = cs == GEL_C_SLIP_POS ? 1.0 : -1.0, d, f, dr;
 
-	if (sg * vh < fl->fl_stick_m_s)
-		vh = sg * fl->fl_stick_m_s;
-	friction_slip_both(fl, vh, &f, &d, &dr);
+	if (w->gw_fv[ix] == vh) {	/* the check's evaluation */
+		f = w->gw_ff[ix];
+		d = w->gw_fd[ix];
+		dr = w->gw_fdr[ix];
+		vh = sg * vh < fl->fl_stick_m_s ? sg * fl->fl_stick_m_s : vh;
+	} else {
+		if (sg * vh < fl->fl_stick_m_s)
+			vh = sg * fl->fl_stick_m_s;
+		friction_slip_both(fl, vh, &f, &d, &dr);
+	}
 	if (d < dr)
 		d = dr;		/* no negative stiffness */
 	/* v = (dp - (q - q_old)) / dt */
@@ -505,8 +532,14 @@ gel_step(const struct gel_const *gc, struct gel_work *w,
 		for (s = 0; s < NS; s++) {
 			ix = (size_t)i * NS + s;
 			w->gw_vhat[ix] = b->gs_cv[ix];
+			w->gw_fv[ix] = NAN;
 			w->gw_flips[ix] = 0;
-			w->gw_wk[ix] = gel_runin(gc, b->gs_slip[ix]) * rf[s];
+			if (!(w->gw_rs[ix] == b->gs_slip[ix])) {
+				/* Slid since: the run-in moved on. */
+				w->gw_rs[ix] = b->gs_slip[ix];
+				w->gw_rw[ix] = gel_runin(gc, b->gs_slip[ix]);
+			}
+			w->gw_wk[ix] = w->gw_rw[ix] * rf[s];
 		}
 
 	/*
@@ -591,8 +624,9 @@ gel_step(const struct gel_const *gc, struct gel_work *w,
 				r2[s] = kr;
 				if (cs == GEL_C_SLIP_POS || cs == GEL_C_SLIP_NEG) {
 					gel_law(gc, w->gw_len[ix], w->gw_wk[ix], &fl);
-					gel_slip_lin(&fl, cs, w->gw_vhat[ix], dp[s],
-					    w->gw_qo[ix], dt, &c0, &c1);
+					gel_slip_lin(&fl, w, ix, cs,
+					    w->gw_vhat[ix], dp[s], w->gw_qo[ix],
+					    dt, &c0, &c1);
 					A[s][s] += c1;
 					r1[s] += c0;
 					slip = 1;
@@ -715,6 +749,7 @@ gel_step(const struct gel_const *gc, struct gel_work *w,
 						    GEL_C_SLIP_POS : GEL_C_SLIP_NEG;
 						w->gw_vhat[ix] = req > 0 ?
 						    fl.fl_stick_m_s : -fl.fl_stick_m_s;
+						w->gw_fv[ix] = NAN;
 						w->gw_flips[ix]++;
 						w->gw_dirty[i] = 1;
 						changed = 1;
@@ -724,6 +759,7 @@ gel_step(const struct gel_const *gc, struct gel_work *w,
 				x = cs == GEL_C_SLIP_POS ? v : -v;
 				if (x < fl.fl_stick_m_s && w->gw_flips[ix] < 2) {
 					b->gs_cs[ix] = GEL_C_STICK;
+					w->gw_fv[ix] = NAN;
 					w->gw_flips[ix]++;
 					w->gw_dirty[i] = 1;
 					changed = 1;
@@ -733,10 +769,12 @@ gel_step(const struct gel_const *gc, struct gel_work *w,
 				    1e-3 * fl.fl_stick_m_s + 1e-6 * fabs(v))
 					changed = 1;
 				w->gw_vhat[ix] = v;
-				b->gs_cf[ix] = friction_slip_force(&fl,
-				    cs == GEL_C_SLIP_POS ?
+				friction_slip_both(&fl, cs == GEL_C_SLIP_POS ?
 				    fmax(v, fl.fl_stick_m_s) :
-				    fmin(v, -fl.fl_stick_m_s));
+				    fmin(v, -fl.fl_stick_m_s), &b->gs_cf[ix],
+				    &w->gw_fd[ix], &w->gw_fdr[ix]);
+				w->gw_ff[ix] = b->gs_cf[ix];
+				w->gw_fv[ix] = v;
 			}
 		}
 		if (!changed)

@@ -54,6 +54,13 @@ struct model {
 	int64_t			 m_tb_ns;	/* step ahead's time */
 	struct model_cmd	 m_cmd[NS];
 	struct rng		 m_noise;	/* sensor error */
+	/*
+	 * The shear-lag profile's logarithms at each PIV row's radius (k = 0
+	 * at the probe, 1, 2 outwards): log(r / a), log(R_n / a) inside the
+	 * near field, log(R_w / r), log(R_w / R_n) outside; fixed by the
+	 * parameters (model_piv_logs()).
+	 */
+	double			 m_piv_log[MODEL_PIV_ROWS / 2][4];
 };
 
 static double
@@ -137,6 +144,23 @@ model_gel_const(struct model *m)
 	gc->gc_rest_s = p->mp_rest_s;
 }
 
+static void
+model_piv_logs(struct model *m)
+{
+	const struct model_params	*p = &m->m_p;
+	double				 a = 0.5 * p->mp_probe_diam_m, r;
+	int				 k;
+
+	for (k = 0; k < MODEL_PIV_ROWS / 2; k++) {
+		r = a + p->mp_piv_gap_m + k * p->mp_piv_row_m;
+		m->m_piv_log[k][0] = log(r / a);
+		m->m_piv_log[k][1] = log(p->mp_near_radius_m / a);
+		m->m_piv_log[k][2] = log(p->mp_wall_radius_m / r);
+		m->m_piv_log[k][3] = log(p->mp_wall_radius_m /
+		    p->mp_near_radius_m);
+	}
+}
+
 struct model *
 model_create(const struct model_params *p, uint64_t seed)
 {
@@ -152,6 +176,7 @@ model_create(const struct model_params *p, uint64_t seed)
 	if (model_params_check(&m->m_p, NULL) == -1)
 		goto fail;
 	m->m_seed = seed;
+	model_piv_logs(m);
 	n = (int)ceil(m->m_p.mp_box_len_m / m->m_p.mp_slice_m - 1e-9);
 	if (n < 2)
 		n = 2;
@@ -477,10 +502,11 @@ model_piv_state(const struct model *m, const struct gel_state *gs,
 			s0 = 2 * side;
 			qs = model_side(p, q[s0], q[s0 + 1]);
 			if (r <= rn)
-				u = qs + (bb - qs) * log(r / a) / log(rn / a);
+				u = qs + (bb - qs) * m->m_piv_log[k][0] /
+				    m->m_piv_log[k][1];
 			else if (r < rw)	/* the walls move with the box */
 				u = gs->gs_ubox + (bb - gs->gs_ubox) *
-				    log(rw / r) / log(rw / rn);
+				    m->m_piv_log[k][2] / m->m_piv_log[k][3];
 			else
 				u = gs->gs_ubox;
 			x_m[ia][row] = u;
