@@ -3,8 +3,9 @@
  * unit and where its value comes from, and the calibrated defaults.
  *
  * Sources are abbreviated: [P] the paper (reference/000_...txt) with its
- * section, [M] shared/MODEL.md with its section, [C] fitted by
- * daemon/tools/calibrate.c to the paper's Tables I and II, [S] our choice (a
+ * section, [M] shared/MODEL.md with its section, [C] fitted to the paper's
+ * Tables I and II and curves (tests/tools/model_search.py over
+ * daemon/tools/calibrate.c), [S] our choice (a
  * numerical or modelling choice, justified in model/README.md).
  * SI units throughout.
  */
@@ -17,9 +18,9 @@ struct model_params {
 	double	mp_tip_len_m;		/* conical tip length, 3.0e-3 m, [S] */
 	double	mp_box_len_m;		/* gel length along the axis, 86.2e-3 m, [P] II.C */
 	double	mp_slice_m;		/* axial slice of the gel chain, 2.0e-3 m, [S] */
-	double	mp_near_radius_m;	/* near-field radius R_n, m, [M] 8 / [C] */
-	double	mp_wall_radius_m;	/* equivalent box-wall radius R_w, m, [M] 8 / [C] */
-	double	mp_bulk_area_m2;	/* bulk cross-section carrying axial load, m^2, [M] 8 / [C] */
+	double	mp_near_radius_m;	/* near-field radius R_n, m, [C] in 4.5-8.5 mm (README) */
+	double	mp_wall_radius_m;	/* equivalent box-wall radius R_w, m, [C] in the box's 14.25-30.9 mm */
+	double	mp_bulk_area_m2;	/* bulk cross-section carrying axial load, m^2, [C] (README) */
 
 	/* Gel: standard linear solid (Modified Kelvin), shared by every spring. */
 	double	mp_shear_mod_pa;	/* mean shear modulus G, Pa, [C] */
@@ -31,7 +32,7 @@ struct model_params {
 	double	mp_coulomb_pa;		/* Coulomb shear stress, Pa, [C] */
 	double	mp_breakaway_pa;	/* breakaway (static) shear stress, Pa, [C] */
 	double	mp_viscous_pa_s_m;	/* viscous coefficient, Pa s/m, [C] */
-	double	mp_stribeck_m_s;	/* Stribeck velocity, m/s, [M] 9 */
+	double	mp_stribeck_m_s;	/* Stribeck velocity, m/s, [C] ([M] 9 before) */
 	double	mp_stick_band_m_s;	/* stick band: |v| below it re-sticks, m/s, [M] 1 */
 	double	mp_grip_inf;		/* long-term fraction of grip at rest, 1, [C] */
 	double	mp_grip_time_s;		/* grip relaxation time at rest, s, [C] */

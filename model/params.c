@@ -1,7 +1,8 @@
 /*
  * params.c -- the simulator's calibrated default parameters and their
- * range check.  model/README.md lists every value with its unit and source;
- * daemon/tools/calibrate.c reproduces the fitted ones.
+ * range check.  model/README.md lists every value with its unit and source
+ * and how the fitted ones were found (tests/tools/model_search.py over
+ * daemon/tools/calibrate.c, seeds 1 and 7); `calibrate -e` evaluates them.
  */
 #include <math.h>
 #include <stddef.h>
@@ -16,26 +17,26 @@ model_params_default(struct model_params *p)
 	p->mp_tip_len_m = 3.0e-3;
 	p->mp_box_len_m = 86.2e-3;
 	p->mp_slice_m = 2.0e-3;
-	p->mp_near_radius_m = 4.8e-3;
-	p->mp_wall_radius_m = 0.0080013;
-	p->mp_bulk_area_m2 = 0.00176;
+	p->mp_near_radius_m = 0.00708852;
+	p->mp_wall_radius_m = 0.0228254;
+	p->mp_bulk_area_m2 = 0.000150644;
 
-	p->mp_shear_mod_pa = 323.91;
-	p->mp_g_inf = 0.05;
-	p->mp_relax_time_s = 175.38;
-	p->mp_circ_coupling = 1.0;
+	p->mp_shear_mod_pa = 895;
+	p->mp_g_inf = 0.442695;
+	p->mp_relax_time_s = 102.096;
+	p->mp_circ_coupling = 0.57004;
 
-	p->mp_coulomb_pa = 429.5;
-	p->mp_breakaway_pa = 191.36;
-	p->mp_viscous_pa_s_m = 93051;
-	p->mp_stribeck_m_s = 1.0e-4 * M_SQRT2;
+	p->mp_coulomb_pa = 414.476;
+	p->mp_breakaway_pa = 448.256;
+	p->mp_viscous_pa_s_m = 332697;
+	p->mp_stribeck_m_s = 0.00348682;
 	p->mp_stick_band_m_s = 1.0e-5;
-	p->mp_grip_inf = 0.90014;
+	p->mp_grip_inf = 1;
 	p->mp_grip_time_s = 86.755;
 
-	p->mp_cut_force_n = 0.010173;
-	p->mp_indent_k_n_m2 = 612;
-	p->mp_puncture_n = 0.015494;
+	p->mp_cut_force_n = 0.00309885;
+	p->mp_indent_k_n_m2 = 700.951;
+	p->mp_puncture_n = 0.0201315;
 
 	p->mp_cv_shear = 0.05;
 	p->mp_cv_relax = 0.05;
@@ -54,18 +55,18 @@ model_params_default(struct model_params *p)
 	p->mp_dt_rest_s = 0.200;
 
 	p->mp_sensor_noise_n = 0.002;
-	p->mp_cv_static = 0.0;
+	p->mp_cv_static = 0.05;
 	p->mp_cv_indent = 0.10;
-	p->mp_y_drain = 0.25;
-	p->mp_y_drain_s = 60;
-	p->mp_y_split = 0.25;
-	p->mp_weak_inf = 1.0;
-	p->mp_weak_m = 0.02;
-	p->mp_rate_exp = 1.0;
-	p->mp_piv_face = 0.5;
-	p->mp_static_hold = 1.0;
-	p->mp_rest_inf = 1.0;
-	p->mp_rest_s = 5.0;
+	p->mp_y_drain = 0.33;
+	p->mp_y_drain_s = 74.9;
+	p->mp_y_split = 0.229;
+	p->mp_weak_inf = 0.273794;
+	p->mp_weak_m = 0.0122901;
+	p->mp_rate_exp = 0.579486;
+	p->mp_piv_face = 0.970874;
+	p->mp_static_hold = 2.44141;
+	p->mp_rest_inf = 0.709986;
+	p->mp_rest_s = 6.67342;
 }
 
 /* One row per field: its offset, the open lower bound, the upper bound. */

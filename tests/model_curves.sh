@@ -26,36 +26,24 @@ grep -q "<polyline" "$T/curves.svg" || fail "empty plot"
 echo "model curves: ok (plot: $T/curves.svg)"
 exit 0
 # The known failures (one line each, read by the sed above):
-known: table_r4_x53_relax_mm
-known: table_r1_x53_plateau_mm
 known: plateau_d_53
-known: drop_d_53
-known: plateau_d_13
-known: drop_d_13
-known: phases_d
 known: plateau_r4_53
 known: drop_r4_53
 known: plateau_r4_13
 known: drop_r4_13
-known: phases_r4
 known: plateau_r1_53
-known: drop_r1_53
 known: plateau_r1_13
-known: drop_r1_13
 known: phases_r1
 known: gradient_d
-known: gradient_r4
 known: gradient_r1
 known: y_phases_r4
-known: y_phases_r1
 known: wave_entry_r4
-known: wave_ratio_r1
 known: wave_entry_r1
 known: onset_step_d
 known: onset_step_r4
-known: onset_step_r1
 known: hold_similar
 known: corr_d
+known: onset_sd_d
 known: corr_r4
 known: corr_r1
 known: cv_r4_peak

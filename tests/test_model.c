@@ -429,9 +429,9 @@ test_model_sensor_range(void **state)
  * The light sheet's azimuth: with the sheet facing segment 0 (piv_face 1)
  * row 3 sees that segment's drag alone; along the split (0.5) half of it.
  * After all four have cut to 20 mm, segment 0 alone advances 5 mm: its
- * side's X at [1,3] grows more when the sheet faces it (by 0.19 mm with
- * the defaults), the other side's (row 4, segments 2 and 3 at rest) far
- * less (0.02 mm: segment 2 alone instead of the mean of 2 and 3).
+ * side's X at [1,3] grows more when the sheet faces it (by 0.17 mm with
+ * the defaults), the other side's (row 4, segments 2 and 3 at rest) moves
+ * far less (-0.03 mm: segment 2 alone instead of the mean of 2 and 3).
  */
 static void
 test_model_piv_face(void **state)
@@ -489,8 +489,8 @@ test_stribeck_cut(const char *name, double v)
  * A stuck contact holds static_hold x F_brk: with 2 the three resting
  * segments' contacts keep holding where with 1 they slip as a fourth
  * segment drags the gel past them, so the force on the sensor differs
- * (by 4%: 0.274 -> 0.286 N); a threshold below the sliding law's start
- * is refused.
+ * (by 4% on the defaults: 0.204 -> 0.213 N); a threshold below the
+ * sliding law's start is refused.
  */
 static void
 test_model_static_hold(void **state)
@@ -526,8 +526,9 @@ test_model_static_hold(void **state)
  * exactly as with the interface unchanged (1, bit for bit the old law:
  * no segment rested while another moved, and nothing moves in a hold);
  * then segment 0 alone advances 10 mm, the three resting ones hold less,
- * and the force on the sensor is lower (0.262 -> 0.225 N); the energy books
- * still balance within 1% of the actuator work.
+ * and the force on the sensor is lower (0.216 -> 0.200 N on the defaults,
+ * 0.262 -> 0.225 N on the old fit); the energy books still balance
+ * within 1% of the actuator work.
  */
 static void
 test_model_rest_relaxation(void **state)

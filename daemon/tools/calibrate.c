@@ -4,8 +4,12 @@
  *
  *   calibrate          fit (weighted least squares over the table cells,
  *                      the onset and the paper's curve shapes), print the
- *                      fitted set, the table, the shapes and every residual
- *   calibrate -s       the same for the Stribeck structure (model/README.md)
+ *                      fitted set, the table, the shapes and every residual;
+ *                      the defaults' structure (a Stribeck law, run-in,
+ *                      resting interfaces that relax, model/README.md);
+ *                      -s says the same (it was the option for it)
+ *   calibrate -o       the same for the old structure (the feasibility
+ *                      study's: static friction below sliding)
  *   calibrate -e       evaluate the defaults: the campaign's table vs the
  *                      paper (quick)
  *   calibrate -t       time one direct trial (speed figure)
@@ -14,8 +18,8 @@
  *   -w w               the shapes' weight divisor (default 3: a third of
  *                      a table cell)
  *   -h step            the Jacobian's step in the fit's variables (0.05)
- *   -S seed            the model's seed (the daemon's seed, e.g. 1, gives
- *                      the samples `make run` records)
+ *   -S seed            the model's seed (default 1, the daemon's: the
+ *                      samples `make run` records)
  *
  * Drives the model exactly as the daemon's simulator node does (see
  * calib_trial()) and analyses each trial with daemon/core/analysis.c, so the
@@ -42,7 +46,7 @@
 
 #define CALIB_NMETH	3
 #define CALIB_NREP	6
-#define CALIB_SEED	20240611ULL
+#define CALIB_SEED	1ULL	/* the daemon's default seed */
 #define CALIB_HOLD_MS	30000
 #define CALIB_TARE_MS	200
 #define CALIB_MAXMS	400000
@@ -526,11 +530,11 @@ struct calib_free {
 };
 
 /*
- * The default structure's fit (the feasibility study's mechanism: static
- * friction below sliding, see model/README.md), on its original bounds,
- * with the friction's rate exponent beside them.
+ * calibrate -o: the old structure's fit (the feasibility study's
+ * mechanism: static friction below sliding, see model/README.md), on its
+ * original bounds, with the friction's rate exponent beside them.
  */
-static const struct calib_free calib_free_default[] = {
+static const struct calib_free calib_free_old[] = {
 	{ "shear_mod_pa",	100,	5000 },
 	{ "coulomb_pa",		10,	5000 },
 	{ "breakaway_pa",	10,	5000 },
@@ -550,10 +554,11 @@ static const struct calib_free calib_free_default[] = {
 };
 
 /*
- * calibrate -s: the Stribeck structure (breakaway above Coulomb, friction
+ * The defaults' structure, a Stribeck law (breakaway above Coulomb, friction
  * run-in, walls where the box's walls are, the box's section, a stuck
- * contact's threshold above the sliding law's start), every bound a physical range
- * model/README.md sources.
+ * contact's threshold above the sliding law's start, a resting segment's
+ * interface relaxing while the others slide), every bound a physical
+ * range model/README.md sources.
  */
 static const struct calib_free calib_free_stribeck[] = {
 	{ "shear_mod_pa",	300,	4000 },	/* 6% gelatin */
@@ -582,12 +587,18 @@ static const struct calib_free calib_free_stribeck[] = {
 	{ "piv_face",		0.5,	1.0 },
 	/* a stuck contact's threshold over the sliding law's F(0+) */
 	{ "static_hold",	1.0,	3.0 },
+	/* a resting segment's interface while the others slide */
+	{ "rest_inf",		0.3,	1.0 },
+	{ "rest_s",		1,	60 },
 };
 
-static const struct calib_free	*calib_free = calib_free_default;
-static size_t			 calib_nfree = sizeof(calib_free_default) /
-				    sizeof(calib_free_default[0]);
+static const struct calib_free	*calib_free = calib_free_stribeck;
+static size_t			 calib_nfree = sizeof(calib_free_stribeck) /
+				    sizeof(calib_free_stribeck[0]);
 #define CALIB_NFREE_MAX	24
+_Static_assert(sizeof(calib_free_stribeck) / sizeof(calib_free_stribeck[0]) <=
+    CALIB_NFREE_MAX && sizeof(calib_free_old) / sizeof(calib_free_old[0]) <=
+    CALIB_NFREE_MAX, "the fit's arrays hold CALIB_NFREE_MAX parameters");
 
 #define CALIB_NSHAPE	27
 /* Shapes weigh a third of a table cell, unless -w says otherwise. */
@@ -1073,7 +1084,7 @@ main(int argc, char *argv[])
 	int			 iters = 30;
 
 	model_params_default(&p);
-	while ((ch = getopt(argc, argv, "d:eh:i:m:n:p:sS:tw:")) != -1) {
+	while ((ch = getopt(argc, argv, "d:eh:i:m:n:op:sS:tw:")) != -1) {
 		switch (ch) {
 		case 'd':
 			mode = ch;
@@ -1109,10 +1120,12 @@ main(int argc, char *argv[])
 				return 2;
 			}
 			break;
-		case 's':
-			calib_free = calib_free_stribeck;
-			calib_nfree = sizeof(calib_free_stribeck) /
-			    sizeof(calib_free_stribeck[0]);
+		case 's':	/* the default */
+			break;
+		case 'o':
+			calib_free = calib_free_old;
+			calib_nfree = sizeof(calib_free_old) /
+			    sizeof(calib_free_old[0]);
 			break;
 		case 'S':
 			calib_seed = strtoull(optarg, NULL, 0);
@@ -1137,7 +1150,7 @@ main(int argc, char *argv[])
 			}
 			break;
 		default:
-			fprintf(stderr, "usage: calibrate [-e | -t | -d method] [-s] [-S seed] [-h step] [-i iters] [-m fit_reps] [-n reps] [-w shape_w] "
+			fprintf(stderr, "usage: calibrate [-e | -t | -d method] [-s | -o] [-S seed] [-h step] [-i iters] [-m fit_reps] [-n reps] [-w shape_w] "
 			    "[-p name=value ...]\n");
 			return 2;
 		}
