@@ -29,9 +29,10 @@
  *     be running, such a command is held, with everything after it, and
  *     no more time is granted; once the rig stands at the end of what was
  *     granted (lk_hold_ns) they are sent, and time flows again.  A rig
- *     that restarted, vanished or gave no sign for GRANT_HOLD_WALL_NS of
- *     wall time gets what is held at once: a stop must never wait for a
- *     window that will not end.
+ *     that vanished or gave no sign for GRANT_HOLD_WALL_NS of wall time
+ *     gets what is held at once: a stop must never wait for a window
+ *     that will not end.  A rig that restarted gets none of it: it was
+ *     meant for the old incarnation (the core faults the trial anyway).
  * A hardware rig runs free: grant -1, heartbeats every 50 ms, commands at
  * once.
  */
@@ -87,6 +88,18 @@ grant_flush(struct probed_rig *pr)
 
 	for (i = 0; i < lk->lk_nheld; i++)
 		(void)grant_send(pr, &lk->lk_held[i]);
+	lk->lk_nheld = 0;
+	lk->lk_hold_ns = 0;
+}
+
+void
+grant_drop(struct probed_rig *pr)
+{
+	struct probed_link	*lk = &pr->pr_link;
+
+	if (lk->lk_nheld > 0)
+		log_info("rig: %d held command(s) dropped: they were for the "
+		    "rig's last incarnation", lk->lk_nheld);
 	lk->lk_nheld = 0;
 	lk->lk_hold_ns = 0;
 }

@@ -45,4 +45,7 @@ int	grant_turn(struct probed_rig *pr);
 /* Send everything held now, in order (the loop's end). */
 void	grant_flush(struct probed_rig *pr);
 
+/* Forget what is held, logged (the rig restarted: it was for the old one). */
+void	grant_drop(struct probed_rig *pr);
+
 #endif /* GRANT_H */

@@ -561,7 +561,12 @@ loop_on_status(void *arg, const probe_RigStatus *s, const struct rig_src *rsrc)
 	if (loop_duplicate(pr, s, rsrc))
 		return;
 	if (lk->lk_rig_seen && s->incarnation != lk->lk_incarnation) {
-		/* Another incarnation: the rig restarted.  A new session. */
+		/*
+		 * Another incarnation: the rig restarted.  A new session.
+		 * What was held for the old one is not for the new one (a
+		 * first move must not start an insertion there).
+		 */
+		grant_drop(pr);
 		core_on_rig_restart(pr->pr_core);
 		loop_effects(pr);
 		lk->lk_nstq = 0;	/* the old incarnation's */
