@@ -130,6 +130,7 @@ gel_state_reset(struct gel_state *gs, int n)
 	memset(gs->gs_tool_f, 0, sizeof(gs->gs_tool_f));
 	memset(gs->gs_rest_s, 0, sizeof(gs->gs_rest_s));
 	gs->gs_crack_m = 0;
+	gs->gs_punct_m = 0;
 	gs->gs_punctured = 0;
 	gs->gs_nact = 0;
 	gs->gs_force_n = 0;
@@ -149,6 +150,7 @@ gel_state_copy(struct gel_state *dst, const struct gel_state *src, int n)
 	memcpy(dst->gs_tool_f, src->gs_tool_f, sizeof(dst->gs_tool_f));
 	memcpy(dst->gs_rest_s, src->gs_rest_s, sizeof(dst->gs_rest_s));
 	dst->gs_crack_m = src->gs_crack_m;
+	dst->gs_punct_m = src->gs_punct_m;
 	dst->gs_punctured = src->gs_punctured;
 	dst->gs_nact = src->gs_nact;
 	dst->gs_force_n = src->gs_force_n;
@@ -178,7 +180,6 @@ gel_work_new(int n)
 {
 	struct gel_work	*w;
 	double		*d;
-	size_t		 i;
 
 	if ((w = calloc(1, sizeof(*w))) == NULL)
 		return NULL;
@@ -212,8 +213,7 @@ gel_work_new(int n)
 	w->gw_fdr = w->gw_fv + 3 * (size_t)n * NS;
 	w->gw_rs = w->gw_fv + 4 * (size_t)n * NS;
 	w->gw_rw = w->gw_fv + 5 * (size_t)n * NS;
-	for (i = 0; i < (size_t)n * NS; i++)
-		w->gw_rs[i] = NAN;
+	gel_work_reset(w, n);
 	if ((w->gw_flips = calloc((size_t)n * NS, sizeof(int))) == NULL)
 		goto fail;
 	return w;
@@ -234,6 +234,16 @@ gel_work_free(struct gel_work *w)
 	free(w->gw_wk);
 	free(w->gw_fv);
 	free(w);
+}
+
+/* A new sample: no contact's run-in factor is known. */
+void
+gel_work_reset(struct gel_work *w, int n)
+{
+	size_t	i;
+
+	for (i = 0; i < (size_t)n * NS; i++)
+		w->gw_rs[i] = NAN;
 }
 
 /* Length of [a0, a1] inside [b0, b1]. */
@@ -259,6 +269,23 @@ gel_runin(const struct gel_const *gc, double slip_m)
 }
 
 /*
+ * The sample's interface levels along the box at slice i: a gelatin block
+ * sets from its walls and surface inwards, so its surface properties drift
+ * along the insertion axis; a slope drawn per sample (gc_fgrad over the
+ * box's length, mean 1 at its middle) varies the entry's friction against
+ * the deep end's: the work (which weighs the entry's friction longest)
+ * against the peak (the whole length's).
+ */
+static double
+gel_fgrad(const struct gel_const *gc, int i)
+{
+	if (gc->gc_fgrad == 0)
+		return 1;
+	return 1 + gc->gc_fgrad * ((i + 0.5) * gc->gc_h_m / gc->gc_box_m -
+	    0.5);
+}
+
+/*
  * The interface factor of a resting segment whose neighbours have slid
  * for rest_s since it stopped: its levels relax towards rest_inf of
  * themselves over gc_rest_s (the gel the moving segments drag past a held
@@ -272,6 +299,25 @@ gel_rest(const struct gel_const *gc, double rest_s)
 		return 1;
 	return gc->gc_rest_inf + (1 - gc->gc_rest_inf) *
 	    exp(-rest_s / gc->gc_rest_s);
+}
+
+/*
+ * The crack's width integrated over the tip's advance to x_m, in units of
+ * the full width times m: the surface breaks at the cone's apex (depth
+ * punct_m) and the crack opens to the probe's full width over the next
+ * gc_cut_open_m of advance, so the cutting force (toughness x width) takes
+ * over from the indentation's gradually, not as a step (0: at once).
+ */
+static double
+gel_crack_width(const struct gel_const *gc, double punct_m, double x_m)
+{
+	double	d = x_m - punct_m, l = gc->gc_cut_open_m;
+
+	if (l <= 0)
+		return x_m;
+	if (d <= 0)
+		return 0;
+	return d < l ? 0.5 * d * d / l : d - 0.5 * l;
 }
 
 /* The levels for contact length len and run-in factor wk. */
@@ -432,6 +478,7 @@ gel_step(const struct gel_const *gc, struct gel_work *w,
 			for (s = 0; s < NS; s++)
 				if (p_new[s] > b->gs_crack_m)
 					b->gs_crack_m = p_new[s];
+			b->gs_punct_m = b->gs_crack_m;
 			/* The indentation's energy goes into the fracture. */
 			b->gs_e_diss_j += a->gs_e_ind_j;
 			b->gs_e_ind_j = 0;
@@ -450,7 +497,9 @@ gel_step(const struct gel_const *gc, struct gel_work *w,
 				continue;
 			x = a->gs_p[s] > a->gs_crack_m ? a->gs_p[s] :
 			    a->gs_crack_m;
-			tool[s] = gc->gc_cut_n * (p_new[s] - x) / dp[s];
+			tool[s] = gc->gc_cut_n * (gel_crack_width(gc,
+			    a->gs_punct_m, p_new[s]) - gel_crack_width(gc,
+			    a->gs_punct_m, x)) / dp[s];
 			/*
 			 * The crack opens the tissue ahead of the tip across
 			 * the probe's whole section: the cutting force loads
@@ -537,7 +586,8 @@ gel_step(const struct gel_const *gc, struct gel_work *w,
 			if (!(w->gw_rs[ix] == b->gs_slip[ix])) {
 				/* Slid since: the run-in moved on. */
 				w->gw_rs[ix] = b->gs_slip[ix];
-				w->gw_rw[ix] = gel_runin(gc, b->gs_slip[ix]);
+				w->gw_rw[ix] = gel_runin(gc, b->gs_slip[ix]) *
+				    gel_fgrad(gc, i);
 			}
 			w->gw_wk[ix] = w->gw_rw[ix] * rf[s];
 		}

@@ -135,7 +135,10 @@ model_gel_const(struct model *m)
 	gc->gc_grip_inf = p->mp_grip_inf;
 	gc->gc_grip_time_s = p->mp_grip_time_s;
 	gc->gc_static_hold = p->mp_static_hold;
+	gc->gc_fgrad = sm->ms_fgrad;
+	gc->gc_box_m = p->mp_box_len_m;
 	gc->gc_cut_n = sm->ms_cut_force_n;
+	gc->gc_cut_open_m = p->mp_cut_open_m;
 	gc->gc_indent_k = p->mp_indent_k_n_m2 * sm->ms_indent_scale / NS;
 	gc->gc_puncture_n = p->mp_puncture_n * sm->ms_toughness_scale;
 	gc->gc_weak_inf = p->mp_weak_inf;
@@ -222,9 +225,12 @@ model_new_sample(struct model *m, uint32_t index, struct model_sample *out)
 	sm->ms_cut_force_n = p->mp_cut_force_n * sm->ms_toughness_scale;
 	sm->ms_static_scale = rng_lognormal1(&r, p->mp_cv_static);
 	sm->ms_indent_scale = rng_lognormal1(&r, p->mp_cv_indent);
+	/* A slope of +-3 SD at most: no level below a quarter of its mean. */
+	sm->ms_fgrad = p->mp_cv_fgrad * fmax(-3.0, fmin(3.0, rng_gauss(&r)));
 	rng_seed(&m->m_noise, m->m_seed, index, 1);
 	model_gel_const(m);
 	gel_state_reset(m->m_st[m->m_cur], m->m_gc.gc_nslice);
+	gel_work_reset(m->m_work, m->m_gc.gc_nslice);
 	m->m_ahead = 0;
 	m->m_failed = 0;
 	m->m_ta_ns = m->m_t_ns;

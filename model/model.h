@@ -42,6 +42,7 @@ struct model_sample {
 	double		ms_static_scale;	/* breakaway / Coulomb ratio, x the default */
 	double		ms_indent_scale;	/* surface stiffness, x the default */
 	double		ms_toughness_scale;	/* fracture toughness: cutting and puncture */
+	double		ms_fgrad;		/* interface levels' slope, front to far end */
 };
 
 /*

@@ -295,7 +295,10 @@ struct gel_const {
 	double	gc_grip_inf;
 	double	gc_grip_time_s;
 	double	gc_static_hold;		/* stuck threshold / F_brk, >= 1 */
+	double	gc_fgrad;		/* interface levels' slope over the box */
+	double	gc_box_m;		/* box length */
 	double	gc_cut_n;		/* per segment */
+	double	gc_cut_open_m;		/* crack opening length past puncture */
 	double	gc_indent_k;		/* per segment, N/m^2 */
 	double	gc_puncture_n;		/* whole probe */
 	double	gc_weak_inf;		/* friction left after long sliding */
@@ -312,6 +315,7 @@ struct gel_const {
 struct gel_state {
 	double	 gs_p[MODEL_NSEG];	/* segment tip positions */
 	double	 gs_crack_m;		/* deepest cut (0 before puncture) */
+	double	 gs_punct_m;		/* the crack's depth at puncture, m */
 	int	 gs_punctured;
 	int	 gs_nact;		/* slices whose quadrants have moved */
 	double	 gs_force_n;		/* box reaction on the sensor */
@@ -348,6 +352,7 @@ double	gel_stored_j(const struct gel_const *gc, const struct gel_state *gs);
 struct gel_work;
 struct gel_work *gel_work_new(int nslice);
 void	gel_work_free(struct gel_work *w);
+void	gel_work_reset(struct gel_work *w, int nslice);
 
 /*
  * One implicit step of dt from a to b with the segment tips moving

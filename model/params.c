@@ -56,7 +56,7 @@ model_params_default(struct model_params *p)
 
 	p->mp_sensor_noise_n = 0.002;
 	p->mp_cv_static = 0.05;
-	p->mp_cv_indent = 0.10;
+	p->mp_cv_indent = 0.15;
 	p->mp_y_drain = 0.33;
 	p->mp_y_drain_s = 74.9;
 	p->mp_y_split = 0.229;
@@ -67,6 +67,8 @@ model_params_default(struct model_params *p)
 	p->mp_static_hold = 2.44141;
 	p->mp_rest_inf = 0.709986;
 	p->mp_rest_s = 6.67342;
+	p->mp_cv_fgrad = 0;
+	p->mp_cut_open_m = 3.0e-3;
 }
 
 /* One row per field: its offset, the open lower bound, the upper bound. */
@@ -124,6 +126,8 @@ static const struct params_range {
 	R(mp_static_hold,	1,	3,	1),
 	R(mp_rest_inf,		0.05,	1,	1),
 	R(mp_rest_s,		0,	1e6,	0),
+	R(mp_cv_fgrad,		0,	0.5,	1),
+	R(mp_cut_open_m,	0,	0.05,	1),
 #undef R
 };
 

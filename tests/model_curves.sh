@@ -39,11 +39,9 @@ known: gradient_r1
 known: y_phases_r4
 known: wave_entry_r4
 known: wave_entry_r1
-known: onset_step_d
 known: onset_step_r4
 known: hold_similar
 known: corr_d
-known: onset_sd_d
 known: corr_r4
 known: corr_r1
 known: cv_r4_peak

@@ -521,6 +521,50 @@ test_model_static_hold(void **state)
 }
 
 /*
+ * The crack opens over cut_open_m past puncture: the cutting force takes
+ * over from the surface's indentation gradually.  A noise-free nominal
+ * sample, all four segments at 1 mm/s to 12 mm: with the crack at full
+ * width at once (cut_open_m 0, the earlier law) the force steps by about
+ * the four tips' cutting force within 100 ms of puncture; with the
+ * defaults' 3 mm the largest 100 ms rise is under half of that.
+ */
+static void
+test_model_crack_opening(void **state)
+{
+	struct model_params	 p;
+	struct model		*m;
+	static double		 f[12000];
+	double			 rise[2], cut;
+	int			 i, s, k;
+
+	(void)state;
+	for (i = 0; i < 2; i++) {
+		model_params_default(&p);
+		p.mp_cv_shear = p.mp_cv_relax = p.mp_cv_friction = 0;
+		p.mp_cv_cut = p.mp_cv_static = p.mp_cv_indent = 0;
+		p.mp_sensor_err = p.mp_sensor_noise_n = 0;
+		if (i == 0)
+			p.mp_cut_open_m = 0;
+		assert_non_null(m = model_create(&p, TEST_SEED));
+		assert_int_equal(model_new_sample(m, 0, NULL), 0);
+		for (s = 0; s < MODEL_NSEG; s++)
+			assert_int_equal(model_move(m, s, 0.012, 1e-3), 0);
+		for (k = 0; k < 12; k++)
+			assert_int_equal(model_run(m, 1000, f + 1000 * k), 0);
+		rise[i] = 0;
+		for (k = 100; k < 12000; k++)
+			if (f[k] - f[k - 100] > rise[i])
+				rise[i] = f[k] - f[k - 100];
+		model_destroy(m);
+	}
+	cut = MODEL_NSEG * p.mp_cut_force_n;
+	print_message("largest 100 ms rise %.4f N at once, %.4f N opening; "
+	    "cutting %.4f N\n", rise[0], rise[1], cut);
+	assert_true(rise[0] > 0.8 * cut);
+	assert_true(rise[1] < 0.5 * rise[0]);
+}
+
+/*
  * A resting segment's interface relaxes while its neighbours slide
  * (rest_inf < 1): all four segments cut to 30 mm together and hold 20 s
  * exactly as with the interface unchanged (1, bit for bit the old law:
@@ -646,6 +690,7 @@ main(void)
 		cmocka_unit_test(test_model_piv_face),
 		cmocka_unit_test(test_model_static_hold),
 		cmocka_unit_test(test_model_rest_relaxation),
+		cmocka_unit_test(test_model_crack_opening),
 		cmocka_unit_test(test_model_move_kinematics),
 		cmocka_unit_test(test_model_direct_above_reciprocal),
 		cmocka_unit_test(test_model_params_check),
