@@ -56,7 +56,7 @@ model_params_default(struct model_params *p)
 
 	p->mp_sensor_noise_n = 0.002;
 	p->mp_cv_static = 0.05;
-	p->mp_cv_indent = 0.15;
+	p->mp_cv_indent = 0.20;
 	p->mp_y_drain = 0.33;
 	p->mp_y_drain_s = 74.9;
 	p->mp_y_split = 0.229;
