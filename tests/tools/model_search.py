@@ -4,7 +4,7 @@
 `calibrate -e`, whose cost has steps where contacts switch between stick
 and slip (the Levenberg-Marquardt fit of `calibrate -s` stalls on them).
 
-    model_search.py CALIBRATE START_ARGS_FILE [-S seed ...] [-r rounds] [-H sd] [-g] [-R]
+    model_search.py CALIBRATE START_ARGS_FILE [-S seed ...] [-r rounds] [-H sd] [-g] [-R] [-W] [-O w]
 
 START_ARGS_FILE holds `-p name=value` words (the starting set).  Each round
 tries every free parameter up and down by its step, two trials at a time
@@ -44,7 +44,10 @@ FREE = {
 GRIP = {'grip_inf': (0.5, 1.0), 'grip_time_s': (5, 300)}
 # -R: a resting segment's interface relaxing (rest_inf, rest_s) freed too
 REST = {'rest_inf': (0.3, 1.0), 'rest_s': (1, 60)}
+# -W: the share of the rate term the run-in lowers too freed (weak_rate)
+WRATE = {'weak_rate': (0.05, 1.0)}
 MARGIN = 1.03
+ONSET_W = [1.0]	# -O: the weight of the onset-step shape residuals (x the shapes')
 HINGE = [0.75]	# -H: where a cell's heavy penalty starts, in SD
 CELLS = ['peak', 'work', 'X53 peak', 'X53 relax', 'X53 plateau']
 # The paper's values and SDs (Table I / II; r1 peak, work: 5% steps).
@@ -103,7 +106,9 @@ def search_cost(res):
     c += less(val[2][2], val[1][2]) + less(val[1][2], val[0][2])
     c += less(val[2][4], val[1][4]) + less(val[1][4], val[0][4])
     c += less(val[1][3], val[0][3]) + less(val[0][3], val[2][3])
-    c += sum(s * s for s in shapes) / 3
+    # calibrate's nine shapes per method; the seventh is the onset step.
+    c += sum(s * s * (ONSET_W[0] if i % 9 == 6 else 1)
+             for i, s in enumerate(shapes)) / 3
     return c
 
 
@@ -120,6 +125,8 @@ def main():
             seeds.append(int(sys.argv[i + 1]))
         elif sys.argv[i] == '-r':
             rounds = int(sys.argv[i + 1])
+        elif sys.argv[i] == '-O':
+            ONSET_W[0] = float(sys.argv[i + 1])
         elif sys.argv[i] == '-H':
             HINGE[0] = float(sys.argv[i + 1])
         elif sys.argv[i] == '-g':
@@ -127,6 +134,9 @@ def main():
             i -= 1
         elif sys.argv[i] == '-R':
             FREE.update(REST)
+            i -= 1
+        elif sys.argv[i] == '-W':
+            FREE.update(WRATE)
             i -= 1
         i += 2
     seeds = seeds or [1]
