@@ -330,8 +330,6 @@ gel_law(const struct gel_const *gc, double len, double wk,
 	fl->fl_coulomb_n = gc->gc_coulomb_pa * area * wk;
 	fl->fl_breakaway_n = gc->gc_breakaway_pa * area * wk;
 	fl->fl_viscous_n_s_m = gc->gc_viscous_pa_s_m * area;
-	if (gc->gc_weak_rate > 0)
-		fl->fl_viscous_n_s_m *= 1 - gc->gc_weak_rate * (1 - wk);
 	fl->fl_stribeck_m_s = gc->gc_stribeck_m_s;
 	fl->fl_stick_m_s = gc->gc_stick_m_s;
 	fl->fl_rate_exp = gc->gc_rate_exp;

@@ -299,7 +299,6 @@ struct gel_const {
 	double	gc_box_m;		/* box length */
 	double	gc_cut_n;		/* per segment */
 	double	gc_cut_open_m;		/* crack opening length past puncture */
-	double	gc_weak_rate;		/* share of the rate term run in */
 	double	gc_indent_k;		/* per segment, N/m^2 */
 	double	gc_puncture_n;		/* whole probe */
 	double	gc_weak_inf;		/* friction left after long sliding */

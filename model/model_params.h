@@ -77,7 +77,6 @@ struct model_params {
 	double	mp_rest_inf;		/* a resting segment's interface levels after long rest, 1 (1: off), [F] */
 	double	mp_rest_s;		/* their relaxation time at rest, s, [F] */
 	double	mp_cv_fgrad;		/* SD of the interface levels' slope along the box (front to far end), 1, [S] */
-	double	mp_weak_rate;		/* share of the rate term the run-in lowers too (0: none), 1, [S] */
 	double	mp_cut_open_m;		/* the crack opens to full width over this much advance past puncture (0: at once), m, [S] */
 };
 

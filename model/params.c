@@ -68,7 +68,6 @@ model_params_default(struct model_params *p)
 	p->mp_rest_inf = 0.709986;
 	p->mp_rest_s = 6.67342;
 	p->mp_cv_fgrad = 0;
-	p->mp_weak_rate = 0;
 	p->mp_cut_open_m = 3.0e-3;
 }
 
@@ -128,7 +127,6 @@ static const struct params_range {
 	R(mp_rest_inf,		0.05,	1,	1),
 	R(mp_rest_s,		0,	1e6,	0),
 	R(mp_cv_fgrad,		0,	0.5,	1),
-	R(mp_weak_rate,		0,	1,	1),
 	R(mp_cut_open_m,	0,	0.05,	1),
 #undef R
 };

@@ -565,42 +565,6 @@ test_model_crack_opening(void **state)
 }
 
 /*
- * weak_rate: the run-in lowers the rate term too.  All four segments cut
- * to 30 mm at 1 mm/s: with the whole rate term run in (1) the force at the
- * end is lower than with none of it (0, the defaults), by more than 10%;
- * the books still balance within 1% of the actuator work.
- */
-static void
-test_model_weak_rate(void **state)
-{
-	struct model_params	 p;
-	struct model		*m;
-	struct model_energy	 e;
-	double			 f[1000], end[2];
-	int			 i, s, k;
-
-	(void)state;
-	for (i = 0; i < 2; i++) {
-		model_params_default(&p);
-		p.mp_weak_rate = i;
-		assert_non_null(m = model_create(&p, TEST_SEED));
-		assert_int_equal(model_new_sample(m, 0, NULL), 0);
-		for (s = 0; s < MODEL_NSEG; s++)
-			assert_int_equal(model_move(m, s, 0.030, 1e-3), 0);
-		for (k = 0; k < 30; k++)
-			assert_int_equal(model_run(m, 1000, f), 0);
-		end[i] = f[999];
-		model_energy(m, &e);
-		assert_true(fabs(e.me_actuator_work_j - e.me_dissipated_j -
-		    e.me_stored_j) <= 0.01 * e.me_actuator_work_j);
-		model_destroy(m);
-	}
-	print_message("force at 30 mm %.4f N (weak_rate 0), %.4f N (1)\n",
-	    end[0], end[1]);
-	assert_true(end[1] < 0.9 * end[0]);
-}
-
-/*
  * A resting segment's interface relaxes while its neighbours slide
  * (rest_inf < 1): all four segments cut to 30 mm together and hold 20 s
  * exactly as with the interface unchanged (1, bit for bit the old law:
@@ -727,7 +691,6 @@ main(void)
 		cmocka_unit_test(test_model_static_hold),
 		cmocka_unit_test(test_model_rest_relaxation),
 		cmocka_unit_test(test_model_crack_opening),
-		cmocka_unit_test(test_model_weak_rate),
 		cmocka_unit_test(test_model_move_kinematics),
 		cmocka_unit_test(test_model_direct_above_reciprocal),
 		cmocka_unit_test(test_model_params_check),

@@ -4,7 +4,7 @@
 `calibrate -e`, whose cost has steps where contacts switch between stick
 and slip (the Levenberg-Marquardt fit of `calibrate -s` stalls on them).
 
-    model_search.py CALIBRATE START_ARGS_FILE [-S seed ...] [-r rounds] [-H sd] [-g] [-R] [-W] [-O w]
+    model_search.py CALIBRATE START_ARGS_FILE [-S seed ...] [-r rounds] [-H sd] [-g] [-R] [-O w]
 
 START_ARGS_FILE holds `-p name=value` words (the starting set).  Each round
 tries every free parameter up and down by its step, two trials at a time
@@ -44,8 +44,6 @@ FREE = {
 GRIP = {'grip_inf': (0.5, 1.0), 'grip_time_s': (5, 300)}
 # -R: a resting segment's interface relaxing (rest_inf, rest_s) freed too
 REST = {'rest_inf': (0.3, 1.0), 'rest_s': (1, 60)}
-# -W: the share of the rate term the run-in lowers too freed (weak_rate)
-WRATE = {'weak_rate': (0.05, 1.0)}
 MARGIN = 1.03
 ONSET_W = [1.0]	# -O: the weight of the onset-step shape residuals (x the shapes')
 HINGE = [0.75]	# -H: where a cell's heavy penalty starts, in SD
@@ -134,9 +132,6 @@ def main():
             i -= 1
         elif sys.argv[i] == '-R':
             FREE.update(REST)
-            i -= 1
-        elif sys.argv[i] == '-W':
-            FREE.update(WRATE)
             i -= 1
         i += 2
     seeds = seeds or [1]
