@@ -462,13 +462,14 @@ test_http_svg(void **state)
 {
 	static const char *const paths[] = {
 		"/trials/1/force.svg", "/campaigns/1/force.svg",
-		"/campaigns/1/displacement.svg"
+		"/campaigns/1/displacement.svg",
+		"/campaigns/1/displacement.svg?axis=y"
 	};
 	struct th_resp	r;
 	size_t		i;
 
 	(void)state;
-	for (i = 0; i < 3; i++) {
+	for (i = 0; i < 4; i++) {
 		assert_int_equal(th_http(&td, "GET", paths[i], NULL, 0, NULL, 0,
 		    &r), 200);
 		assert_non_null(strstr(r.tr_ctype, "image/svg+xml"));
@@ -477,6 +478,17 @@ test_http_svg(void **state)
 		assert_true(r.tr_len < 400000);	/* decimated */
 		th_resp_free(&r);
 	}
+	/* Y at [5,3] and [1,3]: its own legend and axis */
+	assert_int_equal(th_http(&td, "GET", "/campaigns/1/displacement.svg"
+	    "?axis=y", NULL, 0, NULL, 0, &r), 200);
+	assert_non_null(strstr(r.tr_body, "Y at [5,3]"));
+	assert_non_null(strstr(r.tr_body, "Y displacement (mm)"));
+	assert_null(strstr(r.tr_body, "X at [5,3]"));
+	th_resp_free(&r);
+	th_http(&td, "GET", "/campaigns/1/displacement.svg?axis=z", NULL, 0,
+	    NULL, 0, &r);
+	check_error(&r, 400, "bad_request");
+	th_resp_free(&r);
 	th_http(&td, "GET", "/trials/99/force.svg", NULL, 0, NULL, 0, &r);
 	check_error(&r, 404, "not_found");
 	th_resp_free(&r);

@@ -88,7 +88,7 @@ const struct http_route http_routes[] = {
 	{ "DELETE",	"/campaigns/{id}",			http_delete_campaign,		1,	NULL },
 	{ "GET",	"/campaigns/{id}/summary",		http_get_summary,		0,	NULL },
 	{ "GET",	"/campaigns/{id}/force.svg",		http_get_campaign_svg,		0,	NULL },
-	{ "GET",	"/campaigns/{id}/displacement.svg",	http_get_campaign_disp_svg,	0,	NULL },
+	{ "GET",	"/campaigns/{id}/displacement.svg",	http_get_campaign_disp_svg,	0,	"axis" },
 	{ "POST",	"/campaigns/{id}/pause",		http_post_pause,		1,	NULL },
 	{ "POST",	"/campaigns/{id}/resume",		http_post_resume,		1,	NULL },
 	{ "POST",	"/campaigns/{id}/stop",			http_post_stop,			1,	NULL },

@@ -1,14 +1,18 @@
 /*
  * http_svg.c -- plots drawn by the daemon as SVG: one trial's force
  * against time, a campaign's force profiles overlaid by method (the
- * paper's Fig. 7(b)) and its X displacement at [1,3] and [5,3] (Fig. 11(b)).
+ * paper's Fig. 7(b)) and its X (Fig. 11(b)) or Y displacement at [1,3] and
+ * [5,3].
  *
  * Borrows struct http (the connection pool).  Design notes:
  * (1) Every series is decimated in the database (a stride that leaves at
  *     most HTTP_SVG_POINTS rows per trial), so a plot of a whole campaign
  *     stays a few hundred kilobytes whatever the sampling rate.
  * (2) Time is seconds from the trial's insertion start (t_insert_ns), so
- *     the trials of a campaign line up as the paper plots them.
+ *     the trials of a campaign line up as the paper plots them.  The
+ *     displacements end where the retraction starts, as the paper's
+ *     Figs. 9-11 do: pulled out, the probe drags the box off its bearing
+ *     (model/README.md), tens of mm that would flatten the rest.
  * (3) Colours are by method index, the same palette as the page.
  */
 #include <inttypes.h>
@@ -84,11 +88,11 @@ http_col(struct query *q, const char *name)
  */
 static int
 http_svg_load(struct http_svg *sv, struct query *q, enum query_id rows,
-    enum query_id count, int64_t trial, int64_t t0_ns, const char *const *vcols,
-    int nv, int colour)
+    enum query_id count, int64_t trial, int64_t t0_ns, int64_t t1_ns,
+    const char *const *vcols, int nv, int colour)
 {
 	struct query_arg	 cargs[3] = { QUERY_INT(trial),
-	    QUERY_INT(INT64_MIN), QUERY_INT(INT64_MAX) };
+	    QUERY_INT(INT64_MIN), QUERY_INT(t1_ns) };
 	struct http_svg_line	*l[2];
 	int64_t			 n, stride;
 	size_t			 cap;
@@ -112,7 +116,7 @@ http_svg_load(struct http_svg *sv, struct query *q, enum query_id rows,
 	}
 	{
 		struct query_arg	args[4] = { QUERY_INT(trial),
-		    QUERY_INT(INT64_MIN), QUERY_INT(INT64_MAX),
+		    QUERY_INT(INT64_MIN), QUERY_INT(t1_ns),
 		    QUERY_INT(stride) };
 
 		if (query_start(q, rows, args, 4) == -1)
@@ -282,6 +286,7 @@ http_svg_reply(struct http_req *rq, struct MHD_Connection *c,
 struct http_svg_trial {
 	int64_t	st_id;
 	int64_t	st_t0_ns;
+	int64_t	st_retract_ns;	/* INT64_MAX: none recorded */
 	int	st_midx;
 };
 
@@ -296,7 +301,8 @@ http_svg_trials(struct query *q, int64_t trial, int64_t campaign,
 	struct query_arg	one = QUERY_INT(trial);
 	struct query_arg	args[5] = { QUERY_INT(campaign), QUERY_NULL,
 	    QUERY_TEXT("completed"), QUERY_INT(max), QUERY_INT(0) };
-	int			rc, n = 0, iid, it0, its, im, imeth, isp, istk;
+	int			rc, n = 0, iid, it0, its, itr, im, imeth, isp,
+				istk;
 
 	if (campaign == 0)
 		rc = query_start(q, QUERY_TRIAL, &one, 1);
@@ -307,6 +313,7 @@ http_svg_trials(struct query *q, int64_t trial, int64_t campaign,
 	iid = http_col(q, "id");
 	it0 = http_col(q, "t_insert_ns");
 	its = http_col(q, "t_start_ns");
+	itr = http_col(q, "t_retract_ns");
 	im = http_col(q, "method_idx");
 	imeth = http_col(q, "method");
 	isp = http_col(q, "speed_mm_s");
@@ -317,6 +324,8 @@ http_svg_trials(struct query *q, int64_t trial, int64_t campaign,
 		out[n].st_id = query_col_int(q, iid);
 		out[n].st_t0_ns = query_col_type(q, it0) != QUERY_T_NULL ?
 		    query_col_int(q, it0) : query_col_int(q, its);
+		out[n].st_retract_ns = itr >= 0 && query_col_type(q, itr) !=
+		    QUERY_T_NULL ? query_col_int(q, itr) : INT64_MAX;
 		out[n].st_midx = midx;
 		if (sv->sv_legend[midx][0] == '\0') {
 			if (strcmp(query_col_text(q, imeth, NULL), "direct") == 0)
@@ -335,19 +344,25 @@ http_svg_trials(struct query *q, int64_t trial, int64_t campaign,
 	return rc == -1 ? -1 : n;
 }
 
-/* Draw the force (disp 0) or X at [1,3],[5,3] (disp 1) of trial/campaign. */
+/*
+ * Draw the force (disp 0), X (disp 1) or Y (disp 2) at [1,3],[5,3] of a
+ * trial or a campaign.
+ */
 static enum MHD_Result
 http_svg_plot(struct http_req *rq, struct MHD_Connection *c, int64_t trial,
     int64_t campaign, int disp)
 {
 	static const char *const force_cols[] = { "force_n" };
-	static const char *const disp_cols[] = { "x_5_3", "x_1_3" };
+	static const char *const disp_cols[2][2] = {
+		{ "x_5_3", "x_1_3" }, { "y_5_3", "y_1_3" }
+	};
+	const char		*axis = disp == 2 ? "Y" : "X";
 	struct http_svg_trial	*tr = NULL;
 	struct http_svg		*sv = NULL;
 	struct http_buf		 b;
 	struct query		*q;
 	struct query_arg	 id = QUERY_INT(campaign);
-	char			 title[128];
+	char			 title[128], ylabel[32];
 	int			 n, i, exists = 1;
 
 	memset(&b, 0, sizeof(b));
@@ -377,25 +392,27 @@ http_svg_plot(struct http_req *rq, struct MHD_Connection *c, int64_t trial,
 	for (i = 0; i < n; i++)
 		if (http_svg_load(sv, q, disp ? QUERY_DISP : QUERY_FORCE,
 		    disp ? QUERY_DISP_COUNT : QUERY_FORCE_COUNT, tr[i].st_id,
-		    tr[i].st_t0_ns, disp ? disp_cols : force_cols, disp ? 2 : 1,
+		    tr[i].st_t0_ns, disp ? tr[i].st_retract_ns : INT64_MAX,
+		    disp ? disp_cols[disp - 1] : force_cols, disp ? 2 : 1,
 		    tr[i].st_midx) == -1)
 			goto fail;
 	http_db_put(rq->rq_h, q);
 	q = NULL;
 	if (disp) {
 		snprintf(sv->sv_dash_legend[0], sizeof(sv->sv_dash_legend[0]),
-		    "X at [5,3]");
+		    "%s at [5,3]", axis);
 		snprintf(sv->sv_dash_legend[1], sizeof(sv->sv_dash_legend[1]),
-		    "X at [1,3]");
+		    "%s at [1,3]", axis);
 	}
+	snprintf(ylabel, sizeof(ylabel), "%s displacement (mm)", axis);
 	if (campaign != 0)
-		snprintf(title, sizeof(title), "campaign %" PRId64 ": %s, %d "
-		    "completed trials", campaign, disp ? "X displacement" :
-		    "force", n);
+		snprintf(title, sizeof(title), "campaign %" PRId64 ": %s%s, %d "
+		    "completed trials", campaign, disp ? axis : "force",
+		    disp ? " displacement" : "", n);
 	else
 		snprintf(title, sizeof(title), "trial %" PRId64 ": force", trial);
 	http_svg_draw(sv, &b, title, "time from insertion start (s)", disp ?
-	    "X displacement (mm)" : "force (N)");
+	    ylabel : "force (N)");
 	http_svg_free(sv);
 	free(tr);
 	return http_svg_reply(rq, c, &b);
@@ -421,8 +438,16 @@ http_get_campaign_svg(struct http_req *rq, struct MHD_Connection *c)
 	return http_svg_plot(rq, c, 0, rq->rq_id, 0);
 }
 
+/* ?axis=x (the default, Fig. 11(b)) or y. */
 enum MHD_Result
 http_get_campaign_disp_svg(struct http_req *rq, struct MHD_Connection *c)
 {
-	return http_svg_plot(rq, c, 0, rq->rq_id, 1);
+	const char	*a = MHD_lookup_connection_value(c, MHD_GET_ARGUMENT_KIND,
+			    "axis");
+
+	if (a != NULL && strcmp(a, "x") != 0 && strcmp(a, "y") != 0)
+		return http_reply_error(rq, c, MHD_HTTP_BAD_REQUEST,
+		    "bad_request", "axis: x or y");
+	return http_svg_plot(rq, c, 0, rq->rq_id, a != NULL &&
+	    strcmp(a, "y") == 0 ? 2 : 1);
 }
