@@ -123,6 +123,8 @@ core_event(struct core *c, int64_t t_ns, enum vocab_event kind,
 		snprintf(fx->fx_reason, sizeof(fx->fx_reason), "%s", detail);
 }
 
+static int64_t	core_rig_now(const struct core *);
+
 uint64_t
 core_rig_move(struct core *c, int seg, double target_mm, double speed_mm_s,
     uint64_t after)
@@ -157,6 +159,8 @@ core_rig_plain(struct core *c, enum core_fx_kind k)
 	    (fx = core_fx_add(c, CORE_FX_RETRACT)) != NULL) {
 		c->co_retract_cmd = fx->fx_cmd_id = ++c->co_cmd_id;
 		c->co_retract_t0_ns = c->co_complete_ns;
+		c->co_retract_nstat = 0;
+		c->co_retract_seen_ns = core_rig_now(c);
 	}
 	return id;
 }
@@ -224,6 +228,14 @@ core_inside(const struct core *c, int *seg)
 	return 0;
 }
 
+/* The newest rig time the core has seen: complete time, or a later sample. */
+static int64_t
+core_rig_now(const struct core *c)
+{
+	return c->co_last_force_t_ns > c->co_complete_ns ?
+	    c->co_last_force_t_ns : c->co_complete_ns;
+}
+
 /*
  * (3) Every stop ends safe: whenever no trial moves the probe by its plan
  * and the rig reports it inside (a fault, a watchdog stop, a safety stop,
@@ -259,6 +271,8 @@ core_guard_surface(struct core *c)
 		    seg, c->co_pos_mm[seg]);
 		c->co_retract_cmd = core_rig_plain(c, CORE_FX_RETRACT);
 		c->co_retract_t0_ns = c->co_complete_ns;
+		c->co_retract_resends = c->co_retract_nstat = 0;
+		c->co_retract_seen_ns = core_rig_now(c);
 		core_log(c, 1, "rig: %s", c->co_retract_why);
 		core_event(c, c->co_complete_ns, VOCAB_EV_RETRACT,
 		    c->co_retract_why);
@@ -267,6 +281,25 @@ core_guard_surface(struct core *c)
 	for (s = 0; s < CORE_NSEG; s++)
 		if (c->co_done_id[s] < c->co_retract_cmd)
 			done = 0;
+	/*
+	 * Not taken: a rig back from a stall may say it is alive before our
+	 * command writer has found it again, and a command written meanwhile
+	 * is lost.  Two statuses since, neither counting it among the
+	 * commands accepted: send it again (its budget starts again too), a
+	 * few times.
+	 */
+	if (!done && c->co_retract_nstat >= CORE_RETRACT_NSTAT &&
+	    c->co_retract_resends < CORE_RETRACT_RESENDS &&
+	    c->co_retract_failed[0] == '\0') {
+		c->co_retract_resends++;
+		core_log(c, 1, "rig: %d statuses since the retract do not "
+		    "count it as taken: sending it again", c->co_retract_nstat);
+		c->co_retract_cmd = core_rig_plain(c, CORE_FX_RETRACT);
+		c->co_retract_t0_ns = c->co_complete_ns;
+		c->co_retract_nstat = 0;
+		c->co_retract_seen_ns = core_rig_now(c);
+		return 1;
+	}
 	if (!done && c->co_complete_ns - c->co_retract_t0_ns >
 	    CORE_RETRACT_BUDGET_NS && c->co_retract_failed[0] == '\0') {
 		snprintf(why, sizeof(why), "the rig cannot retract: segment %d "
@@ -357,6 +390,14 @@ core_on_status(struct core *c, const struct core_status_ev *ev)
 
 	c->co_rig_hardware = ev->se_hardware;
 	c->co_limits = ev->se_limits;
+	/*
+	 * (3): one more status that does not count the retract as taken,
+	 * stamped after everything we had seen of the rig when we sent it
+	 */
+	if (ev->se_ours && c->co_retract_cmd != 0 &&
+	    ev->se_t_ns > c->co_retract_seen_ns)
+		c->co_retract_nstat = ev->se_last_cmd_id < c->co_retract_cmd ?
+		    c->co_retract_nstat + 1 : 0;
 	if (ev->se_safety_latched && !c->co_latched) {
 		/* The rig's own interlock tripped: a safety stop here too. */
 		snprintf(why, sizeof(why), "rig: %.150s", ev->se_fault);
@@ -840,6 +881,8 @@ core_command(struct core *c, const struct core_cmd *cmd, char *d, size_t dl)
 		c->co_retract_cmd = core_rig_plain(c, CORE_FX_RETRACT);
 		c->co_retract_t0_ns = c->co_complete_ns;
 		c->co_retract_failed[0] = '\0';
+		c->co_retract_resends = c->co_retract_nstat = 0;
+		c->co_retract_seen_ns = core_rig_now(c);
 		snprintf(c->co_retract_why, sizeof(c->co_retract_why),
 		    "retracting, as %s asked", cmd->cc_actor);
 		core_event(c, c->co_complete_ns, VOCAB_EV_RETRACT,

@@ -40,6 +40,8 @@
 #define CORE_RETRACT_MM_S	10.0		/* retraction speed */
 /* CMD_RETRACT from the deepest travel (130 mm at 10 mm/s), and a margin */
 #define CORE_RETRACT_BUDGET_NS	INT64_C(20000000000)
+#define CORE_RETRACT_NSTAT	2	/* statuses without the retract: again */
+#define CORE_RETRACT_RESENDS	3
 #define CORE_MAX_GAPS		16		/* gap ranges listed */
 #define CORE_ROWS		1024		/* force rows buffered */
 #define CORE_TARE_MAX_N		1.0		/* a plausible baseline at rest */
@@ -422,6 +424,9 @@ struct core {
 	/* the probe left inside by a stop: retracted before anything else */
 	uint64_t		 co_retract_cmd;	/* outstanding CMD_RETRACT */
 	int64_t			 co_retract_t0_ns;	/* rig time it was sent */
+	int			 co_retract_resends;	/* sent again, not taken (3) */
+	int			 co_retract_nstat;	/* rig statuses since, not taking it */
+	int64_t			 co_retract_seen_ns;	/* newest rig time seen when sent */
 	char			 co_retract_why[160];
 	char			 co_retract_failed[200];	/* "": it did not fail */
 	char			 co_sample_id[65];
