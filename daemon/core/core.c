@@ -123,7 +123,7 @@ core_event(struct core *c, int64_t t_ns, enum vocab_event kind,
 		snprintf(fx->fx_reason, sizeof(fx->fx_reason), "%s", detail);
 }
 
-static int64_t	core_rig_now(const struct core *);
+static void	core_retract_sent(struct core *, uint64_t);
 
 uint64_t
 core_rig_move(struct core *c, int seg, double target_mm, double speed_mm_s,
@@ -157,10 +157,7 @@ core_rig_plain(struct core *c, enum core_fx_kind k)
 	if (k == CORE_FX_STOP_ALL && c->co_retract_cmd != 0 &&
 	    c->co_retract_failed[0] == '\0' &&
 	    (fx = core_fx_add(c, CORE_FX_RETRACT)) != NULL) {
-		c->co_retract_cmd = fx->fx_cmd_id = ++c->co_cmd_id;
-		c->co_retract_t0_ns = c->co_complete_ns;
-		c->co_retract_nstat = 0;
-		c->co_retract_seen_ns = core_rig_now(c);
+		core_retract_sent(c, fx->fx_cmd_id = ++c->co_cmd_id);
 	}
 	return id;
 }
@@ -228,11 +225,18 @@ core_inside(const struct core *c, int *seg)
 	return 0;
 }
 
-/* The newest rig time the core has seen: complete time, or a later sample. */
-static int64_t
-core_rig_now(const struct core *c)
+/*
+ * (3): retract id went to the rig now: its budget starts, and the rig's
+ * statuses count from the newest rig time we have seen (complete time, or
+ * a later sample) whether it took it.
+ */
+static void
+core_retract_sent(struct core *c, uint64_t id)
 {
-	return c->co_last_force_t_ns > c->co_complete_ns ?
+	c->co_retract_cmd = id;
+	c->co_retract_t0_ns = c->co_complete_ns;
+	c->co_retract_nstat = 0;
+	c->co_retract_seen_ns = c->co_last_force_t_ns > c->co_complete_ns ?
 	    c->co_last_force_t_ns : c->co_complete_ns;
 }
 
@@ -269,10 +273,8 @@ core_guard_surface(struct core *c)
 		snprintf(c->co_retract_why, sizeof(c->co_retract_why), "the "
 		    "probe was left inside (segment %d at %.2f mm): retracting",
 		    seg, c->co_pos_mm[seg]);
-		c->co_retract_cmd = core_rig_plain(c, CORE_FX_RETRACT);
-		c->co_retract_t0_ns = c->co_complete_ns;
-		c->co_retract_resends = c->co_retract_nstat = 0;
-		c->co_retract_seen_ns = core_rig_now(c);
+		core_retract_sent(c, core_rig_plain(c, CORE_FX_RETRACT));
+		c->co_retract_resends = 0;
 		core_log(c, 1, "rig: %s", c->co_retract_why);
 		core_event(c, c->co_complete_ns, VOCAB_EV_RETRACT,
 		    c->co_retract_why);
@@ -294,10 +296,7 @@ core_guard_surface(struct core *c)
 		c->co_retract_resends++;
 		core_log(c, 1, "rig: %d statuses since the retract do not "
 		    "count it as taken: sending it again", c->co_retract_nstat);
-		c->co_retract_cmd = core_rig_plain(c, CORE_FX_RETRACT);
-		c->co_retract_t0_ns = c->co_complete_ns;
-		c->co_retract_nstat = 0;
-		c->co_retract_seen_ns = core_rig_now(c);
+		core_retract_sent(c, core_rig_plain(c, CORE_FX_RETRACT));
 		return 1;
 	}
 	if (!done && c->co_complete_ns - c->co_retract_t0_ns >
@@ -878,11 +877,9 @@ core_command(struct core *c, const struct core_cmd *cmd, char *d, size_t dl)
 			return CORE_R_RIG_UNAVAILABLE;
 		}
 		(void)core_rig_plain(c, CORE_FX_STOP_ALL);
-		c->co_retract_cmd = core_rig_plain(c, CORE_FX_RETRACT);
-		c->co_retract_t0_ns = c->co_complete_ns;
+		core_retract_sent(c, core_rig_plain(c, CORE_FX_RETRACT));
 		c->co_retract_failed[0] = '\0';
-		c->co_retract_resends = c->co_retract_nstat = 0;
-		c->co_retract_seen_ns = core_rig_now(c);
+		c->co_retract_resends = 0;
 		snprintf(c->co_retract_why, sizeof(c->co_retract_why),
 		    "retracting, as %s asked", cmd->cc_actor);
 		core_event(c, c->co_complete_ns, VOCAB_EV_RETRACT,
