@@ -59,7 +59,7 @@ lab_open_rig(struct probed *pd, const char *id)
 	pd->pd_nrigs++;		/* closed by lab_close_rig(), whatever it opened */
 	pr->pr_pd = pd;
 	pr->pr_idx = i;
-	pr->pr_link.lk_pend_t_ns = -1;
+	pr->pr_link.lk_npend = 0;
 	pr->pr_link.lk_pace = -1;
 	if ((pr->pr_core = calloc(1, sizeof(*pr->pr_core))) == NULL ||
 	    core_init(pr->pr_core, cf) == -1 ||

@@ -447,10 +447,17 @@ loop_on_state(void *arg, const probe_SegmentState *s)
 		if (lk->lk_disp_next < s->disp_seq_next)
 			lk->lk_disp_next = s->disp_seq_next;
 	}
-	/* (1): this state completes time only once its data is in. */
-	lk->lk_pend_t_ns = s->t_ns;
-	lk->lk_pend_force = s->force_seq_next;
-	lk->lk_pend_disp = s->disp_seq_next;
+	/*
+	 * (1): this state completes time only once its data is in.  Each
+	 * waits on its own: data that lag their states by more than the
+	 * state period (R21 allows 1 s) still complete the older ones.
+	 */
+	if (lk->lk_npend == PROBED_PEND_MAX)
+		lk->lk_npend--;		/* the newest gives way to this one */
+	lk->lk_pend[lk->lk_npend].pd_t_ns = s->t_ns;
+	lk->lk_pend[lk->lk_npend].pd_force = s->force_seq_next;
+	lk->lk_pend[lk->lk_npend].pd_disp = s->disp_seq_next;
+	lk->lk_npend++;
 	if (timeline_state(pr->pr_timeline, s) == -1)
 		log_warnx("rig: out of memory holding segment states");
 }
@@ -580,7 +587,7 @@ loop_on_status(void *arg, const probe_RigStatus *s, const struct rig_src *rsrc)
 	if (!lk->lk_rig_seen) {
 		lk->lk_rig_seen = 1;
 		lk->lk_complete_ns = lk->lk_granted_ns = s->t_ns;
-		lk->lk_pend_t_ns = -1;
+		lk->lk_npend = 0;
 		core_on_rig_seen(pr->pr_core, s->t_ns,
 		    s->kind == probe_RIG_HARDWARE);
 		log_info("rig: %s rig, clock at %.3f s",
@@ -1105,11 +1112,19 @@ static void
 loop_advance(struct probed_rig *pr, struct core_tick *tk)
 {
 	struct probed_link	*lk = &pr->pr_link;
+	int			 n = 0;
 
-	if (lk->lk_pend_t_ns > lk->lk_complete_ns &&
-	    lk->lk_force_next >= lk->lk_pend_force &&
-	    lk->lk_disp_next >= lk->lk_pend_disp)
-		lk->lk_complete_ns = lk->lk_pend_t_ns;
+	while (n < lk->lk_npend && lk->lk_force_next >= lk->lk_pend[n].pd_force &&
+	    lk->lk_disp_next >= lk->lk_pend[n].pd_disp) {
+		if (lk->lk_pend[n].pd_t_ns > lk->lk_complete_ns)
+			lk->lk_complete_ns = lk->lk_pend[n].pd_t_ns;
+		n++;
+	}
+	if (n > 0) {
+		lk->lk_npend -= n;
+		memmove(lk->lk_pend, lk->lk_pend + n, (size_t)lk->lk_npend *
+		    sizeof(lk->lk_pend[0]));
+	}
 	/*
 	 * A simulated rig's data goes to the core in time order up to
 	 * complete time; a hardware rig's at once (real time: waiting for

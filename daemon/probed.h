@@ -30,6 +30,12 @@
 #define PROBED_NPEND		8	/* samples the writer may not have committed */
 #define PROBED_GRANT_NS		INT64_C(1000000000)	/* lock-step window: 1 s */
 #define PROBED_STQ_MAX		4	/* rig statuses held (loop.c (1)) */
+/*
+ * States waiting for their data (loop.c (1)): 1 s of them at the
+ * contract's 10 Hz, the longest their data may lag (R21); a rig that sends
+ * more keeps the oldest and the newest.
+ */
+#define PROBED_PEND_MAX		16
 #define PROBED_MAX_RIGS		STATUS_MAX_RIGS		/* rigs one daemon drives */
 
 struct rig;
@@ -140,8 +146,12 @@ struct probed_link {
 	uint64_t	 lk_force_next;		/* next force seq expected */
 	uint64_t	 lk_disp_next;
 	int		 lk_seq_synced;		/* the counters follow this rig */
-	int64_t		 lk_pend_t_ns;		/* a state waiting for its data */
-	uint64_t	 lk_pend_force, lk_pend_disp;
+	/* states waiting for their data, oldest first (loop.c (1)) */
+	struct probed_state_wait {
+		int64_t		 pd_t_ns;
+		uint64_t	 pd_force, pd_disp;	/* *_seq_next */
+	}		 lk_pend[PROBED_PEND_MAX];
+	int		 lk_npend;
 	int64_t		 lk_nforce;		/* received since start-up */
 	int64_t		 lk_force_lost;		/* seqs missing, since start-up */
 	int64_t		 lk_last_rx_mono;	/* monotonic ns of the last force batch */

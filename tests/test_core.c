@@ -335,12 +335,30 @@ struct tc_rig {
 	double		force_n;
 };
 
+/* The rig's state now, then the loop's tick with time complete there. */
+static void
+tc_report(struct core *c, const struct tc_rig *r, int64_t complete_ns)
+{
+	struct core_state_ev	 st;
+	struct core_tick	 tk;
+
+	memset(&st, 0, sizeof(st));
+	st.te_t_ns = r->t_ns;
+	memcpy(st.te_pos_mm, r->pos, sizeof(st.te_pos_mm));
+	memcpy(st.te_completed, r->done, sizeof(st.te_completed));
+	core_on_state(c, &st);
+	memset(&tk, 0, sizeof(tk));
+	tk.tk_complete_ns = complete_ns;
+	tk.tk_mono_ns = r->t_ns;
+	tk.tk_last_rx_mono_ns = r->t_ns;
+	tk.tk_free_mb = 1e6;
+	core_on_tick(c, &tk);
+}
+
 static void
 tc_advance(struct core *c, struct tc_rig *r, int64_t until_ns)
 {
 	const struct core_fx	*fx;
-	struct core_state_ev	 st;
-	struct core_tick	 tk;
 	size_t			 i, n;
 	int			 k, s;
 
@@ -360,17 +378,7 @@ tc_advance(struct core *c, struct tc_rig *r, int64_t until_ns)
 						r->done[s] = fx[i].fx_cmd_id;
 					}
 		core_effects_clear(c);
-		memset(&st, 0, sizeof(st));
-		st.te_t_ns = r->t_ns;
-		memcpy(st.te_pos_mm, r->pos, sizeof(st.te_pos_mm));
-		memcpy(st.te_completed, r->done, sizeof(st.te_completed));
-		core_on_state(c, &st);
-		memset(&tk, 0, sizeof(tk));
-		tk.tk_complete_ns = r->t_ns;
-		tk.tk_mono_ns = r->t_ns;
-		tk.tk_last_rx_mono_ns = r->t_ns;
-		tk.tk_free_mb = 1e6;
-		core_on_tick(c, &tk);
+		tc_report(c, r, r->t_ns);
 	}
 }
 
@@ -641,6 +649,81 @@ test_retract_again_after_lapse(void **state)
 	tc_free(c);
 }
 
+/*
+ * A hardware rig whose data lag its states by lag_ns (the contract allows
+ * 1 s, R21): states every 10 ms, the force up to lag_ns before them, and
+ * complete time where the data are.
+ */
+static void
+tc_advance_late(struct core *c, struct tc_rig *r, int64_t until_ns,
+    int64_t lag_ns, int64_t *force_t_ns)
+{
+	const struct core_fx	*fx;
+	size_t			 i, n;
+	int			 s;
+
+	while (r->t_ns < until_ns) {
+		r->t_ns += 10000000;
+		for (; *force_t_ns + 1000000 <= r->t_ns - lag_ns;
+		    *force_t_ns += 1000000)
+			core_on_force(c, r->seq++, *force_t_ns + 1000000,
+			    r->force_n, 0, 1);
+		fx = core_effects(c, &n);
+		for (i = 0; i < n; i++)
+			if (fx[i].fx_kind == CORE_FX_MOVE ||
+			    fx[i].fx_kind == CORE_FX_RETRACT)
+				for (s = 0; s < 4; s++)
+					if (fx[i].fx_kind == CORE_FX_RETRACT ||
+					    fx[i].fx_seg == PLAN_ALL ||
+					    fx[i].fx_seg == s) {
+						r->pos[s] = fx[i].fx_kind ==
+						    CORE_FX_RETRACT ? 0 :
+						    fx[i].fx_mm;
+						r->done[s] = fx[i].fx_cmd_id;
+					}
+		core_effects_clear(c);
+		tc_report(c, r, *force_t_ns - *force_t_ns % 10000000);
+	}
+}
+
+/*
+ * A hardware rig's force lags its states by 0.8 s: the trial still holds
+ * every sample up to its end (it waits for them), and no sample after it.
+ */
+static void
+test_hardware_end_waits_for_data(void **state)
+{
+	struct core		*c = tc_new();
+	struct tc_rig		 r = { 0 };
+	struct core_cmd		 cmd;
+	const struct core_trial_result *res;
+	int64_t			 force_t = 0;
+	char			 d[256];
+
+	(void)state;
+	c->co_rig_hardware = 1;
+	tc_campaign(c, 2, VOCAB_CAMPAIGN_RUNNING);
+	memset(&cmd, 0, sizeof(cmd));
+	cmd.cc_kind = CORE_CMD_SAMPLE;
+	snprintf(cmd.cc_sample_id, sizeof(cmd.cc_sample_id), "G7");
+	assert_int_equal(core_command(c, &cmd, d, sizeof(d)), CORE_R_DONE);
+	tc_advance_late(c, &r, 1000000000, 800000000, &force_t);
+	assert_int_not_equal(c->co_trial.tr_state, CORE_T_LOADING);
+	/* the retraction done, its data still on the way: not ended yet */
+	while (c->co_nresults == 0 && r.t_ns < 20000000000) {
+		tc_advance_late(c, &r, r.t_ns + 10000000, 800000000, &force_t);
+		if (c->co_trial.tr_state == CORE_T_RETRACT &&
+		    c->co_trial.tr_end_wait_ns != 0)
+			assert_true(force_t <= c->co_trial.tr_end_wait_ns);
+	}
+	assert_int_equal(c->co_nresults, 1);
+	res = &c->co_results[0];
+	assert_true(res->cr_expected > 1000);
+	assert_int_equal(res->cr_n_force, res->cr_expected);
+	assert_true(res->cr_complete);
+	tc_free(c);
+}
+
 int
 main(void)
 {
@@ -656,6 +739,7 @@ main(void)
 		cmocka_unit_test(test_plan_fits),
 		cmocka_unit_test(test_waits_for_first_state),
 		cmocka_unit_test(test_retract_again_after_lapse),
+		cmocka_unit_test(test_hardware_end_waits_for_data),
 	};
 
 	return cmocka_run_group_tests(tests, NULL, NULL);

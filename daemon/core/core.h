@@ -49,6 +49,8 @@
 #define CORE_NAN_RUN		10		/* non-finite readings in a row: blind */
 #define CORE_STATE_NS		INT64_C(100000000)	/* states recorded at 10 Hz */
 #define CORE_PREFLIGHT_RETRY_NS	INT64_C(1000000000)	/* monotonic */
+/* A hardware rig's samples arrive within 1 s of their state (contract R21). */
+#define CORE_END_WAIT_NS	INT64_C(1000000000)	/* rig time */
 #define CORE_MAX_TRIALS		(CAMPAIGN_REPEATS_MAX * CAMPAIGN_MAX_METHODS * 2)
 
 /* What a trial's data showed: stored in trials.flags. */
@@ -358,6 +360,12 @@ struct core_trial {
 	int64_t			 tr_t_start_ns, tr_t_insert_ns, tr_t_hold_ns;
 	int64_t			 tr_tare_t0_ns;	/* this tare began (a retry: later) */
 	int64_t			 tr_t_retract_ns, tr_t_end_ns;
+	/*
+	 * A hardware rig's retraction done at this rig time (0: none), its
+	 * force up to it not all in yet: the trial ends once it is, or at a
+	 * state CORE_END_WAIT_NS later (core_trial.c trial_retract_done()).
+	 */
+	int64_t			 tr_end_wait_ns;
 	int64_t			 tr_start_mono_ns;	/* began expecting data */
 	double			 tr_tare_sum;
 	int64_t			 tr_tare_n;

@@ -844,6 +844,39 @@ core_trial_flush(struct core *c)
 	t->tr_nrows = 0;
 }
 
+/*
+ * The retraction is done at t_ns: the trial ends there.  A hardware rig's
+ * data reach the core as they come, and its force up to t_ns may still be
+ * on its way (a state's samples arrive within 1 s of it, contract R21; a
+ * batch of 1000 is written up to 1 s after its first sample): the trial
+ * waits for them, until a sample stamped after t_ns, complete time at
+ * t_ns, or a state CORE_END_WAIT_NS later.  A simulated rig's data reach
+ * the core in time order, complete: it ends at once.
+ */
+static void
+trial_retract_done(struct core *c, int64_t t_ns)
+{
+	struct core_trial	*t = &c->co_trial;
+
+	if (c->co_rig_hardware && c->co_last_force_t_ns < t_ns &&
+	    c->co_complete_ns < t_ns) {
+		t->tr_end_wait_ns = t_ns;
+		return;
+	}
+	(void)core_trial_fsm(c, CORE_TE_RETRACT_DONE, t_ns);
+}
+
+/* The wait of trial_retract_done() is over: the trial ends where it was. */
+static void
+trial_end_wait_over(struct core *c)
+{
+	struct core_trial	*t = &c->co_trial;
+	int64_t			 t_ns = t->tr_end_wait_ns;
+
+	t->tr_end_wait_ns = 0;
+	(void)core_trial_fsm(c, CORE_TE_RETRACT_DONE, t_ns);
+}
+
 void
 core_on_force(struct core *c, uint64_t seq, int64_t t_ns, double force_n,
     int64_t rx_ns, int64_t src)
@@ -856,6 +889,10 @@ core_on_force(struct core *c, uint64_t seq, int64_t t_ns, double force_n,
 
 	c->co_last_force_t_ns = t_ns;
 	c->co_last_force_n = force_n;
+	if (t->tr_end_wait_ns != 0 && t_ns > t->tr_end_wait_ns) {
+		trial_end_wait_over(c);		/* all up to the end is in */
+		return;
+	}
 	if (!t->tr_recording || (first && t_ns <= t->tr_t_start_ns))
 		return;
 	k = interlock_classify(first, t->tr_last_seq, t->tr_last_t_ns, seq,
@@ -1025,6 +1062,9 @@ core_trial_on_state(struct core *c, const struct core_state_ev *ev)
 			(void)core_trial_fsm(c, CORE_TE_INSERT_DONE, t_ns);
 		else if (n > 0)
 			(void)core_trial_fsm(c, CORE_TE_MOVE_DONE, t_ns);
+	} else if (t->tr_state == CORE_T_RETRACT && t->tr_end_wait_ns != 0) {
+		if (t_ns - t->tr_end_wait_ns >= CORE_END_WAIT_NS)
+			trial_end_wait_over(c);	/* the data never came */
 	} else if (t->tr_state == CORE_T_RETRACT && t->tr_retract_cmd != 0) {
 		int	s, all = 1, out = 1;
 
@@ -1035,7 +1075,7 @@ core_trial_on_state(struct core *c, const struct core_state_ev *ev)
 				out = 0;
 		}
 		if (all && out)
-			(void)core_trial_fsm(c, CORE_TE_RETRACT_DONE, t_ns);
+			trial_retract_done(c, t_ns);
 		else if (all) {
 			snprintf(why, sizeof(why), "the retraction stopped short: "
 			    "segments at %.2f/%.2f/%.2f/%.2f mm", pos_mm[0],
@@ -1209,6 +1249,10 @@ core_trial_tick(struct core *c, int advanced)
 	int64_t			 t_ns = c->co_complete_ns;
 	char			 why[160];
 
+	if (t->tr_end_wait_ns != 0 && t_ns >= t->tr_end_wait_ns) {
+		trial_end_wait_over(c);		/* complete time: all is in */
+		return;
+	}
 	if (!advanced && t->tr_state != CORE_T_PREFLIGHT)
 		return;
 	switch (t->tr_state) {
