@@ -11,6 +11,8 @@
 # 2. The rig stalled for 5 s (SIGSTOP/SIGCONT of probesim) while a trial
 #    waits for its sample, and again in mid-insertion: the same probed
 #    (never restarted) completes the campaign, no trial faults as "stuck".
+# 3. The rig's data arrive 0.8 s of rig time after the states that count
+#    them (probesim --data-late): every trial complete up to its end.
 set -eu
 . "$(dirname "$0")/lib.sh"
 DOMAIN=207
@@ -159,4 +161,16 @@ stuck=$(q "SELECT group_concat(id || ': ' || reason, '; ') FROM trials WHERE
 [ "$(q "SELECT count(*) FROM trials WHERE campaign_id = 2 AND
     status = 'completed'")" = 2 ] || fail "campaign 2: not 2 completed trials"
 consistent 2
+
+echo "== the rig's data come 200 ms after the states that count them"
+# a slow link: at pace 4 that is 0.8 s of rig time (R21 allows 1 s); each
+# trial must still hold every sample up to its end, and the clock go on
+kill "$SIM"; wait "$SIM" 2>/dev/null || true
+start_sim SIM --hardware-like --pace 4 --data-late 200 --seed 33
+api POST /campaigns "$STALL" >/dev/null
+[ "$CODE" = 201 ] || fail "submit: $CODE"
+run_campaign 3 240
+[ "$(q "SELECT count(*) FROM trials WHERE campaign_id = 3 AND
+    status = 'completed'")" = 2 ] || fail "campaign 3: not 2 completed trials"
+consistent 3
 echo "rig_campaigns: ok"

@@ -53,6 +53,10 @@ probesim_usage(FILE *out)
 	    "                  real time (x --pace) ignoring time grants, limit\n"
 	    "                  acceleration (50 mm/s^2), 20 ms command lag, 0.01 mm\n"
 	    "                  encoders; samples are the operator's to confirm\n"
+	    "  --data-late MS  (with --hardware-like) write force and displacement\n"
+	    "                  MS ms of wall time after the states that count\n"
+	    "                  them, as over a slow link (the contract allows\n"
+	    "                  up to 1 s of rig time, R21; at most 5000)\n"
 	    "  --force-limit N rig-side safety latch above N newtons (default 5)\n"
 	    "  --max-travel MM refuse targets beyond MM (default 88.2, at most 130)\n"
 	    "  --max-lead MM   refuse a segment leading another by more than MM\n"
@@ -86,6 +90,7 @@ main(int argc, char **argv)
 		{ "dds-interface", required_argument, NULL, 'I' },
 		{ "dds-peer", required_argument, NULL, 'P' },
 		{ "hardware-like", no_argument, NULL, 'H' },
+		{ "data-late", required_argument, NULL, 'D' },
 		{ "force-limit", required_argument, NULL, 'F' },
 		{ "max-travel", required_argument, NULL, 'T' },
 		{ "max-lead", required_argument, NULL, 'L' },
@@ -142,6 +147,10 @@ main(int argc, char **argv)
 		case 'H':
 			sc.sc_hardware_like = 1;
 			break;
+		case 'D':
+			sc.sc_data_late_ns = (int64_t)args_u64("probesim",
+			    "data-late", optarg, 5000) * 1000000;
+			break;
 		case 'F':
 			sc.sc_force_limit_n = args_pos("probesim", "force-limit",
 			    optarg);
@@ -187,6 +196,9 @@ main(int argc, char **argv)
 	}
 	if (optind < argc)
 		args_die("probesim", "unexpected argument \"%s\"", argv[optind]);
+	if (sc.sc_data_late_ns > 0 && !sc.sc_hardware_like)
+		args_die("probesim", "--data-late needs --hardware-like (a "
+		    "lock-step rig's data come with its grant)");
 	log_init(sc.sc_verbose ? LOG_L_DEBUG : LOG_L_INFO, "probesim");
 	sc.sc_stop_signal = &probesim_signalled;
 	if (simnode_open(&node, &sc, err, sizeof(err)) == -1) {

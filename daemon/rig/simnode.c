@@ -10,7 +10,9 @@
  * simrig emits through a struct simrig_sink, sleeps for the pace, and
  * reads the wall clock (monotonic) for the pace, the watchdog and the
  * once-a-second status.  It converts between the IDL's types and simrig's
- * plain ones and makes no decision of its own.
+ * plain ones and makes no decision of its own.  With sc_data_late_ns it
+ * holds force and displacement back that long (simlate.c) before writing
+ * them, as a slow link delivers them.
  */
 #include <errno.h>
 #include <inttypes.h>
@@ -25,6 +27,7 @@
 
 #include "ids.h"
 #include "log.h"
+#include "simlate.h"
 #include "simnode.h"
 #include "simrig.h"
 #include "topics.h"
@@ -79,6 +82,7 @@ struct simnode {
 	int64_t			 sn_sim0_ns;
 	int64_t			 sn_status_wall_ns;	/* last status, wall */
 	probe_ForceSample	 sn_batch[probe_FORCE_BATCH_MAX];
+	struct simlate		*sn_late;	/* sc_data_late_ns: data held back */
 	_Atomic int		 sn_gone;	/* read by simnode_stop() */
 	_Atomic int		 sn_stop_flag;	/* simnode_stop(), also when gone */
 };
@@ -162,10 +166,13 @@ simnode_wall_ns(void)
 
 /* --- the sink: simrig's output onto the topics ------------------------------ */
 
+/* What sn_late holds. */
+enum { SIMNODE_Q_FORCE, SIMNODE_Q_DISP };
+
 static int
-simnode_put_force(void *arg, const struct simrig_force *fs, uint32_t n)
+simnode_write_force(struct simnode *sn, const struct simrig_force *fs,
+    uint32_t n)
 {
-	struct simnode		*sn = arg;
 	probe_ForceBatch	 fb;
 	dds_return_t		 rc;
 	uint32_t		 i;
@@ -189,9 +196,8 @@ simnode_put_force(void *arg, const struct simrig_force *fs, uint32_t n)
 }
 
 static int
-simnode_put_disp(void *arg, const struct simrig_disp *d)
+simnode_write_disp(struct simnode *sn, const struct simrig_disp *d)
 {
-	struct simnode		*sn = arg;
 	probe_DisplacementField	 df;
 	dds_return_t		 rc;
 
@@ -234,6 +240,39 @@ simnode_put_state(void *arg, const struct simrig_state *st)
 		return -1;
 	}
 	return 0;
+}
+
+/* A queue's message, now due: written as it would have been at once. */
+static int
+simnode_write_held(void *arg, int kind, const void *msg, uint32_t n)
+{
+	struct simnode	*sn = arg;
+
+	return kind == SIMNODE_Q_FORCE ? simnode_write_force(sn, msg, n) :
+	    simnode_write_disp(sn, msg);
+}
+
+/* The sink: data held back (sc_data_late_ns), or written at once. */
+static int
+simnode_put_force(void *arg, const struct simrig_force *fs, uint32_t n)
+{
+	struct simnode	*sn = arg;
+
+	if (sn->sn_late != NULL)
+		return simlate_put(sn->sn_late, simnode_wall_ns(),
+		    SIMNODE_Q_FORCE, fs, n * sizeof(*fs), n);
+	return simnode_write_force(sn, fs, n);
+}
+
+static int
+simnode_put_disp(void *arg, const struct simrig_disp *d)
+{
+	struct simnode	*sn = arg;
+
+	if (sn->sn_late != NULL)
+		return simlate_put(sn->sn_late, simnode_wall_ns(),
+		    SIMNODE_Q_DISP, d, sizeof(*d), 1);
+	return simnode_write_disp(sn, d);
 }
 
 static int
@@ -374,6 +413,16 @@ simnode_take(struct simnode *sn)
 
 /* --- the node -------------------------------------------------------------------- */
 
+/* Write what sn_late holds that is due. */
+static int
+simnode_flush(struct simnode *sn)
+{
+	if (sn->sn_late != NULL && simlate_flush(sn->sn_late,
+	    simnode_wall_ns(), simnode_write_held, sn) == -1)
+		return -1;
+	return 0;
+}
+
 int
 simnode_run(struct simnode *sn)
 {
@@ -385,7 +434,8 @@ simnode_run(struct simnode *sn)
 
 	sn->sn_wall0_ns = simnode_wall_ns();
 	sn->sn_sim0_ns = simrig_now_ns(sn->sn_rig);
-	if (simrig_start(sn->sn_rig, sk, sn->sn_wall0_ns) == -1)
+	if (simrig_start(sn->sn_rig, sk, sn->sn_wall0_ns) == -1 ||
+	    simnode_flush(sn) == -1)
 		return -1;
 	for (;;) {
 		if (simrig_gone(sn->sn_rig))
@@ -412,7 +462,7 @@ simnode_run(struct simnode *sn)
 			return -1;
 		if (simrig_silent(sn->sn_rig))
 			continue;
-		if (simrig_poll(sn->sn_rig, sk) == -1)
+		if (simrig_poll(sn->sn_rig, sk) == -1 || simnode_flush(sn) == -1)
 			return -1;
 		/* Idle (no grant): still say every second of wall time who we are. */
 		if (simnode_wall_ns() - sn->sn_status_wall_ns > SIM_STATUS_WALL_NS &&
@@ -436,6 +486,8 @@ simnode_run(struct simnode *sn)
 			sn->sn_sim0_ns = rt_until = simrig_now_ns(sn->sn_rig);
 		}
 		if (simrig_advance(sn->sn_rig, sk, wall, rt_until) == -1)
+			return -1;
+		if (simnode_flush(sn) == -1)
 			return -1;
 	}
 }
@@ -479,6 +531,11 @@ simnode_open(struct simnode **out, const struct simnode_config *cfg,
 	}
 	if (simrig_create(&sn->sn_rig, &rc, ids_random()) == -1) {
 		snprintf(err, errlen, "simnode: cannot create the model");
+		goto fail;
+	}
+	if (sn->sn_cfg.sc_data_late_ns > 0 && (sn->sn_late =
+	    simlate_create(sn->sn_cfg.sc_data_late_ns)) == NULL) {
+		snprintf(err, errlen, "simnode: out of memory");
 		goto fail;
 	}
 	sn->sn_sink.sk_arg = sn;
@@ -564,5 +621,6 @@ simnode_close(struct simnode *sn)
 	}
 	topics_close(&sn->sn_ts);
 	simrig_destroy(sn->sn_rig);
+	simlate_destroy(sn->sn_late);
 	free(sn);
 }

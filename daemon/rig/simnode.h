@@ -58,6 +58,12 @@ struct simnode_config {
 	double		sc_max_speed_mm_s;	/* no move faster */
 	struct simnode_fault sc_faults[SIMNODE_MAX_FAULTS];
 	int		sc_nfaults;
+	/*
+	 * Hardware-like: force and displacement written this long (wall
+	 * time) after simrig emits them, so after the states that count
+	 * them, as over a slow link (the contract allows 1 s, R21); 0: none.
+	 */
+	int64_t		sc_data_late_ns;
 	/* Contract breaks, for rigcheck's tests: simrig.h enum simrig_break. */
 	unsigned int	sc_breaks;
 	/*
