@@ -333,6 +333,7 @@ struct tc_rig {
 	double		pos[4];
 	uint64_t	done[4];
 	double		force_n;
+	int64_t		disp_row_ns;	/* the last field recorded */
 };
 
 /* The rig's state now, then the loop's tick with time complete there. */
@@ -651,12 +652,12 @@ test_retract_again_after_lapse(void **state)
 
 /*
  * A hardware rig whose data lag its states by lag_ns (the contract allows
- * 1 s, R21): states every 10 ms, the force up to lag_ns before them, and
- * complete time where the data are.
+ * 1 s, R21): states every 10 ms, the force up to lag_ns before them, the
+ * fields 100 ms later again, and complete time where the force is.
  */
 static void
 tc_advance_late(struct core *c, struct tc_rig *r, int64_t until_ns,
-    int64_t lag_ns, int64_t *force_t_ns)
+    int64_t lag_ns, int64_t *force_t_ns, struct core_trial_result *done)
 {
 	const struct core_fx	*fx;
 	size_t			 i, n;
@@ -665,10 +666,26 @@ tc_advance_late(struct core *c, struct tc_rig *r, int64_t until_ns,
 	while (r->t_ns < until_ns) {
 		r->t_ns += 10000000;
 		for (; *force_t_ns + 1000000 <= r->t_ns - lag_ns;
-		    *force_t_ns += 1000000)
+		    *force_t_ns += 1000000) {
 			core_on_force(c, r->seq++, *force_t_ns + 1000000,
 			    r->force_n, 0, 1);
+			/* fields at 10 Hz, 100 ms later still than force */
+			if ((*force_t_ns + 1000000) % 100000000 == 0 &&
+			    *force_t_ns >= 100000000) {
+				struct core_disp	df = { 0 };
+
+				df.cd_t_ns = *force_t_ns + 1000000 - 100000000;
+				df.cd_seq = (uint64_t)(df.cd_t_ns / 100000000);
+				core_on_disp(c, &df);
+			}
+		}
 		fx = core_effects(c, &n);
+		for (i = 0; i < n; i++)
+			if (fx[i].fx_kind == CORE_FX_TRIAL_FINISH &&
+			    fx[i].fx_result != NULL)
+				*done = *fx[i].fx_result;
+			else if (fx[i].fx_kind == CORE_FX_DISP_ROW)
+				r->disp_row_ns = fx[i].fx_disp->cd_t_ns;
 		for (i = 0; i < n; i++)
 			if (fx[i].fx_kind == CORE_FX_MOVE ||
 			    fx[i].fx_kind == CORE_FX_RETRACT)
@@ -687,8 +704,9 @@ tc_advance_late(struct core *c, struct tc_rig *r, int64_t until_ns,
 }
 
 /*
- * A hardware rig's force lags its states by 0.8 s: the trial still holds
- * every sample up to its end (it waits for them), and no sample after it.
+ * A hardware rig's data lag its states by 0.8 s: the trial still holds
+ * every force sample and field up to its end (it waits for them, and ends
+ * on the first after it, well before the 2 s bound), none after it.
  */
 static void
 test_hardware_end_waits_for_data(void **state)
@@ -696,8 +714,8 @@ test_hardware_end_waits_for_data(void **state)
 	struct core		*c = tc_new();
 	struct tc_rig		 r = { 0 };
 	struct core_cmd		 cmd;
-	const struct core_trial_result *res;
-	int64_t			 force_t = 0;
+	struct core_trial_result res = { 0 };
+	int64_t			 force_t = 0, end_ns = 0;
 	char			 d[256];
 
 	(void)state;
@@ -707,20 +725,22 @@ test_hardware_end_waits_for_data(void **state)
 	cmd.cc_kind = CORE_CMD_SAMPLE;
 	snprintf(cmd.cc_sample_id, sizeof(cmd.cc_sample_id), "G7");
 	assert_int_equal(core_command(c, &cmd, d, sizeof(d)), CORE_R_DONE);
-	tc_advance_late(c, &r, 1000000000, 800000000, &force_t);
+	tc_advance_late(c, &r, 1000000000, 800000000, &force_t, &res);
 	assert_int_not_equal(c->co_trial.tr_state, CORE_T_LOADING);
 	/* the retraction done, its data still on the way: not ended yet */
-	while (c->co_nresults == 0 && r.t_ns < 20000000000) {
-		tc_advance_late(c, &r, r.t_ns + 10000000, 800000000, &force_t);
-		if (c->co_trial.tr_state == CORE_T_RETRACT &&
-		    c->co_trial.tr_end_wait_ns != 0)
-			assert_true(force_t <= c->co_trial.tr_end_wait_ns);
+	while (res.cr_expected == 0 && r.t_ns < 20000000000) {
+		tc_advance_late(c, &r, r.t_ns + 10000000, 800000000, &force_t,
+		    &res);
+		if (c->co_trial.tr_end_wait_ns != 0)
+			end_ns = c->co_trial.tr_end_wait_ns;
 	}
-	assert_int_equal(c->co_nresults, 1);
-	res = &c->co_results[0];
-	assert_true(res->cr_expected > 1000);
-	assert_int_equal(res->cr_n_force, res->cr_expected);
-	assert_true(res->cr_complete);
+	assert_true(end_ns > 0);
+	assert_true(r.t_ns - end_ns < 1000000000);
+	/* the last field recorded is the trial's last 100 ms mark */
+	assert_int_equal(r.disp_row_ns, end_ns - end_ns % 100000000);
+	assert_true(res.cr_expected > 1000);
+	assert_int_equal(res.cr_n_force, res.cr_expected);
+	assert_true(res.cr_complete);
 	tc_free(c);
 }
 

@@ -49,9 +49,15 @@
 #define CORE_NAN_RUN		10		/* non-finite readings in a row: blind */
 #define CORE_STATE_NS		INT64_C(100000000)	/* states recorded at 10 Hz */
 #define CORE_PREFLIGHT_RETRY_NS	INT64_C(1000000000)	/* monotonic */
-/* A hardware rig's samples arrive within 1 s of their state (contract R21). */
-#define CORE_END_WAIT_NS	INT64_C(1000000000)	/* rig time */
+/*
+ * A trial's last data from a hardware rig: a batch written up to 1 s after
+ * its first sample (R17), arriving up to 1 s after that (R21).
+ */
+#define CORE_END_WAIT_NS	INT64_C(2000000000)	/* rig time */
 #define CORE_MAX_TRIALS		(CAMPAIGN_REPEATS_MAX * CAMPAIGN_MAX_METHODS * 2)
+
+#define CORE_END_FORCE		0x01	/* tr_end_need: a force sample after the end */
+#define CORE_END_DISP		0x02	/* ... a displacement field after it */
 
 /* What a trial's data showed: stored in trials.flags. */
 #define CORE_F_NAN		0x01	/* NaN or infinite force refused */
@@ -362,10 +368,12 @@ struct core_trial {
 	int64_t			 tr_t_retract_ns, tr_t_end_ns;
 	/*
 	 * A hardware rig's retraction done at this rig time (0: none), its
-	 * force up to it not all in yet: the trial ends once it is, or at a
-	 * state CORE_END_WAIT_NS later (core_trial.c trial_retract_done()).
+	 * data up to it not all in yet (tr_end_need: CORE_END_FORCE,
+	 * CORE_END_DISP): the trial ends once they are, or at a state
+	 * CORE_END_WAIT_NS later (core_trial.c trial_retract_done()).
 	 */
 	int64_t			 tr_end_wait_ns;
+	unsigned int		 tr_end_need;
 	int64_t			 tr_start_mono_ns;	/* began expecting data */
 	double			 tr_tare_sum;
 	int64_t			 tr_tare_n;
@@ -444,6 +452,7 @@ struct core {
 	uint64_t		 co_cmd_id;		/* last command id given */
 	double			 co_last_force_n;	/* raw */
 	int64_t			 co_last_force_t_ns;
+	int64_t			 co_last_disp_t_ns;	/* the newest field's */
 	/* safety */
 	int			 co_latched;
 	char			 co_latch_reason[160];

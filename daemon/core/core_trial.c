@@ -846,20 +846,26 @@ core_trial_flush(struct core *c)
 
 /*
  * The retraction is done at t_ns: the trial ends there.  A hardware rig's
- * data reach the core as they come, and its force up to t_ns may still be
- * on its way (a state's samples arrive within 1 s of it, contract R21; a
- * batch of 1000 is written up to 1 s after its first sample): the trial
- * waits for them, until a sample stamped after t_ns, complete time at
- * t_ns, or a state CORE_END_WAIT_NS later.  A simulated rig's data reach
- * the core in time order, complete: it ends at once.
+ * data reach the core as they come, and its data up to t_ns may still be
+ * on their way (a batch of force is written up to 1 s after its first
+ * sample, R17, and arrives up to 1 s after its state, R21): the trial
+ * waits for a force sample and a displacement field stamped after t_ns
+ * (so every one before is in: each stream comes in order), or a state
+ * CORE_END_WAIT_NS later.  What comes after t_ns is not the trial's.  A
+ * simulated rig's data reach the core in time order, complete: it ends
+ * at once.
  */
 static void
 trial_retract_done(struct core *c, int64_t t_ns)
 {
 	struct core_trial	*t = &c->co_trial;
 
-	if (c->co_rig_hardware && c->co_last_force_t_ns < t_ns &&
-	    c->co_complete_ns < t_ns) {
+	t->tr_end_need = 0;
+	if (c->co_rig_hardware && c->co_last_force_t_ns <= t_ns)
+		t->tr_end_need |= CORE_END_FORCE;
+	if (c->co_rig_hardware && c->co_last_disp_t_ns <= t_ns)
+		t->tr_end_need |= CORE_END_DISP;
+	if (t->tr_end_need != 0) {
 		t->tr_end_wait_ns = t_ns;
 		return;
 	}
@@ -877,6 +883,24 @@ trial_end_wait_over(struct core *c)
 	(void)core_trial_fsm(c, CORE_TE_RETRACT_DONE, t_ns);
 }
 
+/*
+ * Data stamped t_ns came while the trial waits for its end: what of it is
+ * in now (need, one of CORE_END_*), and the trial ends once all is.
+ * @retval 1 after the end: not the trial's
+ */
+static int
+trial_end_data(struct core *c, int64_t t_ns, unsigned int need)
+{
+	struct core_trial	*t = &c->co_trial;
+
+	if (t->tr_end_wait_ns == 0 || t_ns <= t->tr_end_wait_ns)
+		return 0;
+	t->tr_end_need &= ~need;
+	if (t->tr_end_need == 0)
+		trial_end_wait_over(c);
+	return 1;
+}
+
 void
 core_on_force(struct core *c, uint64_t seq, int64_t t_ns, double force_n,
     int64_t rx_ns, int64_t src)
@@ -889,10 +913,8 @@ core_on_force(struct core *c, uint64_t seq, int64_t t_ns, double force_n,
 
 	c->co_last_force_t_ns = t_ns;
 	c->co_last_force_n = force_n;
-	if (t->tr_end_wait_ns != 0 && t_ns > t->tr_end_wait_ns) {
-		trial_end_wait_over(c);		/* all up to the end is in */
+	if (trial_end_data(c, t_ns, CORE_END_FORCE))
 		return;
-	}
 	if (!t->tr_recording || (first && t_ns <= t->tr_t_start_ns))
 		return;
 	k = interlock_classify(first, t->tr_last_seq, t->tr_last_t_ns, seq,
@@ -981,6 +1003,9 @@ core_on_disp(struct core *c, const struct core_disp *d)
 	int			 i;
 
 	core_trial_flush(c);
+	c->co_last_disp_t_ns = d->cd_t_ns;
+	if (trial_end_data(c, d->cd_t_ns, CORE_END_DISP))
+		return;
 	if (!t->tr_recording || d->cd_t_ns <= t->tr_t_start_ns)
 		return;
 	if (c->co_ndisp == c->co_dispcap) {
@@ -1249,10 +1274,6 @@ core_trial_tick(struct core *c, int advanced)
 	int64_t			 t_ns = c->co_complete_ns;
 	char			 why[160];
 
-	if (t->tr_end_wait_ns != 0 && t_ns >= t->tr_end_wait_ns) {
-		trial_end_wait_over(c);		/* complete time: all is in */
-		return;
-	}
 	if (!advanced && t->tr_state != CORE_T_PREFLIGHT)
 		return;
 	switch (t->tr_state) {
