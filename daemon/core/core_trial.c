@@ -684,6 +684,8 @@ core_trial_fsm(struct core *c, enum core_trial_event ev, int64_t t_ns)
 	}
 	t->tr_state = tt->to;
 	t->tr_transitions++;
+	if (tt->to != CORE_T_RETRACT)
+		t->tr_end_wait_ns = 0;	/* a fault ends the end's wait too */
 	/*
 	 * Leaving a state in which the rig is given no time: the silence
 	 * watch counts from now, not from the last sample before the wait.
