@@ -4,7 +4,7 @@
 # the latch clause R14 sees the interlock trip in the gel), and against
 # probesim breaking the contract (--break) it fails, naming the clause each
 # break violates.  Three checks run at a time, each on its own DDS domain
-# (200-206, this test's range).  A run whose failures are all void (exit 3:
+# (200-206 and 208, this test's range).  A run whose failures are all void (exit 3:
 # rigcheck itself stalled on a loaded host) is run once more.
 set -eu
 . "$(dirname "$0")/lib.sh"
@@ -64,8 +64,10 @@ if [ -z "${PROBED_TEST_SANITIZERS:-}" ]; then
 	check 204 R8 travel & b=$!; pids="$pids $b"
 	check 205 R16 staterate & c=$!; pids="$pids $c"
 	wait "$a"; wait "$b"; wait "$c"
-	check 206 R13 watchdog
-	doms="$doms 203 204 205 206"
+	check 206 R13 watchdog & a=$!; pids="$pids $a"
+	check 208 R17 batch & b=$!; pids="$pids $b"
+	wait "$a"; wait "$b"
+	doms="$doms 203 204 205 206 208"
 fi
 
 bad=0

@@ -72,7 +72,8 @@ probesim_usage(FILE *out)
 	    "                  completed (completed_cmd_id never set), backwards\n"
 	    "                  (every 10th state 150 ms in the past), travel\n"
 	    "                  (moves beyond --max-travel run), staterate (states\n"
-	    "                  every 200 ms), watchdog (none); may be repeated\n"
+	    "                  every 200 ms), watchdog (none), batch (force\n"
+	    "                  written 999 samples at a time); may be repeated\n"
 	    "  --verbose       log more\n"
 	    "  --help          print this help and exit\n");
 }

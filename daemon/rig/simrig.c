@@ -75,7 +75,8 @@ static const char *const simrig_fault_names[SIMRIG_F_N] = {
 };
 
 const char *const simrig_break_names[SIMRIG_B_N] = {
-	"retract", "completed", "backwards", "travel", "staterate", "watchdog"
+	"retract", "completed", "backwards", "travel", "staterate", "watchdog",
+	"batch"
 };
 
 int
@@ -118,6 +119,7 @@ struct simrig {
 	struct simrig_force	 rg_batch[SIMRIG_BATCH_MAX];
 	uint32_t		 rg_nbatch;
 	uint64_t		 rg_force_seq;
+	uint64_t		 rg_force_written;	/* seq next after those written */
 	uint64_t		 rg_disp_seq;
 	int64_t			 rg_state_t_ns;		/* last state published */
 	uint64_t		 rg_nstates;		/* states published */
@@ -162,7 +164,11 @@ simrig_flush_force(struct simrig *r, const struct simrig_sink *sk)
 
 	if (n == 0)
 		return 0;
+	/* (7): a bridge that writes a message only when it is full */
+	if (r->rg_cfg.cf_breaks & SIMRIG_B_BATCH && n < SIMRIG_BATCH_MAX - 1)
+		return 0;
 	r->rg_nbatch = 0;
+	r->rg_force_written = r->rg_batch[n - 1].fs_seq + 1;
 	if (simrig_has_fault(r, SIMRIG_F_NOSTART))
 		return 0;	/* the stream that never starts */
 	return sk->sk_force(sk->sk_arg, r->rg_batch, n);
@@ -215,7 +221,9 @@ simrig_get_state(const struct simrig *r, struct simrig_state *ss)
 	}
 	ss->ss_last_cmd_id = r->rg_last_cmd_id;
 	ss->ss_session = r->rg_session;
-	ss->ss_force_seq_next = r->rg_force_seq;
+	/* (7): batched, a state counts only what was written */
+	ss->ss_force_seq_next = r->rg_cfg.cf_breaks & SIMRIG_B_BATCH ?
+	    r->rg_force_written : r->rg_force_seq;
 	ss->ss_disp_seq_next = r->rg_disp_seq;
 }
 

@@ -151,7 +151,8 @@ enum simrig_break {
 	SIMRIG_B_TRAVEL = 1 << 3,	/* moves beyond max_travel_mm run */
 	SIMRIG_B_STATERATE = 1 << 4,	/* states every 200 ms, not 100 */
 	SIMRIG_B_WATCHDOG = 1 << 5,	/* no heartbeat watchdog */
-	SIMRIG_B_N = 6			/* how many */
+	SIMRIG_B_BATCH = 1 << 6,	/* force written in full batches only */
+	SIMRIG_B_N = 7			/* how many */
 };
 
 /* The names of the bits above, in bit order ("retract", ...). */

@@ -51,6 +51,8 @@
 #include "rig.h"
 #include "topics.h"
 
+/* A ForceBatch spans less than the topic's 250 ms deadline (R17). */
+#define RC_FORCE_SPAN_NS	INT64_C(250000000)
 #define RC_NSEG		probe_NSEG
 #define RC_ALL_SEGS	((1u << RC_NSEG) - 1)
 #define RC_MS		INT64_C(1000000)
@@ -369,6 +371,15 @@ rc_on_force(struct rigcheck *rc, const probe_ForceBatch *fb)
 	if (fb->samples._length > probe_FORCE_BATCH_MAX)
 		rc_violate(rc, RC_S_FORCE_RATE, "a ForceBatch of %u samples "
 		    "(at most %d)", fb->samples._length, probe_FORCE_BATCH_MAX);
+	/* the 250 ms deadline: a message at least that often */
+	if (fb->samples._length > 1 && fb->samples._buffer[
+	    fb->samples._length - 1].t_ns - fb->samples._buffer[0].t_ns >=
+	    RC_FORCE_SPAN_NS)
+		rc_violate(rc, RC_S_FORCE_RATE, "a ForceBatch spanning %.0f ms "
+		    "of rig time (the topic's 250 ms deadline wants a message "
+		    "at least every 250 ms)", (double)(fb->samples._buffer[
+		    fb->samples._length - 1].t_ns - fb->samples._buffer[0].t_ns) *
+		    1e-6);
 	for (i = 0; i < fb->samples._length; i++) {
 		fs = &fb->samples._buffer[i];
 		if (rc->rc_nforce == 0) {
@@ -1570,7 +1581,8 @@ static const struct rc_clause rc_clauses[] = {
 	{ "R14", "safety latch and CMD_ACK_SAFETY", rc_c_latch },
 	{ "R15", "a new daemon session", rc_c_new_session },
 	{ "R16", "SegmentState every 100 ms of rig time", rc_c_state_rate },
-	{ "R17", "force at 1 kHz, batches of at most 1000", rc_c_force_rate },
+	{ "R17", "force at 1 kHz, batches of at most 1000 and 250 ms",
+	    rc_c_force_rate },
 	{ "R18", "displacement at 10 Hz", rc_c_disp_rate },
 	{ "R19", "sequence numbers +1, no gap, no reset", rc_c_seq },
 	{ "R20", "rig time never goes backwards", rc_c_time },
