@@ -12,7 +12,8 @@
 #    waits for its sample, and again in mid-insertion: the same probed
 #    (never restarted) completes the campaign, no trial faults as "stuck".
 # 3. The rig's data arrive 0.8 s of rig time after the states that count
-#    them (probesim --data-late): every trial complete up to its end.
+#    them (probesim --data-late), its clock from the Unix epoch
+#    (--clock-origin now): every trial complete up to its end.
 set -eu
 . "$(dirname "$0")/lib.sh"
 DOMAIN=207
@@ -164,13 +165,17 @@ consistent 2
 
 echo "== the rig's data come 200 ms after the states that count them"
 # a slow link: at pace 4 that is 0.8 s of rig time (R21 allows 1 s); each
-# trial must still hold every sample up to its end, and the clock go on
+# trial must still hold every sample up to its end, and the clock go on;
+# and the rig's clock counts from the Unix epoch, as a bridge's may
 kill "$SIM"; wait "$SIM" 2>/dev/null || true
-start_sim SIM --hardware-like --pace 4 --data-late 200 --seed 33
+start_sim SIM --hardware-like --pace 4 --data-late 200 --clock-origin now \
+    --seed 33
 api POST /campaigns "$STALL" >/dev/null
 [ "$CODE" = 201 ] || fail "submit: $CODE"
 run_campaign 3 240
 [ "$(q "SELECT count(*) FROM trials WHERE campaign_id = 3 AND
     status = 'completed'")" = 2 ] || fail "campaign 3: not 2 completed trials"
 consistent 3
+[ "$(q "SELECT min(t_start_ns) > 1000000000000000000 FROM trials WHERE
+    campaign_id = 3")" = 1 ] || fail "campaign 3: not on the epoch clock"
 echo "rig_campaigns: ok"

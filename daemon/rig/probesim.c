@@ -12,6 +12,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <time.h>
 
 #include "args.h"
 #include "log.h"
@@ -57,6 +58,9 @@ probesim_usage(FILE *out)
 	    "                  MS ms of wall time after the states that count\n"
 	    "                  them, as over a slow link (the contract allows\n"
 	    "                  up to 1 s of rig time, R21; at most 5000)\n"
+	    "  --clock-origin S (with --hardware-like) the rig's clock starts at S\n"
+	    "                  seconds (a bridge may count from any epoch, e.g.\n"
+	    "                  the Unix epoch: --clock-origin now); default 0\n"
 	    "  --force-limit N rig-side safety latch above N newtons (default 5)\n"
 	    "  --max-travel MM refuse targets beyond MM (default 88.2, at most 130)\n"
 	    "  --max-lead MM   refuse a segment leading another by more than MM\n"
@@ -92,6 +96,7 @@ main(int argc, char **argv)
 		{ "dds-peer", required_argument, NULL, 'P' },
 		{ "hardware-like", no_argument, NULL, 'H' },
 		{ "data-late", required_argument, NULL, 'D' },
+		{ "clock-origin", required_argument, NULL, 'O' },
 		{ "force-limit", required_argument, NULL, 'F' },
 		{ "max-travel", required_argument, NULL, 'T' },
 		{ "max-lead", required_argument, NULL, 'L' },
@@ -148,6 +153,22 @@ main(int argc, char **argv)
 		case 'H':
 			sc.sc_hardware_like = 1;
 			break;
+		case 'O':
+			if (strcmp(optarg, "now") == 0) {
+				struct timespec	ts;
+
+				clock_gettime(CLOCK_REALTIME, &ts);
+				sc.sc_clock0_ns = (int64_t)ts.tv_sec * 1000000000;
+			} else {
+				double	s0 = args_pos("probesim", "clock-origin",
+				    optarg);
+
+				if (s0 > 4e9)	/* room for the run: int64 ns */
+					args_die("probesim", "--clock-origin: "
+					    "at most 4e9 s");
+				sc.sc_clock0_ns = (int64_t)(s0 * 1e9);
+			}
+			break;
 		case 'D':
 			sc.sc_data_late_ns = (int64_t)args_u64("probesim",
 			    "data-late", optarg, 5000) * 1000000;
@@ -200,6 +221,9 @@ main(int argc, char **argv)
 	if (sc.sc_data_late_ns > 0 && !sc.sc_hardware_like)
 		args_die("probesim", "--data-late needs --hardware-like (a "
 		    "lock-step rig's data come with its grant)");
+	if (sc.sc_clock0_ns != 0 && !sc.sc_hardware_like)
+		args_die("probesim", "--clock-origin needs --hardware-like (a "
+		    "lock-step rig's clock is the daemon's grants')");
 	log_init(sc.sc_verbose ? LOG_L_DEBUG : LOG_L_INFO, "probesim");
 	sc.sc_stop_signal = &probesim_signalled;
 	if (simnode_open(&node, &sc, err, sizeof(err)) == -1) {

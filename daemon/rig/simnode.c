@@ -180,7 +180,7 @@ simnode_write_force(struct simnode *sn, const struct simrig_force *fs,
 	memset(&fb, 0, sizeof(fb));
 	snprintf(fb.rig_id, sizeof(fb.rig_id), "%s", sn->sn_cfg.sc_rig_id);
 	for (i = 0; i < n; i++) {
-		sn->sn_batch[i].t_ns = fs[i].fs_t_ns;
+		sn->sn_batch[i].t_ns = fs[i].fs_t_ns + sn->sn_cfg.sc_clock0_ns;
 		sn->sn_batch[i].seq = fs[i].fs_seq;
 		sn->sn_batch[i].force_n = fs[i].fs_force_n;
 	}
@@ -203,7 +203,7 @@ simnode_write_disp(struct simnode *sn, const struct simrig_disp *d)
 
 	memset(&df, 0, sizeof(df));
 	snprintf(df.rig_id, sizeof(df.rig_id), "%s", sn->sn_cfg.sc_rig_id);
-	df.t_ns = d->df_t_ns;
+	df.t_ns = d->df_t_ns + sn->sn_cfg.sc_clock0_ns;
 	df.seq = d->df_seq;
 	memcpy(df.x_mm, d->df_x_mm, sizeof(df.x_mm));
 	memcpy(df.y_mm, d->df_y_mm, sizeof(df.y_mm));
@@ -224,7 +224,7 @@ simnode_put_state(void *arg, const struct simrig_state *st)
 
 	memset(&ss, 0, sizeof(ss));
 	snprintf(ss.rig_id, sizeof(ss.rig_id), "%s", sn->sn_cfg.sc_rig_id);
-	ss.t_ns = st->ss_t_ns;
+	ss.t_ns = st->ss_t_ns + sn->sn_cfg.sc_clock0_ns;
 	for (s = 0; s < probe_NSEG; s++) {
 		ss.position_mm[s] = st->ss_position_mm[s];
 		ss.velocity_mm_s[s] = st->ss_velocity_mm_s[s];
@@ -285,7 +285,7 @@ simnode_put_status(void *arg, const struct simrig_status *st)
 	memset(&rs, 0, sizeof(rs));
 	snprintf(rs.rig_id, sizeof(rs.rig_id), "%s", sn->sn_cfg.sc_rig_id);
 	rs.kind = st->st_hardware ? probe_RIG_HARDWARE : probe_RIG_SIMULATED;
-	rs.t_ns = st->st_t_ns;
+	rs.t_ns = st->st_t_ns + sn->sn_cfg.sc_clock0_ns;
 	rs.sample_loaded = st->st_sample_loaded != 0;
 	snprintf(rs.sample_id, sizeof(rs.sample_id), "%s", st->st_sample_id);
 	rs.last_cmd_id = st->st_last_cmd_id;

@@ -64,6 +64,12 @@ struct simnode_config {
 	 * them, as over a slow link (the contract allows 1 s, R21); 0: none.
 	 */
 	int64_t		sc_data_late_ns;
+	/*
+	 * Hardware-like: the rig's clock reads this much at its start (a
+	 * bridge may count from any epoch: contract, "Conventions"); 0 by
+	 * default.  Added to every t_ns the rig writes.
+	 */
+	int64_t		sc_clock0_ns;
 	/* Contract breaks, for rigcheck's tests: simrig.h enum simrig_break. */
 	unsigned int	sc_breaks;
 	/*
