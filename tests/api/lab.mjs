@@ -37,8 +37,10 @@ try {
 	const ids = await page.$$eval("#rigs tbody tr td:first-child", (c) => c.map((x) => x.textContent));
 	if (ids.join(",") !== "a,b,c") fail("rig rows: " + ids.join(","));
 
+	// 10 trials a rig (about 55 s at pace 20): still running when the stop
+	// is clicked however slowly the steps before it ran (a sanitizer build)
 	step("a campaign submitted from the page runs on every rig");
-	await page.fill("#campaign-json", JSON.stringify({ name: "lab page", repeats: 3,
+	await page.fill("#campaign-json", JSON.stringify({ name: "lab page", repeats: 30,
 		methods: [{ method: "direct", speed_mm_s: 1 }] }));
 	await page.click("#submit");
 	const inside = async () => (await rigs()).every((r) => r.phase === "insert" && r.probe_mm > 3);
