@@ -66,6 +66,8 @@
 #define LOOP_STALL_NS		INT64_C(500000000)	/* (5): a turn this late */
 #define LOOP_STALL_GRACE_NS	INT64_C(1000000000)	/* (5): judged after */
 #define LOOP_LAB_WAIT		DDS_MSECS(2)	/* loop_wait(): a lab's nap */
+/* (1): a hardware rig's state's data this overdue (R21 says 1 s) are lost */
+#define LOOP_DATA_LAG_NS	INT64_C(1500000000)
 #define LOOP_SETTLE_NS		INT64_C(2000000000)	/* --rig '*': who else comes */
 
 static void		loop_stall(struct probed_rig *, int64_t);
@@ -1116,6 +1118,38 @@ loop_advance(struct probed_rig *pr, struct core_tick *tk)
 
 	while (n < lk->lk_npend && lk->lk_force_next >= lk->lk_pend[n].pd_force &&
 	    lk->lk_disp_next >= lk->lk_pend[n].pd_disp) {
+		if (lk->lk_pend[n].pd_t_ns > lk->lk_complete_ns)
+			lk->lk_complete_ns = lk->lk_pend[n].pd_t_ns;
+		lk->lk_lag_told = 0;
+		n++;
+	}
+	/*
+	 * A hardware rig's state whose data did not come LOOP_DATA_LAG_NS of
+	 * rig time later (R21: 1 s) counts data that will never come (a
+	 * bridge that counts what it dropped): waiting would stop the clock,
+	 * and every timer of the trial with it, for good.  Time goes on
+	 * without them; what never comes is a gap in the trial's data.
+	 */
+	while (lk->lk_rig_hardware && n + 1 < lk->lk_npend &&
+	    lk->lk_pend[lk->lk_npend - 1].pd_t_ns - lk->lk_pend[n].pd_t_ns >
+	    LOOP_DATA_LAG_NS) {
+		if (!lk->lk_lag_told) {
+			char	detail[200];
+
+			lk->lk_lag_told = 1;
+			snprintf(detail, sizeof(detail), "the state at %.3f s "
+			    "counts force samples below seq %" PRIu64 " and "
+			    "fields below %" PRIu64 "; below %" PRIu64 " and %"
+			    PRIu64 " came within %.1f s (contract R21: 1 s): "
+			    "time goes on without the rest",
+			    (double)lk->lk_pend[n].pd_t_ns * 1e-9,
+			    lk->lk_pend[n].pd_force, lk->lk_pend[n].pd_disp,
+			    lk->lk_force_next, lk->lk_disp_next,
+			    (double)LOOP_DATA_LAG_NS * 1e-9);
+			log_warnx("rig: %s", detail);
+			loop_event(pr, lk->lk_pend[n].pd_t_ns,
+			    VOCAB_EV_FORCE_GAP, detail);
+		}
 		if (lk->lk_pend[n].pd_t_ns > lk->lk_complete_ns)
 			lk->lk_complete_ns = lk->lk_pend[n].pd_t_ns;
 		n++;

@@ -152,6 +152,7 @@ struct probed_link {
 		uint64_t	 pd_force, pd_disp;	/* *_seq_next */
 	}		 lk_pend[PROBED_PEND_MAX];
 	int		 lk_npend;
+	int		 lk_lag_told;		/* a state's data overdue: said so */
 	int64_t		 lk_nforce;		/* received since start-up */
 	int64_t		 lk_force_lost;		/* seqs missing, since start-up */
 	int64_t		 lk_last_rx_mono;	/* monotonic ns of the last force batch */

@@ -14,6 +14,9 @@
 # 3. The rig's data arrive 0.8 s of rig time after the states that count
 #    them (probesim --data-late), its clock from the Unix epoch
 #    (--clock-origin now): every trial complete up to its end.
+# 4. A bridge whose states count data that never come (--break
+#    overcount): the campaign completes all the same, and an event says
+#    why its clock went on.
 set -eu
 . "$(dirname "$0")/lib.sh"
 DOMAIN=207
@@ -178,4 +181,16 @@ run_campaign 3 240
 consistent 3
 [ "$(q "SELECT min(t_start_ns) > 1000000000000000000 FROM trials WHERE
     campaign_id = 3")" = 1 ] || fail "campaign 3: not on the epoch clock"
+
+echo "== a bridge whose states count data that never come (--break overcount)"
+# waiting for them would stop the daemon's clock, and the trial with it,
+# for good: time goes on after 1.5 s of rig time, and the daemon says why
+kill "$SIM"; wait "$SIM" 2>/dev/null || true
+start_sim SIM --hardware-like --pace 4 --break overcount --seed 34
+api POST /campaigns "$STALL" >/dev/null
+[ "$CODE" = 201 ] || fail "submit: $CODE"
+run_campaign 4 240
+[ "$(q "SELECT count(*) FROM events WHERE kind = 'force_gap' AND
+    detail LIKE '%contract R21%'")" -gt 0 ] ||
+	fail "no event says the rig's states count data that never came"
 echo "rig_campaigns: ok"

@@ -4,7 +4,7 @@
 # the latch clause R14 sees the interlock trip in the gel), and against
 # probesim breaking the contract (--break) it fails, naming the clause each
 # break violates.  Three checks run at a time, each on its own DDS domain
-# (200-206 and 208, this test's range).  A run whose failures are all void (exit 3:
+# (200-206, 208 and 209, this test's range).  A run whose failures are all void (exit 3:
 # rigcheck itself stalled on a loaded host) is run once more.
 set -eu
 . "$(dirname "$0")/lib.sh"
@@ -66,8 +66,9 @@ if [ -z "${PROBED_TEST_SANITIZERS:-}" ]; then
 	wait "$a"; wait "$b"; wait "$c"
 	check 206 R13 watchdog & a=$!; pids="$pids $a"
 	check 208 R17 batch & b=$!; pids="$pids $b"
-	wait "$a"; wait "$b"
-	doms="$doms 203 204 205 206 208"
+	check 209 R21 overcount & c=$!; pids="$pids $c"
+	wait "$a"; wait "$b"; wait "$c"
+	doms="$doms 203 204 205 206 208 209"
 fi
 
 bad=0

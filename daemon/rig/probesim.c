@@ -77,7 +77,9 @@ probesim_usage(FILE *out)
 	    "                  (every 10th state 150 ms in the past), travel\n"
 	    "                  (moves beyond --max-travel run), staterate (states\n"
 	    "                  every 200 ms), watchdog (none), batch (force\n"
-	    "                  written 999 samples at a time); may be repeated\n"
+	    "                  written 999 samples at a time), overcount (states\n"
+	    "                  count 1e9 samples more than written, a counter\n"
+	    "                  from another origin); may be repeated\n"
 	    "  --verbose       log more\n"
 	    "  --help          print this help and exit\n");
 }

@@ -76,7 +76,7 @@ static const char *const simrig_fault_names[SIMRIG_F_N] = {
 
 const char *const simrig_break_names[SIMRIG_B_N] = {
 	"retract", "completed", "backwards", "travel", "staterate", "watchdog",
-	"batch"
+	"batch", "overcount"
 };
 
 int
@@ -224,6 +224,8 @@ simrig_get_state(const struct simrig *r, struct simrig_state *ss)
 	/* (7): batched, a state counts only what was written */
 	ss->ss_force_seq_next = r->rg_cfg.cf_breaks & SIMRIG_B_BATCH ?
 	    r->rg_force_written : r->rg_force_seq;
+	if (r->rg_cfg.cf_breaks & SIMRIG_B_OVERCOUNT)	/* what never comes */
+		ss->ss_force_seq_next += UINT64_C(1000000000);
 	ss->ss_disp_seq_next = r->rg_disp_seq;
 }
 
