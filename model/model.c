@@ -491,15 +491,25 @@ model_piv_state(const struct model *m, const struct gel_state *gs,
 {
 	const struct model_params	*p = &m->m_p;
 	const struct gel_const		*gc = &m->m_gc;
-	double				 q[NS], bb, x, r, qs, u, ac, t;
+	double				 q[NS], bb, x, r, qs, u, ac2, o;
 	double				 a = gc->gc_radius_m;
 	double				 rn = p->mp_near_radius_m;
 	double				 rw = p->mp_wall_radius_m;
-	int				 ia, row, side, k, s0;
+	int				 ia, row, side, k, s0, s;
 
 	for (ia = 0; ia < MODEL_PIV_AXIAL; ia++) {
 		x = p->mp_piv_x0_m + ia * p->mp_piv_dx_m;
 		gel_sample_at(gc, gs, x, q, &bb);
+		/*
+		 * The cavity's section at x: the four quarter sectors opened
+		 * to a x their opening, pi ac2 in all (m^2 / pi).  Every ring
+		 * of the incompressible tissue around it moves out by the
+		 * same area (r^2 - r0^2 = ac2), whichever quarter opened it.
+		 */
+		for (ac2 = 0, s = 0; s < NS; s++) {
+			o = model_open(gc, gs->gs_p[s], x) * a;
+			ac2 += o * o / NS;
+		}
 		for (row = 0; row < MODEL_PIV_ROWS; row++) {
 			side = row < MODEL_PIV_ROWS / 2 ? 0 : 1;
 			k = side == 0 ? MODEL_PIV_ROWS / 2 - 1 - row :
@@ -516,14 +526,7 @@ model_piv_state(const struct model *m, const struct gel_state *gs,
 			else
 				u = gs->gs_ubox;
 			x_m[ia][row] = u;
-			t = model_side(p, gs->gs_p[s0], gs->gs_p[s0 + 1]) - x;
-			ac = gc->gc_tip_m > 0 ? t / gc->gc_tip_m : (t > 0);
-			if (ac < 0)
-				ac = 0;
-			if (ac > 1)
-				ac = 1;
-			ac *= a;
-			y_m[ia][row] = (r - sqrt(fmax(0, r * r - ac * ac))) *
+			y_m[ia][row] = (r - sqrt(fmax(0, r * r - ac2))) *
 			    (1 - p->mp_y_split * model_side(p, gs->gs_ysp[ia][s0],
 			    gs->gs_ysp[ia][s0 + 1])) * (1 - gs->gs_ydr[ia][side]);
 		}

@@ -36,7 +36,6 @@ known: plateau_r1_13
 known: phases_r1
 known: gradient_d
 known: gradient_r1
-known: y_phases_r4
 known: wave_entry_r4
 known: wave_entry_r1
 known: onset_step_r4

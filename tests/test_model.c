@@ -463,6 +463,46 @@ test_model_piv_face(void **state)
 }
 
 /*
+ * Y is the cavity's section, whichever quarter opened it: with segment 0
+ * alone 10 mm past the sheet's first location (no split share, no
+ * drainage), both sides see a quarter of the probe's section,
+ * r - sqrt(r^2 - a^2 / 4) at rows 3 and 4 alike, where a light sheet
+ * facing segment 0 would have seen the whole cone on row 3 and nothing on
+ * row 4; with all four there, the whole section, r - sqrt(r^2 - a^2).
+ */
+static void
+test_model_y_cavity(void **state)
+{
+	struct model_params	 p;
+	struct model		*m;
+	double			 x[MODEL_PIV_AXIAL][MODEL_PIV_ROWS];
+	double			 y[MODEL_PIV_AXIAL][MODEL_PIV_ROWS];
+	double			 a, r;
+	int			 s;
+
+	(void)state;
+	model_params_default(&p);
+	p.mp_piv_x0_m = 10e-3;
+	p.mp_y_split = 0;
+	p.mp_y_drain = 0;
+	a = 0.5 * p.mp_probe_diam_m;
+	r = a + p.mp_piv_gap_m;
+	assert_non_null(m = model_create(&p, TEST_SEED));
+	assert_int_equal(model_move(m, 0, 0.02, 1e-3), 0);
+	assert_int_equal(model_run(m, 20000, NULL), 0);
+	model_piv(m, x, y);
+	assert_true(fabs(y[0][2] - (r - sqrt(r * r - 0.25 * a * a))) < 1e-9);
+	assert_true(fabs(y[0][3] - y[0][2]) < 1e-12);
+	for (s = 1; s < MODEL_NSEG; s++)
+		assert_int_equal(model_move(m, s, 0.02, 1e-3), 0);
+	assert_int_equal(model_run(m, 20000, NULL), 0);
+	model_piv(m, x, y);
+	assert_true(fabs(y[0][2] - (r - sqrt(r * r - a * a))) < 1e-9);
+	assert_true(fabs(y[4][3]) < 1e-12);
+	model_destroy(m);
+}
+
+/*
  * A model on the defaults with a Stribeck law (breakaway 1.1 x Coulomb, no
  * grip decay), one parameter set by name, its four segments sent to 30 mm
  * at 1 mm/s together.
@@ -688,6 +728,7 @@ main(void)
 		cmocka_unit_test(test_model_deterministic_seed),
 		cmocka_unit_test(test_model_sensor_range),
 		cmocka_unit_test(test_model_piv_face),
+		cmocka_unit_test(test_model_y_cavity),
 		cmocka_unit_test(test_model_static_hold),
 		cmocka_unit_test(test_model_rest_relaxation),
 		cmocka_unit_test(test_model_crack_opening),
