@@ -531,6 +531,13 @@ gel_step(const struct gel_const *gc, struct gel_work *w,
 				len = gel_overlap(i * h, (i + 1) * h, 0,
 				    fmin(p_new[s] - 0.5 * gc->gc_tip_m,
 				    b->gs_crack_m));
+			/*
+			 * The layer by the front wall: all its friction
+			 * (levels, rate term, stuck threshold) x the
+			 * sample's entry_scale, as if its area were.
+			 */
+			if (i < gc->gc_entry_i)
+				len *= gc->gc_entry_scale;
 			w->gw_len[ix] = len;
 			if (len <= 0) {
 				if (i < nact)

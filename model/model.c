@@ -136,6 +136,8 @@ model_gel_const(struct model *m)
 	gc->gc_grip_time_s = p->mp_grip_time_s;
 	gc->gc_static_hold = p->mp_static_hold;
 	gc->gc_fgrad = sm->ms_fgrad;
+	gc->gc_entry_scale = sm->ms_entry_scale;
+	gc->gc_entry_i = (int)floor(p->mp_entry_m / h + 0.5);
 	gc->gc_box_m = p->mp_box_len_m;
 	gc->gc_cut_n = sm->ms_cut_force_n;
 	gc->gc_cut_open_m = p->mp_cut_open_m;
@@ -227,6 +229,7 @@ model_new_sample(struct model *m, uint32_t index, struct model_sample *out)
 	sm->ms_indent_scale = rng_lognormal1(&r, p->mp_cv_indent);
 	/* A slope of +-3 SD at most: no level below a quarter of its mean. */
 	sm->ms_fgrad = p->mp_cv_fgrad * fmax(-3.0, fmin(3.0, rng_gauss(&r)));
+	sm->ms_entry_scale = rng_lognormal1(&r, p->mp_cv_entry);
 	rng_seed(&m->m_noise, m->m_seed, index, 1);
 	model_gel_const(m);
 	gel_state_reset(m->m_st[m->m_cur], m->m_gc.gc_nslice);

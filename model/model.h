@@ -43,6 +43,7 @@ struct model_sample {
 	double		ms_indent_scale;	/* surface stiffness, x the default */
 	double		ms_toughness_scale;	/* fracture toughness: cutting and puncture */
 	double		ms_fgrad;		/* interface levels' slope, front to far end */
+	double		ms_entry_scale;		/* friction within entry_m of the front wall, x the rest's */
 };
 
 /*

@@ -296,6 +296,8 @@ struct gel_const {
 	double	gc_grip_time_s;
 	double	gc_static_hold;		/* stuck threshold / F_brk, >= 1 */
 	double	gc_fgrad;		/* interface levels' slope over the box */
+	double	gc_entry_scale;	/* friction of the slices below gc_entry_i, x */
+	int	gc_entry_i;		/* first slice past entry_m from the front wall */
 	double	gc_box_m;		/* box length */
 	double	gc_cut_n;		/* per segment */
 	double	gc_cut_open_m;		/* crack opening length past puncture */

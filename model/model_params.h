@@ -78,6 +78,8 @@ struct model_params {
 	double	mp_rest_s;		/* their relaxation time at rest, s, [F] */
 	double	mp_cv_fgrad;		/* SD of the interface levels' slope along the box (front to far end), 1, [S] */
 	double	mp_cut_open_m;		/* the crack opens to full width over this much advance past puncture (0: at once), m, [S] */
+	double	mp_cv_entry;		/* of the friction within entry_m of the front wall, 1, [S] */
+	double	mp_entry_m;		/* that layer's depth from the front wall, m, [P] III.C / [S] */
 };
 
 /*

@@ -69,6 +69,8 @@ model_params_default(struct model_params *p)
 	p->mp_rest_s = 6.67342;
 	p->mp_cv_fgrad = 0;
 	p->mp_cut_open_m = 3.0e-3;
+	p->mp_cv_entry = 0.10;
+	p->mp_entry_m = 18.5e-3;
 }
 
 /* One row per field: its offset, the open lower bound, the upper bound. */
@@ -128,6 +130,8 @@ static const struct params_range {
 	R(mp_rest_s,		0,	1e6,	0),
 	R(mp_cv_fgrad,		0,	0.5,	1),
 	R(mp_cut_open_m,	0,	0.05,	1),
+	R(mp_cv_entry,		0,	0.5,	1),
+	R(mp_entry_m,		0,	1,	1),
 #undef R
 };
 

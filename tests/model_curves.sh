@@ -41,6 +41,4 @@ known: wave_entry_r1
 known: onset_step_r4
 known: hold_similar
 known: corr_d
-known: corr_r4
-known: corr_r1
 known: cv_r4_peak

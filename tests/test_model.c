@@ -560,6 +560,17 @@ test_model_static_hold(void **state)
 	assert_null(model_create(&p, TEST_SEED));
 }
 
+/* The defaults for a noise-free nominal sample (no spread, no noise). */
+static void
+test_params_nominal(struct model_params *p)
+{
+	model_params_default(p);
+	p->mp_cv_shear = p->mp_cv_relax = p->mp_cv_friction = 0;
+	p->mp_cv_cut = p->mp_cv_static = p->mp_cv_indent = 0;
+	p->mp_cv_entry = 0;
+	p->mp_sensor_err = p->mp_sensor_noise_n = 0;
+}
+
 /*
  * The crack opens over cut_open_m past puncture: the cutting force takes
  * over from the surface's indentation gradually.  A noise-free nominal
@@ -579,10 +590,7 @@ test_model_crack_opening(void **state)
 
 	(void)state;
 	for (i = 0; i < 2; i++) {
-		model_params_default(&p);
-		p.mp_cv_shear = p.mp_cv_relax = p.mp_cv_friction = 0;
-		p.mp_cv_cut = p.mp_cv_static = p.mp_cv_indent = 0;
-		p.mp_sensor_err = p.mp_sensor_noise_n = 0;
+		test_params_nominal(&p);
 		if (i == 0)
 			p.mp_cut_open_m = 0;
 		assert_non_null(m = model_create(&p, TEST_SEED));
@@ -602,6 +610,58 @@ test_model_crack_opening(void **state)
 	    "cutting %.4f N\n", rise[0], rise[1], cut);
 	assert_true(rise[0] > 0.8 * cut);
 	assert_true(rise[1] < 0.5 * rise[0]);
+}
+
+/*
+ * The layer by the front wall (entry_m) has its own friction level per
+ * sample (cv_entry), all of it: a noise-free nominal sample but for that
+ * layer (cv_entry 0.3), all four segments at 1 mm/s.  At 15 mm every
+ * contact lies in the layer, so the force moves by most of the layer's
+ * factor against the same sample without it (cv_entry 0); at 45 mm the
+ * deeper contacts, unchanged, carry most of it and the force moves by a
+ * smaller fraction.  An empty layer (entry_m 0) is the model without it,
+ * bit for bit.
+ */
+static void
+test_model_entry_layer(void **state)
+{
+	struct model_params	 p;
+	struct model		*m;
+	struct model_sample	 ms;
+	static double		 f[3][2000];
+	double			 fin[3], deep[3], sc = 1;
+	int			 i, s;
+
+	(void)state;
+	for (i = 0; i < 3; i++) {
+		test_params_nominal(&p);
+		p.mp_cv_entry = i == 0 ? 0 : 0.3;
+		if (i == 2)
+			p.mp_entry_m = 0;
+		assert_non_null(m = model_create(&p, TEST_SEED));
+		assert_int_equal(model_new_sample(m, 0, &ms), 0);
+		if (i == 1)
+			sc = ms.ms_entry_scale;
+		for (s = 0; s < MODEL_NSEG; s++)
+			assert_int_equal(model_move(m, s, 0.045, 1e-3), 0);
+		assert_int_equal(model_run(m, 13000, NULL), 0);
+		assert_int_equal(model_run(m, 2000, f[i]), 0);
+		fin[i] = f[i][1999];
+		assert_int_equal(model_run(m, 28000, NULL), 0);
+		assert_int_equal(model_run(m, 2000, f[i]), 0);
+		deep[i] = f[i][1999];
+		model_destroy(m);
+	}
+	print_message("entry scale %.3f: force at 15 mm %.4f -> %.4f N, "
+	    "at 45 mm %.4f -> %.4f N\n", sc, fin[0], fin[1], deep[0], deep[1]);
+	assert_true(fabs(sc - 1) > 0.05);
+	assert_true((fin[1] - fin[0]) / (fin[0] * (sc - 1)) > 0.5);
+	assert_true((fin[1] - fin[0]) / (fin[0] * (sc - 1)) < 1.1);
+	assert_true(fabs(deep[1] - deep[0]) > 0);
+	assert_true(fabs(deep[1] / deep[0] - 1) <
+	    0.7 * fabs(fin[1] / fin[0] - 1));
+	assert_true(fin[2] == fin[0] && deep[2] == deep[0]);
+	assert_memory_equal(f[0], f[2], sizeof(f[0]));
 }
 
 /*
@@ -729,6 +789,7 @@ main(void)
 		cmocka_unit_test(test_model_sensor_range),
 		cmocka_unit_test(test_model_piv_face),
 		cmocka_unit_test(test_model_y_cavity),
+		cmocka_unit_test(test_model_entry_layer),
 		cmocka_unit_test(test_model_static_hold),
 		cmocka_unit_test(test_model_rest_relaxation),
 		cmocka_unit_test(test_model_crack_opening),

@@ -727,7 +727,8 @@ calib_cost(const struct model_params *base, const double *u, double *r)
 	calib_to_params(u, &p);
 	if (calib_fit_nrep <= 1)	/* the nominal sample */
 		p.mp_cv_shear = p.mp_cv_relax = p.mp_cv_friction =
-		    p.mp_cv_cut = p.mp_cv_static = p.mp_cv_indent = 0;
+		    p.mp_cv_cut = p.mp_cv_static = p.mp_cv_indent =
+		    p.mp_cv_entry = 0;
 	if (model_params_check(&p, NULL) == -1 ||
 	    calib_campaign(&p, calib_fit_nrep, mean, sd) == -1) {
 		for (i = 0; i < (int)CALIB_NRES; i++)
