@@ -5,6 +5,7 @@
 and slip (the Levenberg-Marquardt fit of `calibrate -s` stalls on them).
 
     model_search.py CALIBRATE START_ARGS_FILE [-S seed ...] [-r rounds] [-H sd] [-g] [-R] [-O w]
+                    [-x name ...] [-j workers]
 
 START_ARGS_FILE holds `-p name=value` words (the starting set).  Each round
 tries every free parameter up and down by its step, two trials at a time
@@ -16,6 +17,9 @@ tests/default_campaign.sh checks (the reductions against direct within
 10 percentage points of the paper's, Table II's order between methods);
 the direct onset (7 +- 1 s) like a cell; the curve shapes' residuals of
 `calibrate` at a third of their weight.
+-x holds a parameter at its starting value (sixth pass: g_inf pinned
+above the creep the plateaus fail on); -j 1 runs one trial at a time (one
+heavy process on a shared machine; the default 2).
 Prints the best set as `-p` words after each round.  Every parameter
 stays inside its range (model/README.md) and 3% off either end.
 """
@@ -118,6 +122,7 @@ def clamp(k, v):
 def main():
     cal, start = sys.argv[1], sys.argv[2]
     seeds, rounds, i = [], 12, 3
+    pinned, workers = set(), 2
     while i < len(sys.argv):
         if sys.argv[i] == '-S':
             seeds.append(int(sys.argv[i + 1]))
@@ -125,6 +130,10 @@ def main():
             rounds = int(sys.argv[i + 1])
         elif sys.argv[i] == '-O':
             ONSET_W[0] = float(sys.argv[i + 1])
+        elif sys.argv[i] == '-x':
+            pinned.add(sys.argv[i + 1])
+        elif sys.argv[i] == '-j':
+            workers = int(sys.argv[i + 1])
         elif sys.argv[i] == '-H':
             HINGE[0] = float(sys.argv[i + 1])
         elif sys.argv[i] == '-g':
@@ -141,7 +150,9 @@ def main():
         if w == '-p':
             continue
         k, v = w.split('=')
-        if k in FREE:
+        if k in pinned:
+            fixed += ['-p', w]
+        elif k in FREE:
             p[k] = float(v)
         elif k == 'breakaway_pa':
             p['static_ratio'] = float(v)
@@ -157,7 +168,7 @@ def main():
 
     best = cost(p)
     print('start cost %.3f' % best, flush=True)
-    with cf.ThreadPoolExecutor(max_workers=2) as ex:
+    with cf.ThreadPoolExecutor(max_workers=workers) as ex:
         for r in range(rounds):
             moved = 0
             for k in list(p):
