@@ -36,12 +36,9 @@ known: plateau_r1_13
 known: phases_r1
 known: gradient_d
 known: gradient_r1
-known: y_phases_r4
 known: wave_entry_r4
 known: wave_entry_r1
 known: onset_step_r4
 known: hold_similar
 known: corr_d
-known: corr_r4
-known: corr_r1
 known: cv_r4_peak
