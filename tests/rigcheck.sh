@@ -4,8 +4,10 @@
 # the latch clause R14 sees the interlock trip in the gel), and against
 # probesim breaking the contract (--break) it fails, naming the clause each
 # break violates.  Three checks run at a time, each on its own DDS domain
-# (200-206, 208 and 209, this test's range).  A run whose failures are all void (exit 3:
-# rigcheck itself stalled on a loaded host) is run once more.
+# (200-206, 208 and 209, this test's range).  A run whose failures are all
+# void (exit 3: rigcheck itself stalled on a loaded host), or that found no
+# rig at all (R1: no writer matched, every other clause skipped), is run
+# once more.
 set -eu
 . "$(dirname "$0")/lib.sh"
 
@@ -25,6 +27,10 @@ check() {
 		kill "$_sim" 2>/dev/null || true
 		wait "$_sim" 2>/dev/null || true
 		[ "$_rc" = 3 ] && [ "$_try" = 1 ] && continue	# void: again
+		# no rig found in 10 s (once in a whole suite on a busy host):
+		# every clause skipped, nothing was tested; once more
+		grep -q '^FAIL R1 .*no writer matched' "$T/rigcheck-$_d.out" &&
+		    [ "$_try" = 1 ] && continue
 		break
 	done
 	if [ -z "$_c" ]; then
