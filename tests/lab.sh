@@ -152,7 +152,9 @@ start_sim SB --rig b --seed 32 --pace 20
 start_sim SC --rig c --seed 33 --pace 20
 start_daemon_any --rig a,b,c
 wait_rigs 60 'len(rigs) == 3 and all(r["kind"] for r in rigs.values())'
-submit '{"name":"stop","methods":[{"method":"direct","speed_mm_s":1}],"repeats":3}'
+# 10 trials a rig (about 55 s each at pace 20): every rig is still inserting
+# when the slowest to be found starts, however late a loaded host makes it
+submit '{"name":"stop","methods":[{"method":"direct","speed_mm_s":1}],"repeats":30}'
 wait_rigs 120 'all(r["phase"] == "insert" and r["probe_mm"] > 5 for r in rigs.values())'
 # The submitted campaign's pause and resume reach every rig's share.
 api POST "/campaigns/$id/pause" >"$T/pause.json"
