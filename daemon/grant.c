@@ -33,6 +33,13 @@
  *     gets what is held at once: a stop must never wait for a window
  *     that will not end.  A rig that restarted gets none of it: it was
  *     meant for the old incarnation (the core faults the trial anyway).
+ * (4) A first state missed.  A rig states its clock when a new daemon's
+ *     session begins, but a state is volatile: written before our reader
+ *     had matched the rig's writer, it is lost, and a lock-step rig then
+ *     stands still, stating nothing, while the core waits for a state
+ *     before it starts anything.  So a lock-step rig seen for
+ *     GRANT_NUDGE_NS with no state yet is granted 1 ms, once each
+ *     GRANT_NUDGE_NS, and states its clock at the grant's end.
  * A hardware rig runs free: grant -1, heartbeats every 50 ms, commands at
  * once.
  */
@@ -49,6 +56,7 @@
 #define GRANT_HEARTBEAT_NS	INT64_C(50000000)	/* contract: 50 ms */
 #define GRANT_HORIZON_NS	(2 * PROBED_GRANT_NS)	/* (2) */
 #define GRANT_HOLD_WALL_NS	INT64_C(5000000000)	/* (3) */
+#define GRANT_NUDGE_NS		INT64_C(1000000000)	/* (4) */
 
 static int
 grant_send(struct probed_rig *pr, const struct grant_cmd *gc)
@@ -232,6 +240,17 @@ grant_turn(struct probed_rig *pr)
 			lk->lk_ngrants[1]++;
 		}
 		return grant_send_hb(pr, next);
+	}
+	/* (4) */
+	if (lk->lk_rig_seen && !lk->lk_seq_synced && lk->lk_nheld == 0 &&
+	    lk->lk_complete_ns >= lk->lk_granted_ns &&
+	    now - lk->lk_nudge_mono >= GRANT_NUDGE_NS) {
+		lk->lk_nudge_mono = now;
+		lk->lk_granted_prev_ns = lk->lk_granted_ns;
+		lk->lk_granted_ns += INT64_C(1000000);
+		log_info("rig: no state from the rig yet: 1 ms of time granted "
+		    "for one");
+		return grant_send_hb(pr, lk->lk_granted_ns);
 	}
 	if (now - pr->pr_last_hb >= GRANT_HEARTBEAT_NS) {
 		pr->pr_last_hb = now;

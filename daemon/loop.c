@@ -588,6 +588,7 @@ loop_on_status(void *arg, const probe_RigStatus *s, const struct rig_src *rsrc)
 	rig_set_incarnation(pr->pr_rig, s->incarnation);
 	if (!lk->lk_rig_seen) {
 		lk->lk_rig_seen = 1;
+		lk->lk_nudge_mono = loop_mono_ns();
 		lk->lk_complete_ns = lk->lk_granted_ns = s->t_ns;
 		lk->lk_npend = 0;
 		core_on_rig_seen(pr->pr_core, s->t_ns,

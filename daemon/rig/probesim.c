@@ -79,7 +79,8 @@ probesim_usage(FILE *out)
 	    "                  every 200 ms), watchdog (none), batch (force\n"
 	    "                  written 999 samples at a time), overcount (states\n"
 	    "                  count 1e9 samples more than written, a counter\n"
-	    "                  from another origin); may be repeated\n"
+	    "                  from another origin), announce (no state at start\n"
+	    "                  nor at a new session); may be repeated\n"
 	    "  --verbose       log more\n"
 	    "  --help          print this help and exit\n");
 }

@@ -76,7 +76,7 @@ static const char *const simrig_fault_names[SIMRIG_F_N] = {
 
 const char *const simrig_break_names[SIMRIG_B_N] = {
 	"retract", "completed", "backwards", "travel", "staterate", "watchdog",
-	"batch", "overcount"
+	"batch", "overcount", "announce"
 };
 
 int
@@ -943,7 +943,9 @@ int
 simrig_start(struct simrig *r, const struct simrig_sink *sk, int64_t wall_ns)
 {
 	r->rg_hb_wall_ns = wall_ns;
-	if (simrig_status(r, sk) == -1 || simrig_publish_state(r, sk) == -1)
+	if (simrig_status(r, sk) == -1 ||
+	    (!(r->rg_cfg.cf_breaks & SIMRIG_B_ANNOUNCE) &&	/* (7) */
+	    simrig_publish_state(r, sk) == -1))
 		return -1;
 	return 0;
 }
@@ -958,7 +960,8 @@ simrig_poll(struct simrig *r, const struct simrig_sink *sk)
 	if (r->rg_announce) {
 		r->rg_announce = 0;
 		if (simrig_status(r, sk) == -1 ||
-		    simrig_publish_state(r, sk) == -1)
+		    (!(r->rg_cfg.cf_breaks & SIMRIG_B_ANNOUNCE) &&	/* (7) */
+		    simrig_publish_state(r, sk) == -1))
 			return -1;
 	}
 	return 0;

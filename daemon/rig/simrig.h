@@ -153,7 +153,8 @@ enum simrig_break {
 	SIMRIG_B_WATCHDOG = 1 << 5,	/* no heartbeat watchdog */
 	SIMRIG_B_BATCH = 1 << 6,	/* force written in full batches only */
 	SIMRIG_B_OVERCOUNT = 1 << 7,	/* states count 1e9 samples too many */
-	SIMRIG_B_N = 8			/* how many */
+	SIMRIG_B_ANNOUNCE = 1 << 8,	/* no state at a new session, none at start */
+	SIMRIG_B_N = 9			/* how many */
 };
 
 /* The names of the bits above, in bit order ("retract", ...). */
