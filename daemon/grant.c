@@ -247,10 +247,9 @@ grant_turn(struct probed_rig *pr)
 	    now - lk->lk_nudge_mono >= GRANT_NUDGE_NS) {
 		lk->lk_nudge_mono = now;
 		lk->lk_granted_prev_ns = lk->lk_granted_ns;
-		lk->lk_granted_ns += INT64_C(1000000);
 		log_info("rig: no state from the rig yet: 1 ms of time granted "
 		    "for one");
-		return grant_send_hb(pr, lk->lk_granted_ns);
+		return grant_send_hb(pr, lk->lk_granted_ns + INT64_C(1000000));
 	}
 	if (now - pr->pr_last_hb >= GRANT_HEARTBEAT_NS) {
 		pr->pr_last_hb = now;

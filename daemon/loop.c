@@ -1117,24 +1117,25 @@ loop_advance(struct probed_rig *pr, struct core_tick *tk)
 	struct probed_link	*lk = &pr->pr_link;
 	int			 n = 0;
 
-	while (n < lk->lk_npend && lk->lk_force_next >= lk->lk_pend[n].pd_force &&
-	    lk->lk_disp_next >= lk->lk_pend[n].pd_disp) {
-		if (lk->lk_pend[n].pd_t_ns > lk->lk_complete_ns)
-			lk->lk_complete_ns = lk->lk_pend[n].pd_t_ns;
-		lk->lk_lag_told = 0;
-		n++;
-	}
 	/*
-	 * A hardware rig's state whose data did not come LOOP_DATA_LAG_NS of
-	 * rig time later (R21: 1 s) counts data that will never come (a
-	 * bridge that counts what it dropped): waiting would stop the clock,
-	 * and every timer of the trial with it, for good.  Time goes on
-	 * without them; what never comes is a gap in the trial's data.
+	 * Oldest first, each state whose data are in completes time.  So
+	 * does a hardware rig's state whose data did not come LOOP_DATA_LAG_NS
+	 * of rig time later (R21: 1 s): it counts data that will never come
+	 * (a bridge that counts what it dropped), and waiting would stop the
+	 * clock, and every timer of the trial with it, for good.  Time goes
+	 * on without them; what never comes is a gap in the trial's data.
 	 */
-	while (lk->lk_rig_hardware && n + 1 < lk->lk_npend &&
-	    lk->lk_pend[lk->lk_npend - 1].pd_t_ns - lk->lk_pend[n].pd_t_ns >
-	    LOOP_DATA_LAG_NS) {
-		if (!lk->lk_lag_told) {
+	while (n < lk->lk_npend) {
+		const struct probed_state_wait *pd = &lk->lk_pend[n];
+
+		if (lk->lk_force_next >= pd->pd_force &&
+		    lk->lk_disp_next >= pd->pd_disp)
+			lk->lk_lag_told = 0;
+		else if (!lk->lk_rig_hardware || n + 1 == lk->lk_npend ||
+		    lk->lk_pend[lk->lk_npend - 1].pd_t_ns - pd->pd_t_ns <=
+		    LOOP_DATA_LAG_NS)
+			break;
+		else if (!lk->lk_lag_told) {
 			char	detail[200];
 
 			lk->lk_lag_told = 1;
@@ -1143,16 +1144,14 @@ loop_advance(struct probed_rig *pr, struct core_tick *tk)
 			    "fields below %" PRIu64 "; below %" PRIu64 " and %"
 			    PRIu64 " came within %.1f s (contract R21: 1 s): "
 			    "time goes on without the rest",
-			    (double)lk->lk_pend[n].pd_t_ns * 1e-9,
-			    lk->lk_pend[n].pd_force, lk->lk_pend[n].pd_disp,
-			    lk->lk_force_next, lk->lk_disp_next,
+			    (double)pd->pd_t_ns * 1e-9, pd->pd_force,
+			    pd->pd_disp, lk->lk_force_next, lk->lk_disp_next,
 			    (double)LOOP_DATA_LAG_NS * 1e-9);
 			log_warnx("rig: %s", detail);
-			loop_event(pr, lk->lk_pend[n].pd_t_ns,
-			    VOCAB_EV_FORCE_GAP, detail);
+			loop_event(pr, pd->pd_t_ns, VOCAB_EV_FORCE_GAP, detail);
 		}
-		if (lk->lk_pend[n].pd_t_ns > lk->lk_complete_ns)
-			lk->lk_complete_ns = lk->lk_pend[n].pd_t_ns;
+		if (pd->pd_t_ns > lk->lk_complete_ns)
+			lk->lk_complete_ns = pd->pd_t_ns;
 		n++;
 	}
 	if (n > 0) {

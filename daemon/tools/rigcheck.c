@@ -364,6 +364,7 @@ static void
 rc_on_force(struct rigcheck *rc, const probe_ForceBatch *fb)
 {
 	const probe_ForceSample	*fs;
+	int64_t			 span;
 	uint32_t		 i;
 
 	if (fb->samples._length > rc->rc_batch_max)
@@ -372,14 +373,12 @@ rc_on_force(struct rigcheck *rc, const probe_ForceBatch *fb)
 		rc_violate(rc, RC_S_FORCE_RATE, "a ForceBatch of %u samples "
 		    "(at most %d)", fb->samples._length, probe_FORCE_BATCH_MAX);
 	/* the 250 ms deadline: a message at least that often */
-	if (fb->samples._length > 1 && fb->samples._buffer[
-	    fb->samples._length - 1].t_ns - fb->samples._buffer[0].t_ns >=
-	    RC_FORCE_SPAN_NS)
+	span = fb->samples._length > 1 ? fb->samples._buffer[
+	    fb->samples._length - 1].t_ns - fb->samples._buffer[0].t_ns : 0;
+	if (span >= RC_FORCE_SPAN_NS)
 		rc_violate(rc, RC_S_FORCE_RATE, "a ForceBatch spanning %.0f ms "
 		    "of rig time (the topic's 250 ms deadline wants a message "
-		    "at least every 250 ms)", (double)(fb->samples._buffer[
-		    fb->samples._length - 1].t_ns - fb->samples._buffer[0].t_ns) *
-		    1e-6);
+		    "at least every 250 ms)", (double)span * 1e-6);
 	for (i = 0; i < fb->samples._length; i++) {
 		fs = &fb->samples._buffer[i];
 		if (rc->rc_nforce == 0) {
