@@ -211,6 +211,12 @@ install: all
 	$(Q)install -m 0644 dist/probectl.1 $(DESTDIR)$(MANDIR)/man1/
 	$(Q)echo "installed under $(DESTDIR)$(PREFIX); unit $(DESTDIR)$(UNITDIR)/probed.service"
 
+# The suite runs TEST_JOBS programs at a time (tests/run-tests -j): most
+# wait on a real-time rig far more than they compute, and each owns its DDS
+# domains and HTTP ports (tests/layout.sh checks that no two overlap).
+TEST_JOBS	?= 3
+export PROBED_TEST_JOBS ?= $(TEST_JOBS)
+
 test: deps-test
 	$(Q)$(MAKE) --no-print-directory all $(TESTS)
 	$(Q)tests/run-tests $(BUILD)

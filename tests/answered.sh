@@ -6,6 +6,7 @@
 # and right after a pause, a resume and an abort, their audit rows.  It
 # catches a reply sent even a moment before the commit: a daemon that
 # answered first and committed right after failed it 4 times in 6.
+# resources: dds 215; http 18630
 set -eu
 . "$(dirname "$0")/lib.sh"
 DOMAIN=215

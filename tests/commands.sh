@@ -5,6 +5,7 @@
 # the core can be in has its gauge in /metrics; a pause shows as pausing;
 # writes held up by a locked database never keep /status from answering,
 # and each write is carried out once or not at all.
+# resources: dds 171; http 18611
 set -eu
 . "$(dirname "$0")/lib.sh"
 DOMAIN=171

@@ -4,6 +4,7 @@
 # that was committed before the kill is still there, the interrupted trial
 # is marked and its sample never used again, and in the end the campaign
 # completes with each method's valid repeats.
+# resources: dds 131; http 18431
 set -eu
 . "$(dirname "$0")/lib.sh"
 DOMAIN=131

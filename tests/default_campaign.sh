@@ -2,6 +2,7 @@
 # default_campaign.sh -- what `make run` does, checked: probed --sim --once
 # runs the paper's 18-trial campaign on the built-in simulator (a separate
 # DDS participant in the daemon's process) and records it completely.
+# resources: dds 38; http 18338
 set -eu
 BUILD=${BUILD:-build}
 T=${TEST_TMP:-$(mktemp -d)}
@@ -9,7 +10,7 @@ fail() { echo "FAIL: $*"; exit 1; }
 q() { sqlite3 -batch -noheader "$T/run.db" "$1"; }
 
 "$BUILD/probed" --sim --once --db "$T/run.db" --domain 38 \
-    --http 127.0.0.1:18238 >"$T/out" 2>"$T/log" || { tail "$T/log"; fail "probed"; }
+    --http 127.0.0.1:18338 >"$T/out" 2>"$T/log" || { tail "$T/log"; fail "probed"; }
 cat "$T/out"
 [ "$(q "SELECT count(*) FROM trials WHERE status='completed'")" = 18 ] ||
 	fail "want 18 completed trials"
@@ -77,6 +78,6 @@ order x53_plateau_mm "r1<r4<d"
 grep -q "change vs direct (paper)" "$T/out" || fail "no reductions printed"
 # Started again on the same database, it queues nothing new.
 "$BUILD/probed" --sim --once --db "$T/run.db" --domain 38 \
-    --http 127.0.0.1:18238 >/dev/null 2>&1 || fail "second run"
+    --http 127.0.0.1:18338 >/dev/null 2>&1 || fail "second run"
 [ "$(q "SELECT count(*) FROM campaigns")" = 2 ] || fail "--once again"
 echo "default campaign: ok"

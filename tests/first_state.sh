@@ -5,6 +5,7 @@
 # to state its clock (daemon/grant.c (4)).  probesim --break announce
 # writes no state at start nor at a new session, so only that grant can
 # bring one.  DDS domain 197, HTTP port 18697.
+# resources: dds 197; http 18697
 set -eu
 . "$(dirname "$0")/lib.sh"
 DOMAIN=197

@@ -7,6 +7,7 @@
 # is byte for byte what it was.  Then the limits: header size, connections
 # per client, a slowloris client dropped while others are served, failed
 # tokens answered 429; and the token never appears in a log or a reply.
+# resources: dds 160; http 18520
 set -eu
 . "$(dirname "$0")/lib.sh"
 DOMAIN=160

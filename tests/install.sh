@@ -6,6 +6,7 @@
 # code in them and in --help); `make run` passes PORT= and DOMAIN=; the
 # daemon's start-up line names the URL, the database and the token file.
 # DDS domain 59.
+# resources: dds 59; http 18159
 set -eu
 top=$(cd "$(dirname "$0")/.." && pwd)
 BUILD=$(cd "${BUILD:-build}" && pwd)

@@ -4,6 +4,7 @@
 # file, /status polled over real HTTP while the campaign runs.  Then the
 # database is checked, and a second run with the same seed must record
 # bit-identical data.
+# resources: dds 37; http 18237-18239
 set -eu
 BUILD=${BUILD:-build}
 T=${TEST_TMP:-$(mktemp -d)}

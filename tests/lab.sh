@@ -15,6 +15,7 @@
 #  4. --rig '*' finds every rig on the domain (by its partition) and
 #     splits a campaign over the rigs it found.
 # Every wait is for a condition, with a generous bound.
+# resources: dds 228
 set -eu
 . "$(dirname "$0")/lib.sh"
 DOMAIN=228

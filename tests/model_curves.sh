@@ -8,6 +8,7 @@
 # The checks the model does not meet yet are listed below as known
 # failures (model/README.md gives their figures): the checker fails if
 # one of them starts to pass, so the list cannot go stale.
+# resources: dds 141; http 18441
 set -eu
 BUILD=${BUILD:-build}
 T=${TEST_TMP:-$(mktemp -d)}

@@ -13,6 +13,7 @@
 # whatever happens (trap), every wait is bounded.  Needs root and ip(8)
 # (iproute2, `make deps-test`); without them it says so and exits 77 (a
 # skip for tests/run-tests).  Namespaces probed-t-*, DDS domain 224.
+# resources: dds 224; http 18644
 set -eu
 . "$(dirname "$0")/lib.sh"
 if [ "$(id -u)" -ne 0 ] || ! command -v ip >/dev/null 2>&1; then

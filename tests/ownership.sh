@@ -4,9 +4,10 @@
 # on a taken port exits 2 ("address in use"); a second probed on a database
 # that another one holds, busy or paused, exits 2 naming the file and the
 # holder's pid, and changes nothing; the lock dies with its holder (kill -9).
+# resources: dds 185-187
 set -eu
 . "$(dirname "$0")/lib.sh"
-DOMAIN=171
+DOMAIN=185
 CAMP='{"name":"own","methods":[{"method":"direct","speed_mm_s":2}],
     "depth_mm":10,"repeats":4,"hold_s":1}'
 printf '%s' "$CAMP" > "$T/camp.json"

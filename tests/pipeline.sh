@@ -6,6 +6,7 @@
 # digest, and the stop's moment).  /metrics shows windows granted ahead in
 # both runs and commands held to a window's end, so the path was taken.
 # DDS domains 195-196, HTTP ports 18695-18696.
+# resources: dds 195-196; http 18695-18696
 set -eu
 . "$(dirname "$0")/lib.sh"
 CAMP='{"name":"pipeline","methods":[{"method":"reciprocal","speed_mm_s":4,

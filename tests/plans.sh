@@ -5,6 +5,7 @@
 # at 4 mm/s insert 70 mm in 70 s of rig time (+- 1%); an unnamed campaign
 # is named after what it runs; a paced simulator keeps its pace after the
 # daemon idled and after a pause (it never runs flat out to catch up).
+# resources: dds 172-173; http 18621-18622
 set -eu
 . "$(dirname "$0")/lib.sh"
 DOMAIN=172

@@ -17,6 +17,7 @@
 # 4. A bridge whose states count data that never come (--break
 #    overcount): the campaign completes all the same, and an event says
 #    why its clock went on.
+# resources: dds 207; http 18600
 set -eu
 . "$(dirname "$0")/lib.sh"
 DOMAIN=207

@@ -13,6 +13,7 @@
 # runs the same forgery and it reaches the daemon (the forged rig status is
 # seen and refused as a second rig, the forged force may show in /status
 # and be recorded: the test prints what), so the test can fail.  DDS domains 222-223, HTTP ports 18642-18643.
+# resources: dds 222-223; http 18642-18643
 set -eu
 . "$(dirname "$0")/lib.sh"
 CAMP='{"name":"identity","methods":[{"method":"direct","speed_mm_s":2}],

@@ -8,6 +8,7 @@
 # void (exit 3: rigcheck itself stalled on a loaded host), or that found no
 # rig at all (R1: no writer matched, every other clause skipped), is run
 # once more.
+# resources: dds 200-206 208-209
 set -eu
 . "$(dirname "$0")/lib.sh"
 

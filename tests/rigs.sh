@@ -7,6 +7,7 @@
 # surface before the next trial; a sample confirmed with the probe inside
 # is refused; a SIGSTOP of the daemon is recorded as the daemon's stall; a
 # stalled rig comes back; two rigs with one id are refused.
+# resources: dds 181; http 18641
 set -eu
 . "$(dirname "$0")/lib.sh"
 DOMAIN=181

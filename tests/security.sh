@@ -10,6 +10,7 @@
 # the campaign completes.  A control run without security shows the rogue
 # can do harm there (it reads the heartbeats and writes commands), so the
 # test can fail.
+# resources: dds 150-151; http 18510-18511
 set -eu
 . "$(dirname "$0")/lib.sh"
 DOMAIN=150

@@ -8,6 +8,7 @@
 # they were refused until the slowloris guard dropped the crowd, 10 s
 # later).  The times are printed beside the issue's 1 s criterion, not
 # asserted: a test does not assert a duration on a shared machine.
+# resources: dds 179
 set -eu
 . "$(dirname "$0")/lib.sh"
 DOMAIN=179

@@ -6,6 +6,7 @@
 # nothing changes.  An unknown query argument is 400 naming it, on every
 # route; the query arguments of the route table (daemon/http/http.c) are those
 # openapi.json lists, route by route.
+# resources: dds 177
 set -eu
 . "$(dirname "$0")/lib.sh"
 DOMAIN=177

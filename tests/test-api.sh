@@ -4,6 +4,7 @@
 # tests/api/check.mjs sends every request of the API (reads, the bad-input
 # table, control) and checks each answer's status, Content-Type and JSON
 # body against daemon/http/openapi.json with ajv.  DDS domain 45, port 18145.
+# resources: dds 45; http 18145
 set -eu
 . "$(dirname "$0")/api/daemon.sh"
 

@@ -4,6 +4,7 @@
 # each family the issue names: trials by method and status, samples,
 # samples recorded and lost, the current force, the phase, HTTP requests.
 # DDS domain 46, port 18146.
+# resources: dds 46; http 18146
 set -eu
 . "$(dirname "$0")/api/daemon.sh"
 

@@ -17,6 +17,7 @@
 #    domain 229, port 18670).
 # PAGE_SHOT=prefix keeps screenshots (prefix.png, prefix-alarm.png,
 # prefix-end.png, prefix-loading.png).
+# resources: dds 48 58 68 229; http 18148 18158 18168 18670
 set -eu
 . "$(dirname "$0")/api/daemon.sh"
 

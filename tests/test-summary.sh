@@ -3,6 +3,7 @@
 # trials, "{}") agrees with an independent computation from the exported
 # CSVs (tests/api/summary_check.py: peak force, work = sum F dx from the
 # force and segment exports, X at [5,3]).  DDS domain 47, port 18147.
+# resources: dds 47; http 18147
 set -eu
 . "$(dirname "$0")/api/daemon.sh"
 

@@ -5,6 +5,7 @@
  * or a repeat, and reports events that fell off the ring.  DDS domain 43,
  * port 18143.  No case asserts a duration: every wait is for a condition,
  * bounded generously (SSE_WAIT_S) so a busy machine does not fail it.
+ * resources: dds 43; http 18143
  */
 #include <poll.h>
 #include <setjmp.h>

@@ -3,6 +3,7 @@
  * command, its output, and each documented exit status.  DDS domain 44,
  * port 18144; the safety stop on a second daemon with a low force limit,
  * DDS domain 49, port 18149.
+ * resources: dds 44 49; http 18144 18149
  */
 #include <setjmp.h>
 #include <stdarg.h>

@@ -6,6 +6,7 @@
  *
  * The database is filled first by a short campaign run with --once, then
  * a second daemon serves it, so every read here sees finished data.
+ * resources: dds 41; http 18141
  */
 #include <setjmp.h>
 #include <stdarg.h>

@@ -5,6 +5,7 @@
  * and running it to the end, pause/resume/abort, delete (queued only: 409
  * otherwise), unknown ids (404) and operator samples.  DDS domain 42,
  * port 18142.
+ * resources: dds 42; http 18142
  */
 #include <setjmp.h>
 #include <stdarg.h>

@@ -4,6 +4,7 @@
  * one process and each hears only its rig's partition; the scan lists the
  * rigs by the partitions of their status writers, not by what they write;
  * rig id "" opens the first rig the scan finds.
+ * resources: dds 225
  */
 #include <setjmp.h>
 #include <stdarg.h>

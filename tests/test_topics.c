@@ -3,6 +3,7 @@
  * which rig ids are valid, the partition of a rig, and the configuration
  * the network options build from the shipped one (which Cyclone must
  * accept: a real domain and participant on DDS domain 220, loopback).
+ * resources: dds 220
  */
 #include <setjmp.h>
 #include <stdarg.h>

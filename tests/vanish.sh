@@ -7,6 +7,7 @@
 # a resume refused with 503 and audited once there is space again, then
 # the campaign completes); ids never reused after queued campaigns are
 # deleted.
+# resources: dds 175
 set -eu
 . "$(dirname "$0")/lib.sh"
 DOMAIN=175
