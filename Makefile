@@ -21,6 +21,9 @@ CC		?= cc
 PKG_CONFIG	?= pkg-config
 IDLC		?= idlc
 BUILD		?= build
+# One build directory, one flags stamp, however it is spelt (the tests pass
+# it absolute): build and /path/to/tree/build are the same build.
+override BUILD	:= $(patsubst $(CURDIR)/%,%,$(abspath $(BUILD)))
 PREFIX		?= /usr/local
 BINDIR		?= $(PREFIX)/bin
 MANDIR		?= $(PREFIX)/share/man
@@ -238,7 +241,7 @@ SAN_LOGS	= $(abspath $(BUILD)/asan/sanitizer-reports)
 test-asan: asan
 	$(Q)echo "sanitizer suite ($(BUILD)/asan):"
 	$(Q)rm -rf $(SAN_LOGS) && mkdir -p $(SAN_LOGS) && rc=0; \
-	PROBED_TEST_SANITIZERS=1 \
+	PROBED_TEST_SANITIZERS=1 PROBED_TEST_CC=clang PROBED_TEST_CFLAGS="$(SAN_CFLAGS)" \
 	ASAN_OPTIONS=detect_leaks=1:abort_on_error=1:log_path=$(SAN_LOGS)/asan \
 	UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1:log_path=$(SAN_LOGS)/ubsan \
 	LSAN_OPTIONS=suppressions=$(abspath tests/lsan.supp):print_suppressions=0 \

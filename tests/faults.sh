@@ -5,7 +5,7 @@
 # a locked and an unusable database.  After each: no crash, the database
 # intact, nothing recorded lost, the campaign ends with the right number of
 # valid trials.
-# resources: dds 110-119 130; http 18341-18350
+# resources: dds 110-125 130; http 18341-18355
 set -eu
 . "$(dirname "$0")/lib.sh"
 DOMAIN=110

@@ -17,10 +17,25 @@ fail() { echo "FAIL: $*"; exit 1; }
 cleanup() { rc=$?; [ -n "$pid" ] && { kill "$pid" && wait "$pid"; } 2>/dev/null; exit $rc; }
 trap cleanup EXIT
 cd "$top"
+# mk ARGS...: make on the suite's build with the compiler and flags that
+# built it (the sanitizer suite's, from make test-asan): any other would
+# rebuild the binaries the tests beside this one are running
+mk() {
+	if [ -n "${PROBED_TEST_CC:-}" ]; then
+		make --no-print-directory CC="$PROBED_TEST_CC" \
+		    CFLAGS="${PROBED_TEST_CFLAGS:-}" BUILD="$BUILD" "$@"
+	else
+		make --no-print-directory BUILD="$BUILD" "$@"
+	fi
+}
+stamp() { ls -l --time-style=+%s.%N "$BUILD/probed" "$BUILD/.flags"; }
+built=$(stamp)
 
 # --- make install -------------------------------------------------------------
-make --no-print-directory -s BUILD="$BUILD" DESTDIR="$R" PREFIX=/usr/local install \
+mk -s DESTDIR="$R" PREFIX=/usr/local install \
     > "$T/install.log" 2>&1 || { cat "$T/install.log"; fail "make install"; }
+[ "$(stamp)" = "$built" ] || { cat "$T/install.log"; fail "make install rebuilt \
+the suite's binaries (another compiler, flags or spelling of BUILD)"; }
 for f in bin/probed bin/probesim bin/probectl; do
 	[ -x "$R/usr/local/$f" ] || fail "$f not installed executable"
 done
@@ -115,10 +130,10 @@ fi
 echo "ok: $n options of probed, every probectl option, command and exit code documented"
 
 # --- make run PORT= DOMAIN=, and the start-up line ------------------------------
-make --no-print-directory -n BUILD="$BUILD" run PORT=18159 DOMAIN=59 > "$T/run.n"
+mk -n run PORT=18159 DOMAIN=59 > "$T/run.n"
 grep -q -- '--http 127.0.0.1:18159 --domain 59' "$T/run.n" ||
 	{ cat "$T/run.n"; fail "make run ignores PORT= or DOMAIN="; }
-make --no-print-directory -n BUILD="$BUILD" run > "$T/run.n"
+mk -n run > "$T/run.n"
 grep -q -- '--http 127.0.0.1:8080 --domain 0' "$T/run.n" ||
 	fail "make run's defaults are not port 8080, domain 0"
 "$BUILD/probed" --sim --db "$T/s.db" --http 127.0.0.1:0 --domain 59 \
@@ -131,4 +146,5 @@ until grep -q 'serving http' "$T/probed.log"; do
 done
 grep -Eq "serving http://127\.0\.0\.1:[0-9]+/ database $T/s\.db token file $T/probed\.token DDS domain 59" \
     "$T/probed.log" || { cat "$T/probed.log"; fail "the start-up line"; }
+[ "$(stamp)" = "$built" ] || fail "make -n run changed the suite's build"
 echo "ok: make run PORT= DOMAIN=; the start-up line: $(grep -o 'serving.*' "$T/probed.log")"

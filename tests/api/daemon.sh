@@ -52,9 +52,14 @@ api_npm() {
 	command -v node >/dev/null || api_fail "node is not installed (.ci/install-deps)"
 	command -v npm >/dev/null || api_fail "npm is not installed"
 	d="$API_TOP/tests/api"
+	# one at a time: test programs that run side by side (run-tests -j)
+	# would each install, and read the others' half-installed tree
+	exec 9>"$d/.npm.lock"
+	flock 9 || api_fail "flock $d/.npm.lock"
 	if [ ! -d "$d/node_modules" ] || [ "$d/package-lock.json" -nt "$d/node_modules" ]; then
 		(cd "$d" && npm ci --no-audit --no-fund --loglevel=error) ||
 			api_fail "npm ci in tests/api"
 		touch "$d/node_modules"
 	fi
+	exec 9>&-
 }
