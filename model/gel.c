@@ -36,6 +36,14 @@
  *     total force would be negative the box lifts off by gs_ubox (<= 0),
  *     found from a second right-hand side of the same tridiagonal system,
  *     so that the force is zero; the wall springs stretch by b - gs_ubox.
+ * (7) A contact that begins within a step (its slice's edge passed by the
+ *     segment's contact front) is dragged only by the segment's travel
+ *     since it began, which is its length (gw_dpc), not by the whole
+ *     step's: otherwise its first holding force against its threshold
+ *     (both grow with its length) depends on where the step's end falls
+ *     against the slice's edge, and a fresh contact near its threshold
+ *     holds at one step and slips at another (model/README.md, Seventh
+ *     pass).
  */
 #include <math.h>
 #include <stdlib.h>
@@ -68,6 +76,12 @@ struct gel_work {
 	int	*gw_dirty;	/* [n] slice must be condensed again */
 	double	*gw_x2;		/* [n] response to a unit box travel */
 	double	*gw_wk;		/* [4n] run-in factor of each contact, this step */
+	/*
+	 * [4n] the segment's travel (m) while in contact this step: dp, but
+	 * for a contact that began within the step only what the segment
+	 * travelled since (design note (7)).
+	 */
+	double	*gw_dpc;
 	/*
 	 * [4n] the sliding law at the velocity the active-set check last
 	 * found (its force, slope and rate slope), for the next iteration's
@@ -206,6 +220,7 @@ gel_work_new(int n)
 		goto fail;
 	if ((w->gw_x2 = calloc((size_t)n, sizeof(double))) == NULL ||
 	    (w->gw_wk = calloc((size_t)n * NS, sizeof(double))) == NULL ||
+	    (w->gw_dpc = calloc((size_t)n * NS, sizeof(double))) == NULL ||
 	    (w->gw_fv = calloc((size_t)n * NS * 6, sizeof(double))) == NULL)
 		goto fail;
 	w->gw_ff = w->gw_fv + (size_t)n * NS;
@@ -232,6 +247,7 @@ gel_work_free(struct gel_work *w)
 	free(w->gw_dirty);
 	free(w->gw_x2);
 	free(w->gw_wk);
+	free(w->gw_dpc);
 	free(w->gw_fv);
 	free(w);
 }
@@ -427,7 +443,7 @@ gel_step(const struct gel_const *gc, struct gel_work *w,
 	double			 kw, kf, ka, kr, kc, dp[NS], tool[NS];
 	double			 A[NS][NS], r1[NS], r2[NS], c0, c1, x, len;
 	double			 hr[NS], hc[NS], v, req, fsum, e_in, ed;
-	double			 hw, hsum = 0, fb, ub;
+	double			 hw, hsum = 0, fb, ub, lraw;
 	int			 i, s, j, it, nact, changed, cs, imax, nstuck;
 	int			 tslice[NS];
 	double			 twt[NS], rf[NS];
@@ -522,7 +538,11 @@ gel_step(const struct gel_const *gc, struct gel_work *w,
 		}
 	}
 
-	/* Contact lengths; new contacts start stuck. */
+	/*
+	 * Contact lengths; new contacts start stuck, dragged only by the
+	 * segment's travel since they began (the contact front moves with
+	 * the segment: at most their length).
+	 */
 	for (i = 0; i < n; i++) {
 		for (s = 0; s < NS; s++) {
 			ix = (size_t)i * NS + s;
@@ -531,6 +551,8 @@ gel_step(const struct gel_const *gc, struct gel_work *w,
 				len = gel_overlap(i * h, (i + 1) * h, 0,
 				    fmin(p_new[s] - 0.5 * gc->gc_tip_m,
 				    b->gs_crack_m));
+			w->gw_dpc[ix] = dp[s];
+			lraw = len;
 			/*
 			 * The layer by the front wall: all its friction
 			 * (levels, rate term, stuck threshold) x the
@@ -566,6 +588,8 @@ gel_step(const struct gel_const *gc, struct gel_work *w,
 				b->gs_cs[ix] = GEL_C_STICK;
 				b->gs_age[ix] = 0;
 				b->gs_cf[ix] = 0;
+				if (dp[s] > lraw)
+					w->gw_dpc[ix] = lraw;
 			}
 		}
 	}
@@ -682,7 +706,7 @@ gel_step(const struct gel_const *gc, struct gel_work *w,
 				if (cs == GEL_C_SLIP_POS || cs == GEL_C_SLIP_NEG) {
 					gel_law(gc, w->gw_len[ix], w->gw_wk[ix], &fl);
 					gel_slip_lin(&fl, w, ix, cs,
-					    w->gw_vhat[ix], dp[s], w->gw_qo[ix],
+					    w->gw_vhat[ix], w->gw_dpc[ix], w->gw_qo[ix],
 					    dt, &c0, &c1);
 					A[s][s] += c1;
 					r1[s] += c0;
@@ -698,7 +722,7 @@ gel_step(const struct gel_const *gc, struct gel_work *w,
 				if (b->gs_cs[ix] != GEL_C_STICK)
 					continue;
 				nstuck++;
-				qs = w->gw_qo[ix] + dp[s];
+				qs = w->gw_qo[ix] + w->gw_dpc[ix];
 				for (j = 0; j < NS; j++) {
 					if (j == s || A[j][s] == 0)
 						continue;
@@ -786,7 +810,7 @@ gel_step(const struct gel_const *gc, struct gel_work *w,
 					continue;
 				qo = w->gw_qo[ix];
 				q = b->gs_q[ix];
-				v = (dp[s] - (q - qo)) / dt;
+				v = (w->gw_dpc[ix] - (q - qo)) / dt;
 				gel_law(gc, w->gw_len[ix], w->gw_wk[ix], &fl);
 				if (cs == GEL_C_STICK) {
 					qp = b->gs_q[(size_t)i * NS + (s + 1) % NS];
@@ -904,12 +928,13 @@ gel_step(const struct gel_const *gc, struct gel_work *w,
 				    a->gs_cs[ix] != GEL_C_NONE) ?
 				    a->gs_cf[ix] : 0;
 				double	fm = 0.5 * (fo + b->gs_cf[ix]);
+				double	dpc = w->gw_dpc[ix];
 
-				e_in += fm * dp[s];
-				ed += fm * (dp[s] - dq);
-				b->gs_cv[ix] = (dp[s] - dq) / dt;
+				e_in += fm * dpc;
+				ed += fm * (dpc - dq);
+				b->gs_cv[ix] = (dpc - dq) / dt;
 				if (cs != GEL_C_STICK)
-					b->gs_slip[ix] += fabs(dp[s] - dq);
+					b->gs_slip[ix] += fabs(dpc - dq);
 				if (cs == GEL_C_STICK)
 					b->gs_age[ix] += dt;
 				else

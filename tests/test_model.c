@@ -255,23 +255,25 @@ test_kelvin_creep(void **state)
 	assert_true(fabs(kelvin_force(g, k, m, d) - f0) < 1e-12);
 }
 
+/*
+ * The 30 mm reciprocal 4 mm/s insertion and its hold at the step p says
+ * and at half of it agree: peak and end force and X[5,3] within 2%, the
+ * hold's end within 5%.
+ */
 static void
-test_model_convergence_dt_halving(void **state)
+test_converges(struct model_params *p)
 {
-	struct model_params	p;
 	struct plan_spec	ps = { PLAN_RECIPROCAL, 4.0, 5.0, 30.0 };
 	struct test_run		r1, r2;
 	struct model		*m;
 
-	(void)state;
-	model_params_default(&p);
-	p.mp_sensor_err = 0;
-	assert_non_null(m = model_create(&p, TEST_SEED));
+	p->mp_sensor_err = 0;
+	assert_non_null(m = model_create(p, TEST_SEED));
 	assert_int_equal(test_drive(m, &ps, 0, 5000, &r1), 0);
 	model_destroy(m);
-	p.mp_dt_s /= 2;
-	p.mp_dt_rest_s /= 2;
-	assert_non_null(m = model_create(&p, TEST_SEED));
+	p->mp_dt_s /= 2;
+	p->mp_dt_rest_s /= 2;
+	assert_non_null(m = model_create(p, TEST_SEED));
 	assert_int_equal(test_drive(m, &ps, 0, 5000, &r2), 0);
 	model_destroy(m);
 	assert_true(r1.tr_peak_n > 0.05);
@@ -280,6 +282,34 @@ test_model_convergence_dt_halving(void **state)
 	assert_true(fabs(r1.tr_x53_m - r2.tr_x53_m) < 0.02 *
 	    fabs(r2.tr_x53_m) + 1e-6);
 	assert_true(fabs(r1.tr_hold_n - r2.tr_hold_n) < 0.05 * r2.tr_hold_n);
+}
+
+static void
+test_model_convergence_dt_halving(void **state)
+{
+	struct model_params	p;
+
+	(void)state;
+	model_params_default(&p);
+	test_converges(&p);
+}
+
+/*
+ * A stuck threshold near the top of its range (2.9 x the breakaway
+ * level): whether a fresh contact at the tip holds at its first step must
+ * not depend on where the step's end falls against the slice's edge (a
+ * contact that began within the step is dragged only by the travel since;
+ * before, X[5,3] was 0.075 vs 0.081 mm at 40 / 20 ms).
+ */
+static void
+test_model_convergence_stuck_threshold(void **state)
+{
+	struct model_params	p;
+
+	(void)state;
+	model_params_default(&p);
+	p.mp_static_hold = 2.9;
+	test_converges(&p);
 }
 
 static void
@@ -783,6 +813,7 @@ main(void)
 		cmocka_unit_test(test_kelvin_step_relaxation),
 		cmocka_unit_test(test_kelvin_creep),
 		cmocka_unit_test(test_model_convergence_dt_halving),
+		cmocka_unit_test(test_model_convergence_stuck_threshold),
 		cmocka_unit_test(test_model_energy_balance),
 		cmocka_unit_test(test_model_energy_retraction),
 		cmocka_unit_test(test_model_deterministic_seed),
