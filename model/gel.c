@@ -446,7 +446,7 @@ gel_step(const struct gel_const *gc, struct gel_work *w,
 	double			 hw, hsum = 0, fb, ub, lraw;
 	int			 i, s, j, it, nact, changed, cs, imax, nstuck;
 	int			 tslice[NS];
-	double			 twt[NS], rf[NS];
+	double			 twt[NS], rf[NS], reach[NS];
 	int			 nmove;
 	size_t			 ix;
 
@@ -543,14 +543,18 @@ gel_step(const struct gel_const *gc, struct gel_work *w,
 	 * segment's travel since they began (the contact front moves with
 	 * the segment: at most their length).
 	 */
+	for (s = 0; s < NS; s++) {	/* how far each segment's contact reaches */
+		reach[s] = p_new[s] - 0.5 * gc->gc_tip_m;
+		if (reach[s] > b->gs_crack_m)
+			reach[s] = b->gs_crack_m;
+	}
 	for (i = 0; i < n; i++) {
 		for (s = 0; s < NS; s++) {
 			ix = (size_t)i * NS + s;
 			len = 0;
 			if (b->gs_punctured)
 				len = gel_overlap(i * h, (i + 1) * h, 0,
-				    fmin(p_new[s] - 0.5 * gc->gc_tip_m,
-				    b->gs_crack_m));
+				    reach[s]);
 			w->gw_dpc[ix] = dp[s];
 			lraw = len;
 			/*
@@ -850,9 +854,14 @@ gel_step(const struct gel_const *gc, struct gel_work *w,
 				    1e-3 * fl.fl_stick_m_s + 1e-6 * fabs(v))
 					changed = 1;
 				w->gw_vhat[ix] = v;
-				friction_slip_both(&fl, cs == GEL_C_SLIP_POS ?
-				    fmax(v, fl.fl_stick_m_s) :
-				    fmin(v, -fl.fl_stick_m_s), &b->gs_cf[ix],
+				/* The law at v, at least the stick band's edge. */
+				if (cs == GEL_C_SLIP_POS)
+					x = v > fl.fl_stick_m_s ? v :
+					    fl.fl_stick_m_s;
+				else
+					x = v < -fl.fl_stick_m_s ? v :
+					    -fl.fl_stick_m_s;
+				friction_slip_both(&fl, x, &b->gs_cf[ix],
 				    &w->gw_fd[ix], &w->gw_fdr[ix]);
 				w->gw_ff[ix] = b->gs_cf[ix];
 				w->gw_fv[ix] = v;

@@ -17,26 +17,26 @@ model_params_default(struct model_params *p)
 	p->mp_tip_len_m = 3.0e-3;
 	p->mp_box_len_m = 86.2e-3;
 	p->mp_slice_m = 2.0e-3;
-	p->mp_near_radius_m = 0.00708852;
-	p->mp_wall_radius_m = 0.0228254;
-	p->mp_bulk_area_m2 = 0.000150644;
+	p->mp_near_radius_m = 0.00709;
+	p->mp_wall_radius_m = 0.0219304;
+	p->mp_bulk_area_m2 = 0.000154458;
 
-	p->mp_shear_mod_pa = 895;
-	p->mp_g_inf = 0.442695;
-	p->mp_relax_time_s = 102.096;
-	p->mp_circ_coupling = 0.57004;
+	p->mp_shear_mod_pa = 890.536;
+	p->mp_g_inf = 0.540709;
+	p->mp_relax_time_s = 98.0928;
+	p->mp_circ_coupling = 0.584471;
 
-	p->mp_coulomb_pa = 414.476;
+	p->mp_coulomb_pa = 382.61;
 	p->mp_breakaway_pa = 448.256;
 	p->mp_viscous_pa_s_m = 332697;
-	p->mp_stribeck_m_s = 0.00348682;
+	p->mp_stribeck_m_s = 0.00497284;
 	p->mp_stick_band_m_s = 1.0e-5;
 	p->mp_grip_inf = 1;
 	p->mp_grip_time_s = 86.755;
 
-	p->mp_cut_force_n = 0.00309885;
-	p->mp_indent_k_n_m2 = 700.951;
-	p->mp_puncture_n = 0.0201315;
+	p->mp_cut_force_n = 0.00277606;
+	p->mp_indent_k_n_m2 = 748.026;
+	p->mp_puncture_n = 0.0196345;
 
 	p->mp_cv_shear = 0.05;
 	p->mp_cv_relax = 0.05;
@@ -60,13 +60,13 @@ model_params_default(struct model_params *p)
 	p->mp_y_drain = 0.33;
 	p->mp_y_drain_s = 74.9;
 	p->mp_y_split = 0.229;
-	p->mp_weak_inf = 0.273794;
-	p->mp_weak_m = 0.0122901;
-	p->mp_rate_exp = 0.579486;
+	p->mp_weak_inf = 0.252744;
+	p->mp_weak_m = 0.0127917;
+	p->mp_rate_exp = 0.532265;
 	p->mp_piv_face = 0.970874;
-	p->mp_static_hold = 2.44141;
-	p->mp_rest_inf = 0.709986;
-	p->mp_rest_s = 6.67342;
+	p->mp_static_hold = 2.38113;
+	p->mp_rest_inf = 0.757668;
+	p->mp_rest_s = 7.05074;
 	p->mp_cv_fgrad = 0;
 	p->mp_cut_open_m = 3.0e-3;
 	p->mp_cv_entry = 0.10;

@@ -29,11 +29,10 @@ exit 0
 known: plateau_d_53
 known: plateau_r4_53
 known: drop_r4_53
-known: plateau_r4_13
 known: drop_r4_13
 known: plateau_r1_53
 known: plateau_r1_13
-known: phases_r1
+known: drop_r1_13
 known: gradient_d
 known: gradient_r1
 known: wave_entry_r4
@@ -41,4 +40,4 @@ known: wave_entry_r1
 known: onset_step_r4
 known: hold_similar
 known: corr_d
-known: cv_r4_peak
+known: corr_r1
