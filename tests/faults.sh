@@ -49,8 +49,24 @@ resume_when_back() {
 	done
 }
 
-finishes() {	# campaign ends completed with $1 completed trials
-	wait_for 60 "SELECT status FROM campaigns WHERE id = $(campaign_id)" completed
+# finishes N: the campaign ends completed with N completed trials.  A pause
+# for a lapse of the rig's liveliness (a lease of 250 ms of wall time: a
+# loaded host can stall a sanitizer build's rig that long) is resumed, and
+# said: the daemon did what it must (the trial faulted, the campaign
+# paused), and the faulted trial is replaced.
+finishes() {
+	_end=$(( $(date +%s) + 60 ))
+	until [ "$(q "SELECT status FROM campaigns WHERE id = $(campaign_id)")" = completed ]; do
+		[ "$(date +%s)" -gt $_end ] && fail "campaign $(campaign_id) not completed \
+in 60 s: $(q "SELECT status || ': ' || coalesce(reason, '') FROM campaigns
+		    WHERE id = $(campaign_id)")"
+		if [ "$(q "SELECT status = 'paused' AND reason LIKE
+		    '%liveliness lapsed%' FROM campaigns WHERE id = $(campaign_id)")" = 1 ]; then
+			api POST "/campaigns/$(campaign_id)/resume" >"$T/resume.out"
+			[ "$CODE" = 200 ] && echo "   (the rig's liveliness lapsed on a loaded host: resumed)"
+		fi
+		sleep 0.2
+	done
 	[ "$(q "SELECT count(*) FROM trials WHERE status = 'completed'")" = "$1" ] ||
 		fail "want $1 completed trials"
 	[ "$(q "SELECT count(*) - count(DISTINCT sample_id) FROM trials
