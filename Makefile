@@ -217,8 +217,12 @@ install: all
 # The suite runs TEST_JOBS programs at a time (tests/run-tests -j): most
 # wait on a real-time rig far more than they compute, and each owns its DDS
 # domains and HTTP ports (tests/layout.sh checks that no two overlap).
+# The sanitizer suite runs at most two: its rigs are several times slower,
+# and three at a time on 2 cores stalled one past its liveliness lease (250
+# ms of wall time), which faults a trial as the contract says it must.
 TEST_JOBS	?= 3
 export PROBED_TEST_JOBS ?= $(TEST_JOBS)
+ASAN_TEST_JOBS	?= $(firstword $(sort $(PROBED_TEST_JOBS) 2))
 
 test: deps-test
 	$(Q)$(MAKE) --no-print-directory all $(TESTS)
@@ -241,7 +245,7 @@ SAN_LOGS	= $(abspath $(BUILD)/asan/sanitizer-reports)
 test-asan: asan
 	$(Q)echo "sanitizer suite ($(BUILD)/asan):"
 	$(Q)rm -rf $(SAN_LOGS) && mkdir -p $(SAN_LOGS) && rc=0; \
-	PROBED_TEST_SANITIZERS=1 PROBED_TEST_CC=clang PROBED_TEST_CFLAGS="$(SAN_CFLAGS)" \
+	PROBED_TEST_SANITIZERS=1 PROBED_TEST_JOBS=$(ASAN_TEST_JOBS) PROBED_TEST_CC=clang PROBED_TEST_CFLAGS="$(SAN_CFLAGS)" \
 	ASAN_OPTIONS=detect_leaks=1:abort_on_error=1:log_path=$(SAN_LOGS)/asan \
 	UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1:log_path=$(SAN_LOGS)/ubsan \
 	LSAN_OPTIONS=suppressions=$(abspath tests/lsan.supp):print_suppressions=0 \
