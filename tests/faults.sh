@@ -55,14 +55,13 @@ resume_when_back() {
 # said: the daemon did what it must (the trial faulted, the campaign
 # paused), and the faulted trial is replaced.
 finishes() {
-	_end=$(( $(date +%s) + 60 ))
-	until [ "$(q "SELECT status FROM campaigns WHERE id = $(campaign_id)")" = completed ]; do
-		[ "$(date +%s)" -gt $_end ] && fail "campaign $(campaign_id) not completed \
-in 60 s: $(q "SELECT status || ': ' || coalesce(reason, '') FROM campaigns
-		    WHERE id = $(campaign_id)")"
+	_c=$(campaign_id) _end=$(( $(date +%s) + 60 ))
+	until [ "$(q "SELECT status FROM campaigns WHERE id = $_c")" = completed ]; do
+		[ "$(date +%s)" -gt $_end ] && fail "campaign $_c not completed in 60 s: \
+$(q "SELECT status || ': ' || coalesce(reason, '') FROM campaigns WHERE id = $_c")"
 		if [ "$(q "SELECT status = 'paused' AND reason LIKE
-		    '%liveliness lapsed%' FROM campaigns WHERE id = $(campaign_id)")" = 1 ]; then
-			api POST "/campaigns/$(campaign_id)/resume" >"$T/resume.out"
+		    '%liveliness lapsed%' FROM campaigns WHERE id = $_c")" = 1 ]; then
+			api POST "/campaigns/$_c/resume" >"$T/resume.out"
 			[ "$CODE" = 200 ] && echo "   (the rig's liveliness lapsed on a loaded host: resumed)"
 		fi
 		sleep 0.2
