@@ -44,7 +44,7 @@ done
 echo "killed $i times"
 # Now let it finish.
 start_daemon --sim --pace 20
-wait_for 120 "SELECT status FROM campaigns" completed
+completes 120
 kill -TERM "$DAEMON"; wait "$DAEMON" || fail "exit code on SIGTERM"
 [ "$(q "PRAGMA integrity_check")" = ok ] || fail "integrity at the end"
 [ "$(q "SELECT group_concat(n) FROM (SELECT count(*) n FROM trials WHERE

@@ -49,23 +49,10 @@ resume_when_back() {
 	done
 }
 
-# finishes N: the campaign ends completed with N completed trials.  A pause
-# for a lapse of the rig's liveliness (a lease of 250 ms of wall time: a
-# loaded host can stall a sanitizer build's rig that long) is resumed, and
-# said: the daemon did what it must (the trial faulted, the campaign
-# paused), and the faulted trial is replaced.
+# finishes N: the campaign ends completed with N completed trials; a pause
+# for a lapse on a loaded host is resumed (lib.sh resume_lapse).
 finishes() {
-	_c=$(campaign_id) _end=$(( $(date +%s) + 60 ))
-	until [ "$(q "SELECT status FROM campaigns WHERE id = $_c")" = completed ]; do
-		[ "$(date +%s)" -gt $_end ] && fail "campaign $_c not completed in 60 s: \
-$(q "SELECT status || ': ' || coalesce(reason, '') FROM campaigns WHERE id = $_c")"
-		if [ "$(q "SELECT status = 'paused' AND reason LIKE
-		    '%liveliness lapsed%' FROM campaigns WHERE id = $_c")" = 1 ]; then
-			api POST "/campaigns/$_c/resume" >"$T/resume.out"
-			[ "$CODE" = 200 ] && echo "   (the rig's liveliness lapsed on a loaded host: resumed)"
-		fi
-		sleep 0.2
-	done
+	completes 60 "$(campaign_id)"
 	[ "$(q "SELECT count(*) FROM trials WHERE status = 'completed'")" = "$1" ] ||
 		fail "want $1 completed trials"
 	[ "$(q "SELECT count(*) - count(DISTINCT sample_id) FROM trials

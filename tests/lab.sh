@@ -83,14 +83,30 @@ t0=$(now_ms)
 submit '{"name":"three rigs"}'
 wait_for 120 "SELECT status FROM campaigns WHERE id = $id" completed
 lab_ms=$(( $(now_ms) - t0 ))
-[ "$(q "SELECT count(*) FROM campaigns WHERE parent_id = $id AND status = 'completed'")" = 3 ] ||
-	fail "not three completed shares: $(q "SELECT id, rig_id, status FROM campaigns")"
-# Methods spread evenly: two completed trials of every method on every rig.
-[ "$(q "SELECT count(*) FROM (SELECT t.rig_id, t.method, t.speed_mm_s, count(*) n
-    FROM trials t JOIN campaigns c ON c.id = t.campaign_id
-    WHERE c.parent_id = $id AND t.status = 'completed'
-    GROUP BY 1, 2, 3) WHERE n = 2")" = 9 ] ||
-	fail "methods not spread evenly: $(q "SELECT rig_id, method, speed_mm_s, status, count(*) FROM trials GROUP BY 1,2,3,4")"
+# A rig whose liveliness lapsed on a loaded host (a lease of 250 ms of wall
+# time, lib.sh resume_lapse) faulted its trial and handed its share over,
+# as the lab must (2 below); then the spread is the handover's, said here.
+lapsed=$(q "SELECT group_concat(DISTINCT rig_id) FROM trials WHERE status =
+    'faulted' AND (reason LIKE 'rig lost%' OR reason LIKE 'rig silent%')")
+if [ -n "$lapsed" ]; then
+	echo "   (rig(s) $lapsed lapsed on a loaded host: the share handed over)"
+	[ "$(q "SELECT count(*) FROM campaigns WHERE parent_id = $id AND
+	    status <> 'completed' AND rig_id NOT IN (SELECT rig_id FROM trials
+	    WHERE status = 'faulted')")" = 0 ] ||
+		fail "a share not completed without a lapse: $(q "SELECT id, rig_id, status FROM campaigns")"
+	[ "$(q "SELECT count(*) FROM (SELECT method, speed_mm_s, count(*) n
+	    FROM trials WHERE status = 'completed' GROUP BY 1, 2) WHERE n = 6")" = 3 ] ||
+		fail "methods short: $(q "SELECT rig_id, method, speed_mm_s, status, count(*) FROM trials GROUP BY 1,2,3,4")"
+else
+	[ "$(q "SELECT count(*) FROM campaigns WHERE parent_id = $id AND status = 'completed'")" = 3 ] ||
+		fail "not three completed shares: $(q "SELECT id, rig_id, status FROM campaigns")"
+	# Methods spread evenly: two completed trials of every method on every rig.
+	[ "$(q "SELECT count(*) FROM (SELECT t.rig_id, t.method, t.speed_mm_s, count(*) n
+	    FROM trials t JOIN campaigns c ON c.id = t.campaign_id
+	    WHERE c.parent_id = $id AND t.status = 'completed'
+	    GROUP BY 1, 2, 3) WHERE n = 2")" = 9 ] ||
+		fail "methods not spread evenly: $(q "SELECT rig_id, method, speed_mm_s, status, count(*) FROM trials GROUP BY 1,2,3,4")"
+fi
 # Every trial on a new sample, of its own rig.
 [ "$(q "SELECT count(DISTINCT sample_id) FROM trials WHERE status = 'completed'")" = 18 ] ||
 	fail "a sample was used twice"

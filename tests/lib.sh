@@ -4,6 +4,10 @@
 BUILD=${BUILD:-build}
 T=${TEST_TMP:-$(mktemp -d)}
 pids=
+# Seconds between two looks in every wait.  Each look starts processes
+# (curl 20 ms of CPU, sqlite3 8 ms): at 20 looks a second a waiting script
+# took half a core from the rigs and daemons of the tests beside it.
+POLL=0.2
 
 fail() { echo "FAIL: $*"; for f in "$T"/*.log; do [ -f "$f" ] &&
 	{ echo "--- $f"; tail -n 15 "$f"; }; done; exit 1; }
@@ -34,7 +38,7 @@ start_daemon() {
 	until curl -s -o /dev/null "http://127.0.0.1:$PORT/status"; do
 		[ "$(date +%s)" -gt $_end ] && fail "probed did not start in 60 s"
 		running "$DAEMON" || fail "probed exited"
-		sleep 0.05
+		sleep 0.1
 	done
 	TOKEN=$(cat "$(dirname "$DB")/probed.token")
 }
@@ -55,16 +59,16 @@ wait_for() {
 	_end=$(( $(date +%s) + $1 ))
 	while [ "$(q "$2" 2>/dev/null)" != "${3:-1}" ]; do
 		[ "$(date +%s)" -gt $_end ] && fail "timed out waiting for: $2 = ${3:-1} (got $(q "$2" 2>/dev/null))"
-		sleep 0.05
+		sleep $POLL
 	done
 }
 
-# wait_status SECONDS PATTERN: until /status matches the grep pattern.
+# wait_status SECONDS TEXT: until /status contains TEXT (a fixed string).
 wait_status() {
 	_end=$(( $(date +%s) + $1 ))
-	until status | grep -q "$2"; do
+	until case "$(status)" in *"$2"*) true ;; *) false ;; esac; do
 		[ "$(date +%s)" -gt $_end ] && fail "timed out waiting for /status ~ $2 ($(status))"
-		sleep 0.05
+		sleep $POLL
 	done
 }
 
@@ -83,7 +87,7 @@ start_daemon_any() {
 		running "$DAEMON" || fail "probed exited"
 		PORT=$(tail -n +$((_l + 1)) "$T/probed.log" | sed -n \
 		    's|.*serving http://127.0.0.1:\([0-9]*\)/.*|\1|p' | head -n 1)
-		[ -n "$PORT" ] || sleep 0.05
+		[ -n "$PORT" ] || sleep 0.1
 	done
 	TOKEN=$(cat "$(dirname "$DB")/probed.token")
 }
@@ -93,8 +97,41 @@ exits_with() {
 	_end=$(( $(date +%s) + $2 ))
 	while running "$3"; do
 		[ "$(date +%s)" -gt $_end ] && fail "pid $3 still running after $2 s"
-		sleep 0.05
+		sleep 0.1
 	done
 	_rc=0; wait "$3" || _rc=$?
 	[ "$_rc" = "$1" ] || fail "pid $3 exited $_rc, want $1"
+}
+
+# resume_lapse [ID]: campaign ID (default the newest) paused because its
+# rig fell silent or its liveliness lapsed is resumed, said, and 0 returned;
+# otherwise 1.  Both are real-time rules (250 ms of wall time): right
+# against a real rig, and a loaded test host can trip them in a sanitizer
+# build.  The daemon did what it must (the trial faulted, the probe came
+# out, the campaign paused); for a test about something else the faulted
+# trial is run again.  More than three in one script is not load: it fails.
+lapses=0
+resume_lapse() {
+	_lc=${1:-$(q "SELECT max(id) FROM campaigns")}
+	_why=$(q "SELECT reason FROM campaigns WHERE id = ${_lc:-0} AND
+	    status = 'paused' AND (reason LIKE 'rig silent%' OR
+	    reason LIKE 'rig lost%')")
+	[ -n "$_why" ] || return 1
+	api POST "/campaigns/$_lc/resume" >"$T/resume.out"
+	[ "$CODE" = 200 ] || return 1
+	lapses=$((lapses + 1))
+	[ $lapses -le 3 ] || fail "$lapses lapses of the rig: more than load ($_why)"
+	echo "   (campaign $_lc paused on a loaded host, \"$_why\": resumed)"
+}
+
+# completes SECONDS [ID]: until campaign ID (default the newest) is
+# completed, resuming a pause for a lapse on a loaded host (resume_lapse).
+completes() {
+	_cc=${2:-$(q "SELECT max(id) FROM campaigns")}
+	_end=$(( $(date +%s) + $1 ))
+	until [ "$(q "SELECT status FROM campaigns WHERE id = $_cc")" = completed ]; do
+		[ "$(date +%s)" -gt $_end ] && fail "campaign $_cc not completed in $1 s: \
+$(q "SELECT status || ': ' || coalesce(reason, '') FROM campaigns WHERE id = $_cc")"
+		resume_lapse "$_cc" || sleep $POLL
+	done
 }

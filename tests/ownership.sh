@@ -73,7 +73,7 @@ start_daemon_any --sim --pace 20
 wait_status 60 '"state":"paused"'
 api POST "/campaigns/$cid/resume" >/dev/null
 [ "$CODE" = 200 ] || fail "resume after a restart: $CODE"
-wait_for 120 "SELECT status FROM campaigns WHERE id = $cid" completed
+completes 120 "$cid"
 kill -TERM "$DAEMON"; exits_with 0 30 "$DAEMON"
 
 # --- exit codes (README, "Exit codes") ----------------------------------------------

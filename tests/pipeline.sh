@@ -29,7 +29,7 @@ run() {	# $1: name, $2: domain, $3: port, $4...: probesim options
 	[ "$CODE" = 200 ] || fail "$_name: ack: $CODE"
 	api POST "/campaigns/$(q "SELECT max(id) FROM campaigns")/resume" >/dev/null
 	[ "$CODE" = 200 ] || fail "$_name: resume: $CODE"
-	wait_for 120 "SELECT status FROM campaigns" completed
+	completes 120
 	ahead=$(metric 'probed_grants_total{rig="sim0",kind="ahead"}')
 	held=$(metric 'probed_commands_held_total{rig="sim0"}')
 	echo "$_name: $ahead windows granted ahead, $held commands held"

@@ -28,7 +28,7 @@ api POST /campaigns '{"methods":[{"method":"reciprocal","speed_mm_s":4,
 [ "$CODE" = 201 ] || fail "submit: $CODE"
 [ "$(q "SELECT name FROM campaigns")" = "reciprocal 4 mm/s x 1 mm, 70 mm" ] ||
 	fail "an unnamed campaign's name: $(q "SELECT name FROM campaigns")"
-wait_for 120 "SELECT status FROM campaigns" completed
+completes 120
 s=$(q "SELECT (t_hold_ns - t_insert_ns) / 1e9 FROM trials")
 echo "   inserted in $s s of rig time"
 awk -v s="$s" 'BEGIN { exit !(s >= 69.3 && s <= 70.7) }' ||

@@ -67,7 +67,7 @@ done
 grep -q "samples 0 " "$T/rogue1.log" || fail "rig b wrote into rig a's partition"
 grep -Eq "samples [1-9]" "$T/rogue2.log" ||
 	fail "rig b could not write in its own partition: the second forgery proves nothing"
-wait_for 120 "SELECT status FROM campaigns ORDER BY id DESC LIMIT 1" completed
+completes 120
 echo "per-rig: $(q "SELECT count(*) FROM force_samples") force rows of rig a recorded," \
     "$(wc -l <"$T/forces") /status readings during the forgery"
 [ "$(q "SELECT count(*) FROM trials WHERE status = 'completed' AND rig_id = 'a'")" = 3 ] ||

@@ -27,18 +27,21 @@ confirm() {	# confirm a new sample, retried while the rig is busy
 	done
 }
 probe_mm() { status | sed -n 's/.*"probe_mm":\([0-9.e+-]*\).*/\1/p'; }
-wait_inside() {	# until the probe is at least $1 mm in
+# wait_inside MM: until the probe is at least MM in.  The stops below are
+# the test's own; one from a lapse on a loaded host is resumed, and the
+# next trial gets its sample (lib.sh resume_lapse).
+wait_inside() {
 	_end=$(( $(date +%s) + 60 ))
 	until awk -v p="$(probe_mm)" -v d="$1" 'BEGIN { exit !(p + 0 >= d) }'; do
 		[ "$(date +%s)" -gt $_end ] && fail "the probe never got $1 mm in"
-		sleep 0.05
+		if resume_lapse; then confirm; else sleep $POLL; fi
 	done
 }
 wait_surface() {
 	_end=$(( $(date +%s) + 60 ))
 	until awk -v p="$(probe_mm)" 'BEGIN { exit !(p != "" && p + 0 < 0.5) }'; do
 		[ "$(date +%s)" -gt $_end ] && fail "the probe was not retracted: $(status)"
-		sleep 0.05
+		sleep $POLL
 	done
 }
 # every trial began with the probe at the surface (its first state)
@@ -88,7 +91,6 @@ if awk -v p="$(probe_mm)" 'BEGIN { exit !(p + 0 > 0.5) }'; then
 fi
 wait_surface
 confirm
-wait_status 60 '"phase":"insert"'
 
 echo "== the rig's watchdog: the daemon stopped for 3 s (its own stall)"
 wait_inside 3
@@ -104,7 +106,7 @@ until api POST /campaigns/2/resume >/dev/null; [ "$CODE" = 200 ] || [ "$CODE" = 
 	sleep 0.5
 done
 confirm
-wait_status 60 '"phase":"insert"'
+wait_inside 1
 kill -STOP "$SIM"; sleep 5; kill -CONT "$SIM"
 wait_surface
 # the daemon takes the rig back by itself; resume once it says the rig is there

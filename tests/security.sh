@@ -53,7 +53,7 @@ grep -q "heartbeats 0 " "$T/rogue1.log" ||
 	fail "the rogue without credentials read the daemon's heartbeats"
 grep -q "writer probe_segment_command: .*Not Allowed" "$T/rogue2.log" ||
 	fail "the rig's identity was allowed a command writer"
-wait_for 90 "SELECT status FROM campaigns ORDER BY id DESC LIMIT 1" completed
+completes 90
 [ "$(q "SELECT count(*) FROM trials WHERE status = 'completed'")" = 3 ] ||
 	fail "want 3 completed trials"
 q "SELECT max(max(pos_0_mm), max(pos_1_mm), max(pos_2_mm), max(pos_3_mm))

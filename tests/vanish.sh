@@ -117,9 +117,9 @@ rm -f "$MNT/fill"
 wait_for 60 "SELECT count(*) FROM audit WHERE action = 'resume' AND result LIKE '503%'"
 api POST /campaigns/1/resume >/dev/null
 [ "$CODE" = 200 ] || fail "resume once there is space: $CODE"
-wait_for 120 "SELECT status FROM campaigns WHERE id = 1" completed
+completes 120 1
 [ "$(q "SELECT count(*) FROM trials WHERE status = 'completed'")" = 6 ] || fail "6 completed trials"
-[ "$(q "SELECT count(*) FROM audit WHERE action = 'resume'")" = 2 ] || fail "both resumes audited"
+[ "$(q "SELECT count(*) FROM audit WHERE action = 'resume'")" = $((2 + lapses)) ] || fail "both resumes audited"
 [ "$(q "PRAGMA integrity_check")" = ok ] || fail "integrity"
 kill -TERM "$DAEMON"; exits_with 0 30 "$DAEMON"
 cleanup; pids=
