@@ -529,5 +529,6 @@ out:
 	status_destroy(&pd->pd_status);
 	cmdq_destroy(&pd->pd_cmdq);
 	free(pd);
+	topics_fini();
 	return rc;
 }

@@ -575,3 +575,9 @@ topics_close(struct topics_set *ts)
 		(void)dds_delete(ts->ts_participant);
 	memset(ts, 0, sizeof(*ts));
 }
+
+void
+topics_fini(void)
+{
+	(void)dds_delete(DDS_CYCLONEDDS_HANDLE);
+}

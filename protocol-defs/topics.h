@@ -209,4 +209,14 @@ dds_qos_t	*topics_sec_qos_rig(enum topics_side side, const char *rig_id,
 /* Delete the participant and everything under it.  Safe on a zeroed set. */
 void	topics_close(struct topics_set *ts);
 
+/*
+ * End the process's DDS, last before main returns: every entity and every
+ * domain it created (topics_domain() creates domains explicitly, and a
+ * participant's deletion leaves them), with Cyclone's threads joined.
+ * Without it those threads run on into exit(), beside the libraries'
+ * atexit handlers: OpenSSL's cleanup under a running security plugin
+ * crashed probesim at SIGTERM.
+ */
+void	topics_fini(void);
+
 #endif /* TOPICS_H */

@@ -19,9 +19,7 @@ set -eu
 CAMP='{"name":"identity","methods":[{"method":"direct","speed_mm_s":2}],
     "depth_mm":10,"repeats":3,"hold_s":2}'
 
-# The rogue is a test tool: its leak check is off (see security.sh).
-rogue() { ASAN_OPTIONS="${ASAN_OPTIONS:+$ASAN_OPTIONS:}detect_leaks=0" \
-    "$BUILD/tools/rogue" --domain "$DOMAIN" "$@"; }
+rogue() { "$BUILD/tools/rogue" --domain "$DOMAIN" "$@"; }
 # watch: record /status's force until the file $T/stop exists
 watch_force() {
 	while [ ! -e "$T/stop" ]; do
@@ -85,8 +83,10 @@ echo "per-rig: $(q "SELECT count(*) FROM force_samples") force rows of rig a rec
 awk '$1 + 0 > 14.7 { bad = 1 } END { exit bad }' "$T/forces" ||
 	fail "/status showed the forged force"
 [ -s "$T/forces" ] || fail "no /status was read during the forgery"
+# both end cleanly (a secure participant's teardown once crashed probesim)
 kill "$DAEMON" "$SIM" 2>/dev/null || true
-wait "$DAEMON" 2>/dev/null || true
+exits_with 0 60 "$DAEMON"
+exits_with 0 60 "$SIM"
 
 # --- control: the shared rig grant lets the same forgery through ----------------
 echo "== control (shared rig grant)"
@@ -110,4 +110,7 @@ echo "control: $(q "SELECT detail FROM events WHERE kind = 'foreign_rig' LIMIT 1
 echo "control: /status showed $(awk '$1 + 0 > 14.7' "$T/forces" | wc -l) forged force" \
     "readings; forged force rows recorded: $(q "SELECT count(*) FROM force_samples WHERE force_n > 14.7");" \
     "trials: $(q "SELECT group_concat(status) FROM trials")"
+kill "$DAEMON" "$SIM" 2>/dev/null || true
+exits_with 0 60 "$DAEMON"
+exits_with 0 60 "$SIM"
 echo "rig_identity: ok"

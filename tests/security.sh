@@ -19,11 +19,7 @@ SEC="$T/sec"
 CAMP='{"name":"secure","methods":[{"method":"direct","speed_mm_s":2}],
     "depth_mm":10,"repeats":3,"hold_s":2}'
 
-# The rogue is a test tool, not the product: under the sanitizer build its
-# exit crashes LeakSanitizer (the security plugins it dlopen()ed are gone by
-# then), so its leak check is off; the daemon and probesim keep theirs.
-rogue() { ASAN_OPTIONS="${ASAN_OPTIONS:+$ASAN_OPTIONS:}detect_leaks=0" \
-    "$BUILD/tools/rogue" "$@"; }
+rogue() { "$BUILD/tools/rogue" "$@"; }
 
 protocol-defs/security/mkcerts "$SEC" >"$T/mkcerts.log" 2>&1 || fail "mkcerts"
 for f in ca.pem governance.p7s permissions.p7s daemon/cert.pem rig/key.pem; do
@@ -69,8 +65,10 @@ awk '{ exit !($1 <= 12.0) }' "$T/maxpos" || fail "a segment moved to $(cat "$T/m
 	fail "the rogue's sample id reached the events"
 q "SELECT count(DISTINCT writer) FROM sources" >"$T/nsrc"
 [ "$(cat "$T/nsrc")" -le 4 ] || fail "$(cat "$T/nsrc") writers recorded: a rogue's among them"
+# both end cleanly (a secure participant's teardown once crashed probesim)
 kill "$DAEMON" "$SIM" 2>/dev/null || true
-wait "$DAEMON" 2>/dev/null || true
+exits_with 0 60 "$DAEMON"
+exits_with 0 60 "$SIM"
 
 # --- control: without security the same rogue reaches the rig -------------------
 echo "== control (no security)"

@@ -243,5 +243,6 @@ main(int argc, char **argv)
 	    ", breaking the contract (--break)" : "");
 	rc = simnode_run(node) == 0 ? 0 : 1;
 	simnode_close(node);
+	topics_fini();
 	return rc;
 }

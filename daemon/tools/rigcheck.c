@@ -1733,6 +1733,7 @@ main(int argc, char **argv)
 		log_warnx("%s", err);
 		topics_close(&rc->rc_ts);
 		free(rc);
+		topics_fini();
 		return 2;
 	}
 	t0 = rc_mono_ns();
@@ -1770,6 +1771,7 @@ main(int argc, char **argv)
 	    (double)(rc_mono_ns() - t0) * 1e-9);
 	topics_close(&rc->rc_ts);
 	free(rc);
+	topics_fini();
 	if (nfail == 0)
 		return 0;
 	return nfail == nvoid ? 3 : 1;	/* (6): 3, inconclusive */

@@ -205,10 +205,6 @@ main(int argc, char **argv)
 	}
 	printf("rogue: heartbeats %d commands %d samples %d denied %d\n", nhb,
 	    ncmd, nsmp, denied);
-	/*
-	 * What the test reads is out; Cyclone 0.10.2 can crash while it
-	 * unloads the security plugins at teardown, so leave without it.
-	 */
-	fflush(stdout);
-	_exit(0);
+	topics_fini();	/* Cyclone's threads joined before exit() */
+	return 0;
 }
