@@ -6,14 +6,9 @@
 # bit-identical data.
 # resources: dds 37; http 18237-18239
 set -eu
-BUILD=${BUILD:-build}
-T=${TEST_TMP:-$(mktemp -d)}
+. "$(dirname "$0")/lib.sh"
 DOMAIN=${DOMAIN:-37}
 PORT=${PORT:-18237}
-fail() { echo "FAIL: $*"; exit 1; }
-pids=
-cleanup() { for p in $pids; do kill "$p" 2>/dev/null || true; done; }
-trap cleanup EXIT
 
 cat > "$T/short.json" <<'JSON'
 {"name": "integration", "operator": "ci", "depth_mm": 10, "repeats": 2,

@@ -52,7 +52,7 @@ sys.exit(0 if eval(sys.argv[1]) else 1)' "$2" 2>/dev/null; do
 }
 
 stop_all_procs() {
-	for p in $pids; do kill "$p" 2>/dev/null || true; done
+	for p in $pids; do mine "$p" && kill "$p" 2>/dev/null || true; done
 	for p in $pids; do wait "$p" 2>/dev/null || true; done
 	pids=
 }

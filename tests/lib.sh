@@ -11,7 +11,14 @@ POLL=0.2
 
 fail() { echo "FAIL: $*"; for f in "$T"/*.log; do [ -f "$f" ] &&
 	{ echo "--- $f"; tail -n 15 "$f"; }; done; exit 1; }
-cleanup() { for p in $pids; do kill -9 "$p" 2>/dev/null || true; done; }
+# mine PID: PID is still a child of this script.  Tests run side by side
+# and the machine's pids wrap (pid_max 32768) within a suite: a pid of ours
+# that ended long ago may be another test's rig by now.
+mine() {
+	[ -r "/proc/$1/stat" ] &&
+	    [ "$(sed 's/.*) //' "/proc/$1/stat" | cut -d' ' -f2)" = "$$" ]
+}
+cleanup() { for p in $pids; do mine "$p" && kill -9 "$p" 2>/dev/null || true; done; }
 trap cleanup EXIT
 
 q() { sqlite3 -batch -noheader "$DB" "$1"; }
