@@ -336,7 +336,27 @@ gel_crack_width(const struct gel_const *gc, double punct_m, double x_m)
 	return d < l ? 0.5 * d * d / l : d - 0.5 * l;
 }
 
-/* The levels for contact length len and run-in factor wk. */
+/* The parts of the law every contact shares (set once per step). */
+static void
+gel_law_init(const struct gel_const *gc, struct friction_law *fl)
+{
+	fl->fl_stribeck_m_s = gc->gc_stribeck_m_s;
+	fl->fl_stick_m_s = gc->gc_stick_m_s;
+	fl->fl_rate_exp = gc->gc_rate_exp;
+	fl->fl_pow = &gc->gc_pow;
+}
+
+/* The breakaway level for contact length len and run-in factor wk. */
+static inline double
+gel_law_brk(const struct gel_const *gc, double len, double wk)
+{
+	return gc->gc_breakaway_pa * (len * gc->gc_perim_m) * wk;
+}
+
+/*
+ * The levels for contact length len and run-in factor wk, into a law
+ * whose shared parts gel_law_init() has set.
+ */
 static void
 gel_law(const struct gel_const *gc, double len, double wk,
     struct friction_law *fl)
@@ -346,10 +366,6 @@ gel_law(const struct gel_const *gc, double len, double wk,
 	fl->fl_coulomb_n = gc->gc_coulomb_pa * area * wk;
 	fl->fl_breakaway_n = gc->gc_breakaway_pa * area * wk;
 	fl->fl_viscous_n_s_m = gc->gc_viscous_pa_s_m * area;
-	fl->fl_stribeck_m_s = gc->gc_stribeck_m_s;
-	fl->fl_stick_m_s = gc->gc_stick_m_s;
-	fl->fl_rate_exp = gc->gc_rate_exp;
-	fl->fl_pow = &gc->gc_pow;
 }
 
 static double
@@ -404,6 +420,48 @@ gel_solve4(double a[NS][NS], double r1[NS], double r2[NS])
 }
 
 /*
+ * gel_solve4() when only one or two nodes (idx[0..m-1], m = 1 or 2) are
+ * free, the others stuck: the stuck nodes' rows and columns are the
+ * identity's, so every term they add to the factorisation is an exact
+ * zero and they keep their right-hand sides; the free nodes' figures are
+ * gel_solve4()'s, the same operations in the same order without the zero
+ * terms.
+ */
+static void
+gel_solve_free(double a[NS][NS], double r1[NS], double r2[NS],
+    const int idx[NS], int m)
+{
+	int	p = idx[0], q;
+	double	l00, inv0, l10, l11, inv1;
+
+	l00 = sqrt(a[p][p]);
+	inv0 = 1.0 / l00;
+	if (m == 1) {
+		r1[p] *= inv0;
+		r2[p] *= inv0;
+		r1[p] *= inv0;
+		r2[p] *= inv0;
+		return;
+	}
+	q = idx[1];
+	l10 = a[q][p] * inv0;
+	l11 = sqrt(a[q][q] - l10 * l10);
+	inv1 = 1.0 / l11;
+	r1[p] *= inv0;
+	r2[p] *= inv0;
+	r1[q] -= l10 * r1[p];
+	r2[q] -= l10 * r2[p];
+	r1[q] *= inv1;
+	r2[q] *= inv1;
+	r1[q] *= inv1;
+	r2[q] *= inv1;
+	r1[p] -= l10 * r1[q];
+	r2[p] -= l10 * r2[q];
+	r1[p] *= inv0;
+	r2[p] *= inv0;
+}
+
+/*
  * Contact force on the tissue of a sliding node, linearised about the
  * iterate vh: F ~ c0 - c1 q, returned as (c0, c1).
  */
@@ -437,26 +495,33 @@ gel_step(const struct gel_const *gc, struct gel_work *w,
     const double p_new[NS], double dt)
 {
 	struct kelvin_step	 ks;
+	struct kelvin_spring	 spw, spf, spa, spr, spc;
 	struct friction_law	 fl;
 	const int		 n = gc->gc_nslice;
 	const double		 h = gc->gc_h_m;
 	double			 kw, kf, ka, kr, kc, dp[NS], tool[NS];
-	double			 A[NS][NS], r1[NS], r2[NS], c0, c1, x, len;
+	double			 A[NS][NS], A0[NS][NS], r1[NS], r2[NS], c0, c1, x, len;
 	double			 hr[NS], hc[NS], v, req, fsum, e_in, ed;
 	double			 hw, hsum = 0, fb, ub, lraw;
 	int			 i, s, j, it, nact, changed, cs, imax, nstuck;
-	int			 tslice[NS];
+	int			 tslice[NS], ifree[NS], nfree;
 	double			 twt[NS], rf[NS], reach[NS];
 	int			 nmove;
 	size_t			 ix;
 
 	gel_state_copy(b, a, n);
+	gel_law_init(gc, &fl);
 	kelvin_step_init(&ks, gc->gc_g_inf, gc->gc_tau_s, dt);
 	kw = kelvin_k_eff(&ks, gc->gc_k_wall);
 	kf = kelvin_k_eff(&ks, gc->gc_k_front);
 	ka = kelvin_k_eff(&ks, gc->gc_k_axial);
 	kr = kelvin_k_eff(&ks, gc->gc_k_radial);
 	kc = kelvin_k_eff(&ks, gc->gc_k_circ);
+	kelvin_spring_init(&ks, gc->gc_k_wall, &spw);
+	kelvin_spring_init(&ks, gc->gc_k_front, &spf);
+	kelvin_spring_init(&ks, gc->gc_k_axial, &spa);
+	kelvin_spring_init(&ks, gc->gc_k_radial, &spr);
+	kelvin_spring_init(&ks, gc->gc_k_circ, &spc);
 	nmove = 0;
 	for (s = 0; s < NS; s++) {
 		b->gs_p[s] = p_new[s];
@@ -634,26 +699,26 @@ gel_step(const struct gel_const *gc, struct gel_work *w,
 	for (i = 0; i < n; i++) {
 		double	dg = kw, rh;
 
-		hw = kelvin_hist(&ks, gc->gc_k_wall, a->gs_m_wall[i],
+		hw = kelvin_spring_hist(&spw, a->gs_m_wall[i],
 		    a->gs_b[i] - a->gs_ubox);
 		hsum += hw;
 		rh = -hw;
 		if (i == 0) {
 			dg += kf;
-			hw = kelvin_hist(&ks, gc->gc_k_front, a->gs_m_front,
+			hw = kelvin_spring_hist(&spf, a->gs_m_front,
 			    a->gs_b[0] - a->gs_ubox);
 			hsum += hw;
 			rh -= hw;
 		}
 		if (i + 1 < n) {
 			dg += ka;
-			rh += kelvin_hist(&ks, gc->gc_k_axial, a->gs_m_axial[i],
+			rh += kelvin_spring_hist(&spa, a->gs_m_axial[i],
 			    a->gs_b[i + 1] - a->gs_b[i]);
 		}
 		if (i > 0) {
 			dg += ka;
-			rh -= kelvin_hist(&ks, gc->gc_k_axial,
-			    a->gs_m_axial[i - 1], a->gs_b[i] - a->gs_b[i - 1]);
+			rh -= kelvin_spring_hist(&spa, a->gs_m_axial[i - 1],
+			    a->gs_b[i] - a->gs_b[i - 1]);
 		}
 		w->gw_dg0[i] = dg;
 		w->gw_rh0[i] = rh + w->gw_rh0_cut[i];
@@ -666,11 +731,11 @@ gel_step(const struct gel_const *gc, struct gel_work *w,
 		}
 		for (s = 0; s < NS; s++) {
 			ix = (size_t)i * NS + s;
-			hr[s] = kelvin_hist(&ks, gc->gc_k_radial,
-			    b->gs_m_rad[ix], w->gw_qo[ix] - a->gs_b[i]);
-			hc[s] = kelvin_hist(&ks, gc->gc_k_circ,
-			    b->gs_m_circ[ix], w->gw_qo[ix] -
-			    w->gw_qo[(size_t)i * NS + (s + 1) % NS]);
+			hr[s] = kelvin_spring_hist(&spr, b->gs_m_rad[ix],
+			    w->gw_qo[ix] - a->gs_b[i]);
+			hc[s] = kelvin_spring_hist(&spc, b->gs_m_circ[ix],
+			    w->gw_qo[ix] - w->gw_qo[(size_t)i * NS +
+			    (s + 1) % NS]);
 		}
 		for (s = 0; s < NS; s++) {
 			ix = (size_t)i * NS + s;
@@ -679,6 +744,13 @@ gel_step(const struct gel_const *gc, struct gel_work *w,
 		}
 	}
 
+	/* A slice's near-field springs, before its contacts' terms. */
+	memset(A0, 0, sizeof(A0));
+	for (s = 0; s < NS; s++) {
+		A0[s][s] = kr + 2 * kc;
+		A0[s][(s + 1) % NS] = -kc;
+		A0[s][(s + NS - 1) % NS] = -kc;
+	}
 	for (it = 0; it < GEL_MAXIT; it++) {
 		/* Build the axial tridiagonal system. */
 		for (i = 0; i < n; i++) {
@@ -698,13 +770,10 @@ gel_step(const struct gel_const *gc, struct gel_work *w,
 				w->gw_rhs[i] = rh + w->gw_rhs_s[i];
 				continue;
 			}
-			memset(A, 0, sizeof(A));
+			memcpy(A, A0, sizeof(A));
 			for (s = 0; s < NS; s++) {
 				ix = (size_t)i * NS + s;
 				cs = b->gs_cs[ix];
-				A[s][s] = kr + 2 * kc;
-				A[s][(s + 1) % NS] = -kc;
-				A[s][(s + NS - 1) % NS] = -kc;
 				r1[s] = -w->gw_hs[ix] + w->gw_ext[ix];
 				r2[s] = kr;
 				if (cs == GEL_C_SLIP_POS || cs == GEL_C_SLIP_NEG) {
@@ -719,12 +788,15 @@ gel_step(const struct gel_const *gc, struct gel_work *w,
 			}
 			/* Stuck nodes: known displacement. */
 			nstuck = 0;
+			nfree = 0;
 			for (s = 0; s < NS; s++) {
 				double	qs;
 
 				ix = (size_t)i * NS + s;
-				if (b->gs_cs[ix] != GEL_C_STICK)
+				if (b->gs_cs[ix] != GEL_C_STICK) {
+					ifree[nfree++] = s;
 					continue;
+				}
 				nstuck++;
 				qs = w->gw_qo[ix] + w->gw_dpc[ix];
 				for (j = 0; j < NS; j++) {
@@ -737,8 +809,10 @@ gel_step(const struct gel_const *gc, struct gel_work *w,
 				r1[s] = qs;
 				r2[s] = 0;
 			}
-			if (nstuck < NS)
+			if (nfree > 2)
 				gel_solve4(A, r1, r2);
+			else if (nfree > 0)
+				gel_solve_free(A, r1, r2, ifree, nfree);
 			{
 				double	ds = 0, rs = 0;
 
@@ -815,8 +889,10 @@ gel_step(const struct gel_const *gc, struct gel_work *w,
 				qo = w->gw_qo[ix];
 				q = b->gs_q[ix];
 				v = (w->gw_dpc[ix] - (q - qo)) / dt;
-				gel_law(gc, w->gw_len[ix], w->gw_wk[ix], &fl);
 				if (cs == GEL_C_STICK) {
+					/* Only the breakaway level matters here. */
+					fl.fl_breakaway_n = gel_law_brk(gc,
+					    w->gw_len[ix], w->gw_wk[ix]);
 					qp = b->gs_q[(size_t)i * NS + (s + 1) % NS];
 					qm = b->gs_q[(size_t)i * NS +
 					    (s + NS - 1) % NS];
@@ -841,6 +917,7 @@ gel_step(const struct gel_const *gc, struct gel_work *w,
 					}
 					continue;
 				}
+				gel_law(gc, w->gw_len[ix], w->gw_wk[ix], &fl);
 				x = cs == GEL_C_SLIP_POS ? v : -v;
 				if (x < fl.fl_stick_m_s && w->gw_flips[ix] < 2) {
 					b->gs_cs[ix] = GEL_C_STICK;
@@ -882,27 +959,27 @@ gel_step(const struct gel_const *gc, struct gel_work *w,
 	for (i = 0; i < n; i++) {
 		double	mo = a->gs_m_wall[i];
 
-		b->gs_m_wall[i] = kelvin_arm_update(&ks, gc->gc_k_wall, mo,
+		b->gs_m_wall[i] = kelvin_spring_update(&spw, mo,
 		    a->gs_b[i] - a->gs_ubox, b->gs_b[i] - b->gs_ubox);
-		ed += kelvin_dissipation(&ks, gc->gc_k_wall, mo,
+		ed += kelvin_spring_dissipation(&spw, mo,
 		    b->gs_m_wall[i]);
 		fsum += kelvin_force(gc->gc_g_inf, gc->gc_k_wall,
 		    b->gs_m_wall[i], b->gs_b[i] - b->gs_ubox);
 		if (i + 1 < n) {
 			mo = a->gs_m_axial[i];
-			b->gs_m_axial[i] = kelvin_arm_update(&ks,
-			    gc->gc_k_axial, mo, a->gs_b[i + 1] - a->gs_b[i],
+			b->gs_m_axial[i] = kelvin_spring_update(&spa, mo,
+			    a->gs_b[i + 1] - a->gs_b[i],
 			    b->gs_b[i + 1] - b->gs_b[i]);
-			ed += kelvin_dissipation(&ks, gc->gc_k_axial, mo,
+			ed += kelvin_spring_dissipation(&spa, mo,
 			    b->gs_m_axial[i]);
 		}
 	}
 	{
 		double	mo = a->gs_m_front;
 
-		b->gs_m_front = kelvin_arm_update(&ks, gc->gc_k_front, mo,
+		b->gs_m_front = kelvin_spring_update(&spf, mo,
 		    a->gs_b[0] - a->gs_ubox, b->gs_b[0] - b->gs_ubox);
-		ed += kelvin_dissipation(&ks, gc->gc_k_front, mo,
+		ed += kelvin_spring_dissipation(&spf, mo,
 		    b->gs_m_front);
 		fsum += kelvin_force(gc->gc_g_inf, gc->gc_k_front,
 		    b->gs_m_front, b->gs_b[0] - b->gs_ubox);
@@ -918,16 +995,14 @@ gel_step(const struct gel_const *gc, struct gel_work *w,
 			qo = i < a->gs_nact ? a->gs_q[ix] : bo;
 			qo1 = i < a->gs_nact ? a->gs_q[ix1] : bo;
 			mo = b->gs_m_rad[ix];
-			b->gs_m_rad[ix] = kelvin_arm_update(&ks,
-			    gc->gc_k_radial, mo, qo - bo, b->gs_q[ix] -
-			    b->gs_b[i]);
-			ed += kelvin_dissipation(&ks, gc->gc_k_radial, mo,
+			b->gs_m_rad[ix] = kelvin_spring_update(&spr, mo,
+			    qo - bo, b->gs_q[ix] - b->gs_b[i]);
+			ed += kelvin_spring_dissipation(&spr, mo,
 			    b->gs_m_rad[ix]);
 			mo = b->gs_m_circ[ix];
-			b->gs_m_circ[ix] = kelvin_arm_update(&ks,
-			    gc->gc_k_circ, mo, qo - qo1, b->gs_q[ix] -
-			    b->gs_q[ix1]);
-			ed += kelvin_dissipation(&ks, gc->gc_k_circ, mo,
+			b->gs_m_circ[ix] = kelvin_spring_update(&spc, mo,
+			    qo - qo1, b->gs_q[ix] - b->gs_q[ix1]);
+			ed += kelvin_spring_dissipation(&spc, mo,
 			    b->gs_m_circ[ix]);
 
 			cs = b->gs_cs[ix];

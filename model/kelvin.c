@@ -7,8 +7,9 @@
  * linear over the step (an exponential integrator), so a held extension
  * relaxes exactly as exp(-t / tau) at any step and the scheme is
  * unconditionally stable.  The per-step arithmetic (kelvin_k_eff() ..
- * kelvin_dissipation()) is static inline in model_int.h, for gel.c's inner
- * loops; here are the parts called once per step or per query.
+ * kelvin_spring_dissipation()) is static inline in model_int.h, for
+ * gel.c's inner loops; here are the parts called once per step or per
+ * query.
  */
 #include <math.h>
 

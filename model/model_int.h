@@ -222,26 +222,41 @@ kelvin_k_eff(const struct kelvin_step *ks, double k)
 	return k * (ks->ks_g_inf + (1.0 - ks->ks_g_inf) * ks->ks_beta);
 }
 
+/*
+ * One spring's step constants, for gel.c's inner loops: computed once per
+ * step and spring stiffness (kelvin_spring_init()), so that the loops do
+ * not recompute them per element (the same expressions: the same bits).
+ */
+struct kelvin_spring {
+	double	ksp_e;		/* exp(-dt / tau) */
+	double	ksp_kb;		/* (1 - g_inf) k beta: the arm's step stiffness */
+	double	ksp_c;		/* (1 - g_inf) k tau: the damper (N s/m) */
+	double	ksp_dt_s;
+};
+
+static inline void
+kelvin_spring_init(const struct kelvin_step *ks, double k,
+    struct kelvin_spring *sp)
+{
+	sp->ksp_e = ks->ks_e;
+	sp->ksp_kb = (1.0 - ks->ks_g_inf) * k * ks->ks_beta;
+	sp->ksp_c = (1.0 - ks->ks_g_inf) * k * ks->ks_tau_s;
+	sp->ksp_dt_s = ks->ks_dt_s;
+}
+
 /* The part of the step's force fixed by the old state. */
 static inline double
-kelvin_hist(const struct kelvin_step *ks, double k, double m, double d_old)
+kelvin_spring_hist(const struct kelvin_spring *sp, double m, double d_old)
 {
-	return ks->ks_e * m - (1.0 - ks->ks_g_inf) * k * ks->ks_beta * d_old;
+	return sp->ksp_e * m - sp->ksp_kb * d_old;
 }
 
 /* The arm's force at the end of the step. */
 static inline double
-kelvin_arm_update(const struct kelvin_step *ks, double k, double m,
-    double d_old, double d_new)
+kelvin_spring_update(const struct kelvin_spring *sp, double m, double d_old,
+    double d_new)
 {
-	return ks->ks_e * m + (1.0 - ks->ks_g_inf) * k * ks->ks_beta *
-	    (d_new - d_old);
-}
-
-static inline double
-kelvin_force(double g_inf, double k, double m, double d)
-{
-	return g_inf * k * d + m;
+	return sp->ksp_e * m + sp->ksp_kb * (d_new - d_old);
 }
 
 /*
@@ -249,14 +264,40 @@ kelvin_force(double g_inf, double k, double m, double d)
  * with m^2 taken by the trapezoid rule.
  */
 static inline double
-kelvin_dissipation(const struct kelvin_step *ks, double k, double m_old,
+kelvin_spring_dissipation(const struct kelvin_spring *sp, double m_old,
     double m_new)
 {
-	double	c = (1.0 - ks->ks_g_inf) * k * ks->ks_tau_s;
-
-	if (c <= 0)
+	if (sp->ksp_c <= 0)
 		return 0;
-	return 0.5 * (m_old * m_old + m_new * m_new) / c * ks->ks_dt_s;
+	return 0.5 * (m_old * m_old + m_new * m_new) / sp->ksp_c *
+	    sp->ksp_dt_s;
+}
+
+/* kelvin_spring_hist() for the spring of stiffness k. */
+static inline double
+kelvin_hist(const struct kelvin_step *ks, double k, double m, double d_old)
+{
+	struct kelvin_spring	sp;
+
+	kelvin_spring_init(ks, k, &sp);
+	return kelvin_spring_hist(&sp, m, d_old);
+}
+
+/* kelvin_spring_update() for the spring of stiffness k. */
+static inline double
+kelvin_arm_update(const struct kelvin_step *ks, double k, double m,
+    double d_old, double d_new)
+{
+	struct kelvin_spring	sp;
+
+	kelvin_spring_init(ks, k, &sp);
+	return kelvin_spring_update(&sp, m, d_old, d_new);
+}
+
+static inline double
+kelvin_force(double g_inf, double k, double m, double d)
+{
+	return g_inf * k * d + m;
 }
 
 /* --- gel.c: the gel chain, its contacts and its implicit step. -------- */
