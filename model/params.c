@@ -17,11 +17,11 @@ model_params_default(struct model_params *p)
 	p->mp_tip_len_m = 3.0e-3;
 	p->mp_box_len_m = 86.2e-3;
 	p->mp_slice_m = 2.0e-3;
-	p->mp_near_radius_m = 0.00709;
-	p->mp_wall_radius_m = 0.0219304;
-	p->mp_bulk_area_m2 = 0.000154458;
+	p->mp_near_radius_m = 0.0073;
+	p->mp_wall_radius_m = 0.024;
+	p->mp_bulk_area_m2 = 0.000262;
 
-	p->mp_shear_mod_pa = 890.536;
+	p->mp_shear_mod_pa = 905;
 	p->mp_g_inf = 0.540709;
 	p->mp_relax_time_s = 98.0928;
 	p->mp_circ_coupling = 0.584471;

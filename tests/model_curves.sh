@@ -28,14 +28,12 @@ echo "model curves: ok (plot: $T/curves.svg)"
 exit 0
 # The known failures (one line each, read by the sed above):
 known: plateau_d_53
-known: plateau_r4_53
 known: drop_r4_53
 known: drop_r4_13
 known: plateau_r1_53
 known: plateau_r1_13
 known: drop_r1_13
 known: gradient_d
-known: gradient_r1
 known: wave_entry_r4
 known: wave_entry_r1
 known: onset_step_r4
