@@ -5,7 +5,7 @@
 and slip (the Levenberg-Marquardt fit of `calibrate -s` stalls on them).
 
     model_search.py CALIBRATE START_ARGS_FILE [-S seed ...] [-r rounds] [-H sd] [-g] [-R] [-O w]
-                    [-x name ...] [-j workers]
+                    [-P w] [-x name ...] [-j workers]
 
 START_ARGS_FILE holds `-p name=value` words (the starting set).  Each round
 tries every free parameter up and down by its step, two trials at a time
@@ -17,6 +17,8 @@ tests/default_campaign.sh checks (the reductions against direct within
 10 percentage points of the paper's, Table II's order between methods);
 the direct onset (7 +- 1 s) like a cell; the curve shapes' residuals of
 `calibrate` at a third of their weight.
+-P w weighs the X-rise-after-the-tip-passed residuals (the plateau
+shapes, [5,3] and [1,3]) w times (eighth pass).
 -x holds a parameter at its starting value (sixth pass: g_inf pinned
 above the creep the plateaus fail on); -j 1 runs one trial at a time (one
 heavy process on a shared machine; the default 2).
@@ -50,6 +52,7 @@ GRIP = {'grip_inf': (0.5, 1.0), 'grip_time_s': (5, 300)}
 REST = {'rest_inf': (0.3, 1.0), 'rest_s': (1, 60)}
 MARGIN = 1.03
 ONSET_W = [1.0]	# -O: the weight of the onset-step shape residuals (x the shapes')
+RISE_W = [1.0]	# -P: the weight of the X-rise (plateau) shape residuals
 HINGE = [0.75]	# -H: where a cell's heavy penalty starts, in SD
 CELLS = ['peak', 'work', 'X53 peak', 'X53 relax', 'X53 plateau']
 # The paper's values and SDs (Table I / II; r1 peak, work: 5% steps).
@@ -109,7 +112,8 @@ def search_cost(res):
     c += less(val[2][4], val[1][4]) + less(val[1][4], val[0][4])
     c += less(val[1][3], val[0][3]) + less(val[0][3], val[2][3])
     # calibrate's nine shapes per method; the seventh is the onset step.
-    c += sum(s * s * (ONSET_W[0] if i % 9 == 6 else 1)
+    c += sum(s * s * (ONSET_W[0] if i % 9 == 6 else
+                      RISE_W[0] if i % 9 < 2 else 1)
              for i, s in enumerate(shapes)) / 3
     return c
 
@@ -130,6 +134,8 @@ def main():
             rounds = int(sys.argv[i + 1])
         elif sys.argv[i] == '-O':
             ONSET_W[0] = float(sys.argv[i + 1])
+        elif sys.argv[i] == '-P':
+            RISE_W[0] = float(sys.argv[i + 1])
         elif sys.argv[i] == '-x':
             pinned.add(sys.argv[i + 1])
         elif sys.argv[i] == '-j':
