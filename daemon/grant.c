@@ -40,6 +40,13 @@
  *     before it starts anything.  So a lock-step rig seen for
  *     GRANT_NUDGE_NS with no state yet is granted 1 ms, once each
  *     GRANT_NUDGE_NS, and states its clock at the grant's end.
+ * (5) A lapse while idle.  A lock-step rig stalled past its liveliness
+ *     lease (a loaded host) while no trial runs writes nothing after it,
+ *     so DDS never sees its writers alive again, and the core refuses a
+ *     trial or a resume on a rig it holds lost: a state with no way out.
+ *     So such a rig, still stating its status, gets the nudge of (4)
+ *     too; its state at the grant's end brings its writers back.  No
+ *     trial runs meanwhile, so no trial's data change.
  * A hardware rig runs free: grant -1, heartbeats every 50 ms, commands at
  * once.
  */
@@ -249,6 +256,18 @@ grant_turn(struct probed_rig *pr)
 		lk->lk_granted_prev_ns = lk->lk_granted_ns;
 		log_info("rig: no state from the rig yet: 1 ms of time granted "
 		    "for one");
+		return grant_send_hb(pr, lk->lk_granted_ns + INT64_C(1000000));
+	}
+	/* (5) */
+	if (lk->lk_rig_seen && !lk->lk_rig_hardware &&
+	    pr->pr_core->co_rig_alive == 0 && !core_trial_active(pr->pr_core) &&
+	    lk->lk_nheld == 0 && lk->lk_complete_ns >= lk->lk_granted_ns &&
+	    now - lk->lk_nudge_mono >= GRANT_NUDGE_NS) {
+		if (lk->lk_nudge_mono < lk->lk_alive_mono)	/* once a lapse */
+			log_info("rig: its liveliness lapsed while idle: 1 ms "
+			    "of time granted for a state");
+		lk->lk_nudge_mono = now;
+		lk->lk_granted_prev_ns = lk->lk_granted_ns;
 		return grant_send_hb(pr, lk->lk_granted_ns + INT64_C(1000000));
 	}
 	if (now - pr->pr_last_hb >= GRANT_HEARTBEAT_NS) {

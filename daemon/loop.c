@@ -428,6 +428,7 @@ loop_on_liveliness(void *arg, unsigned int alive)
 	struct probed_rig	*pr = arg;
 
 	loop_stall(pr, pr->pr_link.lk_turn_mono);
+	pr->pr_link.lk_alive_mono = loop_mono_ns();
 	core_on_liveliness(pr->pr_core, alive);
 	loop_effects(pr);
 }

@@ -158,6 +158,7 @@ struct probed_link {
 	int64_t		 lk_last_rx_mono;	/* monotonic ns of the last force batch */
 	int64_t		 lk_grant_mono;		/* monotonic ns of the last grant */
 	int64_t		 lk_nudge_mono;		/* the rig seen, or last nudged (grant.c) */
+	int64_t		 lk_alive_mono;		/* its liveliness last changed (grant.c (5)) */
 	/* store sources of the last writers (force and displacement differ) */
 	int64_t		 lk_src_id[PROBED_NSRC];
 	char		 lk_src_writer[PROBED_NSRC][33];

@@ -2,7 +2,7 @@
 # faults.sh -- every fault of issue 5 with real processes: probesim as a
 # separate rig process killed or faulted mid-trial, an over-force trip, each
 # plausibility case, a stream that never starts, a stuck segment, SIGTERM,
-# a locked and an unusable database.  After each: no crash, the database
+# a locked and an unusable database, an idle rig's lapse.  After each: no crash, the database
 # intact, nothing recorded lost, the campaign ends with the right number of
 # valid trials.
 # resources: dds 110-125 130; http 18341-18355
@@ -274,6 +274,31 @@ wait "$locker" || true
 api POST "/campaigns/$(campaign_id)/resume" >/dev/null
 [ "$CODE" = 200 ] || fail "resume after the lock: $CODE"
 finishes 6
+intact
+
+# --- a lock-step rig stalled while idle comes back by itself ------------------
+# (grant.c (5)): its liveliness lapses while no trial runs; with nothing
+# to write it would stay "lost", every trial faulted and every resume refused.
+scenario idle_lapse
+start_sim SIM --seed 9 --pace 5
+start_daemon
+wait_status 30 '"kind":"simulated"'
+mark=$(wc -l < "$T/probed.log")
+kill -STOP "$SIM"; sleep 0.6; kill -CONT "$SIM"
+after() { tail -n +$((mark + 1)) "$T/probed.log"; }
+_end=$(( $(date +%s) + 30 ))
+until after | grep -q "0 live writer"; do
+	[ "$(date +%s)" -gt $_end ] && fail "the rig's stall was not seen as a lapse"
+	sleep $POLL
+done
+_end=$(( $(date +%s) + 30 ))
+until after | sed -n '/0 live writer/,$p' | grep -q "1 live writer"; do
+	[ "$(date +%s)" -gt $_end ] && fail "the idle rig did not come back after its lapse"
+	sleep $POLL
+done
+api POST /campaigns "$SHORT" >/dev/null
+[ "$CODE" = 201 ] || fail "submit after the lapse: $CODE"
+finishes 2
 intact
 
 # --- an unusable database file: a clear error naming it ----------------------
