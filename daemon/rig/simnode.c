@@ -325,6 +325,16 @@ simnode_pace(void *arg, int64_t rig_now_ns)
 		dds_sleepfor(due - now);
 }
 
+/* The sink's sk_stop: simnode_stop() or the process's stop signal. */
+static int
+simnode_stopping(void *arg)
+{
+	const struct simnode	*sn = arg;
+
+	return sn->sn_stop_flag || (sn->sn_cfg.sc_stop_signal != NULL &&
+	    *sn->sn_cfg.sc_stop_signal);
+}
+
 /* --- taking -------------------------------------------------------------------- */
 
 static enum simrig_cmd_kind
@@ -443,8 +453,7 @@ simnode_run(struct simnode *sn)
 		if (sn->sn_gone) {
 			/* Dropout: leave the domain, wait to be stopped. */
 			topics_close(&sn->sn_ts);
-			while (!sn->sn_stop_flag && (sn->sn_cfg.sc_stop_signal ==
-			    NULL || !*sn->sn_cfg.sc_stop_signal))
+			while (!simnode_stopping(sn))
 				dds_sleepfor(DDS_MSECS(20));
 			return 0;
 		}
@@ -455,8 +464,7 @@ simnode_run(struct simnode *sn)
 			return -1;
 		}
 		(void)dds_read_guardcondition(sn->sn_gc_stop, &stop);
-		if (stop || sn->sn_stop_flag || (sn->sn_cfg.sc_stop_signal !=
-		    NULL && *sn->sn_cfg.sc_stop_signal))
+		if (stop || simnode_stopping(sn))
 			return 0;
 		if (simnode_take(sn) == -1)
 			return -1;
@@ -544,6 +552,7 @@ simnode_open(struct simnode **out, const struct simnode_config *cfg,
 	sn->sn_sink.sk_state = simnode_put_state;
 	sn->sn_sink.sk_status = simnode_put_status;
 	sn->sn_sink.sk_pace = simnode_pace;
+	sn->sn_sink.sk_stop = simnode_stopping;
 	if (topics_open(&sn->sn_ts, cfg->sc_domain, TOPICS_SIDE_RIG,
 	    cfg->sc_rig_id, err, errlen) == -1)	/* its own partition */
 		goto fail;

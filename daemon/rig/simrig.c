@@ -849,6 +849,8 @@ simrig_run_to_grant(struct simrig *r, const struct simrig_sink *sk)
 		simrig_faults_now(r);
 		if (r->rg_gone || r->rg_silent)
 			return 0;
+		if (sk->sk_stop != NULL && sk->sk_stop(sk->sk_arg))
+			return 0;
 		if (simrig_execute(r) && simrig_status(r, sk) == -1)
 			return -1;
 		if (r->rg_cfg.cf_hardware_like)

@@ -121,6 +121,12 @@ struct simrig_sink {
 	 * a paced adapter can wait for the wall clock.  May be NULL.
 	 */
 	void	(*sk_pace)(void *arg, int64_t rig_now_ns);
+	/*
+	 * Asked between two slices of a grant: non-zero ends the grant's run
+	 * early (the process is stopping; a grant, even a forged one of
+	 * hours, must not keep it deaf to its signal).  May be NULL.
+	 */
+	int	(*sk_stop)(void *arg);
 };
 
 /* --- configuration ------------------------------------------------------- */
