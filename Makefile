@@ -222,7 +222,7 @@ install: all
 # ms of wall time), which faults a trial as the contract says it must.
 TEST_JOBS	?= 3
 export PROBED_TEST_JOBS ?= $(TEST_JOBS)
-ASAN_TEST_JOBS	?= $(firstword $(sort $(PROBED_TEST_JOBS) 2))
+ASAN_TEST_JOBS	?= $(if $(filter 1,$(PROBED_TEST_JOBS)),1,2)
 
 test: deps-test
 	$(Q)$(MAKE) --no-print-directory all $(TESTS)
