@@ -686,6 +686,17 @@ store_begin(struct store *st)
 }
 
 int
+store_busy(const struct store *st)
+{
+	int	code;
+
+	if (st == NULL || st->db == NULL)
+		return 0;
+	code = sqlite3_extended_errcode(st->db) & 0xff;
+	return code == SQLITE_BUSY || code == SQLITE_LOCKED;
+}
+
+int
 store_commit(struct store *st)
 {
 	int	rc = 0;

@@ -106,6 +106,14 @@ int	store_begin(struct store *st);
 int	store_commit(struct store *st);
 
 /*
+ * Did the last call fail because another connection holds the database
+ * (SQLITE_BUSY or SQLITE_LOCKED once the busy timeout ran out)?  A
+ * store_begin() that failed so left nothing open: it can be tried again.
+ * @retval 1 busy or locked / 0 any other cause, or no failure
+ */
+int	store_busy(const struct store *st);
+
+/*
  * Cap this connection's file at its present size plus extra pages (PRAGMA
  * max_page_count): beyond it a write fails as on a full disk (SQLITE_FULL).
  * For the tests of a full disk.  @retval 0 / -1

@@ -23,8 +23,25 @@
  *     transaction back, skips the rest of that batch, and is counted with
  *     SQLite's words for writer_error(): the owner polls it and stops the
  *     rig, as it did when it wrote itself.  Later batches start afresh.
+ *     Except (5).
  * (4) One mutex guards the queue, the free list, the sequence numbers, the
  *     error and the counters; the store is the writer thread's alone.
+ * (5) A BEGIN that fails because another connection holds the database
+ *     (store_busy()) loses nothing: nothing was applied, so the batch
+ *     stays at the head of the queue, later ones wait behind it, and the
+ *     writer tries again every WRITER_RETRY_MS (plus the store's busy
+ *     timeout) until a BEGIN succeeds; then all of them are applied in
+ *     order as if nothing happened.  The owner is told at once, once per
+ *     such wait (writer_error(): it stops the rig, it cannot record), and
+ *     writer_busy() says the writer is waiting; sequences stay not done
+ *     (writer_wait() times out), never failed.  Closing wakes the wait:
+ *     one last try, then the whole queue is given up, as one failed range,
+ *     with a message saying how much was not recorded.  While it waits,
+ *     an owner that finds no free batch gets a new one (w_extra) instead
+ *     of waiting wo_block_ms and dropping rows: memory grows by what is
+ *     recorded until the rig stops, and stays with the pool.  A COMMIT is not
+ *     retried: in WAL mode a writer holding the lock does not wait on
+ *     others to commit, so a failed COMMIT is (3).
  */
 #define _GNU_SOURCE		/* pthread_setname_np() */
 #include <errno.h>
@@ -81,9 +98,11 @@ struct writer_call_e {
 };
 
 #define WRITER_NFAIL	16	/* rolled-back ranges writer_wait() knows */
+#define WRITER_RETRY_MS	100	/* (5): between two tries of a locked BEGIN */
 
 struct writer_batch {
 	struct writer_batch	*wb_next;
+	struct writer_batch	*wb_extra;	/* (5): the next in w_extra */
 	uint8_t			*wb_buf;
 	size_t			 wb_len, wb_cap;
 	size_t			 wb_force_off;	/* last entry, if a force run */
@@ -100,6 +119,7 @@ struct writer {
 	pthread_cond_t		 w_work;	/* to the writer */
 	pthread_cond_t		 w_done;	/* to the owner */
 	struct writer_batch	*w_pool;	/* wo_nbatch of them */
+	struct writer_batch	*w_extra;	/* (5): added while busy */
 	struct writer_batch	*w_free;
 	struct writer_batch	*w_qhead, *w_qtail;
 	struct writer_batch	*w_cur;		/* the owner's */
@@ -109,6 +129,7 @@ struct writer {
 	int			 w_nfail;
 	int64_t			 w_sync_seq, w_sync_ret;
 	int			 w_stop;
+	int			 w_busy;	/* (5): the head waits for a lock */
 	int			 w_inflight;
 	int			 w_nerr;
 	char			 w_err[WRITER_ERR_LEN];
@@ -217,6 +238,7 @@ writer_apply_one(struct writer *w, const struct writer_hdr *h, int64_t seq,
 /*
  * Apply a batch inside the open transaction (beginning one if need be).
  * @retval 0 / -1 (the transaction is rolled back, the rest skipped)
+ * @retval 1 the BEGIN found the database locked: nothing applied, (5)
  */
 static int
 writer_apply(struct writer *w, struct writer_batch *b, int *in_tx,
@@ -228,6 +250,8 @@ writer_apply(struct writer *w, struct writer_batch *b, int *in_tx,
 
 	if (!*in_tx && b->wb_len > 0) {
 		if (store_begin(w->w_st) == -1) {
+			if (store_busy(w->w_st))
+				return 1;
 			writer_fail(w, "begin", store_errmsg(w->w_st));
 			return -1;
 		}
@@ -279,6 +303,78 @@ writer_commit(struct writer *w, int *in_tx, int failed, int64_t tx_first,
 	pthread_mutex_unlock(&w->w_mu);
 }
 
+/* A batch applied (or given up) back to the free list (mutex held). */
+static void
+writer_free_locked(struct writer *w, struct writer_batch *b)
+{
+	b->wb_len = 0;
+	b->wb_commit = 0;
+	b->wb_force_off = WRITER_NONE;
+	b->wb_next = w->w_free;
+	w->w_free = b;
+	w->w_inflight--;
+	pthread_cond_broadcast(&w->w_done);
+}
+
+/*
+ * (5): the BEGIN of the head batch found the database locked (mutex
+ * held): tell the owner, once per wait, then wait WRITER_RETRY_MS or
+ * until closing, the head left where it is.
+ */
+static void
+writer_retain_locked(struct writer *w, const char *why)
+{
+	struct timespec	ts;
+	char		msg[WRITER_ERR_LEN - 32];
+
+	if (!w->w_busy) {
+		w->w_busy = 1;
+		w->w_stats.ws_busy++;
+		pthread_cond_broadcast(&w->w_done);	/* an owner in writer_cur() */
+		snprintf(msg, sizeof(msg), "%.200s: nothing is lost, the rows "
+		    "wait until it is free", why);
+		writer_fail_locked(w, "begin", msg);
+	}
+	writer_deadline(&ts, WRITER_RETRY_MS);
+	while (!w->w_stop && pthread_cond_timedwait(&w->w_work, &w->w_mu,
+	    &ts) != ETIMEDOUT)
+		;
+}
+
+/*
+ * (5): closing, and the last try found the database still locked (mutex
+ * held): every batch queued fails, one range; the message says so, over
+ * any earlier one (it is what the owner's last look must see).
+ */
+static void
+writer_give_up_locked(struct writer *w, const char *why)
+{
+	struct writer_batch	*b;
+	int64_t			 first = w->w_qhead->wb_seq, last = first;
+	int			 n = 0, nerr = w->w_nerr;
+	char			 msg[WRITER_ERR_LEN - 32];
+
+	while ((b = w->w_qhead) != NULL) {
+		w->w_qhead = b->wb_next;
+		last = b->wb_seq;
+		n++;
+		writer_free_locked(w, b);
+	}
+	w->w_qtail = NULL;
+	snprintf(msg, sizeof(msg), "%.200s at close: %d batch(es) (sequences "
+	    "%lld-%lld) not recorded", why, n, (long long)first,
+	    (long long)last);
+	w->w_nerr = 0;
+	writer_fail_locked(w, "begin", msg);
+	w->w_nerr += nerr;
+	w->w_busy = 0;
+	w->w_fail[w->w_nfail % WRITER_NFAIL][0] = first;
+	w->w_fail[w->w_nfail % WRITER_NFAIL][1] = last;
+	w->w_nfail++;
+	w->w_done_seq = last;
+	w->w_stats.ws_committed = (uint64_t)last;
+}
+
 static void *
 writer_main(void *arg)
 {
@@ -286,7 +382,9 @@ writer_main(void *arg)
 	struct writer_batch	*b;
 	struct timespec		 ts;
 	int64_t			 tx_ms = 0, tx_first = 0, applied = 0, left;
-	int			 in_tx = 0, pending = 0, failed, commit;
+	int			 in_tx = 0, pending = 0, failed, commit, rc;
+	int			 stopping;
+	char			 why[WRITER_ERR_LEN - 64];
 
 	pthread_mutex_lock(&w->w_mu);
 	for (;;) {
@@ -314,17 +412,37 @@ writer_main(void *arg)
 				break;
 			continue;
 		}
+		/* The head stays queued until applied: (5) may keep it. */
 		b = w->w_qhead;
+		stopping = w->w_stop;
+		pthread_mutex_unlock(&w->w_mu);
+
+		if ((rc = writer_apply(w, b, &in_tx, &tx_ms)) == 1) {
+			snprintf(why, sizeof(why), "%s", store_errmsg(w->w_st));
+			if (pending) {	/* only empty batches: nothing open */
+				writer_commit(w, &in_tx, 0, tx_first, applied);
+				pending = 0;
+			}
+			pthread_mutex_lock(&w->w_mu);
+			if (stopping)
+				writer_give_up_locked(w, why);
+			else
+				writer_retain_locked(w, why);
+			continue;
+		}
+		pthread_mutex_lock(&w->w_mu);
+		w->w_busy = 0;
 		if ((w->w_qhead = b->wb_next) == NULL)
 			w->w_qtail = NULL;
+		commit = b->wb_commit;	/* writer_submit() may set it: queued */
 		pthread_mutex_unlock(&w->w_mu);
 
 		if (!pending)
 			tx_first = b->wb_seq;
-		failed = writer_apply(w, b, &in_tx, &tx_ms) == -1;
+		failed = rc == -1;
 		applied = b->wb_seq;
 		pending = 1;
-		commit = failed || b->wb_commit ||
+		commit = failed || commit ||
 		    writer_now_ms() - tx_ms >= w->w_o.wo_commit_ms;
 		if (commit) {
 			writer_commit(w, &in_tx, failed, tx_first, applied);
@@ -332,13 +450,7 @@ writer_main(void *arg)
 		}
 
 		pthread_mutex_lock(&w->w_mu);
-		b->wb_len = 0;
-		b->wb_commit = 0;
-		b->wb_force_off = WRITER_NONE;
-		b->wb_next = w->w_free;
-		w->w_free = b;
-		w->w_inflight--;
-		pthread_cond_broadcast(&w->w_done);
+		writer_free_locked(w, b);
 	}
 	pthread_mutex_unlock(&w->w_mu);
 	return NULL;
@@ -395,8 +507,17 @@ fail:
 int
 writer_close(struct writer *w)
 {
-	int	i, rc;
+	return writer_close_err(w, NULL);
+}
 
+int
+writer_close_err(struct writer *w, char msg[WRITER_ERR_LEN])
+{
+	struct writer_batch	*b;
+	int			 i, rc;
+
+	if (msg != NULL)
+		msg[0] = '\0';
 	if (w == NULL)
 		return 0;
 	if (w->w_started) {
@@ -408,8 +529,15 @@ writer_close(struct writer *w)
 		pthread_join(w->w_thread, NULL);
 	}
 	rc = w->w_nerr > 0 ? -1 : 0;
+	if (msg != NULL)
+		snprintf(msg, WRITER_ERR_LEN, "%s", w->w_err);
 	for (i = 0; w->w_pool != NULL && i < w->w_o.wo_nbatch; i++)
 		free(w->w_pool[i].wb_buf);
+	while ((b = w->w_extra) != NULL) {
+		w->w_extra = b->wb_extra;
+		free(b->wb_buf);
+		free(b);
+	}
 	free(w->w_pool);
 	pthread_cond_destroy(&w->w_work);
 	pthread_cond_destroy(&w->w_done);
@@ -418,7 +546,27 @@ writer_close(struct writer *w)
 	return rc;
 }
 
-/* The owner's batch, waiting (bounded) for a free one.  NULL: none came. */
+/* (5): one more batch on the free list, the writer busy (mutex held). */
+static int
+writer_extra_locked(struct writer *w)
+{
+	struct writer_batch	*b;
+
+	if ((b = calloc(1, sizeof(*b))) == NULL)
+		return -1;
+	b->wb_force_off = WRITER_NONE;
+	b->wb_extra = w->w_extra;
+	w->w_extra = b;
+	b->wb_next = w->w_free;
+	w->w_free = b;
+	w->w_stats.ws_extra++;
+	return 0;
+}
+
+/*
+ * The owner's batch, waiting (bounded) for a free one, or a new one while
+ * the writer waits on a lock, (5).  NULL: none came.
+ */
 static struct writer_batch *
 writer_cur(struct writer *w)
 {
@@ -430,12 +578,15 @@ writer_cur(struct writer *w)
 	pthread_mutex_lock(&w->w_mu);
 	writer_deadline(&ts, w->w_o.wo_block_ms);
 	while (w->w_free == NULL) {
+		if (w->w_busy && writer_extra_locked(w) == 0)
+			break;
 		if (!waited++) {
 			w->w_stats.ws_waits++;
 			clock_gettime(CLOCK_MONOTONIC, &t0);
 		}
 		if (pthread_cond_timedwait(&w->w_done, &w->w_mu, &ts) ==
-		    ETIMEDOUT && w->w_free == NULL) {
+		    ETIMEDOUT && w->w_free == NULL &&
+		    (!w->w_busy || writer_extra_locked(w) == -1)) {
 			writer_fail_locked(w, "queue", "no batch came free in "
 			    "time (the writer is stuck): rows dropped");
 			pthread_mutex_unlock(&w->w_mu);
@@ -678,9 +829,17 @@ writer_submit(struct writer *w, int commit)
 	size_t			 len;
 
 	if (b == NULL || b->wb_len == 0) {
-		/* Nothing new: a barrier still commits what is pending. */
+		/*
+		 * Nothing new: a barrier still commits what is pending; the
+		 * last batch, if still queued, carries it (no batch taken
+		 * from the pool, which (5) may hold full).
+		 */
 		pthread_mutex_lock(&w->w_mu);
 		len = w->w_done_seq < w->w_seq;
+		if (commit && len && w->w_qtail != NULL) {
+			w->w_qtail->wb_commit = 1;
+			len = 0;
+		}
 		pthread_mutex_unlock(&w->w_mu);
 		if (!commit || !len)
 			return w->w_seq;
@@ -740,6 +899,17 @@ writer_barrier(struct writer *w, int timeout_ms)
 	if ((seq = writer_submit(w, 1)) == -1)
 		return -1;
 	return writer_wait(w, seq, timeout_ms);
+}
+
+int
+writer_busy(struct writer *w)
+{
+	int	busy;
+
+	pthread_mutex_lock(&w->w_mu);
+	busy = w->w_busy;
+	pthread_mutex_unlock(&w->w_mu);
+	return busy;
 }
 
 int

@@ -44,6 +44,8 @@ struct writer_stats {
 	uint64_t	ws_errors;	/* failed operations since open */
 	uint64_t	ws_waits;	/* times the owner waited for a batch */
 	uint64_t	ws_wait_us;	/* and how long in all (back-pressure) */
+	uint64_t	ws_busy;	/* times a BEGIN found the file locked */
+	uint64_t	ws_extra;	/* batches added to the pool meanwhile */
 	int		ws_inflight_max;/* most batches ever in flight */
 	size_t		ws_batch_max;	/* largest batch, bytes */
 };
@@ -62,10 +64,16 @@ int	writer_open(struct writer **out, struct store *st,
 
 /*
  * Hand over what is pending, commit it, stop and join the thread.  The
- * store is the owner's again.  NULL is fine.
+ * store is the owner's again.  NULL is fine.  If another connection still
+ * holds the database (see writer_busy()), one last try, then what is
+ * queued is given up: an error, not recorded.
+ * @param[out] msg  writer_close_err(): the first error not yet seen by
+ *		    writer_error(), or the one saying what was given up; ""
+ *		    if none (WRITER_ERR_LEN bytes)
  * @retval 0, or -1 if anything failed since the last writer_error()
  */
 int	writer_close(struct writer *w);
+int	writer_close_err(struct writer *w, char msg[WRITER_ERR_LEN]);
 
 /* --- rows (appended to the current batch; never block but see above) ---- */
 
@@ -125,7 +133,7 @@ int64_t	writer_submit(struct writer *w, int commit);
 /*
  * Wait (at most timeout_ms; 0: just look) until sequence seq is committed.
  * @retval 0 committed
- * @retval 1 not yet (timed out)
+ * @retval 1 not yet (timed out; also while writer_busy(): kept, not lost)
  * @retval -1 its transaction failed and was rolled back (see writer_error();
  *	   known for the last 16 rolled-back transactions)
  */
@@ -139,11 +147,22 @@ int	writer_barrier(struct writer *w, int timeout_ms);
 /*
  * Errors since the last call (then reset): how many operations failed on
  * the writer thread (a row, a call, a commit: the transaction holding it
- * was rolled back) and SQLite's words for the first one.
+ * was rolled back; or a BEGIN that found the database locked, counted
+ * once per wait, nothing lost: see writer_busy()) and SQLite's words for
+ * the first one.
  * @param[out] msg  the first error, "" if none (WRITER_ERR_LEN bytes)
  * @retval the count (0: all well)
  */
 int	writer_error(struct writer *w, char msg[WRITER_ERR_LEN]);
+
+/*
+ * Is the writer waiting for another connection to let go of the database?
+ * Then it holds every batch handed over, in order, and retries its BEGIN
+ * (every 100 ms plus the store's busy timeout); it cannot record until
+ * then, but loses nothing.
+ * @retval 1 waiting / 0 not
+ */
+int	writer_busy(struct writer *w);
 
 void	writer_stats(struct writer *w, struct writer_stats *ws);
 

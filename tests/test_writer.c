@@ -2,8 +2,10 @@
  * test_writer.c -- the recording thread (storage/writer.h) on a real SQLite
  * file: rows of every kind in order and committed at the barrier, the
  * same rows as the store writes directly; the owner never waits for
- * SQLite; a bounded barrier; errors (a locked database, a full disk)
- * reported back for the owner to poll; memory bounded by the batch pool.
+ * SQLite; a bounded barrier; errors (a failed call, a full disk)
+ * reported back for the owner to poll; a locked database reported but
+ * nothing lost (kept until the lock goes, given up only at close);
+ * memory bounded by the batch pool.
  */
 #include <math.h>
 #include <setjmp.h>
@@ -294,9 +296,8 @@ test_writer_errors_reported(void **state)
 	struct fixture		*f = *state;
 	struct writer		*w = NULL;
 	struct store_force_row	 rows[300];
-	sqlite3			*db = NULL;
 	char			 msg[WRITER_ERR_LEN];
-	int64_t			 seq, ret = 0;
+	int64_t			 ret = 0;
 
 	assert_int_equal(writer_open(&w, f->st, NULL), 0);
 	/* A failed call rolls its transaction back, rows with it. */
@@ -314,29 +315,133 @@ test_writer_errors_reported(void **state)
 	assert_int_equal(writer_barrier(w, 5000), 0);
 	assert_int_equal(raw_count(f->path, "SELECT count(*) FROM "
 	    "force_samples"), 300);
-
-	/* Another process holds the database: BEGIN fails after its 100 ms. */
-	assert_int_equal(sqlite3_open(f->path, &db), SQLITE_OK);
-	assert_int_equal(sqlite3_exec(db, "BEGIN IMMEDIATE", NULL, NULL,
-	    NULL), SQLITE_OK);
-	fill(rows, 10, 300);
-	assert_int_equal(writer_force(w, f->tid, f->src, rows, 10), 0);
-	seq = writer_submit(w, 1);
-	assert_true(seq > 0);
-	assert_int_equal(writer_wait(w, seq, 5000), -1);
-	assert_int_equal(writer_error(w, msg), 1);
-	assert_non_null(strstr(msg, "locked"));
-	assert_int_equal(sqlite3_exec(db, "COMMIT", NULL, NULL, NULL),
-	    SQLITE_OK);
-
-	sqlite3_close(db);
-	/* And the writer goes on. */
-	assert_int_equal(writer_force(w, f->tid, f->src, rows, 10), 0);
+	/* And a later call still runs. */
 	assert_int_equal(writer_call_sync(w, fx_campaign, NULL, 0, 5000, &ret),
 	    0);
 	assert_true(ret > f->cid);
 	assert_int_equal(writer_error(w, msg), 0);
 	assert_int_equal(writer_close(w), 0);
+}
+
+/* Another connection holds the write lock: BEGIN EXCLUSIVE on the file. */
+static sqlite3 *
+lock_db(const char *path)
+{
+	sqlite3	*db = NULL;
+
+	assert_int_equal(sqlite3_open(path, &db), SQLITE_OK);
+	assert_int_equal(sqlite3_exec(db, "BEGIN EXCLUSIVE", NULL, NULL, NULL),
+	    SQLITE_OK);
+	return db;
+}
+
+/* Wait (bounded) until the writer reports an error; its count. */
+static int
+wait_error(struct writer *w, char msg[WRITER_ERR_LEN], int timeout_ms)
+{
+	int	n, waited;
+
+	for (waited = 0; waited < timeout_ms; waited += 10) {
+		if ((n = writer_error(w, msg)) > 0)
+			return n;
+		usleep(10000);
+	}
+	return 0;
+}
+
+static void
+test_writer_locked_kept(void **state)
+{
+	struct fixture		*f = *state;
+	struct writer		*w = NULL;
+	struct writer_opts	 o = { .wo_nbatch = 2 };
+	struct writer_stats	 ws;
+	struct store_force_row	 rows[100];
+	sqlite3			*db;
+	char			 msg[WRITER_ERR_LEN], sql[256];
+	int64_t			 seq[5], ret = 0;
+	int			 i;
+
+	/* Two batches: more are handed over than the pool holds. */
+	assert_int_equal(writer_open(&w, f->st, &o), 0);
+	db = lock_db(f->path);
+	/* Batches handed over while the file is locked... */
+	for (i = 0; i < 5; i++) {
+		fill(rows, 100, (uint64_t)i * 100);
+		assert_int_equal(writer_force(w, f->tid, f->src, rows, 100), 0);
+		assert_int_equal(writer_event(w, f->cid, f->tid, i, "lk", NULL),
+		    0);
+		assert_true((seq[i] = writer_submit(w, i % 2)) > 0);
+		if (i == 0) {
+			/* ... are reported at once, and once, as locked ... */
+			assert_int_equal(wait_error(w, msg, 10000), 1);
+			assert_non_null(strstr(msg, "locked"));
+		}
+	}
+	/* ... but kept, not rolled back: none is done, none failed... */
+	assert_int_equal(writer_wait(w, seq[0], 300), 1);
+	assert_int_equal(writer_wait(w, seq[4], 0), 1);
+	assert_int_equal(writer_error(w, msg), 0);
+	assert_int_equal(writer_busy(w), 1);
+	/* ... and the pool grew rather than drop rows. */
+	writer_stats(w, &ws);
+	assert_true(ws.ws_extra > 0);
+	assert_int_equal(ws.ws_busy, 1);
+	assert_int_equal(raw_count(f->path, "SELECT count(*) FROM "
+	    "force_samples"), 0);
+	/* The other connection lets go: everything lands, in order. */
+	assert_int_equal(sqlite3_exec(db, "COMMIT", NULL, NULL, NULL),
+	    SQLITE_OK);
+	sqlite3_close(db);
+	assert_int_equal(writer_barrier(w, 10000), 0);
+	for (i = 0; i < 5; i++)
+		assert_int_equal(writer_wait(w, seq[i], 0), 0);
+	assert_int_equal(writer_busy(w), 0);
+	snprintf(sql, sizeof(sql), "SELECT count(*) FROM force_samples WHERE "
+	    "trial_id = %lld AND t_ns = seq * 1000000 AND force_n = seq / 3.0 "
+	    "AND rx_ns = 42 AND source_id = %lld", (long long)f->tid,
+	    (long long)f->src);
+	assert_int_equal(raw_count(f->path, sql), 500);
+	assert_int_equal(raw_count(f->path, "SELECT count(*) FROM events "
+	    "WHERE kind = 'lk'"), 5);
+	assert_int_equal(raw_count(f->path, "SELECT count(*) FROM events a "
+	    "JOIN events b ON b.kind = 'lk' AND b.id > a.id WHERE a.kind = "
+	    "'lk' AND b.t_ns <= a.t_ns"), 0);
+	/* The writer goes on as before. */
+	assert_int_equal(writer_call_sync(w, fx_campaign, NULL, 0, 5000, &ret),
+	    0);
+	assert_true(ret > f->cid);
+	assert_int_equal(writer_error(w, msg), 0);
+	assert_int_equal(writer_close(w), 0);
+}
+
+static void
+test_writer_locked_to_the_end(void **state)
+{
+	struct fixture		*f = *state;
+	struct writer		*w = NULL;
+	struct store_force_row	 rows[100];
+	sqlite3			*db;
+	char			 msg[WRITER_ERR_LEN];
+
+	assert_int_equal(writer_open(&w, f->st, NULL), 0);
+	db = lock_db(f->path);
+	fill(rows, 100, 0);
+	assert_int_equal(writer_force(w, f->tid, f->src, rows, 100), 0);
+	assert_true(writer_submit(w, 1) > 0);
+	assert_int_equal(wait_error(w, msg, 10000), 1);
+	/* Closing still locked: a last try, then given up and said so. */
+	assert_int_equal(writer_close_err(w, msg), -1);
+	assert_non_null(strstr(msg, "not recorded"));
+	assert_int_equal(sqlite3_exec(db, "COMMIT", NULL, NULL, NULL),
+	    SQLITE_OK);
+	sqlite3_close(db);
+	assert_int_equal(raw_count(f->path, "SELECT count(*) FROM "
+	    "force_samples"), 0);
+	/* The store is the owner's again, and works. */
+	assert_int_equal(store_begin(f->st), 0);
+	assert_true(fx_campaign(f->st, NULL) > f->cid);
+	assert_int_equal(store_commit(f->st), 0);
 }
 
 /* Full disk on the writer's connection: max_page_count via the store. */
@@ -383,6 +488,10 @@ main(void)
 		cmocka_unit_test_setup_teardown(test_writer_memory_bounded,
 		    setup, teardown),
 		cmocka_unit_test_setup_teardown(test_writer_errors_reported,
+		    setup, teardown),
+		cmocka_unit_test_setup_teardown(test_writer_locked_kept, setup,
+		    teardown),
+		cmocka_unit_test_setup_teardown(test_writer_locked_to_the_end,
 		    setup, teardown),
 		cmocka_unit_test_setup_teardown(test_writer_disk_full, setup,
 		    teardown),
