@@ -21,6 +21,18 @@
  *     order (the writer applies batches in order, and the loop hands
  *     nothing over while it holds the store), and the digests are the
  *     core's, computed on the loop's thread.
+ * (5) Another connection holding the database (storage/writer.c (5)):
+ *     the writer keeps every batch, in order, and says so once through
+ *     writer_error(), so the loop stops the rig as for any failed write;
+ *     but while it waits no barrier completes, so record_own() fails
+ *     (the loop must not touch the store then).  Not after RECORD_OWN_MS:
+ *     as soon as a try of the writer's that began after the call found
+ *     the lock still held (at most ~120 ms: a lock let go just before
+ *     the call, as before an operator's resume, is seen), and at once if
+ *     the store failed already this turn; record_settle() does not wait.
+ *     The loop, which must stop the rig, is so never held long.  Once the
+ *     lock is gone the writer commits what it kept and record_own()
+ *     succeeds again.
  */
 #include <inttypes.h>
 #include <stdio.h>
@@ -35,6 +47,7 @@
 #include "writer.h"
 
 #define RECORD_COMMIT_MS	20	/* the writer commits this often: loop.c (3) */
+#define RECORD_SLICE_MS		10	/* (5): record_own() looks this often */
 
 /* An effect, copied for the writer thread (pointers into the core: gone). */
 struct record_call {
@@ -74,6 +87,7 @@ int
 record_close(struct probed *pd)
 {
 	struct writer_stats	ws;
+	char			msg[WRITER_ERR_LEN];
 	int			rc;
 
 	store_close(pd->pd_ro_store);
@@ -82,26 +96,49 @@ record_close(struct probed *pd)
 	if (pd->pd_writer == NULL)
 		return 0;
 	writer_stats(pd->pd_writer, &ws);
-	rc = writer_close(pd->pd_writer);
+	rc = writer_close_err(pd->pd_writer, msg);
 	pd->pd_writer = NULL;
 	log_debug("store: writer: %" PRIu64 " rows, %" PRIu64 " commits, "
 	    "waited %" PRIu64 " times (%.3f s) for a batch, %d in flight at "
 	    "most", ws.ws_rows, ws.ws_commits, ws.ws_waits,
 	    (double)ws.ws_wait_us * 1e-6, ws.ws_inflight_max);
+	if (ws.ws_busy > 0)
+		log_info("store: writer: %" PRIu64 " time(s) another connection "
+		    "held the database", ws.ws_busy);
 	if (rc == -1)
-		log_warnx("store: a write failed before the writer stopped");
+		log_warnx("store: a write failed before the writer stopped: %s",
+		    msg);
 	return rc;
 }
 
 int
 record_own(struct probed *pd)
 {
+	struct writer_stats	ws0, ws;
+	int64_t			seq;
+	int			waited, busy;
+
 	if (pd->pd_writer == NULL || pd->pd_dirty)
 		return 0;
-	/* -1 (rolled back) leaves the writer idle too: record_submit() says. */
-	if (writer_barrier(pd->pd_writer, RECORD_OWN_MS) != 1)
-		return 0;
-	if (!pd->pd_store_failed)
+	/* -1: no batch came free, the writer is stuck (the store is not ours) */
+	seq = writer_submit(pd->pd_writer, 1);
+	writer_stats(pd->pd_writer, &ws0);
+	/* (5): not twice a turn for a writer kept waiting on a lock */
+	busy = pd->pd_store_failed && writer_busy(pd->pd_writer);
+	for (waited = 0; seq != -1 && !busy && waited < RECORD_OWN_MS;
+	    waited += RECORD_SLICE_MS) {
+		/* -1 (rolled back) leaves it idle too: record_submit() says. */
+		if (writer_wait(pd->pd_writer, seq, RECORD_SLICE_MS) != 1)
+			return 0;
+		writer_stats(pd->pd_writer, &ws);
+		busy = writer_busy(pd->pd_writer) &&
+		    ws.ws_busy_tries > ws0.ws_busy_tries;
+	}
+	if (!pd->pd_store_failed && busy)
+		snprintf(pd->pd_store_errmsg, sizeof(pd->pd_store_errmsg),
+		    "another connection holds the database: the writer keeps "
+		    "what it has until it is free");
+	else if (!pd->pd_store_failed)
 		snprintf(pd->pd_store_errmsg, sizeof(pd->pd_store_errmsg),
 		    "the writer did not commit within %d ms", RECORD_OWN_MS);
 	pd->pd_store_failed = 1;
@@ -330,6 +367,8 @@ record_settle(struct probed *pd)
 
 	if (pd->pd_writer == NULL || pd->pd_dirty)
 		return;
-	(void)writer_barrier(pd->pd_writer, RECORD_OWN_MS);
+	/* (5): kept behind a lock, they do not fail: no wait for them. */
+	(void)writer_barrier(pd->pd_writer, writer_busy(pd->pd_writer) ? 0 :
+	    RECORD_OWN_MS);
 	(void)writer_error(pd->pd_writer, msg);
 }

@@ -29,8 +29,8 @@
  * (5) A BEGIN that fails because another connection holds the database
  *     (store_busy()) loses nothing: nothing was applied, so the batch
  *     stays at the head of the queue, later ones wait behind it, and the
- *     writer tries again every WRITER_RETRY_MS (plus the store's busy
- *     timeout) until a BEGIN succeeds; then all of them are applied in
+ *     writer tries again after WRITER_RETRY_MS (each try waits the store's
+ *     busy timeout too; ws_busy_tries counts them) until a BEGIN succeeds; then all of them are applied in
  *     order as if nothing happened.  The owner is told at once, once per
  *     such wait (writer_error(): it stops the rig, it cannot record), and
  *     writer_busy() says the writer is waiting; sequences stay not done
@@ -98,7 +98,7 @@ struct writer_call_e {
 };
 
 #define WRITER_NFAIL	16	/* rolled-back ranges writer_wait() knows */
-#define WRITER_RETRY_MS	100	/* (5): between two tries of a locked BEGIN */
+#define WRITER_RETRY_MS	20	/* (5): between two tries of a locked BEGIN */
 
 struct writer_batch {
 	struct writer_batch	*wb_next;
@@ -327,6 +327,7 @@ writer_retain_locked(struct writer *w, const char *why)
 	struct timespec	ts;
 	char		msg[WRITER_ERR_LEN - 32];
 
+	w->w_stats.ws_busy_tries++;
 	if (!w->w_busy) {
 		w->w_busy = 1;
 		w->w_stats.ws_busy++;

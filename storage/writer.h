@@ -45,6 +45,7 @@ struct writer_stats {
 	uint64_t	ws_waits;	/* times the owner waited for a batch */
 	uint64_t	ws_wait_us;	/* and how long in all (back-pressure) */
 	uint64_t	ws_busy;	/* times a BEGIN found the file locked */
+	uint64_t	ws_busy_tries;	/* BEGINs that found it locked, in all */
 	uint64_t	ws_extra;	/* batches added to the pool meanwhile */
 	int		ws_inflight_max;/* most batches ever in flight */
 	size_t		ws_batch_max;	/* largest batch, bytes */
@@ -158,7 +159,7 @@ int	writer_error(struct writer *w, char msg[WRITER_ERR_LEN]);
 /*
  * Is the writer waiting for another connection to let go of the database?
  * Then it holds every batch handed over, in order, and retries its BEGIN
- * (every 100 ms plus the store's busy timeout); it cannot record until
+ * (every 20 ms plus the store's busy timeout); it cannot record until
  * then, but loses nothing.
  * @retval 1 waiting / 0 not
  */
