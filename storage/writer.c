@@ -17,8 +17,8 @@
  *     commits when a batch asks (barrier), when wo_commit_ms have passed
  *     since the transaction began, or when it is idle that long.  Then
  *     w_done_seq = the last batch applied: everything up to it is
- *     committed, or was rolled back (a range in w_fail, which keeps the
- *     last WRITER_NFAIL of them).
+ *     committed, or was rolled back or given up (a range in w_fail, which
+ *     keeps the last WRITER_NFAIL of them).
  * (3) A failure (a row, a call, the BEGIN or the COMMIT) rolls the
  *     transaction back, skips the rest of that batch, and is counted with
  *     SQLite's words for writer_error(): the owner polls it and stops the
@@ -28,20 +28,22 @@
  *     error and the counters; the store is the writer thread's alone.
  * (5) A BEGIN that fails because another connection holds the database
  *     (store_busy()) loses nothing: nothing was applied, so the batch
- *     stays at the head of the queue, later ones wait behind it, and the
- *     writer tries again after WRITER_RETRY_MS (each try waits the store's
- *     busy timeout too; ws_busy_tries counts them) until a BEGIN succeeds; then all of them are applied in
- *     order as if nothing happened.  The owner is told at once, once per
- *     such wait (writer_error(): it stops the rig, it cannot record), and
- *     writer_busy() says the writer is waiting; sequences stay not done
- *     (writer_wait() times out), never failed.  Closing wakes the wait:
- *     one last try, then the whole queue is given up, as one failed range,
- *     with a message saying how much was not recorded.  While it waits,
- *     an owner that finds no free batch gets a new one (w_extra) instead
- *     of waiting wo_block_ms and dropping rows: memory grows by what is
- *     recorded until the rig stops, and stays with the pool.  A COMMIT is not
- *     retried: in WAL mode a writer holding the lock does not wait on
- *     others to commit, so a failed COMMIT is (3).
+ *     stays at the head of the queue (it leaves it only once applied),
+ *     later ones wait behind it, and the writer tries again after
+ *     WRITER_RETRY_MS (each try also waits the store's busy timeout;
+ *     ws_busy_tries counts them) until a BEGIN succeeds; then they are
+ *     all applied in order as if nothing happened.  The owner is told at
+ *     once, once per such wait (writer_error(): it stops the rig, it
+ *     cannot record), and writer_busy() says the writer is waiting;
+ *     their sequences stay not done (writer_wait() times out), never
+ *     failed.  Closing wakes the wait: one last try, then the whole queue
+ *     is given up as one failed range, with a message saying how much
+ *     was not recorded.  While it waits, an owner that finds no free
+ *     batch gets a new one (w_extra) instead of waiting wo_block_ms and
+ *     dropping rows: memory grows by what is recorded until the rig
+ *     stops, and stays with the pool.  A COMMIT is not retried: it ends a
+ *     BEGIN IMMEDIATE that holds the write lock, which in WAL mode waits
+ *     on no other connection, so a failed COMMIT stays (3).
  */
 #define _GNU_SOURCE		/* pthread_setname_np() */
 #include <errno.h>
