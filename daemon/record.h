@@ -41,8 +41,12 @@ int	record_close(struct probed *pd);
  * handed over is committed or rolled back and the writer is idle.  Then
  * the loop may read and write pd_store directly until it next hands
  * anything over.
+ * While another connection holds the database the writer keeps what it
+ * has and cannot finish: then -1 within about 120 ms, at once if the
+ * store failed already this turn (record.c (5)).
  * @retval 0 the store is the loop's
- * @retval -1 the writer did not finish in time (pd_store_failed set)
+ * @retval -1 the writer did not finish in time (pd_store_failed set): the
+ *	   loop must not touch pd_store
  */
 int	record_own(struct probed *pd);
 #define RECORD_OWN_MS	2000
