@@ -221,7 +221,7 @@ scenario foreign
 start_sim SIM --seed 9
 start_sim OTHER --rig intruder --hardware-like
 start_daemon --rig sim0 --campaign "$T/short.json"
-ASAN_OPTIONS="${ASAN_OPTIONS:+$ASAN_OPTIONS:}detect_leaks=0" "$BUILD/tools/rogue" \
+"$BUILD/tools/rogue" \
     --domain "$DOMAIN" --partition sim0 --rig intruder --seconds 3 \
     >"$T/rogue.log" 2>&1
 finishes 2
