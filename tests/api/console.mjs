@@ -139,8 +139,25 @@ try {
 		if (!/ok|recorded|accepted|done|sample/i.test(await hw.textContent("#result")) || await hw.$eval("#result", (e) => e.className) !== "ok")
 			fail("confirm: " + await hw.textContent("#result"));
 		await hw.waitForSelector("#prompt", { state: "hidden", timeout: 20000 }).catch(() => fail("prompt stays after confirm"));
-		const sm = await (await fetch(args["hw-url"] + "/samples/G6-PAGE-1")).json();
-		if (sm.source !== "operator") fail("sample: " + JSON.stringify(sm));
+		// The sample is recorded once a trial takes it.  A lapse of the rig on
+		// a loaded host (its 250 ms lease; tests/lib.sh resume_lapse) pauses
+		// the campaign first, and the sample waits for the next trial:
+		// resume, and say so.
+		const hwAuth = { Authorization: "Bearer " + readFileSync(args["hw-token-file"], "utf8").trim(),
+			"X-Operator": "tests", "Content-Type": "application/json" };
+		let sm = null;
+		for (const end = Date.now() + 20000; sm === null && Date.now() < end;) {
+			const st = await (await fetch(args["hw-url"] + "/status")).json();
+			if (st.state === "paused" && /^rig (lost|silent)/.test(st.reason || "") && st.campaign) {
+				console.log(`   (campaign ${st.campaign.id} paused on a loaded host, "${st.reason}": resumed)`);
+				await fetch(args["hw-url"] + "/campaigns/" + st.campaign.id + "/resume",
+					{ method: "POST", headers: hwAuth });
+			}
+			const got = await fetch(args["hw-url"] + "/samples/G6-PAGE-1");
+			if (got.status === 200) sm = await got.json();
+			else await new Promise((res) => setTimeout(res, 200));
+		}
+		if (sm === null || sm.source !== "operator") fail("sample: " + JSON.stringify(sm));
 		// the short trial may be over already; else abort what is left
 		// (the trial may end between the look and the click: then there is
 		// nothing left to abort, and the button is disabled again)
