@@ -208,6 +208,7 @@ grant_turn(struct probed_rig *pr)
 {
 	struct probed_link	*lk = &pr->pr_link;
 	int64_t			 now = loop_mono_ns(), next;
+	int			 first, lapsed;
 
 	if (lk->lk_rig_hardware) {
 		if (lk->lk_nheld > 0)
@@ -248,22 +249,17 @@ grant_turn(struct probed_rig *pr)
 		}
 		return grant_send_hb(pr, next);
 	}
-	/* (4) */
-	if (lk->lk_rig_seen && !lk->lk_seq_synced && lk->lk_nheld == 0 &&
+	/* (4), (5): a lock-step rig that owes a state gets 1 ms for one */
+	first = !lk->lk_seq_synced;
+	lapsed = pr->pr_core->co_rig_alive == 0 &&
+	    !core_trial_active(pr->pr_core);
+	if ((first || lapsed) && lk->lk_rig_seen && lk->lk_nheld == 0 &&
 	    lk->lk_complete_ns >= lk->lk_granted_ns &&
 	    now - lk->lk_nudge_mono >= GRANT_NUDGE_NS) {
-		lk->lk_nudge_mono = now;
-		lk->lk_granted_prev_ns = lk->lk_granted_ns;
-		log_info("rig: no state from the rig yet: 1 ms of time granted "
-		    "for one");
-		return grant_send_hb(pr, lk->lk_granted_ns + INT64_C(1000000));
-	}
-	/* (5) */
-	if (lk->lk_rig_seen && !lk->lk_rig_hardware &&
-	    pr->pr_core->co_rig_alive == 0 && !core_trial_active(pr->pr_core) &&
-	    lk->lk_nheld == 0 && lk->lk_complete_ns >= lk->lk_granted_ns &&
-	    now - lk->lk_nudge_mono >= GRANT_NUDGE_NS) {
-		if (lk->lk_nudge_mono < lk->lk_alive_mono)	/* once a lapse */
+		if (first)
+			log_info("rig: no state from the rig yet: 1 ms of time "
+			    "granted for one");
+		else if (lk->lk_nudge_mono < lk->lk_alive_mono)	/* once a lapse */
 			log_info("rig: its liveliness lapsed while idle: 1 ms "
 			    "of time granted for a state");
 		lk->lk_nudge_mono = now;

@@ -275,6 +275,19 @@ writer_apply(struct writer *w, struct writer_batch *b, int *in_tx,
 	return 0;
 }
 
+/* Sequences up to last are done; first..last failed if failed (mutex held). */
+static void
+writer_done_locked(struct writer *w, int failed, int64_t first, int64_t last)
+{
+	if (failed) {
+		w->w_fail[w->w_nfail % WRITER_NFAIL][0] = first;
+		w->w_fail[w->w_nfail % WRITER_NFAIL][1] = last;
+		w->w_nfail++;
+	}
+	w->w_done_seq = last;
+	w->w_stats.ws_committed = (uint64_t)last;
+}
+
 /* Commit; publish seq as done (and as failed, from tx_first, if it did). */
 static void
 writer_commit(struct writer *w, int *in_tx, int failed, int64_t tx_first,
@@ -292,13 +305,7 @@ writer_commit(struct writer *w, int *in_tx, int failed, int64_t tx_first,
 	pthread_mutex_lock(&w->w_mu);
 	if (why != NULL)
 		writer_fail_locked(w, "commit", why);
-	if (failed) {
-		w->w_fail[w->w_nfail % WRITER_NFAIL][0] = tx_first;
-		w->w_fail[w->w_nfail % WRITER_NFAIL][1] = seq;
-		w->w_nfail++;
-	}
-	w->w_done_seq = seq;
-	w->w_stats.ws_committed = (uint64_t)seq;
+	writer_done_locked(w, failed, tx_first, seq);
 	w->w_stats.ws_commits++;
 	w->w_stats.ws_duplicates += store_force_duplicates(w->w_st);
 	pthread_cond_broadcast(&w->w_done);
@@ -371,11 +378,7 @@ writer_give_up_locked(struct writer *w, const char *why)
 	writer_fail_locked(w, "begin", msg);
 	w->w_nerr += nerr;
 	w->w_busy = 0;
-	w->w_fail[w->w_nfail % WRITER_NFAIL][0] = first;
-	w->w_fail[w->w_nfail % WRITER_NFAIL][1] = last;
-	w->w_nfail++;
-	w->w_done_seq = last;
-	w->w_stats.ws_committed = (uint64_t)last;
+	writer_done_locked(w, 1, first, last);
 }
 
 static void *
