@@ -4,7 +4,9 @@
 # answered, not parked; /status counts the queued campaigns; every state
 # the core can be in has its gauge in /metrics; a pause shows as pausing;
 # writes held up by a locked database never keep /status from answering,
-# and each write is carried out once or not at all.
+# and each write is carried out once or not at all.  A pause for a lapse
+# of the rig on a loaded host (lib.sh resume_lapse) is resumed where it
+# would hide the operator's pause.
 # resources: dds 171; http 18611
 set -eu
 . "$(dirname "$0")/lib.sh"
@@ -36,15 +38,32 @@ done
 printf '%s\n' "$m" | grep -q 'probed_state{rig="[^"]*",state="waiting_rig"} 1' ||
 	fail "/metrics: waiting_rig is not the current state"
 
+# pause_seen: campaign 1 is paused during a trial and /status shows it
+# pausing, with why: 0.  A lapse of the rig on a loaded host before that
+# is seen faults the trial and pauses the campaign itself: it is resumed
+# (lib.sh resume_lapse) and 1 returned, to ask again in the next trial.
+pause_seen() {
+	api POST /campaigns/1/pause >/dev/null
+	if [ "$CODE" != 202 ]; then
+		resume_lapse 1 && return 1
+		fail "pause during a trial: $CODE"
+	fi
+	_end=$(( $(date +%s) + 5 ))
+	until case "$(status)" in *'"state":"pausing"'*) true ;; *) false ;; esac; do
+		resume_lapse 1 && return 1
+		[ "$(date +%s)" -gt $_end ] && fail "not pausing in 5 s: $(status)"
+		sleep $POLL
+	done
+	status | grep -q '"reason":"pausing after the current trial"' && return
+	resume_lapse 1 && return 1
+	fail "pausing says why: $(status)"
+}
+
 echo "== a rig: the first runs, one stays queued"
 start_sim SIM --pace 2 --seed 3
-wait_status 30 '"phase":"insert"'
+inserting 30 1
 wait_status 10 '"campaigns_queued":1'
-api POST /campaigns/1/pause >/dev/null
-[ "$CODE" = 202 ] || fail "pause during a trial: $CODE"
-wait_status 5 '"state":"pausing"'
-status | grep -q '"reason":"pausing after the current trial"' ||
-	fail "pausing says why: $(status)"
+until pause_seen; do inserting 30 1; done
 api POST /campaigns/1/pause >/dev/null
 [ "$CODE" = 409 ] || fail "pause twice: $CODE"
 wait_status 60 '"state":"paused"'

@@ -117,12 +117,13 @@ exits_with() {
 # build.  The daemon did what it must (the trial faulted, the probe came
 # out, the campaign paused); for a test about something else the faulted
 # trial is run again.  More than three in one script is not load: it fails.
+# LAPSE is the SQL for a campaign's or trial's reason being such a lapse.
 lapses=0
+LAPSE="(reason LIKE 'rig silent%' OR reason LIKE 'rig lost%')"
 resume_lapse() {
 	_lc=${1:-$(q "SELECT max(id) FROM campaigns")}
 	_why=$(q "SELECT reason FROM campaigns WHERE id = ${_lc:-0} AND
-	    status = 'paused' AND (reason LIKE 'rig silent%' OR
-	    reason LIKE 'rig lost%')")
+	    status = 'paused' AND $LAPSE")
 	[ -n "$_why" ] || return 1
 	api POST "/campaigns/$_lc/resume" >"$T/resume.out"
 	[ "$CODE" = 200 ] || return 1
@@ -132,13 +133,27 @@ resume_lapse() {
 }
 
 # completes SECONDS [ID]: until campaign ID (default the newest) is
-# completed, resuming a pause for a lapse on a loaded host (resume_lapse).
+# completed, resuming a pause for a lapse on a loaded host (resume_lapse);
+# a campaign split over rigs: of a share, one that waits paused on its rig
+# because no other rig was clear to take it over (daemon/lab.c (4)).
 completes() {
 	_cc=${2:-$(q "SELECT max(id) FROM campaigns")}
 	_end=$(( $(date +%s) + $1 ))
 	until [ "$(q "SELECT status FROM campaigns WHERE id = $_cc")" = completed ]; do
 		[ "$(date +%s)" -gt $_end ] && fail "campaign $_cc not completed in $1 s: \
 $(q "SELECT status || ': ' || coalesce(reason, '') FROM campaigns WHERE id = $_cc")"
-		resume_lapse "$_cc" || sleep $POLL
+		resume_lapse "$_cc" || resume_lapse "$(q "SELECT coalesce(min(id), 0)
+		    FROM campaigns WHERE parent_id = $_cc AND status = 'paused' AND
+		    $LAPSE")" || sleep $POLL
+	done
+}
+
+# inserting SECONDS [ID]: until /status shows a trial inserting, resuming
+# a pause of campaign ID (default the newest) for a lapse (resume_lapse).
+inserting() {
+	_end=$(( $(date +%s) + $1 ))
+	until case "$(status)" in *'"phase":"insert"'*) true ;; *) false ;; esac; do
+		[ "$(date +%s)" -gt $_end ] && fail "no trial inserting in $1 s: $(status)"
+		resume_lapse ${2:-} || sleep $POLL
 	done
 }

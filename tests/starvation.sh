@@ -7,7 +7,9 @@
 # be answered while every one of the 1,000 is still held (before the fix
 # they were refused until the slowloris guard dropped the crowd, 10 s
 # later).  The times are printed beside the issue's 1 s criterion, not
-# asserted: a test does not assert a duration on a shared machine.
+# asserted: a test does not assert a duration on a shared machine.  A
+# pause for a lapse of the rig on a loaded host before the first insertion
+# is resumed (lib.sh resume_lapse); one later is aborted with the rest.
 # resources: dds 179
 set -eu
 . "$(dirname "$0")/lib.sh"
@@ -16,7 +18,7 @@ DB="$T/probed.db"
 printf '%s' '{"name":"starve","methods":[{"method":"direct","speed_mm_s":1}],
     "depth_mm":20,"repeats":2,"hold_s":5}' > "$T/camp.json"
 start_daemon_any --sim --pace 1 --campaign "$T/camp.json"
-wait_status 60 '"phase":"insert"'
+inserting 60 1
 
 python3 - "$PORT" "$TOKEN" <<'PY' || fail "the operator was starved"
 import resource, socket, sys, time
