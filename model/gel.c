@@ -368,12 +368,24 @@ gel_law(const struct gel_const *gc, double len, double wk,
 	fl->fl_viscous_n_s_m = gc->gc_viscous_pa_s_m * area;
 }
 
+/*
+ * A stuck contact's threshold over F_brk at age_s stuck: static_hold,
+ * less while it is young (static friction ageing: a contact that has just
+ * stuck holds fresh_hold of the excess over the sliding law's start F_brk,
+ * growing to all of it over age_s; never below F_brk), times the grip's
+ * decay at rest.
+ */
 static double
 gel_grip(const struct gel_const *gc, double age_s)
 {
-	if (gc->gc_grip_time_s <= 0)
-		return gc->gc_static_hold;
-	return gc->gc_static_hold * (gc->gc_grip_inf + (1.0 -
+	double	hold = gc->gc_static_hold;
+
+	if (gc->gc_fresh_hold < 1)
+		hold -= (hold - 1) * (1 - gc->gc_fresh_hold) *
+		    exp(-age_s / gc->gc_age_s);
+	if (gc->gc_grip_time_s <= 0 || gc->gc_grip_inf >= 1)
+		return hold;
+	return hold * (gc->gc_grip_inf + (1.0 -
 	    gc->gc_grip_inf) * exp(-age_s / gc->gc_grip_time_s));
 }
 
@@ -903,7 +915,7 @@ gel_step(const struct gel_const *gc, struct gel_work *w,
 					/* The grip's decay only matters near the limit. */
 					if (w->gw_flips[ix] < 2 &&
 					    fabs(req) > fl.fl_breakaway_n *
-					    gc->gc_grip_inf * gc->gc_static_hold &&
+					    gc->gc_hold_min &&
 					    !friction_holds(&fl, gel_grip(gc,
 					    b->gs_age[ix]), req)) {
 						b->gs_cs[ix] = req > 0 ?

@@ -135,6 +135,10 @@ model_gel_const(struct model *m)
 	gc->gc_grip_inf = p->mp_grip_inf;
 	gc->gc_grip_time_s = p->mp_grip_time_s;
 	gc->gc_static_hold = p->mp_static_hold;
+	gc->gc_fresh_hold = p->mp_fresh_hold;
+	gc->gc_age_s = p->mp_age_s;
+	gc->gc_hold_min = p->mp_grip_inf * (p->mp_fresh_hold < 1 ? 1 +
+	    (p->mp_static_hold - 1) * p->mp_fresh_hold : p->mp_static_hold);
 	gc->gc_fgrad = sm->ms_fgrad;
 	gc->gc_entry_scale = sm->ms_entry_scale;
 	gc->gc_entry_i = (int)floor(p->mp_entry_m / h + 0.5);

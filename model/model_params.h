@@ -80,6 +80,8 @@ struct model_params {
 	double	mp_cut_open_m;		/* the crack opens to full width over this much advance past puncture (0: at once), m, [S] */
 	double	mp_cv_entry;		/* of the friction within entry_m of the front wall, 1, [S] */
 	double	mp_entry_m;		/* that layer's depth from the front wall, m, [P] III.C / [S] */
+	double	mp_fresh_hold;		/* a just-stuck contact's share of static_hold's excess over F_brk, ageing to 1 (1: off), [S] */
+	double	mp_age_s;		/* that ageing's time, s, [S] */
 };
 
 /*

@@ -21,26 +21,26 @@ model_params_default(struct model_params *p)
 	p->mp_wall_radius_m = 0.024;
 	p->mp_bulk_area_m2 = 0.000262;
 
-	p->mp_shear_mod_pa = 905;
-	p->mp_g_inf = 0.540709;
-	p->mp_relax_time_s = 98.0928;
-	p->mp_circ_coupling = 0.584471;
+	p->mp_shear_mod_pa = 870;
+	p->mp_g_inf = 0.64;
+	p->mp_relax_time_s = 90.551;
+	p->mp_circ_coupling = 0.673142;
 
-	p->mp_coulomb_pa = 382.61;
-	p->mp_breakaway_pa = 448.256;
-	p->mp_viscous_pa_s_m = 332697;
-	p->mp_stribeck_m_s = 0.00497284;
+	p->mp_coulomb_pa = 414.476;
+	p->mp_breakaway_pa = 485.59;
+	p->mp_viscous_pa_s_m = 336041;
+	p->mp_stribeck_m_s = 0.00352187;
 	p->mp_stick_band_m_s = 1.0e-5;
 	p->mp_grip_inf = 1;
 	p->mp_grip_time_s = 86.755;
 
-	p->mp_cut_force_n = 0.00277606;
-	p->mp_indent_k_n_m2 = 748.026;
-	p->mp_puncture_n = 0.0196345;
+	p->mp_cut_force_n = 0.00453849;
+	p->mp_indent_k_n_m2 = 780.502;
+	p->mp_puncture_n = 0.0192698;
 
 	p->mp_cv_shear = 0.05;
 	p->mp_cv_relax = 0.05;
-	p->mp_cv_friction = 0.04;
+	p->mp_cv_friction = 0.05;
 	p->mp_cv_cut = 0.10;
 
 	p->mp_sensor_max_n = 14.7;
@@ -60,17 +60,19 @@ model_params_default(struct model_params *p)
 	p->mp_y_drain = 0.33;
 	p->mp_y_drain_s = 74.9;
 	p->mp_y_split = 0.229;
-	p->mp_weak_inf = 0.252744;
-	p->mp_weak_m = 0.0127917;
+	p->mp_weak_inf = 0.224164;
+	p->mp_weak_m = 0.0124759;
 	p->mp_rate_exp = 0.532265;
 	p->mp_piv_face = 0.970874;
-	p->mp_static_hold = 2.38113;
-	p->mp_rest_inf = 0.757668;
-	p->mp_rest_s = 7.05074;
+	p->mp_static_hold = 2.40505;
+	p->mp_rest_inf = 0.817699;
+	p->mp_rest_s = 4.75291;
 	p->mp_cv_fgrad = 0;
 	p->mp_cut_open_m = 3.0e-3;
 	p->mp_cv_entry = 0.10;
 	p->mp_entry_m = 18.5e-3;
+	p->mp_fresh_hold = 0.217545;
+	p->mp_age_s = 4.19382;
 }
 
 /* One row per field: its offset, the open lower bound, the upper bound. */
@@ -132,6 +134,8 @@ static const struct params_range {
 	R(mp_cut_open_m,	0,	0.05,	1),
 	R(mp_cv_entry,		0,	0.5,	1),
 	R(mp_entry_m,		0,	1,	1),
+	R(mp_fresh_hold,	0,	1,	1),
+	R(mp_age_s,		0,	1e6,	0),
 #undef R
 };
 

@@ -31,9 +31,7 @@ known: plateau_d_53
 known: drop_r4_53
 known: drop_r4_13
 known: plateau_r1_53
-known: plateau_r1_13
 known: drop_r1_13
-known: gradient_d
 known: wave_entry_r4
 known: wave_entry_r1
 known: onset_step_r4

@@ -534,7 +534,7 @@ test_model_y_cavity(void **state)
 
 /*
  * A model on the defaults with a Stribeck law (breakaway 1.1 x Coulomb, no
- * grip decay), one parameter set by name, its four segments sent to 30 mm
+ * grip decay, no static ageing), one parameter set by name, its four segments sent to 30 mm
  * at 1 mm/s together.
  */
 static struct model *
@@ -547,6 +547,7 @@ test_stribeck_cut(const char *name, double v)
 	model_params_default(&p);
 	p.mp_breakaway_pa = 1.1 * p.mp_coulomb_pa;
 	p.mp_grip_inf = 1;
+	p.mp_fresh_hold = 1;	/* no ageing: each test's own mechanism alone */
 	p.mp_rest_s = 5;
 	assert_int_equal(model_params_set(&p, name, v), 0);
 	assert_non_null(m = model_create(&p, TEST_SEED));
@@ -736,6 +737,59 @@ test_model_rest_relaxation(void **state)
 	assert_null(model_create(&p, TEST_SEED));
 }
 
+/*
+ * Static friction ages (model/README.md, Ninth pass): a contact that has
+ * just stuck holds fresh_hold of its threshold, rising to all of it over
+ * age_s.  What that does: the fresh contacts at the tip break away before
+ * they have dragged the tissue far, so a point by the probe no longer
+ * overshoots as the tip passes it.  A noise-free nominal sample, direct
+ * insertion at 1 mm/s to 70 mm: at [1..4,3] the largest X over X at the
+ * insertion's end, without ageing (fresh_hold 1) 15-33% above it, with
+ * the defaults' ageing less than half of that (6-12%).
+ */
+static void
+test_model_static_ageing(void **state)
+{
+	struct model_params	 p;
+	struct model		*m;
+	double			 x[MODEL_PIV_AXIAL][MODEL_PIV_ROWS];
+	double			 y[MODEL_PIV_AXIAL][MODEL_PIV_ROWS];
+	double			 pk[MODEL_PIV_AXIAL], over[2][MODEL_PIV_AXIAL];
+	int			 i, s, k, a;
+
+	(void)state;
+	for (i = 0; i < 2; i++) {
+		test_params_nominal(&p);
+		if (i == 0)
+			p.mp_fresh_hold = 1;
+		assert_non_null(m = model_create(&p, TEST_SEED));
+		for (s = 0; s < MODEL_NSEG; s++)
+			assert_int_equal(model_move(m, s, 0.07, 1e-3), 0);
+		memset(pk, 0, sizeof(pk));
+		for (k = 0; k < 700; k++) {	/* every 100 ms */
+			assert_int_equal(model_run(m, 100, NULL), 0);
+			model_piv(m, x, y);
+			for (a = 0; a < MODEL_PIV_AXIAL; a++)
+				if (x[a][2] > pk[a])
+					pk[a] = x[a][2];
+		}
+		for (a = 0; a < 4; a++)
+			over[i][a] = pk[a] / x[a][2] - 1;
+		model_destroy(m);
+	}
+	print_message("overshoot at [1..4,3] without ageing %.3f %.3f %.3f "
+	    "%.3f, with %.3f %.3f %.3f %.3f\n", over[0][0], over[0][1],
+	    over[0][2], over[0][3], over[1][0], over[1][1], over[1][2],
+	    over[1][3]);
+	for (a = 0; a < 4; a++) {
+		assert_true(over[0][a] > 0.02);
+		assert_true(over[1][a] < over[0][a] / 2);
+	}
+	model_params_default(&p);
+	p.mp_fresh_hold = -0.1;
+	assert_null(model_create(&p, TEST_SEED));
+}
+
 static void
 test_model_move_kinematics(void **state)
 {
@@ -823,6 +877,7 @@ main(void)
 		cmocka_unit_test(test_model_entry_layer),
 		cmocka_unit_test(test_model_static_hold),
 		cmocka_unit_test(test_model_rest_relaxation),
+		cmocka_unit_test(test_model_static_ageing),
 		cmocka_unit_test(test_model_crack_opening),
 		cmocka_unit_test(test_model_move_kinematics),
 		cmocka_unit_test(test_model_direct_above_reciprocal),

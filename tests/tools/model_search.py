@@ -4,7 +4,7 @@
 `calibrate -e`, whose cost has steps where contacts switch between stick
 and slip (the Levenberg-Marquardt fit of `calibrate -s` stalls on them).
 
-    model_search.py CALIBRATE START_ARGS_FILE [-S seed ...] [-r rounds] [-H sd] [-g] [-R] [-O w]
+    model_search.py CALIBRATE START_ARGS_FILE [-S seed ...] [-r rounds] [-H sd] [-g] [-R] [-A] [-O w]
                     [-P w] [-x name ...] [-j workers]
 
 START_ARGS_FILE holds `-p name=value` words (the starting set).  Each round
@@ -19,6 +19,7 @@ the direct onset (7 +- 1 s) like a cell; the curve shapes' residuals of
 `calibrate` at a third of their weight.
 -P w weighs the X-rise-after-the-tip-passed residuals (the plateau
 shapes, [5,3] and [1,3]) w times (eighth pass).
+-A frees static friction ageing (fresh_hold, age_s; ninth pass).
 -x holds a parameter at its starting value (sixth pass: g_inf pinned
 above the creep the plateaus fail on); -j 1 runs one trial at a time (one
 heavy process on a shared machine; the default 2).
@@ -50,6 +51,8 @@ FREE = {
 GRIP = {'grip_inf': (0.5, 1.0), 'grip_time_s': (5, 300)}
 # -R: a resting segment's interface relaxing (rest_inf, rest_s) freed too
 REST = {'rest_inf': (0.3, 1.0), 'rest_s': (1, 60)}
+# -A: static friction ageing (a just-stuck contact's threshold, its time)
+AGE = {'fresh_hold': (0.02, 1.0), 'age_s': (0.5, 60)}
 MARGIN = 1.03
 ONSET_W = [1.0]	# -O: the weight of the onset-step shape residuals (x the shapes')
 RISE_W = [1.0]	# -P: the weight of the X-rise (plateau) shape residuals
@@ -147,6 +150,9 @@ def main():
             i -= 1
         elif sys.argv[i] == '-R':
             FREE.update(REST)
+            i -= 1
+        elif sys.argv[i] == '-A':
+            FREE.update(AGE)
             i -= 1
         i += 2
     seeds = seeds or [1]
