@@ -172,6 +172,25 @@ wait_for 60 "SELECT status FROM campaigns" aborted
 	fail "trial after an abort in a failing pre-flight check: $(q "SELECT status FROM trials WHERE id = 1")"
 
 # --- a hardware-like rig: no trial before an operator confirms a new sample --
+# hw_completed N: until N trials completed.  A lapse on a loaded host
+# faults the running trial and pauses the campaign (lib.sh resume_lapse);
+# resumed, the trial runs again on a sample the operator confirms anew
+# (G6-0003, ...), as on a real rig: a faulted trial's sample is used.
+hw_next=3
+hw_completed() {
+	_end=$(( $(date +%s) + 60 ))
+	until [ "$(q "SELECT count(*) FROM trials WHERE status = 'completed'")" -ge "$1" ]; do
+		[ "$(date +%s)" -gt $_end ] && fail "not $1 completed trial(s) in 60 s: $(status)"
+		if resume_lapse; then
+			api POST /samples "{\"id\":\"G6-000$hw_next\"}" >/dev/null
+			[ "$CODE" = 201 ] || [ "$CODE" = 202 ] ||
+				fail "confirm G6-000$hw_next after a lapse: $CODE"
+			hw_next=$((hw_next + 1))
+		else
+			sleep $POLL
+		fi
+	done
+}
 scenario hardware
 start_sim SIM --hardware-like --pace 20 --seed 11
 start_daemon --campaign "$T/short.json"
@@ -184,17 +203,24 @@ api POST "/campaigns/$(campaign_id)/resume" >/dev/null
 api POST /samples '{"id":"G6-0001","recipe":"gelatin 6%, Al2O3 0.1 g",
     "cast_at":"2026-12-12T08:00","rest_h":2}' >/dev/null
 [ "$CODE" = 201 ] || fail "confirm a sample: $CODE"
-wait_for 60 "SELECT count(*) FROM trials WHERE status = 'completed'"
+hw_completed 1
 api POST /samples '{"id":"G6-0001"}' >/dev/null
 [ "$CODE" = 409 ] || fail "a used sample confirmed again: $CODE"
 api POST /samples '{"id":"G6-0002","rest_h":-1}' >/dev/null
 [ "$CODE" = 422 ] || fail "a negative rest time: $CODE"
 api POST /samples '{"id":"G6-0002"}' >/dev/null
 [ "$CODE" = 201 ] || [ "$CODE" = 202 ] || fail "confirm the second: $CODE"
+hw_completed 2
 finishes 2
-[ "$(q "SELECT group_concat(sample_id) FROM trials WHERE status = 'completed'
-    ORDER BY id")" = "G6-0001,G6-0002" ] || fail "the operator's samples"
-[ "$(q "SELECT count(*) FROM samples WHERE source = 'operator'")" = 2 ] ||
+# Each completed trial on a sample the operator confirmed; without a lapse
+# exactly the two, in order.
+[ "$(q "SELECT count(*) FROM trials t JOIN samples s ON s.id = t.sample_id
+    WHERE t.status = 'completed' AND s.source = 'operator'")" = 2 ] ||
+	fail "the operator's samples: $(q "SELECT id, status, sample_id FROM trials")"
+[ $hw_next -gt 3 ] || [ "$(q "SELECT group_concat(sample_id) FROM trials
+    WHERE status = 'completed' ORDER BY id")" = "G6-0001,G6-0002" ] ||
+	fail "the operator's samples"
+[ "$(q "SELECT count(*) FROM samples WHERE source = 'operator'")" = $((hw_next - 1)) ] ||
 	fail "samples not recorded as the operator's"
 intact
 
