@@ -69,7 +69,7 @@ model_params_default(struct model_params *p)
 	p->mp_rest_s = 4.75291;
 	p->mp_cv_fgrad = 0;
 	p->mp_cut_open_m = 3.0e-3;
-	p->mp_cv_entry = 0.10;
+	p->mp_cv_entry = 0.13;
 	p->mp_entry_m = 18.5e-3;
 	p->mp_fresh_hold = 0.217545;
 	p->mp_age_s = 4.19382;

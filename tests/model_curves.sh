@@ -37,4 +37,3 @@ known: wave_entry_r1
 known: onset_step_r4
 known: hold_similar
 known: corr_d
-known: corr_r1
