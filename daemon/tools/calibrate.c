@@ -556,9 +556,9 @@ static const struct calib_free calib_free_old[] = {
 /*
  * The defaults' structure, a Stribeck law (breakaway above Coulomb, friction
  * run-in, walls where the box's walls are, the box's section, a stuck
- * contact's threshold above the sliding law's start, a resting segment's
- * interface relaxing while the others slide), every bound a physical
- * range model/README.md sources.
+ * contact's threshold above the sliding law's start, ageing from a share of
+ * it, a resting segment's interface relaxing while the others slide),
+ * every bound a physical range model/README.md sources.
  */
 static const struct calib_free calib_free_stribeck[] = {
 	{ "shear_mod_pa",	300,	4000 },	/* 6% gelatin */
@@ -590,12 +590,15 @@ static const struct calib_free calib_free_stribeck[] = {
 	/* a resting segment's interface while the others slide */
 	{ "rest_inf",		0.3,	1.0 },
 	{ "rest_s",		1,	60 },
+	/* static friction ageing: a just-stuck contact's share, its time */
+	{ "fresh_hold",		0.02,	1.0 },
+	{ "age_s",		0.5,	60 },
 };
 
 static const struct calib_free	*calib_free = calib_free_stribeck;
 static size_t			 calib_nfree = sizeof(calib_free_stribeck) /
 				    sizeof(calib_free_stribeck[0]);
-#define CALIB_NFREE_MAX	24
+#define CALIB_NFREE_MAX	26
 _Static_assert(sizeof(calib_free_stribeck) / sizeof(calib_free_stribeck[0]) <=
     CALIB_NFREE_MAX && sizeof(calib_free_old) / sizeof(calib_free_old[0]) <=
     CALIB_NFREE_MAX, "the fit's arrays hold CALIB_NFREE_MAX parameters");
