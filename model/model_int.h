@@ -336,7 +336,7 @@ struct gel_const {
 	double	gc_grip_inf;
 	double	gc_grip_time_s;
 	double	gc_static_hold;		/* stuck threshold / F_brk, >= 1 */
-	double	gc_fresh_hold;		/* a just-stuck contact's, x static_hold */
+	double	gc_fresh_hold;		/* a just-stuck contact's share of the excess over 1 */
 	double	gc_age_s;		/* its ageing time to static_hold */
 	double	gc_hold_min;		/* the lowest threshold / F_brk of any age */
 	double	gc_fgrad;		/* interface levels' slope over the box */
