@@ -534,8 +534,8 @@ test_model_y_cavity(void **state)
 
 /*
  * A model on the defaults with a Stribeck law (breakaway 1.1 x Coulomb, no
- * grip decay, no static ageing), one parameter set by name, its four segments sent to 30 mm
- * at 1 mm/s together.
+ * grip decay, no static ageing), one parameter set by name, its four
+ * segments sent to 30 mm at 1 mm/s together.
  */
 static struct model *
 test_stribeck_cut(const char *name, double v)
@@ -739,8 +739,8 @@ test_model_rest_relaxation(void **state)
 
 /*
  * Static friction ages (model/README.md, Ninth pass): a contact that has
- * just stuck holds fresh_hold of its threshold, rising to all of it over
- * age_s.  What that does: the fresh contacts at the tip break away before
+ * just stuck holds fresh_hold of its threshold's excess over F_brk,
+ * rising to all of it over age_s.  What that does: the fresh contacts at the tip break away before
  * they have dragged the tissue far, so a point by the probe no longer
  * overshoots as the tip passes it.  A noise-free nominal sample, direct
  * insertion at 1 mm/s to 70 mm: at [1..4,3] the largest X over X at the
