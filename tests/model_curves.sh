@@ -27,13 +27,9 @@ grep -q "<polyline" "$T/curves.svg" || fail "empty plot"
 echo "model curves: ok (plot: $T/curves.svg)"
 exit 0
 # The known failures (one line each, read by the sed above):
-known: plateau_d_53
 known: drop_r4_53
 known: drop_r4_13
-known: plateau_r1_53
 known: drop_r1_13
-known: wave_entry_r4
-known: wave_entry_r1
 known: onset_step_r4
 known: hold_similar
 known: corr_d

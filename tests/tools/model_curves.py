@@ -15,7 +15,12 @@ profile", Fig. 11(b)); the phase structure of X is read from the curve
 smoothed over 1 s (direct) or one reciprocation cycle (5 s at 4 mm/s, 20 s
 at 1 mm/s), the waves from the rest.  At a point: the peak is the maximum of
 the smoothed X during insertion; deformation runs from 10% to 95% of it,
-the plateau (cutting phase) from 95% to the end of insertion.
+the plateau (cutting phase) from 95% to the end of insertion.  The tip has
+passed a point when the tip (the mean of the four segments) is a tip length
+(3 mm) past the tissue the point follows: the point's start plus its X at
+that moment (X is the material's displacement, and the probe pushes the
+material ahead of it before the tip arrives); the rise after the passing
+and the cutting phase's length and waves are measured from there.
 """
 import math
 import sqlite3
@@ -163,9 +168,12 @@ def main():
             k10 = next(k for k, v in enumerate(xs) if v >= 0.10 * pk)
             k95 = next(k for k, v in enumerate(xs) if v >= 0.95 * pk)
             plat = xs[k95:nins + 1]
-            # the tip (mean of the four) a tip length past the point
+            # the tip (mean of the four) a tip length past the point: past
+            # the material the PIV point follows, which the probe has pushed
+            # x[k] mm forward by then (the deformation phase; [5,3] about
+            # 1.2 mm before the tip arrives), not past where it started
             xa = 25.0 + 6.6 * (int(pt[2]) - 1) + 3.0
-            kp = next((k for k, v in enumerate(tipc[key]) if v >= xa), nins)
+            kp = next((k for k, v in enumerate(tipc[key]) if v >= xa + x[k]), nins)
             drift = (xs[nins] - xs[kp]) / max(1e-9, xs[kp])
             low = min(plat) / pk
             end = x[nins]
