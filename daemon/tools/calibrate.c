@@ -266,8 +266,11 @@ calib_shapes(const struct calib_rec *r, size_t win, int64_t onset_ns,
 		d[a] = (double)(k95 - k10) * 0.1;
 		if (a != 0 && a != MODEL_PIV_AXIAL - 1)
 			continue;
+		/* The tip a tip length past the tissue the point follows:
+		 * its start plus its X then (as tests/tools/model_curves.py). */
 		for (kp = 0; kp < ni - i0 && r->cr_tip[i0 + kp] <
-		    CALIB_PIV_X0_MM + a * CALIB_PIV_DX_MM + CALIB_TIP_MM; kp++)
+		    CALIB_PIV_X0_MM + a * CALIB_PIV_DX_MM + CALIB_TIP_MM +
+		    r->cr_xr[a][i0 + kp]; kp++)
 			continue;
 		s = (xs[ni - i0] - xs[kp]) / fmax(1e-9, xs[kp]);
 		if (a == 0)
