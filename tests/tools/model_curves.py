@@ -276,6 +276,23 @@ def main():
         check('onset_step_%s' % LABEL[key], max(steps) <= 0.01,
               'largest 100 ms rise near onset %.2f%% of peak' % (100 * max(steps)),
               '<= 1% of the peak (a steady rise)')
+        # The rise after the onset at the scale of the whole curve (what a
+        # person sees in Fig. 7(b)): the mean force's largest rise over
+        # 3 mm of the probe's advance (at its overall speed, 70 mm over the
+        # insertion), against the mean rise per 3 mm from the onset to the
+        # insertion's end.
+        on = mean([(t[13] - t[4]) / 1e9 for t in ts if t[13] and t[13] > 0])
+        w3 = int(round(3.0 * (nins * 0.05) / 70.0 / 0.05))
+        k0 = int(on / 0.05)
+        if 0 <= k0 < nins - w3:
+            top = max(f[k + w3] - f[k] for k in range(k0, nins - w3 + 1))
+            per = (f[nins] - f[k0]) * w3 / (nins - k0)
+            knee = top / per if per > 0 else float('inf')
+        else:
+            knee = float('nan')
+        check('onset_knee_%s' % LABEL[key], knee <= 2.0,
+              'largest rise over 3 mm after the onset %.2fx the mean' % knee,
+              '<= 2x (a steady rise, no knee)')
     hv = list(holds.values())
     check('hold_similar', max(hv) - min(hv) <= 0.15,
           'hold end / insertion end ' + ' / '.join('%s %.0f%%' % (LABEL[k], 100 * v)
