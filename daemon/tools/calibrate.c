@@ -106,6 +106,7 @@ struct calib_fig {
 	double	cf_step;		/* largest 100 ms rise near onset / peak */
 	double	cf_hold;		/* force hold end / insertion end */
 	double	cf_drop53;		/* X[5,3] drop in 2 s / drop in the hold */
+	double	cf_knee;		/* largest rise over 3 mm after onset / mean */
 };
 
 static int
@@ -245,7 +246,7 @@ calib_shapes(const struct calib_rec *r, size_t win, int64_t onset_ns,
 
 	fig->cf_rise53 = fig->cf_rise13 = fig->cf_grad = NAN;
 	fig->cf_d53 = fig->cf_d13 = fig->cf_ycomp = fig->cf_yrel = NAN;
-	fig->cf_step = fig->cf_hold = fig->cf_drop53 = NAN;
+	fig->cf_step = fig->cf_hold = fig->cf_drop53 = fig->cf_knee = NAN;
 	while (i0 < r->cr_nd && r->cr_dt[i0] < r->cr_t0)
 		i0++;
 	ni = i0;
@@ -326,6 +327,38 @@ calib_shapes(const struct calib_rec *r, size_t win, int64_t onset_ns,
 		for (i = 0; i + 2 < nb; i++)
 			if ((fm[i + 2] - fm[i]) / peak > fig->cf_step)
 				fig->cf_step = (fm[i + 2] - fm[i]) / peak;
+	}
+	/*
+	 * The rise at the curve's scale: the largest rise of the 50 ms means
+	 * over 3 mm of the probe's overall advance (70 mm over the
+	 * insertion) after the onset, against the mean rise per 3 mm from
+	 * the onset to the insertion's end.
+	 */
+	if (onset_ns >= 0 && onset_ns < r->cr_t1) {
+		static double	fk[CALIB_MAXMS / 50];
+		size_t		nb = 0, c = 0, w;
+
+		s = 0;
+		for (i = 0; i < r->cr_nf && nb < CALIB_MAXMS / 50; i++) {
+			if (r->cr_ft[i] <= onset_ns || r->cr_ft[i] > r->cr_t1)
+				continue;
+			s += r->cr_f[i];
+			if (++c == 50) {
+				fk[nb++] = s / 50;
+				s = 0;
+				c = 0;
+			}
+		}
+		w = (size_t)((double)(r->cr_t1 - r->cr_t0) * 3.0 / 70.0 /
+		    5e7 + 0.5);
+		if (w > 0 && nb > w + 1 && fk[nb - 1] > fk[0]) {
+			m = 0;
+			for (i = 0; i + w < nb; i++)
+				if (fk[i + w] - fk[i] > m)
+					m = fk[i + w] - fk[i];
+			fig->cf_knee = m / ((fk[nb - 1] - fk[0]) *
+			    (double)w / (double)(nb - 1));
+		}
 	}
 	f0 = f1 = 0;
 	n0 = n1 = 0;
@@ -456,6 +489,7 @@ calib_campaign(const struct model_params *p, int nrep,
 		offsetof(struct calib_fig, cf_step),
 		offsetof(struct calib_fig, cf_hold),
 		offsetof(struct calib_fig, cf_drop53),
+		offsetof(struct calib_fig, cf_knee),
 	};
 	size_t			 o;
 
@@ -512,14 +546,16 @@ calib_print(const struct calib_fig mean[CALIB_NMETH],
 	    " max [1..4,3]; deformation s [5,3] / [1,3]; X[5,3] drop in 2 s /"
 	    " in the hold; Y[5,3] compression mm, hold end / insertion end;"
 	    " force 100 ms step near onset / peak; force hold end / insertion"
-	    " end\n");
+	    " end; largest force rise over 3 mm after the onset / the mean\n");
 	for (k = 0; k < CALIB_NMETH; k++)
 		printf("  %-16s rise %+.2f / %+.2f  grad %.3f  deform %.1f / "
-		    "%.1f  drop %.2f  Y %.3f / %.3f  step %.4f  hold %.2f\n",
+		    "%.1f  drop %.2f  Y %.3f / %.3f  step %.4f  hold %.2f  "
+		    "knee %.2f\n",
 		    calib_targets[k].ct_name, mean[k].cf_rise53,
 		    mean[k].cf_rise13, mean[k].cf_grad, mean[k].cf_d53,
 		    mean[k].cf_d13, mean[k].cf_drop53, mean[k].cf_ycomp,
-		    mean[k].cf_yrel, mean[k].cf_step, mean[k].cf_hold);
+		    mean[k].cf_yrel, mean[k].cf_step, mean[k].cf_hold,
+		    mean[k].cf_knee);
 }
 
 
@@ -606,7 +642,7 @@ _Static_assert(sizeof(calib_free_stribeck) / sizeof(calib_free_stribeck[0]) <=
     CALIB_NFREE_MAX && sizeof(calib_free_old) / sizeof(calib_free_old[0]) <=
     CALIB_NFREE_MAX, "the fit's arrays hold CALIB_NFREE_MAX parameters");
 
-#define CALIB_NSHAPE	27
+#define CALIB_NSHAPE	30
 /* Shapes weigh a third of a table cell, unless -w says otherwise. */
 static double			 calib_shape_w = 3.0;
 /* The fit's samples per method: 1 the nominal one, else the mean (-m). */
@@ -712,6 +748,7 @@ calib_residuals(const struct calib_fig mean[CALIB_NMETH], double *r)
 		HINGE(mean[k].cf_step - 0.007, 0.003);	/* no step */
 		r[j++] = (mean[k].cf_hold - m) / 0.05 / calib_shape_w;
 		HINGE(0.6 - mean[k].cf_drop53, 0.1);	/* immediate drop */
+		HINGE(mean[k].cf_knee - 1.8, 0.5);	/* no knee */
 	}
 #undef HINGE
 }
@@ -719,6 +756,7 @@ calib_residuals(const struct calib_fig mean[CALIB_NMETH], double *r)
 static const char *calib_shape_name[CALIB_NSHAPE / CALIB_NMETH] = {
 	"rise [5,3]", "rise [1,3]", "gradient", "deform [5,3]>[1,3]",
 	"Y level", "Y relaxes", "onset step", "hold vs mean", "X drop 2 s",
+	"onset knee",
 };
 
 /* Residuals of a parameter vector on the nominal sample; NAN-safe. */

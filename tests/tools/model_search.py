@@ -114,9 +114,11 @@ def search_cost(res):
     c += less(val[2][2], val[1][2]) + less(val[1][2], val[0][2])
     c += less(val[2][4], val[1][4]) + less(val[1][4], val[0][4])
     c += less(val[1][3], val[0][3]) + less(val[0][3], val[2][3])
-    # calibrate's nine shapes per method; the seventh is the onset step.
-    c += sum(s * s * (ONSET_W[0] if i % 9 == 6 else
-                      RISE_W[0] if i % 9 < 2 else 1)
+    # calibrate's shapes, the same number per method (ten since the tenth
+    # pass); the first two are the rises, the seventh is the onset step.
+    per = max(1, len(shapes) // 3)
+    c += sum(s * s * (ONSET_W[0] if i % per == 6 else
+                      RISE_W[0] if i % per < 2 else 1)
              for i, s in enumerate(shapes)) / 3
     return c
 
