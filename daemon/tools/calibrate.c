@@ -231,6 +231,32 @@ calib_smooth(const double *v, size_t n, size_t w, double *out)
 }
 
 /*
+ * The 50 ms means of the force samples after lo_ns and up to hi_ns (a
+ * partial last 50 ms dropped), at most nmax of them, into out.
+ *
+ * @retval how many means were written
+ */
+static size_t
+calib_force_bins(const struct calib_rec *r, int64_t lo_ns, int64_t hi_ns,
+    double *out, size_t nmax)
+{
+	size_t	i, nb = 0, c = 0;
+	double	s = 0;
+
+	for (i = 0; i < r->cr_nf && nb < nmax; i++) {
+		if (r->cr_ft[i] <= lo_ns || r->cr_ft[i] > hi_ns)
+			continue;
+		s += r->cr_f[i];
+		if (++c == 50) {
+			out[nb++] = s / 50;
+			s = 0;
+			c = 0;
+		}
+	}
+	return nb;
+}
+
+/*
  * The shape figures of one trial (the definitions of
  * tests/tools/model_curves.py, on one trial instead of a method's mean).
  */
@@ -309,21 +335,11 @@ calib_shapes(const struct calib_rec *r, size_t win, int64_t onset_ns,
 	if (onset_ns >= 0 && peak > 0) {
 		int64_t	lo = onset_ns - 2000000000LL;
 		double	fm[280];
-		size_t	nb = 0, c = 0;
+		size_t	nb;
 
 		if (lo < r->cr_t0)
 			lo = r->cr_t0;
-		s = 0;
-		for (i = 0; i < r->cr_nf && nb < 280; i++) {
-			if (r->cr_ft[i] <= lo)
-				continue;
-			s += r->cr_f[i];
-			if (++c == 50) {
-				fm[nb++] = s / 50;
-				s = 0;
-				c = 0;
-			}
-		}
+		nb = calib_force_bins(r, lo, INT64_MAX, fm, 280);
 		for (i = 0; i + 2 < nb; i++)
 			if ((fm[i + 2] - fm[i]) / peak > fig->cf_step)
 				fig->cf_step = (fm[i + 2] - fm[i]) / peak;
@@ -336,19 +352,10 @@ calib_shapes(const struct calib_rec *r, size_t win, int64_t onset_ns,
 	 */
 	if (onset_ns >= 0 && onset_ns < r->cr_t1) {
 		static double	fk[CALIB_MAXMS / 50];
-		size_t		nb = 0, c = 0, w;
+		size_t		nb, w;
 
-		s = 0;
-		for (i = 0; i < r->cr_nf && nb < CALIB_MAXMS / 50; i++) {
-			if (r->cr_ft[i] <= onset_ns || r->cr_ft[i] > r->cr_t1)
-				continue;
-			s += r->cr_f[i];
-			if (++c == 50) {
-				fk[nb++] = s / 50;
-				s = 0;
-				c = 0;
-			}
-		}
+		nb = calib_force_bins(r, onset_ns, r->cr_t1, fk,
+		    CALIB_MAXMS / 50);
 		w = (size_t)((double)(r->cr_t1 - r->cr_t0) * 3.0 / 70.0 /
 		    5e7 + 0.5);
 		if (w > 0 && nb > w + 1 && fk[nb - 1] > fk[0]) {

@@ -282,7 +282,7 @@ def main():
         # insertion), against the mean rise per 3 mm from the onset to the
         # insertion's end.
         on = mean([(t[13] - t[4]) / 1e9 for t in ts if t[13] and t[13] > 0])
-        w3 = int(round(3.0 * (nins * 0.05) / 70.0 / 0.05))
+        w3 = int(round(3.0 * nins / 70.0))  # 50 ms bins per 3 mm
         k0 = int(on / 0.05)
         if 0 <= k0 < nins - w3:
             top = max(f[k + w3] - f[k] for k in range(k0, nins - w3 + 1))
