@@ -230,7 +230,8 @@ start_sim SIM --hardware-like --seed 12 --fault silent@1
 start_daemon --campaign "$T/short.json"
 wait_status 60 '"kind":"hardware"'
 api POST /samples '{"id":"G6-0101"}' >/dev/null
-[ "$CODE" = 201 ] || fail "confirm a sample: $CODE"
+# 202: the trial waits for the rig's first force sample to reach us
+[ "$CODE" = 201 ] || [ "$CODE" = 202 ] || fail "confirm a sample: $CODE"
 wait_for 60 "SELECT count(*) FROM trials WHERE status = 'faulted'"
 reason=$(q "SELECT reason FROM trials WHERE status = 'faulted'")
 echo "   $reason"

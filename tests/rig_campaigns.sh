@@ -171,9 +171,17 @@ echo "== the rig's data come 200 ms after the states that count them"
 # a slow link: at pace 4 that is 0.8 s of rig time (R21 allows 1 s); each
 # trial must still hold every sample up to its end, and the clock go on;
 # and the rig's clock counts from the Unix epoch, as a bridge's may
+mark=$(wc -l < "$T/probed.log")
 kill "$SIM"; wait "$SIM" 2>/dev/null || true
 start_sim SIM --hardware-like --pace 4 --data-late 200 --clock-origin now \
     --seed 33
+# Until the daemon has seen the new rig (the killed one's lease runs out
+# first), a trial would start on the old one and fault there, on its clock.
+_end=$(( $(date +%s) + 60 ))
+until tail -n +$((mark + 1)) "$T/probed.log" | grep -Eq "rig, clock at 1[0-9]{9}\."; do
+	[ "$(date +%s)" -gt $_end ] && fail "the daemon did not see the restarted rig in 60 s"
+	sleep $POLL
+done
 api POST /campaigns "$STALL" >/dev/null
 [ "$CODE" = 201 ] || fail "submit: $CODE"
 run_campaign 3 240

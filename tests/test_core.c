@@ -334,6 +334,7 @@ struct tc_rig {
 	uint64_t	done[4];
 	double		force_n;
 	int64_t		disp_row_ns;	/* the last field recorded */
+	struct core_trial_result end;	/* tc_advance(): the last trial's */
 };
 
 /* The rig's state now, then the loop's tick with time complete there. */
@@ -371,7 +372,10 @@ tc_advance(struct core *c, struct tc_rig *r, int64_t until_ns)
 		/* the rig: each move completes at once, at its target */
 		fx = core_effects(c, &n);
 		for (i = 0; i < n; i++)
-			if (fx[i].fx_kind == CORE_FX_MOVE)
+			if (fx[i].fx_kind == CORE_FX_TRIAL_FINISH &&
+			    fx[i].fx_result != NULL)
+				r->end = *fx[i].fx_result;
+			else if (fx[i].fx_kind == CORE_FX_MOVE)
 				for (s = 0; s < 4; s++)
 					if (fx[i].fx_seg == PLAN_ALL ||
 					    fx[i].fx_seg == s) {
@@ -396,6 +400,19 @@ tc_sample(struct core *c, int64_t t_ns, const char *id, int known)
 	ev.se_last_cmd_id = c->co_cmd_id;
 	snprintf(ev.se_sample_id, sizeof(ev.se_sample_id), "%s", id);
 	core_on_status(c, &ev);
+}
+
+/* The operator confirms sample id (a hardware rig): the command's result. */
+static enum core_result
+tc_confirm(struct core *c, const char *id, int known, char *d, size_t dl)
+{
+	struct core_cmd	cmd;
+
+	memset(&cmd, 0, sizeof(cmd));
+	cmd.cc_kind = CORE_CMD_SAMPLE;
+	cmd.cc_sample_known = known;
+	snprintf(cmd.cc_sample_id, sizeof(cmd.cc_sample_id), "%s", id);
+	return core_command(c, &cmd, d, dl);
 }
 
 static void
@@ -487,7 +504,6 @@ test_sample_refused_inside(void **state)
 {
 	struct core		*c = tc_new();
 	struct core_state_ev	 st;
-	struct core_cmd		 cmd;
 	char			 d[256];
 
 	(void)state;
@@ -495,17 +511,13 @@ test_sample_refused_inside(void **state)
 	memset(&st, 0, sizeof(st));
 	st.te_pos_mm[2] = 12.0;
 	core_on_state(c, &st);
-	memset(&cmd, 0, sizeof(cmd));
-	cmd.cc_kind = CORE_CMD_SAMPLE;
-	snprintf(cmd.cc_sample_id, sizeof(cmd.cc_sample_id), "G1");
-	assert_int_equal(core_command(c, &cmd, d, sizeof(d)), CORE_R_CONFLICT);
+	assert_int_equal(tc_confirm(c, "G1", 0, d, sizeof(d)), CORE_R_CONFLICT);
 	assert_non_null(strstr(d, "not at the surface"));
 	st.te_pos_mm[2] = 0.0;
 	core_on_state(c, &st);
-	assert_int_equal(core_command(c, &cmd, d, sizeof(d)), CORE_R_ACCEPTED);
-	cmd.cc_sample_known = 1;
+	assert_int_equal(tc_confirm(c, "G1", 0, d, sizeof(d)), CORE_R_ACCEPTED);
 	c->co_pending_sample[0] = '\0';
-	assert_int_equal(core_command(c, &cmd, d, sizeof(d)),
+	assert_int_equal(tc_confirm(c, "G1", 1, d, sizeof(d)),
 	    CORE_R_SAMPLE_USED);
 	tc_free(c);
 }
@@ -592,7 +604,6 @@ test_waits_for_first_state(void **state)
 {
 	struct core		*c = calloc(1, sizeof(*c));
 	struct core_config	 cf = { 5.0, 0, INT64_C(250000000) };
-	struct core_cmd		 cmd;
 	char			 d[256];
 
 	(void)state;
@@ -601,10 +612,7 @@ test_waits_for_first_state(void **state)
 	core_on_rig_seen(c, 0, 1);		/* a hardware rig, no state yet */
 	tc_campaign(c, 10, VOCAB_CAMPAIGN_RUNNING);
 	assert_int_equal(c->co_trial.tr_state, CORE_T_IDLE);
-	memset(&cmd, 0, sizeof(cmd));
-	cmd.cc_kind = CORE_CMD_SAMPLE;
-	snprintf(cmd.cc_sample_id, sizeof(cmd.cc_sample_id), "G2");
-	assert_int_equal(core_command(c, &cmd, d, sizeof(d)), CORE_R_CONFLICT);
+	assert_int_equal(tc_confirm(c, "G2", 0, d, sizeof(d)), CORE_R_CONFLICT);
 	/* the first state: inside, so the probe is retracted first */
 	core_on_state(c, &(struct core_state_ev){ .te_pos_mm = { 5, 5, 5, 5 } });
 	core_effects_clear(c);
@@ -713,7 +721,6 @@ test_hardware_end_waits_for_data(void **state)
 {
 	struct core		*c = tc_new();
 	struct tc_rig		 r = { 0 };
-	struct core_cmd		 cmd;
 	struct core_trial_result res = { 0 };
 	int64_t			 force_t = 0, end_ns = 0;
 	char			 d[256];
@@ -721,10 +728,9 @@ test_hardware_end_waits_for_data(void **state)
 	(void)state;
 	c->co_rig_hardware = 1;
 	tc_campaign(c, 2, VOCAB_CAMPAIGN_RUNNING);
-	memset(&cmd, 0, sizeof(cmd));
-	cmd.cc_kind = CORE_CMD_SAMPLE;
-	snprintf(cmd.cc_sample_id, sizeof(cmd.cc_sample_id), "G7");
-	assert_int_equal(core_command(c, &cmd, d, sizeof(d)), CORE_R_DONE);
+	/* no force yet (it lags 0.8 s): the trial starts once it flows */
+	assert_int_equal(tc_confirm(c, "G7", 0, d, sizeof(d)), CORE_R_ACCEPTED);
+	assert_non_null(strstr(d, "force stream"));
 	tc_advance_late(c, &r, 1000000000, 800000000, &force_t, &res);
 	assert_int_not_equal(c->co_trial.tr_state, CORE_T_LOADING);
 	/* the retraction done, its data still on the way: not ended yet */
@@ -744,6 +750,90 @@ test_hardware_end_waits_for_data(void **state)
 	tc_free(c);
 }
 
+/*
+ * A hardware rig back after a lapse: DDS matches its writers again one by
+ * one, and its state may come back before its force, whose samples
+ * written meanwhile are lost.  A sample confirmed then waits for the force
+ * to flow, and the trial starts after what was lost: complete, no gap.
+ * (This rig sends no fields: the end waits for one in vain, and the
+ * retraction, done meanwhile, is no move that overruns its budget.)
+ */
+static void
+test_sample_waits_for_force(void **state)
+{
+	struct core		*c = tc_new();
+	struct tc_rig		 r = { 0 };
+	struct core_trial_result res;
+	char			 d[256];
+
+	(void)state;
+	c->co_rig_hardware = 1;
+	tc_advance(c, &r, 100000000);		/* the rig streams */
+	core_on_liveliness(c, 0);		/* stalled, */
+	/* a sample of before the stall, handed over late, does not count */
+	core_on_force(c, r.seq++, r.t_ns += 1000000, r.force_n, 0, 1);
+	core_on_liveliness(c, 1);		/* its state writer back first */
+	tc_campaign(c, 2, VOCAB_CAMPAIGN_RUNNING);
+	assert_int_equal(c->co_trial.tr_state, CORE_T_LOADING);
+	assert_int_equal(tc_confirm(c, "G8", 0, d, sizeof(d)), CORE_R_ACCEPTED);
+	assert_non_null(strstr(d, "force stream is back"));
+	{
+		char	why[300], act[300];
+
+		core_reason(c, why, sizeof(why), act, sizeof(act));
+		assert_non_null(strstr(why, "G8"));
+		assert_non_null(strstr(act, "force stream"));
+	}
+	/* states, and no force: 50 samples lost while the writer rematches */
+	r.t_ns += 50000000;
+	r.seq += 50;
+	tc_report(c, &r, r.t_ns);
+	assert_int_equal(c->co_trial.tr_state, CORE_T_LOADING);
+	/* the force flows again: the trial starts on it */
+	tc_advance(c, &r, r.t_ns + 10000000);
+	assert_int_not_equal(c->co_trial.tr_state, CORE_T_LOADING);
+	assert_true(c->co_trial.tr_t_start_ns >= 150000000);
+	while (r.end.cr_expected == 0 && r.t_ns < 20000000000)
+		tc_advance(c, &r, r.t_ns + 10000000);
+	res = r.end;
+	assert_true(res.cr_expected > 1000);
+	assert_int_equal(res.cr_n_force, res.cr_expected);
+	assert_true(res.cr_complete);
+	assert_string_equal(res.cr_gaps, "[]");
+	tc_free(c);
+}
+
+/*
+ * The same, but the force writer never comes back: the confirmed sample
+ * does not wait for good; the trial faults, saying why, and the campaign
+ * pauses for an operator.
+ */
+static void
+test_force_never_back(void **state)
+{
+	struct core	*c = tc_new();
+	struct tc_rig	 r = { 0 };
+	char		 d[256];
+
+	(void)state;
+	c->co_rig_hardware = 1;
+	tc_advance(c, &r, 100000000);
+	core_on_liveliness(c, 0);
+	core_on_liveliness(c, 1);
+	tc_campaign(c, 2, VOCAB_CAMPAIGN_RUNNING);
+	assert_int_equal(tc_confirm(c, "G9", 0, d, sizeof(d)), CORE_R_ACCEPTED);
+	while (c->co_trial.tr_state == CORE_T_LOADING &&
+	    r.t_ns < 30000000000) {
+		r.t_ns += 100000000;		/* states at 10 Hz, no force */
+		tc_report(c, &r, r.t_ns);
+	}
+	assert_true(r.t_ns > CORE_FORCE_WAIT_NS);
+	assert_true(tc_has(c, CORE_FX_TRIAL_FINISH, "faulted"));
+	assert_int_equal(c->co_camp.cp_state, CORE_C_PAUSED);
+	assert_non_null(strstr(c->co_camp.cp_reason, "did not come back"));
+	tc_free(c);
+}
+
 int
 main(void)
 {
@@ -760,6 +850,8 @@ main(void)
 		cmocka_unit_test(test_waits_for_first_state),
 		cmocka_unit_test(test_retract_again_after_lapse),
 		cmocka_unit_test(test_hardware_end_waits_for_data),
+		cmocka_unit_test(test_sample_waits_for_force),
+		cmocka_unit_test(test_force_never_back),
 	};
 
 	return cmocka_run_group_tests(tests, NULL, NULL);

@@ -379,6 +379,7 @@ core_on_rig_restart(struct core *c)
 		core_trial_fault(c, c->co_complete_ns, "rig restarted during the "
 		    "trial");
 	c->co_rig_seen = 0;
+	c->co_force_flowing = 0;
 }
 
 void
@@ -451,6 +452,13 @@ core_on_liveliness(struct core *c, unsigned int alive)
 	unsigned int	was = c->co_rig_alive;
 
 	c->co_rig_alive = alive;
+	/*
+	 * Lost, or back after a lapse: only force that comes from now on
+	 * says the stream flows (what was in flight before is not the
+	 * writer's new match).
+	 */
+	if (alive == 0 || was == 0)
+		c->co_force_flowing = 0;
 	core_log(c, 0, "rig: %u live writer(s) of segment state", alive);
 	/*
 	 * (3) A rig back after a lapse (stalled, hung) may never have got the
@@ -550,6 +558,17 @@ core_on_store_failed(struct core *c, const char *why)
 }
 
 /*
+ * Does a confirmed sample wait for the rig's force stream (lost, or not
+ * yet seen) before its trial starts?
+ */
+static int
+core_sample_waits(const struct core *c)
+{
+	return c->co_trial.tr_state == CORE_T_LOADING && c->co_rig_hardware &&
+	    c->co_pending_sample[0] != '\0' && !c->co_force_flowing;
+}
+
+/*
  * A rig that stopped sending, or never started: DDS liveliness does not
  * fire for a writer that never appeared, so watch the force stream itself
  * (monotonic time: the lease for a free-running rig, 5 x lease while the
@@ -560,8 +579,28 @@ core_watch_silence(struct core *c, const struct core_tick *tk)
 {
 	const struct core_trial	*t = &c->co_trial;
 	int64_t			 lease = c->co_cfg.cf_lease_ns, last;
-	char			 why[128];
+	char			 why[160];
 
+	/* A sample waiting for force: said once, a fault if it never comes. */
+	if (core_sample_waits(c)) {
+		if (!c->co_force_waiting) {
+			c->co_force_waiting = 1;
+			c->co_force_wait_mono_ns = tk->tk_mono_ns;
+			core_log(c, 1, "campaign %" PRId64 " trial %d: sample %s "
+			    "waits for the rig's force stream", c->co_camp.cp_id,
+			    t->tr_seq + 1, c->co_pending_sample);
+		} else if (tk->tk_mono_ns - c->co_force_wait_mono_ns >
+		    CORE_FORCE_WAIT_NS) {
+			c->co_force_waiting = 0;
+			snprintf(why, sizeof(why), "rig silent: no force sample "
+			    "in %.0f s since sample %.40s was confirmed (the force "
+			    "stream did not come back)", (double)(tk->tk_mono_ns -
+			    c->co_force_wait_mono_ns) * 1e-9, c->co_pending_sample);
+			core_trial_fault(c, c->co_complete_ns, why);
+		}
+		return;
+	}
+	c->co_force_waiting = 0;
 	if (t->tr_state != CORE_T_TARE && t->tr_state != CORE_T_INSERT &&
 	    t->tr_state != CORE_T_HOLD && t->tr_state != CORE_T_RETRACT)
 		return;
@@ -829,10 +868,15 @@ cmd_sample(struct core *c, const struct core_cmd *cmd, char *d, size_t dl)
 	    cmd->cc_sample_id);
 	snprintf(c->co_pending_props, sizeof(c->co_pending_props), "%s",
 	    cmd->cc_sample_props);
-	if (c->co_trial.tr_state == CORE_T_LOADING) {
+	if (c->co_trial.tr_state == CORE_T_LOADING && c->co_force_flowing) {
 		core_trial_use_pending(c);
 		snprintf(d, dl, "sample confirmed; the trial starts");
 		return CORE_R_DONE;
+	}
+	if (c->co_trial.tr_state == CORE_T_LOADING) {
+		snprintf(d, dl, "sample confirmed; the trial starts once the "
+		    "rig's force stream is back");
+		return CORE_R_ACCEPTED;
 	}
 	snprintf(d, dl, "sample confirmed for the next trial");
 	return CORE_R_ACCEPTED;
@@ -1009,6 +1053,16 @@ core_reason(const struct core *c, char *r, size_t rl, char *a, size_t al)
 		snprintf(a, al, "probectl campaign resume %" PRId64 " (or the "
 		    "page's Resume, POST /campaigns/%" PRId64 "/resume)",
 		    cp->cp_id, cp->cp_id);
+		break;
+	case VOCAB_STATE_RUNNING:
+		if (!core_sample_waits(c))
+			break;
+		snprintf(r, rl, "sample %s is confirmed, but no force sample has "
+		    "come from the rig yet, or since it was lost",
+		    c->co_pending_sample);
+		snprintf(a, al, "wait: the trial starts once the rig's force "
+		    "stream is back (a fault after %.0f s without it)",
+		    (double)CORE_FORCE_WAIT_NS * 1e-9);
 		break;
 	case VOCAB_STATE_PAUSING:
 		snprintf(r, rl, "pausing after the current trial");

@@ -49,6 +49,7 @@
 #define CORE_NAN_RUN		10		/* non-finite readings in a row: blind */
 #define CORE_STATE_NS		INT64_C(100000000)	/* states recorded at 10 Hz */
 #define CORE_PREFLIGHT_RETRY_NS	INT64_C(1000000000)	/* monotonic */
+#define CORE_FORCE_WAIT_NS	INT64_C(10000000000)	/* monotonic: a confirmed sample waits for force */
 /*
  * A trial's last data from a hardware rig: a batch written up to 1 s after
  * its first sample (R17), arriving up to 1 s after that (R21).
@@ -396,6 +397,7 @@ struct core_trial {
 	unsigned int		 tr_flags;
 	uint64_t		 tr_last_seq;
 	int64_t			 tr_last_t_ns;
+	int64_t			 tr_max_t_ns;		/* the newest recorded force row's */
 	uint64_t		 tr_gap[CORE_MAX_GAPS][2];
 	int			 tr_ngaps;
 	uint64_t		 tr_missing;
@@ -453,6 +455,15 @@ struct core {
 	double			 co_last_force_n;	/* raw */
 	int64_t			 co_last_force_t_ns;
 	int64_t			 co_last_disp_t_ns;	/* the newest field's */
+	/*
+	 * A force sample came since the rig was last lost (a lapse, a
+	 * restart): after a lapse DDS matches the rig's writers again one
+	 * by one, and what the force writer writes before it is matched is
+	 * lost, so a trial starts only once force flows again.
+	 */
+	int			 co_force_flowing;
+	int			 co_force_waiting;	/* a confirmed sample waits for it */
+	int64_t			 co_force_wait_mono_ns;	/* since then */
 	/* safety */
 	int			 co_latched;
 	char			 co_latch_reason[160];

@@ -526,11 +526,18 @@ act_finish(struct core *c, int64_t t_ns)
 		t->tr_end_status = VOCAB_TRIAL_COMPLETED;
 	status = t->tr_end_status;
 	core_trial_flush(c);
-	t->tr_t_end_ns = t_ns;
+	/*
+	 * A hardware rig's force runs ahead of the time the trial ends on (a
+	 * fault or abort at complete time, the state that says the
+	 * retraction is done): what it recorded up to then is the trial's,
+	 * and its end covers it.
+	 */
+	t->tr_t_end_ns = t->tr_nforce > 0 && t->tr_max_t_ns > t_ns ?
+	    t->tr_max_t_ns : t_ns;
 	t->tr_recording = 0;
 	trial_analyse(t, res);
 	if (!res->cr_complete && status == VOCAB_TRIAL_COMPLETED)
-		core_event(c, t_ns, VOCAB_EV_INCOMPLETE, res->cr_gaps);
+		core_event(c, t->tr_t_end_ns, VOCAB_EV_INCOMPLETE, res->cr_gaps);
 	if (t->tr_reason[0] == '\0' && status == VOCAB_TRIAL_COMPLETED)
 		snprintf(t->tr_reason, sizeof(t->tr_reason), "every phase done: "
 		    "tare, insertion to %.1f mm, %.0f s hold, retraction",
@@ -540,7 +547,7 @@ act_finish(struct core *c, int64_t t_ns)
 	snprintf(fx->fx_text, sizeof(fx->fx_text), "%s",
 	    vocab_trial_status_names[status]);
 	snprintf(fx->fx_reason, sizeof(fx->fx_reason), "%s", t->tr_reason);
-	fx->fx_t_ns = t_ns;
+	fx->fx_t_ns = t->tr_t_end_ns;
 	if (c->co_nresults == c->co_rescap) {
 		size_t			  n = c->co_rescap ? c->co_rescap * 2 : 4;
 		struct core_trial_result *r = realloc(c->co_results,
@@ -565,7 +572,8 @@ act_finish(struct core *c, int64_t t_ns)
 	if (res->cr_relax_start_ns >= 0)
 		core_event(c, res->cr_relax_start_ns, VOCAB_EV_PHASE_DETECTED,
 		    "relaxation");
-	core_event(c, t_ns, VOCAB_EV_TRIAL_END, vocab_trial_status_names[status]);
+	core_event(c, t->tr_t_end_ns, VOCAB_EV_TRIAL_END,
+	    vocab_trial_status_names[status]);
 	core_log(c, 0, "campaign %" PRId64 " trial %d: %s, %" PRId64 " force "
 	    "samples, peak %.3f N, work %.2f mJ", c->co_camp.cp_id,
 	    t->tr_seq + 1, vocab_trial_status_names[status], t->tr_nforce,
@@ -853,7 +861,9 @@ core_trial_flush(struct core *c)
  * sample, R17, and arrives up to 1 s after its state, R21): the trial
  * waits for a force sample and a displacement field stamped after t_ns
  * (so every one before is in: each stream comes in order), or a state
- * CORE_END_WAIT_NS later.  What comes after t_ns is not the trial's.  A
+ * CORE_END_WAIT_NS later.  What comes after t_ns from then on is not
+ * the trial's; what came before the state (a force stream ahead of its
+ * states) is, and act_finish() ends the trial at its newest row.  A
  * simulated rig's data reach the core in time order, complete: it ends
  * at once.
  */
@@ -915,6 +925,7 @@ core_on_force(struct core *c, uint64_t seq, int64_t t_ns, double force_n,
 
 	c->co_last_force_t_ns = t_ns;
 	c->co_last_force_n = force_n;
+	c->co_force_flowing = 1;
 	if (trial_end_data(c, t_ns, CORE_END_FORCE))
 		return;
 	if (!t->tr_recording || (first && t_ns <= t->tr_t_start_ns))
@@ -965,6 +976,8 @@ core_on_force(struct core *c, uint64_t seq, int64_t t_ns, double force_n,
 	t->tr_rows[t->tr_nrows].fr_rx_ns = rx_ns;
 	t->tr_nrows++;
 	t->tr_nforce++;
+	if (t_ns > t->tr_max_t_ns)
+		t->tr_max_t_ns = t_ns;
 	trial_hash_u64(&t->tr_sha_force, seq);
 	trial_hash_u64(&t->tr_sha_force, (uint64_t)t_ns);
 	trial_hash_double(&t->tr_sha_force, force_n);
@@ -1280,12 +1293,15 @@ core_trial_tick(struct core *c, int advanced)
 		return;
 	switch (t->tr_state) {
 	case CORE_T_LOADING:
-		if (c->co_rig_hardware && c->co_pending_sample[0] != '\0')
+		if (c->co_rig_hardware && c->co_pending_sample[0] != '\0' &&
+		    c->co_force_flowing)
 			core_trial_use_pending(c);
 		break;
 	case CORE_T_INSERT:
 	case CORE_T_RETRACT:
-		if (t_ns - t->tr_move_start_ns > trial_move_budget_ns(t)) {
+		/* (a retraction done, its data awaited, is not a move) */
+		if (t->tr_end_wait_ns == 0 &&
+		    t_ns - t->tr_move_start_ns > trial_move_budget_ns(t)) {
 			snprintf(why, sizeof(why), "a segment did not complete "
 			    "its move in %.1f s (stuck?)", (double)(t_ns -
 			    t->tr_move_start_ns) * 1e-9);
