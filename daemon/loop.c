@@ -828,7 +828,7 @@ loop_drain_commands(struct probed *pd)
 {
 	struct probed_reply	r;
 	struct probed_cmd	c;
-	int			n = 0, failed;
+	int			n = 0, failed, i;
 
 	while (cmdq_take(&pd->pd_cmdq, &c) == 1) {
 		n++;
@@ -867,6 +867,14 @@ loop_drain_commands(struct probed *pd)
 			    pd->pd_audit_unwritten))
 				control_audit_defer(pd, &r);
 			pd->pd_audit_unwritten = 0;
+			/*
+			 * And /status shows it: a client that reads the status
+			 * after its answer (probectl safety ack, then status)
+			 * sees the command's effect, not the snapshot of the
+			 * turn before.
+			 */
+			for (i = 0; i < pd->pd_nrigs; i++)
+				loop_publish(&pd->pd_rigs[i]);
 			break;
 		}
 		free(c.pcmd_spec);

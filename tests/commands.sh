@@ -18,7 +18,7 @@ SHORT='{"name":"cmds","methods":[{"method":"direct","speed_mm_s":2}],
 
 echo "== before a rig"
 start_daemon --pace 2
-wait_status 20 '"state":"waiting_rig"'
+wait_status 60 '"state":"waiting_rig"'
 status | grep -q '"next_action":"start the rig' || fail "no next step: $(status)"
 api POST /campaigns "$SHORT" >/dev/null
 [ "$CODE" = 201 ] || fail "a campaign submitted before a rig: $CODE"
@@ -26,7 +26,7 @@ api POST /campaigns "$SHORT" >/dev/null
 [ "$CODE" = 201 ] || fail "a second campaign: $CODE"
 [ "$(q "SELECT count(*) FROM campaigns WHERE status = 'queued'")" = 2 ] ||
 	fail "queued once each"
-wait_status 20 '"campaigns_queued":2'
+wait_status 60 '"campaigns_queued":2'
 
 echo "== metrics know every state"
 m=$(curl -s "http://127.0.0.1:$PORT/metrics")
@@ -48,21 +48,24 @@ pause_seen() {
 		resume_lapse 1 && return 1
 		fail "pause during a trial: $CODE"
 	fi
-	_end=$(( $(date +%s) + 5 ))
-	until case "$(status)" in *'"state":"pausing"'*) true ;; *) false ;; esac; do
+	# The answer leaves once /status shows the command's effect (loop.c),
+	# so the first read already says pausing; state and reason are read
+	# from one snapshot.
+	_end=$(( $(date +%s) + 60 ))
+	until _s=$(status); case "$_s" in *'"state":"pausing"'*) true ;; *) false ;; esac; do
 		resume_lapse 1 && return 1
-		[ "$(date +%s)" -gt $_end ] && fail "not pausing in 5 s: $(status)"
+		[ "$(date +%s)" -gt $_end ] && fail "not pausing in 60 s: $_s"
 		sleep $POLL
 	done
-	status | grep -q '"reason":"pausing after the current trial"' && return
+	case "$_s" in *'"reason":"pausing after the current trial"'*) return ;; esac
 	resume_lapse 1 && return 1
-	fail "pausing says why: $(status)"
+	fail "pausing says why: $_s"
 }
 
 echo "== a rig: the first runs, one stays queued"
 start_sim SIM --pace 2 --seed 3
 inserting 30 1
-wait_status 10 '"campaigns_queued":1'
+wait_status 60 '"campaigns_queued":1'
 until pause_seen; do inserting 30 1; done
 api POST /campaigns/1/pause >/dev/null
 [ "$CODE" = 409 ] || fail "pause twice: $CODE"

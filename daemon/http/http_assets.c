@@ -6,8 +6,8 @@
  * The files are pulled in by the assembler (.incbin, paths relative to the
  * top of the tree, where make runs), each followed by a NUL, so they stay
  * ordinary files that the validators and the browser test read directly.
- * The Makefile must name them as prerequisites of this object (see
- * daemon/http/web/NEEDS.md) for an edit to rebuild it.
+ * The Makefile names them as prerequisites of this object, so that an
+ * edit rebuilds it (-MMD cannot see an .incbin).
  */
 #include <string.h>
 

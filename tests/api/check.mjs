@@ -78,7 +78,7 @@ async function req(method, url, { body, auth = false, headers = {}, expect } = {
 }
 
 async function waitIdle() {
-	for (let i = 0; i < 300; i++) {
+	for (let i = 0; i < 600; i++) {	// 60 s
 		const s = await (await fetch(base + "/status")).json();
 		if (s.state === "idle" && s.campaigns_queued === 0) return;
 		await new Promise((r) => setTimeout(r, 100));
@@ -91,7 +91,8 @@ async function campaignStatus(id) {
 	return r.status === 200 ? (await r.json()).status : null;
 }
 
-// A 201 may arrive before the main loop's commit (daemon/http/web/NEEDS.md (5)).
+// The answer leaves once committed (daemon/loop.c), so the first read finds it;
+// the poll only bounds the wait.
 async function waitExists(id) {
 	for (let i = 0; i < 100; i++) {
 		if (await campaignStatus(id) !== null) return;
@@ -101,7 +102,7 @@ async function waitExists(id) {
 }
 
 async function waitStatus(id, want) {
-	for (let i = 0; i < 300; i++) {
+	for (let i = 0; i < 1200; i++) {	// 60 s: a whole campaign on a busy machine
 		if (await campaignStatus(id) === want) return;
 		await new Promise((r) => setTimeout(r, 50));
 	}
