@@ -74,8 +74,8 @@ static const struct probed_opt {
 	{ "force-limit", 1, OPT_FORCE_LIMIT, "N",	"safety stop above this tared force (default 5 N, at most 14.7)" },
 	{ "lease",	 1, OPT_LEASE,	     "S",	"a rig silent this long faults the trial (default 0.25 s of wall time)" },
 	{ "min-free-mb", 1, OPT_MIN_FREE,    "MIB",	"pre-flight: start no trial with less free disk beside the db (default 64)" },
-	{ "verbose",	 0, OPT_VERBOSE,     NULL,	"log every transition" },
-	{ "help",	 0, OPT_HELP,	     NULL,	"print this help and exit" },
+	{ "verbose",	 0, OPT_VERBOSE,     NULL,	"log every transition (also -v)" },
+	{ "help",	 0, OPT_HELP,	     NULL,	"print this help and exit (also -h)" },
 	{ "version",	 0, OPT_VERSION,     NULL,	"print the version and exit" },
 	{ NULL,		 0, 0,		     NULL,	NULL }
 };
@@ -103,10 +103,13 @@ probed_usage(FILE *out)
 	}
 	fprintf(out, "\nCYCLONEDDS_URI, if set, replaces the shipped DDS "
 	    "configuration (loopback only).\n\nexit status:\n"
-	    "  0  stopped by SIGTERM/SIGINT; --once: every campaign completed\n"
-	    "  1  start-up or the main loop failed; --once: a campaign did not "
-	    "complete\n"
-	    "  2  a bad option or value\n");
+	    "  0  --help, --version; stopped by SIGTERM/SIGINT; --once: every "
+	    "campaign completed\n"
+	    "  1  --once: a campaign did not complete; no rig within "
+	    "--rig-timeout;\n     DDS or the main loop failed\n"
+	    "  2  refused before anything ran: a bad option or value, a bad "
+	    "--campaign file,\n     a database that cannot be opened, is in use, "
+	    "corrupt or newer, an HTTP\n     address in use\n");
 }
 
 /*

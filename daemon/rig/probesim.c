@@ -81,8 +81,8 @@ probesim_usage(FILE *out)
 	    "                  count 1e9 samples more than written, a counter\n"
 	    "                  from another origin), announce (no state at start\n"
 	    "                  nor at a new session); may be repeated\n"
-	    "  --verbose       log more\n"
-	    "  --help          print this help and exit\n");
+	    "  --verbose, -v   log more\n"
+	    "  --help, -h      print this help and exit\n");
 }
 
 int
