@@ -344,7 +344,7 @@ th_start(struct th_daemon *d, int port, int domain, const char *campaign)
 		}
 		th_resp_free(&r);
 	}
-	if (i == 200)
+	if (i == 1200)		/* never came up: fail, do not go on */
 		return -1;
 	if ((f = fopen(tok, "r")) == NULL)
 		return -1;
