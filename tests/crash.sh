@@ -27,6 +27,13 @@ while [ $i -lt "$KILLS" ]; do
 	# shellcheck disable=SC2086
 	start_daemon --sim --pace 10 $first
 	first=
+	# Every other kill waits for a trial to be under way first: on a busy
+	# machine (a sanitizer build) the daemon's first trial after a start
+	# can begin later than the longest random delay, and the check below
+	# wants at least one kill inside a trial.
+	[ $((i % 2)) = 1 ] || wait_for 60 "SELECT (SELECT count(*) FROM trials
+	    WHERE status = 'running') = 1 OR (SELECT status FROM campaigns) =
+	    'completed'"
 	seed=$(( (seed * 1103515245 + 12345) % 2147483648 ))
 	sleep "$(awk -v s=$seed 'BEGIN { srand(s); printf "%.2f", 0.1 + rand() * 0.9 }')"
 	[ "$(q "SELECT status FROM campaigns")" = completed ] && break

@@ -88,9 +88,10 @@ api POST /safety/ack >/dev/null
 [ "$CODE" = 200 ] || fail "ack: $CODE"
 api POST "/campaigns/$(campaign_id)/resume" >/dev/null
 [ "$CODE" = 200 ] || fail "resume: $CODE"
+l0=$lapses	# a lapse on a loaded host adds a resume of its own
 finishes 2
-[ "$(q "SELECT count(*) FROM audit WHERE action IN ('ack_safety','resume')")" = 3 ] ||
-	fail "audit log"
+[ "$(q "SELECT count(*) FROM audit WHERE action IN ('ack_safety','resume')")" = \
+    $((3 + lapses - l0)) ] || fail "audit log"
 intact
 
 # --- plausibility: NaN, a gap, a duplicate, time going backwards ------------
@@ -248,12 +249,16 @@ scenario foreign
 start_sim SIM --seed 9
 start_sim OTHER --rig intruder --hardware-like
 start_daemon --rig sim0 --campaign "$T/short.json"
+# The rogue writes until its samples are seen (discovery takes its time on
+# a busy machine), not for a fixed time.
 "$BUILD/tools/rogue" \
-    --domain "$DOMAIN" --partition sim0 --rig intruder --seconds 3 \
-    >"$T/rogue.log" 2>&1
+    --domain "$DOMAIN" --partition sim0 --rig intruder --seconds 90 \
+    >"$T/rogue.log" 2>&1 &
+rogue=$!; pids="$pids $rogue"
+wait_for 60 "SELECT count(*) > 0 FROM events WHERE kind = 'foreign_rig' AND
+    detail LIKE '%intruder%'"
+kill "$rogue" 2>/dev/null || true; wait "$rogue" 2>/dev/null || true
 finishes 2
-[ "$(q "SELECT count(*) > 0 FROM events WHERE kind = 'foreign_rig' AND
-    detail LIKE '%intruder%'")" = 1 ] || fail "foreign rig not recorded"
 [ "$(q "SELECT count(*) FROM sources WHERE rig_id != 'sim0'")" = 0 ] ||
 	fail "a foreign rig's samples reached the database"
 intact
@@ -311,7 +316,7 @@ start_sim SIM --seed 9 --pace 5
 start_daemon
 wait_status 30 '"kind":"simulated"'
 mark=$(wc -l < "$T/probed.log")
-kill -STOP "$SIM"; sleep 0.6; kill -CONT "$SIM"
+kill -STOP "$SIM"; sleep 1.5; kill -CONT "$SIM"	# 6 leases of 250 ms
 after() { tail -n +$((mark + 1)) "$T/probed.log"; }
 _end=$(( $(date +%s) + 30 ))
 until after | grep -q "0 live writer"; do

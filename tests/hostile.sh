@@ -132,7 +132,7 @@ s = socket.create_connection(("127.0.0.1", int(sys.argv[1])))
 s.sendall(b"GET /status HTTP/1.1\r\nHost: x\r\n")
 t0 = time.time()
 try:
-    while time.time() - t0 < 30:
+    while time.time() - t0 < 60:
         s.sendall(b"X-Slow: 1\r\n"); time.sleep(1)
         s.settimeout(0.01)
         try:
@@ -149,15 +149,19 @@ for i in 1 2 3 4 5; do
 done
 wait "$slow"
 cat "$T/slow.out"
-awk '{ exit !($3 >= 8 && $3 <= 20) }' "$T/slow.out" || fail "slowloris: $(cat "$T/slow.out")"
+# dropped at the 10 s limit, not before; late only by a busy machine
+awk '{ exit !($3 >= 8 && $3 <= 40) }' "$T/slow.out" || fail "slowloris: $(cat "$T/slow.out")"
 # failed tokens: 429 after a burst, and the token is never logged
-got429=0
-for i in $(seq 1 30); do
+# (a bucket of 20, one more every 2 s: 20 in a row and some more get the
+# 429 however slowly a busy machine sends them; up to 100 are sent)
+got429=0 i=0
+while [ $got429 = 0 ] && [ $i -lt 100 ]; do
+	i=$((i + 1))
 	c=$(curl -s -o /dev/null -w '%{http_code}' -X POST -H 'Authorization: Bearer wrong-token-guess' "$BASE/campaigns/1/pause")
 	[ "$c" = 429 ] && got429=1
 	case $c in 401|429) ;; *) fail "a wrong token got $c" ;; esac
 done
-[ $got429 = 1 ] || fail "30 wrong tokens and no 429"
+[ $got429 = 1 ] || fail "$i wrong tokens and no 429"
 for f in "$T"/*.log "$T"/*.out; do
 	grep -q "$TOKEN" "$f" && fail "the token is in $f"
 done

@@ -139,9 +139,9 @@ grep -q -- '--http 127.0.0.1:8080 --domain 0' "$T/run.n" ||
 "$BUILD/probed" --sim --db "$T/s.db" --http 127.0.0.1:0 --domain 59 \
     > "$T/probed.log" 2>&1 &
 pid=$!
-i=0
+end=$(( $(date +%s) + 60 ))
 until grep -q 'serving http' "$T/probed.log"; do
-	i=$((i + 1)); [ $i -gt 100 ] && { cat "$T/probed.log"; fail "no start-up line"; }
+	[ "$(date +%s)" -gt $end ] && { cat "$T/probed.log"; fail "no start-up line in 60 s"; }
 	sleep 0.1
 done
 grep -Eq "serving http://127\.0\.0\.1:[0-9]+/ database $T/s\.db token file $T/probed\.token DDS domain 59" \

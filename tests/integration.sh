@@ -38,8 +38,10 @@ run_campaign() {	# $1: db, $2: seed, $3: pace (0: as fast as granted)
 	kill "$sim"; wait "$sim" || true
 }
 
-# 1. A paced run, watched over HTTP.
-run_campaign "$T/a.db" 7 25
+# 1. A paced run, watched over HTTP: at pace 10 each 3 s hold lasts 0.3 s
+# of wall time, six of them, for polls of /status that a busy machine
+# slows (at 25 they were 0.12 s).
+run_campaign "$T/a.db" 7 10
 grep -q '"state":"running"' "$T/status.jsonl" || fail "/status never said running"
 grep -q '"phase":"insert"' "$T/status.jsonl" || fail "/status never showed an insertion"
 grep -q '"phase":"hold"' "$T/status.jsonl" || fail "/status never showed a hold"

@@ -39,7 +39,12 @@ kill -TERM "$DAEMON"; exits_with 0 30 "$DAEMON"
 # --- two daemons, one database: the first busy ----------------------------------
 echo "== one database, busy"
 DB="$T/c/probed.db"; mkdir -p "$T/c"
-start_daemon_any --sim --pace 5 --campaign "$T/camp.json"
+# Long enough (16 trials, some 25 s at pace 5) to be still running when
+# the pause below comes, after three refused daemons have started on a
+# busy machine.
+printf '%s' "$CAMP" | sed 's/"repeats":4/"repeats":16/' > "$T/busy.json"
+grep -q '"repeats":16' "$T/busy.json" || fail "busy.json"
+start_daemon_any --sim --pace 5 --campaign "$T/busy.json"
 first=$DAEMON
 wait_status 60 '"phase":"insert"'
 before=$(q "SELECT count(*) FROM campaigns")

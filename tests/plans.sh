@@ -15,7 +15,7 @@ DB="$T/plans/probed.db"; mkdir -p "$T/plans"
 echo "== limits: a stroke beyond the rig's lead limit"
 start_sim SIM --max-lead 3 --seed 2
 start_daemon
-wait_status 20 '"kind":"simulated"'
+wait_status 60 '"kind":"simulated"'
 api POST /campaigns '{"methods":[{"method":"reciprocal","speed_mm_s":4,
     "stroke_mm":5}],"repeats":1}' > "$T/out"
 [ "$CODE" = 422 ] || fail "a 5 mm stroke on a 3 mm rig: $CODE $(cat "$T/out")"
@@ -41,7 +41,7 @@ DB="$T/pace/probed.db"; mkdir -p "$T/pace"
 PORT=$((PORT + 1)); DOMAIN=$((DOMAIN + 1))
 start_sim SIM --pace 5 --seed 2
 start_daemon
-wait_status 20 '"kind":"simulated"'
+wait_status 60 '"kind":"simulated"'
 LONG='{"methods":[{"method":"direct","speed_mm_s":1}],"depth_mm":20,
     "repeats":2,"hold_s":5}'
 # the highest pace /status reports while the rig moves, over $1 s
@@ -58,7 +58,7 @@ max_pace() {
 echo "   idle 20 s"
 sleep 20
 api POST /campaigns "$LONG" >/dev/null
-wait_status 20 '"phase":"insert"'
+wait_status 60 '"phase":"insert"'
 p=$(max_pace 3)
 echo "   pace after idle: up to $p"
 awk -v p="$p" 'BEGIN { exit !(p > 0 && p <= 7.5) }' ||
@@ -68,7 +68,7 @@ wait_status 60 '"state":"paused"'
 sleep 5
 api POST /campaigns/1/resume >/dev/null
 [ "$CODE" = 200 ] || fail "resume: $CODE"
-wait_status 20 '"phase":"insert"'
+wait_status 60 '"phase":"insert"'
 p=$(max_pace 3)
 echo "   pace after a pause: up to $p"
 awk -v p="$p" 'BEGIN { exit !(p > 0 && p <= 7.5) }' ||

@@ -99,7 +99,7 @@ start_sim SIM --rig a --dds-security "$SEC2"
 start_daemon --rig a --dds-security "$SEC2"
 api POST /campaigns "$CAMP" >/dev/null
 rm -f "$T/stop"; watch_force & WATCH=$!; pids="$pids $WATCH"
-rogue --dds-security "$SEC2" --rig a --seconds 4 >"$T/rogue3.log" 2>&1
+rogue --dds-security "$SEC2" --rig a --seconds 10 >"$T/rogue3.log" 2>&1	# the handshakes take their time on a busy machine
 touch "$T/stop"; wait "$WATCH" 2>/dev/null || true
 cat "$T/rogue3.log"
 grep -Eq "samples [1-9]" "$T/rogue3.log" ||

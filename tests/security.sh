@@ -78,7 +78,7 @@ DB="$T/plain/probed.db"; mkdir -p "$T/plain"
 start_sim SIM
 start_daemon
 wait_status 60 '"rig":{"id":"sim0"'
-rogue --domain "$DOMAIN" --seconds 3 >"$T/rogue3.log" 2>&1
+rogue --domain "$DOMAIN" --seconds 8 >"$T/rogue3.log" 2>&1	# discovery takes its time on a busy machine
 cat "$T/rogue3.log"
 grep -Eq "heartbeats [1-9][0-9]* commands [1-9]" "$T/rogue3.log" ||
 	fail "the control rogue could not read heartbeats: the test proves nothing"

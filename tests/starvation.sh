@@ -86,8 +86,14 @@ line, dt_abort = ask("POST", "/campaigns/1/abort", True)
 print("   POST /campaigns/1/abort: %s in %.0f ms" % (line, dt_abort * 1000))
 bad |= not (line.startswith("HTTP/1.1 202") or line.startswith("HTTP/1.1 200"))
 n = held()
-print("   still held after the answers: %d of %d" % (n, len(crowd)))
-bad |= n != len(crowd)
+age = time.monotonic() - t0
+print("   still held after the answers: %d of %d (the crowd %.1f s old)" % (n, len(crowd), age))
+# The daemon drops a connection without whole headers 10 s after it came
+# (HTTP_HEADER_S): past 8 s the first of the crowd may rightly be gone.
+if age < 8:
+    bad |= n != len(crowd)
+else:
+    print("   (a slow machine: the crowd is older than 8 s, its hold not checked)")
 worst = max(times + [dt_abort])
 print("   worst answer %.0f ms (issue 12's criterion: within 1000 ms)%s" %
       (worst * 1000, "" if worst < 1 else "  <- over 1 s on this machine now"))

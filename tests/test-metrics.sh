@@ -33,12 +33,11 @@ id=$(curl -fs -H "$AUTH" -H 'Content-Type: application/json' -X POST \
     -d '{"name":"metrics","repeats":1,"hold_s":1200,"depth_mm":10}' \
     "$API_URL/campaigns" | sed 's/.*"id":\([0-9]*\).*/\1/')
 [ -n "$id" ] || api_fail "submit"
-end=$(( $(date +%s) + 60 ))
-until curl -fs "$API_URL/status" | grep -q '"state":"running"'; do
-	[ "$(date +%s)" -gt $end ] && api_fail "the campaign did not start in 60 s"
-	sleep 0.1
-done
-sleep 0.3
+wait_up "$API_URL/status" '"state":"running"' 60 "the campaign did not start"
+# running, and a trial under way: its phase is no longer idle (the trial
+# row exists a moment after the campaign starts)
+wait_up "$API_URL/metrics" '^probed_phase{rig="[^"]*",phase="idle"} 0$' 60 \
+    "no trial under way"
 check running
 grep -q '^probed_state{rig="[^"]*",state="running"} 1$' "$M" || api_fail "running state"
 grep -q '^probed_phase{rig="[^"]*",phase="idle"} 0$' "$M" || api_fail "a phase while running"

@@ -21,16 +21,6 @@
 set -eu
 . "$(dirname "$0")/api/daemon.sh"
 
-# wait_up URL PATTERN TRIES WHAT: until URL's body matches PATTERN (0.1 s apart).
-wait_up() {
-	i=0
-	while ! curl -fs "$1" 2>/dev/null | grep -q "$2"; do
-		i=$((i + 1))
-		[ $i -gt "$3" ] && api_fail "$4"
-		sleep 0.1
-	done
-}
-
 command -v chromium >/dev/null || api_fail "chromium is not installed (.ci/install-deps)"
 api_npm
 api_start 18148 48
@@ -46,7 +36,7 @@ mkdir -p "$C"
     --http 127.0.0.1:18158 --domain 58 --token-file "$C/token" \
     > "$C/probed.log" 2>&1 &
 API_PIDS="$API_PIDS $!"
-wait_up http://127.0.0.1:18158/status '"idle"' 100 \
+wait_up http://127.0.0.1:18158/status '"idle"' 60 \
     "the console's daemon did not come up (see $C/probed.log)"
 H="$API_DIR/hardware"
 mkdir -p "$H"
@@ -56,15 +46,15 @@ API_PIDS="$API_PIDS $!"
 "$BUILD/probed" --db "$H/p.db" --http 127.0.0.1:18168 --domain 68 \
     --token-file "$H/token" > "$H/probed.log" 2>&1 &
 API_PIDS="$API_PIDS $!"
-wait_up http://127.0.0.1:18168/status '"hardware"' 200 \
+wait_up http://127.0.0.1:18168/status '"hardware"' 60 \
     "the hardware-like rig did not come up (see $H)"
 # probectl says the same: the loading phase asks for a sample
 ctl() { "$BUILD/probectl" --url http://127.0.0.1:18168 --token-file "$H/token" "$@"; }
 echo '{"name":"ctl hw","repeats":1,"hold_s":1,"depth_mm":5,"methods":[{"method":"direct"}]}' |
     ctl campaign submit - > /dev/null || api_fail "probectl campaign submit (hardware)"
-i=0
+end=$(( $(date +%s) + 60 ))
 until ctl status > "$H/status.txt" && grep -q 'loading' "$H/status.txt"; do
-	i=$((i + 1)); [ $i -gt 100 ] && { cat "$H/status.txt"; api_fail "probectl: no loading phase"; }
+	[ "$(date +%s)" -gt $end ] && { cat "$H/status.txt"; api_fail "probectl: no loading phase in 60 s"; }
 	sleep 0.1
 done
 for w in 'why: trial 1 waits for a new sample' \
@@ -73,9 +63,9 @@ for w in 'why: trial 1 waits for a new sample' \
 		{ cat "$H/status.txt"; api_fail "probectl status: no sample prompt"; }
 done
 ctl campaign abort 1 > /dev/null || api_fail "probectl campaign abort (hardware)"
-i=0
+end=$(( $(date +%s) + 60 ))
 until ctl status | grep -q '^idle'; do
-	i=$((i + 1)); [ $i -gt 100 ] && api_fail "hardware daemon not idle after the abort"
+	[ "$(date +%s)" -gt $end ] && api_fail "hardware daemon not idle 60 s after the abort"
 	sleep 0.1
 done
 # shellcheck disable=SC2086
@@ -90,7 +80,7 @@ mkdir -p "$L"
     --http 127.0.0.1:18670 --domain 229 --token-file "$L/token" \
     > "$L/probed.log" 2>&1 &
 API_PIDS="$API_PIDS $!"
-wait_up http://127.0.0.1:18670/rigs '"id":"c","kind":"simulated"' 200 \
+wait_up http://127.0.0.1:18670/rigs '"id":"c","kind":"simulated"' 60 \
     "the lab's daemon did not come up (see $L/probed.log)"
 # shellcheck disable=SC2086
 node lab.mjs --url http://127.0.0.1:18670 --token-file "$L/token" \

@@ -440,7 +440,7 @@ start_limited(void)
 	argv[n] = NULL;
 	td2.td_pid = th_spawn(argv, log);
 	assert_true(td2.td_pid > 0);
-	for (i = 0; i < 200 && !idle; i++) {
+	for (i = 0; i < 1200 && !idle; i++) {	/* 60 s on a busy machine */
 		th_sleep_ms(50);
 		if ((v = th_get_json(&td2, "/status", 200)) == NULL)
 			continue;

@@ -41,7 +41,7 @@ try {
 	page.on("request", (r) => urls.push(r.url()));
 	page.on("dialog", (d) => d.accept());
 	await page.goto(args.url + "/", { waitUntil: "load" });
-	await waitState(page, ["idle"], 10000).catch(() => fail("not idle at the start"));
+	await waitState(page, ["idle"], 30000).catch(() => fail("not idle at the start"));
 
 	step("an action without a token asks for it");
 	await page.click("#btn-retract");
@@ -56,7 +56,7 @@ try {
 	step("retract from the page: the daemon answers it");
 	await page.click("#btn-retract");
 	await page.waitForFunction(() => /retract/.test(document.getElementById("result").textContent), null,
-		{ timeout: 10000 }).catch(async () => fail("retract: " + await page.textContent("#result")));
+		{ timeout: 30000 }).catch(async () => fail("retract: " + await page.textContent("#result")));
 
 	// Two reciprocal trials before the direct one: the pause lands in one of
 	// them even when the simulator runs the first flat out to catch up the
@@ -67,14 +67,14 @@ try {
 			{ method: "direct" }] }));
 	await page.click("#submit");
 	await page.waitForFunction(() => /campaign \d+/.test(document.getElementById("result").textContent), null,
-		{ timeout: 5000 }).catch(async () => fail("submit: " + await page.textContent("#result")));
-	await waitState(page, ["running"], 10000).catch(() => fail("not running after submit"));
-	await page.waitForFunction(() => /rig-s/.test(document.getElementById("eta").textContent), null, { timeout: 5000 })
+		{ timeout: 30000 }).catch(async () => fail("submit: " + await page.textContent("#result")));
+	await waitState(page, ["running"], 30000).catch(() => fail("not running after submit"));
+	await page.waitForFunction(() => /rig-s/.test(document.getElementById("eta").textContent), null, { timeout: 30000 })
 		.catch(async () => fail("ETA: " + await page.textContent("#eta")));
 
 	step("pause (after the current trial), then paused with its reason");
 	await page.click("#btn-pause");
-	await page.waitForFunction(() => /pause campaign/.test(document.getElementById("result").textContent), null, { timeout: 5000 })
+	await page.waitForFunction(() => /pause campaign/.test(document.getElementById("result").textContent), null, { timeout: 30000 })
 		.catch(async () => fail("pause: " + await page.textContent("#result")));
 	await waitState(page, ["paused"], 30000).catch(async () => fail("not paused: " + await page.textContent("#state")));
 	if (await page.isHidden("#notice")) fail("paused without a notice");
@@ -82,9 +82,9 @@ try {
 
 	step("resume; the direct trial trips the force limit");
 	await page.click("#btn-resume");
-	await waitState(page, ["running", "safety_stop"], 5000).catch(() => fail("not running after resume"));
+	await waitState(page, ["running", "safety_stop"], 30000).catch(() => fail("not running after resume"));
 	await waitState(page, ["safety_stop"], 45000).catch(() => fail("no safety stop"));
-	await page.waitForSelector("#alarm:not([hidden])", { timeout: 3000 }).catch(() => fail("no alarm"));
+	await page.waitForSelector("#alarm:not([hidden])", { timeout: 30000 }).catch(() => fail("no alarm"));
 	const alarm = await page.textContent("#alarm");
 	if (!/SAFETY STOP/.test(alarm) || !/acknowledge/i.test(alarm)) fail("alarm text: " + alarm);
 	const bg = await page.$eval("#alarm", (e) => getComputedStyle(e).borderColor);
@@ -98,19 +98,19 @@ try {
 
 	step("acknowledge from the alarm");
 	await page.click("#btn-ack");
-	await page.waitForSelector("#alarm", { state: "hidden", timeout: 5000 }).catch(() => fail("alarm stays after ack"));
-	await waitState(page, ["paused"], 5000).catch(async () => fail("after ack: " + await page.textContent("#state")));
+	await page.waitForSelector("#alarm", { state: "hidden", timeout: 30000 }).catch(() => fail("alarm stays after ack"));
+	await waitState(page, ["paused"], 30000).catch(async () => fail("after ack: " + await page.textContent("#state")));
 
 	step("per-trial plots: force and X/Y displacement of a finished trial");
 	await page.waitForFunction(() => Number(document.getElementById("trial-force").dataset.points) > 50 &&
-		Number(document.getElementById("trial-disp").dataset.points) > 50, null, { timeout: 10000 })
+		Number(document.getElementById("trial-disp").dataset.points) > 50, null, { timeout: 30000 })
 		.catch(() => fail("trial plots empty"));
 	const yl = await page.$eval("#trial-disp .ylabel", (e) => e.textContent);
 	if (!/mm/.test(yl)) fail("displacement units: " + yl);
 
 	step("abort");
 	await page.click("#btn-abort");
-	await waitState(page, ["idle"], 20000).catch(async () => fail("not idle after abort: " + await page.textContent("#state")));
+	await waitState(page, ["idle"], 30000).catch(async () => fail("not idle after abort: " + await page.textContent("#state")));
 	if (args.shot) await page.screenshot({ path: args.shot + "-end.png", fullPage: true });
 
 	if (urls.some((u) => u.includes(token))) fail("the token appeared in a URL");
@@ -135,10 +135,10 @@ try {
 		await hw.fill("#s-rest", "2");
 		await hw.click("#s-confirm");
 		await hw.waitForFunction(() => /sample G6-PAGE-1: /.test(document.getElementById("result").textContent), null,
-			{ timeout: 5000 }).catch(async () => fail("confirm: " + await hw.textContent("#result")));
+			{ timeout: 30000 }).catch(async () => fail("confirm: " + await hw.textContent("#result")));
 		if (!/ok|recorded|accepted|done|sample/i.test(await hw.textContent("#result")) || await hw.$eval("#result", (e) => e.className) !== "ok")
 			fail("confirm: " + await hw.textContent("#result"));
-		await hw.waitForSelector("#prompt", { state: "hidden", timeout: 20000 }).catch(() => fail("prompt stays after confirm"));
+		await hw.waitForSelector("#prompt", { state: "hidden", timeout: 30000 }).catch(() => fail("prompt stays after confirm"));
 		// The sample is recorded once a trial takes it.  A lapse of the rig on
 		// a loaded host (its 250 ms lease; tests/lib.sh resume_lapse) pauses
 		// the campaign first, and the sample waits for the next trial:
@@ -163,7 +163,7 @@ try {
 		// nothing left to abort, and the button is disabled again)
 		if (!(await hw.isDisabled("#btn-abort")))
 			await hw.click("#btn-abort", { timeout: 3000 }).catch(() => {});
-		await waitState(hw, ["idle"], 20000).catch(async () => fail("hw: not idle: " + await hw.textContent("#state")));
+		await waitState(hw, ["idle"], 30000).catch(async () => fail("hw: not idle: " + await hw.textContent("#state")));
 	}
 } finally {
 	await browser.close();

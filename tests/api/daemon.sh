@@ -5,6 +5,7 @@
 #
 #   api_start PORT DOMAIN [CAMPAIGN_JSON]   sets API_URL, API_DIR, API_TOKEN_FILE
 #   api_npm                                 npm ci in tests/api if needed
+#   wait_up URL PATTERN SECONDS WHAT        until URL's body matches PATTERN
 #
 # Expects BUILD (the build directory) and TEST_TMP (a scratch directory) as
 # tests/run-tests sets them; defaults otherwise.
@@ -16,6 +17,16 @@ API_PIDS=
 API_SHORT='{"name":"api test","repeats":2,"hold_s":2,"depth_mm":10}'
 
 api_fail() { echo "FAIL: $*"; exit 1; }
+
+# wait_up URL PATTERN SECONDS WHAT: until URL's body matches PATTERN
+# (polled 0.1 s apart), failing with WHAT after SECONDS.
+wait_up() {
+	_end=$(( $(date +%s) + $3 ))
+	while ! curl -fs "$1" 2>/dev/null | grep -q "$2"; do
+		[ "$(date +%s)" -gt $_end ] && api_fail "$4 (in $3 s)"
+		sleep 0.1
+	done
+}
 
 api_cleanup() {
 	rc=$?
@@ -40,12 +51,9 @@ api_start() {	# $1 port, $2 DDS domain, $3 campaign document (optional)
 	    --domain "$2" --token-file "$API_TOKEN_FILE" \
 	    > "$API_DIR/probed.log" 2>&1 &
 	API_PIDS="$API_PIDS $!"
-	i=0
-	while ! curl -fs "$API_URL/status" 2>/dev/null | grep -q '"idle"'; do
-		i=$((i + 1))
-		[ $i -gt 100 ] && api_fail "the daemon did not come up (see $API_DIR/probed.log)"
-		sleep 0.1
-	done
+	# 60 s: a busy machine, a sanitizer build
+	wait_up "$API_URL/status" '"idle"' 60 \
+	    "the daemon did not come up (see $API_DIR/probed.log)"
 }
 
 api_npm() {

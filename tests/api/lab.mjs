@@ -33,7 +33,7 @@ try {
 
 	step("one row per rig");
 	await page.waitForFunction(() => document.querySelectorAll("#rigs tbody tr").length === 3, null,
-		{ timeout: 20000 }).catch(() => fail("not three rig rows"));
+		{ timeout: 30000 }).catch(() => fail("not three rig rows"));
 	const ids = await page.$$eval("#rigs tbody tr td:first-child", (c) => c.map((x) => x.textContent));
 	if (ids.join(",") !== "a,b,c") fail("rig rows: " + ids.join(","));
 
@@ -53,13 +53,13 @@ try {
 		for (const tr of document.querySelectorAll("#rigs tbody tr"))
 			if (tr.cells[5].textContent === "insert") seen.add(tr.cells[0].textContent);
 		return seen.size === 3;
-	}, null, { timeout: 10000 }).catch(() => fail("the rows do not show every rig inserting"));
+	}, null, { timeout: 30000 }).catch(() => fail("the rows do not show every rig inserting"));
 	if (args.shot) await page.screenshot({ path: args.shot, fullPage: true });
 
 	step("the lab-wide stop, clicked: every rig stops and retracts");
 	await page.click("#btn-stop-all");
 	await page.waitForFunction(() => /every rig stops and retracts/.test(document.getElementById("result").textContent),
-		null, { timeout: 10000 }).catch(async () => fail("stop all: " + await page.textContent("#result")));
+		null, { timeout: 30000 }).catch(async () => fail("stop all: " + await page.textContent("#result")));
 	const out = async () => (await rigs()).every((r) => r.probe_mm < 0.1 && r.state === "idle");
 	for (let i = 0; i < 600 && !(await out()); i++) await new Promise((r) => setTimeout(r, 100));
 	if (!(await out())) fail("not every rig idle at the surface: " + JSON.stringify(await rigs()));
@@ -70,7 +70,7 @@ try {
 	step("a rig's retract button names its rig");
 	await page.click('#rigs button[data-rig="b"]');
 	await page.waitForFunction(() => /retract rig b: rig b: retracting/.test(document.getElementById("result").textContent),
-		null, { timeout: 10000 }).catch(async () => fail("retract b: " + await page.textContent("#result")));
+		null, { timeout: 30000 }).catch(async () => fail("retract b: " + await page.textContent("#result")));
 	if (errors.length) fail("page errors: " + errors.join("; "));
 } finally {
 	await browser.close();

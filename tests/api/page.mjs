@@ -27,7 +27,7 @@ try {
 	await page.goto(args.url + "/", { waitUntil: "load" });
 
 	// the finished campaign: one polyline per completed trial, with points
-	await page.waitForFunction(() => document.querySelectorAll("#campaign-force polyline.series").length >= 6, null, { timeout: 15000 })
+	await page.waitForFunction(() => document.querySelectorAll("#campaign-force polyline.series").length >= 6, null, { timeout: 30000 })
 		.catch(() => fail("no overlaid force profiles"));
 	const force = await page.$$eval("#campaign-force polyline.series", (ls) => ls.map((l) => Number(l.dataset.n)));
 	if (!force.every((n) => n > 50)) fail("a force profile without points: " + force);
@@ -39,7 +39,7 @@ try {
 	if (await page.$$eval("#summary tr.paper", (r) => r.length) !== 0) fail("paper rows beside a 10 mm campaign");
 	// the note is written once the campaign's trials are fetched too: wait for it
 	await page.waitForFunction(() => /Not the paper's protocol/.test(document.getElementById("paper-note").textContent),
-		null, { timeout: 15000 }).catch(async () => fail("paper note: " + await page.textContent("#paper-note")));
+		null, { timeout: 30000 }).catch(async () => fail("paper note: " + await page.textContent("#paper-note")));
 	// the rule itself (70 mm, 30 s hold, the paper's three methods)
 	const rule = await page.evaluate(() => [
 		paperFor({ depth_mm: 70, hold_s: 30 }, { method: "direct", speed_mm_s: 1, stroke_mm: null }) !== null,
@@ -52,19 +52,19 @@ try {
 	if (state !== "idle") fail("state: " + state);
 
 	// seeded from the last trial's record
-	await page.waitForFunction(() => Number(document.getElementById("live-plot").dataset.points) > 100, null, { timeout: 10000 })
+	await page.waitForFunction(() => Number(document.getElementById("live-plot").dataset.points) > 100, null, { timeout: 30000 })
 		.catch(() => fail("live plot not seeded"));
 
 	// a campaign while the page watches: the live plot follows /events
 	const r = await fetch(args.url + "/campaigns", { method: "POST", headers: { Authorization: "Bearer " + token,
 		"Content-Type": "application/json" }, body: JSON.stringify({ name: "page", repeats: 1, hold_s: 2, depth_mm: 10 }) });
 	if (r.status !== 201) fail("submit: " + r.status);
-	await page.waitForFunction(() => Number(document.getElementById("live-plot").dataset.sse) >= 20, null, { timeout: 20000 })
+	await page.waitForFunction(() => Number(document.getElementById("live-plot").dataset.sse) >= 20, null, { timeout: 30000 })
 		.catch(() => fail("no live force from /events"));
 	await page.waitForFunction(() => Number(document.getElementById("live-plot").dataset.points) >= 20 &&
-		document.querySelector("#live-plot polyline.series").getAttribute("points").split(" ").length >= 20, null, { timeout: 5000 })
+		document.querySelector("#live-plot polyline.series").getAttribute("points").split(" ").length >= 20, null, { timeout: 30000 })
 		.catch(() => fail("live line has few points"));
-	await page.waitForFunction(() => document.getElementById("done-title").textContent.includes("campaign 2"), null, { timeout: 20000 })
+	await page.waitForFunction(() => document.getElementById("done-title").textContent.includes("campaign 2"), null, { timeout: 30000 })
 		.catch(() => fail("the finished campaign 2 not shown"));
 	if (args.shot) await page.screenshot({ path: args.shot, fullPage: true });
 	if (errors.length) fail("page errors: " + errors.join("; "));
