@@ -351,8 +351,8 @@ calib_shapes(const struct calib_rec *r, size_t win, int64_t onset_ns,
 	 * the onset to the insertion's end.
 	 */
 	if (onset_ns >= 0 && onset_ns < r->cr_t1) {
-		static double	fk[CALIB_MAXMS / 50];
-		size_t		nb, w;
+		double	fk[CALIB_MAXMS / 50];	/* 64 KB, on the stack */
+		size_t	nb, w;
 
 		nb = calib_force_bins(r, onset_ns, r->cr_t1, fk,
 		    CALIB_MAXMS / 50);

@@ -4,8 +4,8 @@
 `calibrate -e`, whose cost has steps where contacts switch between stick
 and slip (the Levenberg-Marquardt fit of `calibrate -s` stalls on them).
 
-    model_search.py CALIBRATE START_ARGS_FILE [-S seed ...] [-r rounds] [-H sd] [-g] [-R] [-A] [-O w]
-                    [-P w] [-x name ...] [-j workers]
+    model_search.py CALIBRATE START_ARGS_FILE [-S seed ...] [-F w] [-r rounds] [-H sd] [-g] [-R] [-A]
+                    [-O w] [-P w] [-x name ...] [-j workers]
 
 START_ARGS_FILE holds `-p name=value` words (the starting set).  Each round
 tries every free parameter up and down by its step, two trials at a time
@@ -20,6 +20,9 @@ the direct onset (7 +- 1 s) like a cell; the curve shapes' residuals of
 -P w weighs the X-rise-after-the-tip-passed residuals (the plateau
 shapes, [5,3] and [1,3]) w times (eighth pass).
 -A frees static friction ageing (fresh_hold, age_s; ninth pass).
+-F w counts the first -S seed's cost w times in the mean over the seeds
+(eleventh pass: several seeds fit the model's expectation, and the first,
+1, is the samples `make run` records, which issue 14's table is read from).
 -x holds a parameter at its starting value (sixth pass: g_inf pinned
 above the creep the plateaus fail on); -j 1 runs one trial at a time (one
 heavy process on a shared machine; the default 2).
@@ -131,7 +134,7 @@ def clamp(k, v):
 def main():
     cal, start = sys.argv[1], sys.argv[2]
     seeds, rounds, i = [], 12, 3
-    pinned, workers = set(), 2
+    pinned, workers, first_w = set(), 2, 1.0
     while i < len(sys.argv):
         if sys.argv[i] == '-S':
             seeds.append(int(sys.argv[i + 1]))
@@ -141,6 +144,8 @@ def main():
             ONSET_W[0] = float(sys.argv[i + 1])
         elif sys.argv[i] == '-P':
             RISE_W[0] = float(sys.argv[i + 1])
+        elif sys.argv[i] == '-F':
+            first_w = float(sys.argv[i + 1])
         elif sys.argv[i] == '-x':
             pinned.add(sys.argv[i + 1])
         elif sys.argv[i] == '-j':
@@ -178,7 +183,9 @@ def main():
     step = {k: 0.08 for k in p}
 
     def cost(q):
-        return sum(search_cost(run(cal, fixed, q, s)) for s in seeds) / len(seeds)
+        w = [first_w] + [1.0] * (len(seeds) - 1)
+        return sum(wi * search_cost(run(cal, fixed, q, s))
+                   for wi, s in zip(w, seeds)) / sum(w)
 
     best = cost(p)
     print('start cost %.3f' % best, flush=True)
