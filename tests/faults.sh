@@ -1,11 +1,11 @@
 #!/bin/sh
 # faults.sh -- every fault of issue 5 with real processes: probesim as a
 # separate rig process killed or faulted mid-trial, an over-force trip, each
-# plausibility case, a stream that never starts, a stuck segment, SIGTERM,
-# a locked and an unusable database, an idle rig's lapse.  After each: no crash, the database
-# intact, nothing recorded lost, the campaign ends with the right number of
-# valid trials.
-# resources: dds 110-125 130; http 18341-18355
+# plausibility case, a stream that never starts or starts late, a stuck
+# segment, SIGTERM, a locked and an unusable database, an idle rig's lapse.
+# After each: no crash, the database intact, nothing recorded lost, the
+# campaign ends with the right number of valid trials.
+# resources: dds 110-125 130; http 18341-18356
 set -eu
 . "$(dirname "$0")/lib.sh"
 DOMAIN=110
@@ -241,6 +241,34 @@ echo "$reason" | grep -q "deadline\|silent" || fail "reason: $reason"
 [ "$(q "SELECT (t.t_end_ns - max(f.t_ns)) < 600000000 FROM trials t JOIN
     force_samples f ON f.trial_id = t.id WHERE t.status = 'faulted'")" = 1 ] ||
 	fail "the silence was not caught within the lease"
+intact
+
+# --- a hardware-like rig whose force starts 10 s after its states (a force
+# writer matched late, as after a DDS rematch): a sample confirmed before
+# then waits, /status says why, and the trial starts on the first force
+# sample, complete ------------------------------------------------------------
+scenario hardware_late_force
+printf '%s' "$SHORT" | sed 's/"repeats":2/"repeats":1/' > "$T/one.json"
+grep -q '"repeats":1' "$T/one.json" || fail "one.json"
+start_sim SIM --hardware-like --seed 13 --fault latestart@10
+start_daemon --campaign "$T/one.json"
+wait_status 60 '"kind":"hardware"'
+api POST /samples '{"id":"G6-0201"}' > "$T/late.out"
+[ "$CODE" = 202 ] && grep -q "force stream is back" "$T/late.out" ||
+	fail "a sample confirmed before the rig's first force sample: $CODE $(cat "$T/late.out")"
+# (the answer leaves once /status shows it: read at once)
+status | grep -q '"reason":"sample G6-0201 is confirmed, but no force sample has come' ||
+	fail "/status does not say why the trial waits: $(status)"
+[ "$(q "SELECT count(*) FROM trials WHERE status != 'pending'")" = 0 ] ||
+	fail "a trial started before the rig's force stream"
+hw_completed 1
+finishes 1
+[ "$(q "SELECT complete FROM trials WHERE status = 'completed'")" = 1 ] ||
+	fail "the trial is incomplete: $(q "SELECT n_force, gaps FROM trials")"
+# it started on the stream: its first force sample within 10 ms of its start
+[ "$(q "SELECT min(f.t_ns) - t.t_start_ns BETWEEN 0 AND 10000000 FROM trials t
+    JOIN force_samples f ON f.trial_id = t.id WHERE t.status = 'completed'")" = 1 ] ||
+	fail "the trial did not start on its first force sample"
 intact
 
 # --- another rig on the domain: in its own partition, never seen; samples of

@@ -57,6 +57,7 @@ SIMNODE_SAME_FAULT(GAP);
 SIMNODE_SAME_FAULT(DUP);
 SIMNODE_SAME_FAULT(BACKWARDS);
 SIMNODE_SAME_FAULT(NOSTART);
+SIMNODE_SAME_FAULT(LATESTART);
 SIMNODE_SAME_FAULT(N);
 _Static_assert(SIMNODE_MAX_FAULTS == SIMRIG_MAX_FAULTS, "fault list size");
 _Static_assert(probe_NSEG == SIMRIG_NSEG && probe_PIV_AXIAL ==
@@ -65,7 +66,7 @@ _Static_assert(probe_NSEG == SIMRIG_NSEG && probe_PIV_AXIAL ==
 
 const char *const simnode_fault_names[SIMNODE_F_N] = {
 	"none", "dropout", "silent", "stuck", "spike", "nan", "gap", "dup",
-	"backwards", "nostart"
+	"backwards", "nostart", "latestart"
 };
 
 struct simnode {

@@ -71,7 +71,7 @@
 
 static const char *const simrig_fault_names[SIMRIG_F_N] = {
 	"none", "dropout", "silent", "stuck", "spike", "nan", "gap", "dup",
-	"backwards", "nostart"
+	"backwards", "nostart", "latestart"
 };
 
 const char *const simrig_break_names[SIMRIG_B_N] = {
@@ -138,6 +138,7 @@ struct simrig {
 	int64_t			 rg_start_ns[SIMRIG_NSEG]; /* lag: starts here */
 	/* faults on demand */
 	int64_t			 rg_first_move_ns;	/* -1: none yet */
+	int64_t			 rg_born_ns;		/* rig time at creation */
 	int			 rg_fired[SIMRIG_MAX_FAULTS];
 	int			 rg_stuck_seg;		/* -1: none */
 	int			 rg_silent;
@@ -157,6 +158,33 @@ simrig_has_fault(const struct simrig *r, enum simrig_fault_kind k)
 
 /* --- publishing ----------------------------------------------------------- */
 
+/*
+ * latestart@S: the force written in the rig's first S s of rig time is
+ * lost (seq numbers and all), as when the daemon's reader matches the
+ * force writer late, after the state writer (a DDS rematch, a sensor
+ * that starts after the actuators).  Said once, when the stream starts.
+ */
+static int
+simrig_force_late(struct simrig *r)
+{
+	const struct simrig_fault	*f;
+	int				 i, late = 0;
+
+	for (i = 0; i < r->rg_cfg.cf_nfaults; i++) {
+		f = &r->rg_cfg.cf_faults[i];
+		if (f->fl_kind != SIMRIG_F_LATESTART || r->rg_fired[i])
+			continue;
+		if (r->rg_now_ns - r->rg_born_ns < (int64_t)(f->fl_at_s * 1e9)) {
+			late = 1;
+			continue;
+		}
+		r->rg_fired[i] = 1;
+		log_warnx("simnode: fault: latestart: the force stream starts "
+		    "now, %.1f s after the rig began", f->fl_at_s);
+	}
+	return late;
+}
+
 static int
 simrig_flush_force(struct simrig *r, const struct simrig_sink *sk)
 {
@@ -171,6 +199,8 @@ simrig_flush_force(struct simrig *r, const struct simrig_sink *sk)
 	r->rg_force_written = r->rg_batch[n - 1].fs_seq + 1;
 	if (simrig_has_fault(r, SIMRIG_F_NOSTART))
 		return 0;	/* the stream that never starts */
+	if (simrig_force_late(r))
+		return 0;
 	return sk->sk_force(sk->sk_arg, r->rg_batch, n);
 }
 
@@ -1025,6 +1055,7 @@ simrig_create(struct simrig **out, const struct simrig_config *cfg,
 	if ((r->rg_model = model_create(NULL, cfg->cf_seed)) == NULL)
 		goto fail;
 	r->rg_now_ns = model_time_ns(r->rg_model);
+	r->rg_born_ns = r->rg_now_ns;
 	r->rg_state_t_ns = -1;
 	*out = r;
 	return 0;
