@@ -804,6 +804,20 @@ test_sample_waits_for_force(void **state)
 }
 
 /*
+ * A hardware rig that streamed, was lost and is back, no force since; a
+ * campaign of two trials running, the first loading.
+ */
+static void
+tc_rig_back(struct core *c, struct tc_rig *r)
+{
+	c->co_rig_hardware = 1;
+	tc_advance(c, r, 100000000);
+	core_on_liveliness(c, 0);
+	core_on_liveliness(c, 1);
+	tc_campaign(c, 2, VOCAB_CAMPAIGN_RUNNING);
+}
+
+/*
  * The same, but the force writer never comes back: the confirmed sample
  * does not wait for good; the trial faults, saying why, and the campaign
  * pauses for an operator.
@@ -816,11 +830,7 @@ test_force_never_back(void **state)
 	char		 d[256];
 
 	(void)state;
-	c->co_rig_hardware = 1;
-	tc_advance(c, &r, 100000000);
-	core_on_liveliness(c, 0);
-	core_on_liveliness(c, 1);
-	tc_campaign(c, 2, VOCAB_CAMPAIGN_RUNNING);
+	tc_rig_back(c, &r);
 	assert_int_equal(tc_confirm(c, "G9", 0, d, sizeof(d)), CORE_R_ACCEPTED);
 	while (c->co_trial.tr_state == CORE_T_LOADING &&
 	    r.t_ns < 30000000000) {
@@ -831,6 +841,37 @@ test_force_never_back(void **state)
 	assert_true(tc_has(c, CORE_FX_TRIAL_FINISH, "faulted"));
 	assert_int_equal(c->co_camp.cp_state, CORE_C_PAUSED);
 	assert_non_null(strstr(c->co_camp.cp_reason, "did not come back"));
+	/* the trial never began: its sample is withdrawn, another taken */
+	assert_string_equal(c->co_pending_sample, "");
+	assert_int_equal(tc_confirm(c, "G10", 0, d, sizeof(d)),
+	    CORE_R_ACCEPTED);
+	tc_free(c);
+}
+
+/*
+ * An abort while a confirmed sample waits for force: the trial ends
+ * before it began, and the sample is not left for the next campaign.
+ */
+static void
+test_abort_withdraws_sample(void **state)
+{
+	struct core	*c = tc_new();
+	struct tc_rig	 r = { 0 };
+	struct core_cmd	 cmd;
+	char		 d[256];
+
+	(void)state;
+	tc_rig_back(c, &r);
+	assert_int_equal(tc_confirm(c, "G11", 0, d, sizeof(d)), CORE_R_ACCEPTED);
+	memset(&cmd, 0, sizeof(cmd));
+	cmd.cc_kind = CORE_CMD_ABORT;
+	cmd.cc_campaign = 7;
+	assert_int_not_equal(core_command(c, &cmd, d, sizeof(d)),
+	    CORE_R_CONFLICT);
+	r.t_ns += 100000000;
+	tc_report(c, &r, r.t_ns);
+	assert_true(tc_has(c, CORE_FX_TRIAL_FINISH, "aborted"));
+	assert_string_equal(c->co_pending_sample, "");
 	tc_free(c);
 }
 
@@ -852,6 +893,7 @@ main(void)
 		cmocka_unit_test(test_hardware_end_waits_for_data),
 		cmocka_unit_test(test_sample_waits_for_force),
 		cmocka_unit_test(test_force_never_back),
+		cmocka_unit_test(test_abort_withdraws_sample),
 	};
 
 	return cmocka_run_group_tests(tests, NULL, NULL);

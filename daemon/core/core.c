@@ -484,6 +484,9 @@ core_on_stall(struct core *c, int64_t ms)
 	char	why[128];
 
 	c->co_stalled = 1;
+	/* A sample's wait for force does not count the daemon's own stall. */
+	if (c->co_force_waiting)
+		c->co_force_wait_mono_ns += ms * INT64_C(1000000);
 	snprintf(why, sizeof(why), "the daemon did not run for %lld ms (its "
 	    "own stall or the machine's): not the rig's", (long long)ms);
 	core_log(c, 1, "%s", why);
@@ -593,9 +596,10 @@ core_watch_silence(struct core *c, const struct core_tick *tk)
 		    CORE_FORCE_WAIT_NS) {
 			c->co_force_waiting = 0;
 			snprintf(why, sizeof(why), "rig silent: no force sample "
-			    "in %.0f s since sample %.40s was confirmed (the force "
-			    "stream did not come back)", (double)(tk->tk_mono_ns -
-			    c->co_force_wait_mono_ns) * 1e-9, c->co_pending_sample);
+			    "in %.0f s of waiting with sample %.40s confirmed "
+			    "(the force stream did not come back)",
+			    (double)(tk->tk_mono_ns - c->co_force_wait_mono_ns) *
+			    1e-9, c->co_pending_sample);
 			core_trial_fault(c, c->co_complete_ns, why);
 		}
 		return;
@@ -1066,8 +1070,13 @@ core_reason(const struct core *c, char *r, size_t rl, char *a, size_t al)
 		break;
 	case VOCAB_STATE_PAUSING:
 		snprintf(r, rl, "pausing after the current trial");
-		snprintf(a, al, "wait for the trial to end; resume cancels the "
-		    "pause");
+		if (core_sample_waits(c))
+			snprintf(a, al, "wait: sample %s waits for the rig's "
+			    "force stream, and the campaign pauses after its "
+			    "trial; resume cancels the pause", c->co_pending_sample);
+		else
+			snprintf(a, al, "wait for the trial to end; resume "
+			    "cancels the pause");
 		break;
 	case VOCAB_STATE_STOPPING:
 		snprintf(r, rl, "%s", cp->cp_reason);

@@ -668,6 +668,25 @@ static int (*const trial_actions[TA_N])(struct core *, int64_t) = {
 	[TA_LATCH] = act_latch,
 };
 
+/*
+ * A trial that ends before it began (a fault or an abort while it loads:
+ * a lapse, a restart, no force for CORE_FORCE_WAIT_NS) never took the
+ * sample confirmed for it.  The sample is withdrawn, not left for
+ * whatever trial comes next (another campaign's, after an abort), and the
+ * operator confirms one again; nothing of it was recorded.
+ */
+static void
+trial_withdraw_pending(struct core *c)
+{
+	if (c->co_pending_sample[0] == '\0')
+		return;
+	core_log(c, 1, "campaign %" PRId64 " trial %d: sample %s withdrawn: "
+	    "the trial ended before it began; confirm a sample again",
+	    c->co_camp.cp_id, c->co_trial.tr_seq + 1, c->co_pending_sample);
+	c->co_pending_sample[0] = '\0';
+	c->co_pending_props[0] = '\0';
+}
+
 int
 core_trial_fsm(struct core *c, enum core_trial_event ev, int64_t t_ns)
 {
@@ -692,6 +711,8 @@ core_trial_fsm(struct core *c, enum core_trial_event ev, int64_t t_ns)
 	}
 	t->tr_state = tt->to;
 	t->tr_transitions++;
+	if (from == CORE_T_LOADING && tt->to == CORE_T_DONE)
+		trial_withdraw_pending(c);
 	if (tt->to != CORE_T_RETRACT)
 		t->tr_end_wait_ns = 0;	/* a fault ends the end's wait too */
 	/*
