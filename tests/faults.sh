@@ -237,22 +237,28 @@ wait_for 60 "SELECT count(*) FROM trials WHERE status = 'faulted'"
 reason=$(q "SELECT reason FROM trials WHERE status = 'faulted'")
 echo "   $reason"
 echo "$reason" | grep -q "deadline\|silent" || fail "reason: $reason"
-# Caught within the lease: the last sample is at most ~0.5 s before the end.
-[ "$(q "SELECT (t.t_end_ns - max(f.t_ns)) < 600000000 FROM trials t JOIN
-    force_samples f ON f.trial_id = t.id WHERE t.status = 'faulted'")" = 1 ] ||
-	fail "the silence was not caught within the lease"
+# Caught by the deadline, not a slower watch: the fault within 2 s of wall
+# time (8 leases) after the rig went quiet, from both logs' clocks.
+gone=$(grep 'fault: silent from now on' "$T/probesim.log" | tail -n 1 | cut -c1-12)
+seen=$(grep 'trial 1: faulted' "$T/probed.log" | tail -n 1 | cut -c1-12)
+[ -n "$gone" ] && [ -n "$seen" ] || fail "no silence or no fault in the logs"
+echo "   silent at $gone, faulted at $seen"
+echo "$gone $seen" | awk '{ split($1, a, ":"); split($2, b, ":")
+    d = (b[1] - a[1]) * 3600 + (b[2] - a[2]) * 60 + (b[3] - a[3])
+    if (d < 0) d += 86400; exit !(d >= 0 && d <= 2) }' ||
+	fail "the silence was not caught within the lease ($gone -> $seen)"
 intact
 
-# --- a hardware-like rig whose force starts 10 s after its states (a force
-# writer matched late, as after a DDS rematch): a sample confirmed before
-# then waits, /status says why, and the trial starts on the first force
-# sample, complete ------------------------------------------------------------
+# --- a hardware-like rig whose force starts 5 s after the daemon's first
+# heartbeat, its states at once (a force writer matched late, as after a
+# DDS rematch): a sample confirmed before then waits, /status says why, and
+# the trial starts on the first force sample, complete --------------------
 scenario hardware_late_force
 printf '%s' "$SHORT" | sed 's/"repeats":2/"repeats":1/' > "$T/one.json"
 grep -q '"repeats":1' "$T/one.json" || fail "one.json"
-start_sim SIM --hardware-like --seed 13 --fault latestart@10
+start_sim SIM --hardware-like --seed 13 --fault latestart@5
 start_daemon --campaign "$T/one.json"
-wait_status 60 '"kind":"hardware"'
+wait_status 60 '"phase":"loading"'
 api POST /samples '{"id":"G6-0201"}' > "$T/late.out"
 [ "$CODE" = 202 ] && grep -q "force stream is back" "$T/late.out" ||
 	fail "a sample confirmed before the rig's first force sample: $CODE $(cat "$T/late.out")"

@@ -138,7 +138,7 @@ struct simrig {
 	int64_t			 rg_start_ns[SIMRIG_NSEG]; /* lag: starts here */
 	/* faults on demand */
 	int64_t			 rg_first_move_ns;	/* -1: none yet */
-	int64_t			 rg_born_ns;		/* rig time at creation */
+	int64_t			 rg_hb0_ns;		/* rig time of the first heartbeat; -1 */
 	int			 rg_fired[SIMRIG_MAX_FAULTS];
 	int			 rg_stuck_seg;		/* -1: none */
 	int			 rg_silent;
@@ -159,10 +159,12 @@ simrig_has_fault(const struct simrig *r, enum simrig_fault_kind k)
 /* --- publishing ----------------------------------------------------------- */
 
 /*
- * latestart@S: the force written in the rig's first S s of rig time is
- * lost (seq numbers and all), as when the daemon's reader matches the
- * force writer late, after the state writer (a DDS rematch, a sensor
- * that starts after the actuators).  Said once, when the stream starts.
+ * latestart@S: the force written until S s of rig time after the
+ * daemon's first heartbeat is lost (seq numbers and all), as when the
+ * daemon's reader matches the force writer late, after the state writer
+ * (a DDS rematch).  Counted from the heartbeat, not the rig's start, so
+ * that a daemon that found the rig late still meets the late stream.
+ * Said once, when the stream starts.
  */
 static int
 simrig_force_late(struct simrig *r)
@@ -174,13 +176,14 @@ simrig_force_late(struct simrig *r)
 		f = &r->rg_cfg.cf_faults[i];
 		if (f->fl_kind != SIMRIG_F_LATESTART || r->rg_fired[i])
 			continue;
-		if (r->rg_now_ns - r->rg_born_ns < (int64_t)(f->fl_at_s * 1e9)) {
+		if (r->rg_hb0_ns < 0 || r->rg_now_ns - r->rg_hb0_ns <
+		    (int64_t)(f->fl_at_s * 1e9)) {
 			late = 1;
 			continue;
 		}
 		r->rg_fired[i] = 1;
 		log_warnx("simnode: fault: latestart: the force stream starts "
-		    "now, %.1f s after the rig began", f->fl_at_s);
+		    "now, %.1f s after the first heartbeat", f->fl_at_s);
 	}
 	return late;
 }
@@ -648,6 +651,8 @@ simrig_heartbeat(struct simrig *r, const struct simrig_hb *hb,
 	if (hb->hb_incarnation != r->rg_incarnation)
 		return 1;
 	simrig_session(r, hb->hb_session);
+	if (r->rg_hb0_ns < 0)
+		r->rg_hb0_ns = r->rg_now_ns;
 	if (hb->hb_grant_ns > r->rg_grant_ns)
 		r->rg_grant_ns = hb->hb_grant_ns;
 	if (hb->hb_last_cmd_id > r->rg_need_cmd_id)
@@ -1055,7 +1060,7 @@ simrig_create(struct simrig **out, const struct simrig_config *cfg,
 	if ((r->rg_model = model_create(NULL, cfg->cf_seed)) == NULL)
 		goto fail;
 	r->rg_now_ns = model_time_ns(r->rg_model);
-	r->rg_born_ns = r->rg_now_ns;
+	r->rg_hb0_ns = -1;
 	r->rg_state_t_ns = -1;
 	*out = r;
 	return 0;
