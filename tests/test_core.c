@@ -849,6 +849,44 @@ test_force_never_back(void **state)
 }
 
 /*
+ * The daemon's own stall while a sample waits for force is not the rig's:
+ * the 10 s count without it.
+ */
+static void
+test_force_wait_skips_stall(void **state)
+{
+	struct core	*c = tc_new();
+	struct tc_rig	 r = { 0 };
+	char		 d[256];
+	int64_t		 t0;
+
+	(void)state;
+	tc_rig_back(c, &r);
+	assert_int_equal(tc_confirm(c, "G12", 0, d, sizeof(d)), CORE_R_ACCEPTED);
+	t0 = r.t_ns;
+	while (r.t_ns < t0 + 8000000000) {	/* 8 s of states, no force */
+		r.t_ns += 100000000;
+		tc_report(c, &r, r.t_ns);
+	}
+	core_on_stall(c, 5000);			/* then the daemon stalled 5 s */
+	r.t_ns += 5000000000;
+	while (r.t_ns < t0 + 14500000000) {
+		r.t_ns += 100000000;
+		tc_report(c, &r, r.t_ns);
+	}
+	/* 14.5 s since, 9.5 s of them waiting: not yet a fault */
+	assert_int_equal(c->co_trial.tr_state, CORE_T_LOADING);
+	while (c->co_trial.tr_state == CORE_T_LOADING &&
+	    r.t_ns < t0 + 30000000000) {
+		r.t_ns += 100000000;
+		tc_report(c, &r, r.t_ns);
+	}
+	assert_true(tc_has(c, CORE_FX_TRIAL_FINISH, "faulted"));
+	assert_true(r.t_ns > t0 + 15000000000);
+	tc_free(c);
+}
+
+/*
  * An abort while a confirmed sample waits for force: the trial ends
  * before it began, and the sample is not left for the next campaign.
  */
@@ -894,6 +932,7 @@ main(void)
 		cmocka_unit_test(test_sample_waits_for_force),
 		cmocka_unit_test(test_force_never_back),
 		cmocka_unit_test(test_abort_withdraws_sample),
+		cmocka_unit_test(test_force_wait_skips_stall),
 	};
 
 	return cmocka_run_group_tests(tests, NULL, NULL);
