@@ -804,6 +804,19 @@ test_sample_waits_for_force(void **state)
 }
 
 /*
+ * The rig's states at 10 Hz and no force, until until_ns or until the
+ * trial no longer loads (it began, or ended before it began).
+ */
+static void
+tc_quiet(struct core *c, struct tc_rig *r, int64_t until_ns)
+{
+	while (c->co_trial.tr_state == CORE_T_LOADING && r->t_ns < until_ns) {
+		r->t_ns += 100000000;
+		tc_report(c, r, r->t_ns);
+	}
+}
+
+/*
  * A hardware rig that streamed, was lost and is back, no force since; a
  * campaign of two trials running, the first loading.
  */
@@ -832,11 +845,7 @@ test_force_never_back(void **state)
 	(void)state;
 	tc_rig_back(c, &r);
 	assert_int_equal(tc_confirm(c, "G9", 0, d, sizeof(d)), CORE_R_ACCEPTED);
-	while (c->co_trial.tr_state == CORE_T_LOADING &&
-	    r.t_ns < 30000000000) {
-		r.t_ns += 100000000;		/* states at 10 Hz, no force */
-		tc_report(c, &r, r.t_ns);
-	}
+	tc_quiet(c, &r, 30000000000);
 	assert_true(r.t_ns > CORE_FORCE_WAIT_NS);
 	assert_true(tc_has(c, CORE_FX_TRIAL_FINISH, "faulted"));
 	assert_int_equal(c->co_camp.cp_state, CORE_C_PAUSED);
@@ -864,23 +873,13 @@ test_force_wait_skips_stall(void **state)
 	tc_rig_back(c, &r);
 	assert_int_equal(tc_confirm(c, "G12", 0, d, sizeof(d)), CORE_R_ACCEPTED);
 	t0 = r.t_ns;
-	while (r.t_ns < t0 + 8000000000) {	/* 8 s of states, no force */
-		r.t_ns += 100000000;
-		tc_report(c, &r, r.t_ns);
-	}
+	tc_quiet(c, &r, t0 + 8000000000);	/* 8 s of states, no force */
 	core_on_stall(c, 5000);			/* then the daemon stalled 5 s */
 	r.t_ns += 5000000000;
-	while (r.t_ns < t0 + 14500000000) {
-		r.t_ns += 100000000;
-		tc_report(c, &r, r.t_ns);
-	}
+	tc_quiet(c, &r, t0 + 14500000000);
 	/* 14.5 s since, 9.5 s of them waiting: not yet a fault */
 	assert_int_equal(c->co_trial.tr_state, CORE_T_LOADING);
-	while (c->co_trial.tr_state == CORE_T_LOADING &&
-	    r.t_ns < t0 + 30000000000) {
-		r.t_ns += 100000000;
-		tc_report(c, &r, r.t_ns);
-	}
+	tc_quiet(c, &r, t0 + 30000000000);
 	assert_true(tc_has(c, CORE_FX_TRIAL_FINISH, "faulted"));
 	assert_true(r.t_ns > t0 + 15000000000);
 	tc_free(c);
