@@ -23,7 +23,7 @@ enum simnode_fault_kind {
 	SIMNODE_F_DUP,		/* one force sample is sent twice */
 	SIMNODE_F_BACKWARDS,	/* one force sample's time goes back 5 ms */
 	SIMNODE_F_NOSTART,	/* never publish force at all */
-	SIMNODE_F_LATESTART,	/* no force until S s after the rig began */
+	SIMNODE_F_LATESTART,	/* no force until S s after the first heartbeat */
 	SIMNODE_F_N
 };
 

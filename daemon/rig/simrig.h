@@ -142,7 +142,7 @@ enum simrig_fault_kind {
 	SIMRIG_F_DUP,		/* one force sample is sent twice */
 	SIMRIG_F_BACKWARDS,	/* one force sample's time goes back 5 ms */
 	SIMRIG_F_NOSTART,	/* never publish force at all */
-	SIMRIG_F_LATESTART,	/* no force until S s after the rig began */
+	SIMRIG_F_LATESTART,	/* no force until S s after the first heartbeat */
 	SIMRIG_F_N
 };
 
