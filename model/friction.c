@@ -9,7 +9,8 @@
  * (friction_slip_force() and friction_slip_slope()) is static inline in
  * model_int.h: gel.c calls it in its innermost loop, and inlining it there
  * is a third of the step's cost (see model/README.md, Speed).
- * friction_pow_init() builds the rate term's power table.
+ * friction_pow_init() builds the rate term's power table,
+ * friction_strb_init() the Stribeck term's.
  */
 #include <math.h>
 
@@ -44,4 +45,21 @@ friction_pow_init(struct friction_pow *fp, double n)
 	}
 	for (i = -FRICTION_POW_E; i <= FRICTION_POW_E; i++)
 		fp->fp_e[i + FRICTION_POW_E] = pow(2.0, n * i);
+}
+
+/*
+ * The table of friction_strb(): exp(-x^2) and its slope (times the cell
+ * width) at the FRICTION_STRB_N + 1 cell ends of [0, FRICTION_XMAX].
+ */
+void
+friction_strb_init(struct friction_strb *fs)
+{
+	double	h = FRICTION_XMAX / FRICTION_STRB_N, x;
+	int	i;
+
+	for (i = 0; i <= FRICTION_STRB_N; i++) {
+		x = i * h;
+		fs->fs_e[i] = exp(-x * x);
+		fs->fs_de[i] = -2 * x * h * fs->fs_e[i];
+	}
 }

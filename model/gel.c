@@ -344,6 +344,7 @@ gel_law_init(const struct gel_const *gc, struct friction_law *fl)
 	fl->fl_stick_m_s = gc->gc_stick_m_s;
 	fl->fl_rate_exp = gc->gc_rate_exp;
 	fl->fl_pow = &gc->gc_pow;
+	fl->fl_strb = &gc->gc_strb;
 }
 
 /* The breakaway level for contact length len and run-in factor wk. */

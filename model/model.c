@@ -130,6 +130,7 @@ model_gel_const(struct model *m)
 	gc->gc_viscous_pa_s_m = p->mp_viscous_pa_s_m * sm->ms_friction_scale;
 	gc->gc_rate_exp = p->mp_rate_exp;
 	friction_pow_init(&gc->gc_pow, p->mp_rate_exp);
+	friction_strb_init(&gc->gc_strb);
 	gc->gc_stribeck_m_s = p->mp_stribeck_m_s;
 	gc->gc_stick_m_s = p->mp_stick_band_m_s;
 	gc->gc_grip_inf = p->mp_grip_inf;

@@ -95,6 +95,22 @@ friction_pow(const struct friction_pow *fp, double a)
 	    (s3 - s2) * fp->fp_dm[i + 1]);
 }
 
+/*
+ * The Stribeck term's exp(-x^2) without exp(): a cubic Hermite on
+ * FRICTION_STRB_N cells of [0, FRICTION_XMAX) with the exact values and
+ * slopes at their ends (friction_strb_init()), within 4e-11 of exp(); a
+ * pure function of x.  Sliding contacts call it once per iteration, where
+ * exp() was 9% of the model's instructions.
+ */
+#define FRICTION_STRB_N	1024
+
+struct friction_strb {
+	double	fs_e[FRICTION_STRB_N + 1];	/* exp(-x^2) at the cell ends */
+	double	fs_de[FRICTION_STRB_N + 1];	/* its slope x the cell width */
+};
+
+void	friction_strb_init(struct friction_strb *fs);
+
 struct friction_law {
 	double	fl_coulomb_n;		/* F_C */
 	double	fl_breakaway_n;		/* F_brk */
@@ -103,6 +119,7 @@ struct friction_law {
 	double	fl_stick_m_s;		/* v_stick */
 	double	fl_rate_exp;		/* n, 1 = linear viscous */
 	const struct friction_pow *fl_pow;	/* a^n for n != 1 */
+	const struct friction_strb *fl_strb;	/* exp(-x^2) (NULL: exp()) */
 };
 
 /* The rate term's reference speed: 1 mm/s, the paper's insertion speed. */
@@ -110,6 +127,26 @@ struct friction_law {
 
 /* Beyond 6 Stribeck velocities the Stribeck term is below 3e-16 of itself. */
 #define FRICTION_XMAX	6.0
+
+/* exp(-x^2) for 0 <= x < FRICTION_XMAX, from the table if there is one. */
+static inline double
+friction_strb(const struct friction_law *fl, double x)
+{
+	const struct friction_strb *fs = fl->fl_strb;
+	double	t, s, s2, s3;
+	int	i;
+
+	if (fs == NULL)
+		return exp(-x * x);
+	t = x * (FRICTION_STRB_N / FRICTION_XMAX);
+	i = (int)t;
+	s = t - i;
+	s2 = s * s;
+	s3 = s2 * s;
+	return (2 * s3 - 3 * s2 + 1) * fs->fs_e[i] + (s3 - 2 * s2 + s) *
+	    fs->fs_de[i] + (3 * s2 - 2 * s3) * fs->fs_e[i + 1] + (s3 - s2) *
+	    fs->fs_de[i + 1];
+}
 
 /*
  * The rate term R(v) and its slope dR/dv (> 0 at v != 0).  n = 1 takes the
@@ -146,7 +183,8 @@ friction_slip_force(const struct friction_law *fl, double v)
 	x = a / fl->fl_stribeck_m_s;
 	g = fl->fl_coulomb_n;
 	if (x < FRICTION_XMAX)
-		g += (fl->fl_breakaway_n - fl->fl_coulomb_n) * exp(-x * x);
+		g += (fl->fl_breakaway_n - fl->fl_coulomb_n) *
+		    friction_strb(fl, x);
 	friction_rate(fl, v, &r, &d);
 	return (v >= 0 ? g : -g) + r;
 }
@@ -160,12 +198,12 @@ friction_slip_slope(const struct friction_law *fl, double v)
 	friction_rate(fl, v, &r, &d);
 	if (x >= FRICTION_XMAX)
 		return d;
-	return (fl->fl_breakaway_n - fl->fl_coulomb_n) * exp(-x * x) *
+	return (fl->fl_breakaway_n - fl->fl_coulomb_n) * friction_strb(fl, x) *
 	    (-2.0 * x / fl->fl_stribeck_m_s) + d;
 }
 
 /*
- * Both at once, with one exp() for the Stribeck term: the same values,
+ * Both at once, with one Stribeck term: the same values,
  * bit for bit, as friction_slip_force(fl, v) and friction_slip_slope(fl,
  * v); rate_slope gets dR/dv alone (the slope without the falling Stribeck
  * branch).
@@ -180,7 +218,7 @@ friction_slip_both(const struct friction_law *fl, double v, double *force,
 	g = fl->fl_coulomb_n;
 	friction_rate(fl, v, &r, &d);
 	if (x < FRICTION_XMAX) {
-		e = exp(-x * x);
+		e = friction_strb(fl, x);
 		g += (fl->fl_breakaway_n - fl->fl_coulomb_n) * e;
 		*slope = (fl->fl_breakaway_n - fl->fl_coulomb_n) * e *
 		    (-2.0 * x / fl->fl_stribeck_m_s) + d;
@@ -331,6 +369,7 @@ struct gel_const {
 	double	gc_viscous_pa_s_m;
 	double	gc_rate_exp;		/* the rate term's exponent n */
 	struct friction_pow gc_pow;	/* its power table */
+	struct friction_strb gc_strb;	/* the Stribeck term's table */
 	double	gc_stribeck_m_s;
 	double	gc_stick_m_s;
 	double	gc_grip_inf;

@@ -97,13 +97,16 @@ test_drive(struct model *m, const struct plan_spec *ps, uint32_t index,
 static void
 test_friction_slip_closed_form(void **state)
 {
-	struct friction_law	fl = { 0.010, 0.015, 2.0, 1e-4, 1e-5, 1.0, NULL };
+	static struct friction_strb fs;
+	struct friction_law	fl = { 0.010, 0.015, 2.0, 1e-4, 1e-5, 1.0, NULL,
+	    &fs };
 	static const double	v[] = { 1e-5, 5e-5, 1e-4, 3e-4, 1e-3, 4e-3,
 	    -2e-4, -1e-3 };
 	double			a, want;
 	size_t			i;
 
 	(void)state;
+	friction_strb_init(&fs);
 	for (i = 0; i < sizeof(v) / sizeof(v[0]); i++) {
 		a = fabs(v[i]);
 		want = (v[i] > 0 ? 1 : -1) * (0.010 + 0.005 *
@@ -131,7 +134,8 @@ static void
 test_friction_rate_power_law(void **state)
 {
 	struct friction_pow	fp;
-	struct friction_law	fl = { 0.010, 0.012, 2.0, 1e-4, 1e-5, 0.5, &fp };
+	struct friction_law	fl = { 0.010, 0.012, 2.0, 1e-4, 1e-5, 0.5, &fp,
+	    NULL };
 	struct friction_law	lin = fl;
 	double			want, a, f, d, dr;
 
@@ -189,7 +193,8 @@ test_friction_pow_table(void **state)
 static void
 test_friction_stick_breakaway(void **state)
 {
-	struct friction_law	fl = { 0.010, 0.015, 2.0, 1e-4, 1e-5, 1.0, NULL };
+	struct friction_law	fl = { 0.010, 0.015, 2.0, 1e-4, 1e-5, 1.0, NULL,
+	    NULL };
 
 	(void)state;
 	assert_true(friction_holds(&fl, 1.0, 0.0));
