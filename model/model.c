@@ -264,8 +264,8 @@ model_open(const struct gel_const *gc, double p_m, double x_m)
  * the part of each quarter's opening made while its side's partner had
  * opened less (a lone quarter tip wedges its own cut open), and the
  * drained fraction of the cavity's radial push, relaxing towards
- * y_drain x the opening with the time y_drain_s (scaled with the
- * sample's relaxation time).
+ * y_drain x the section's mean opening with the time y_drain_s (scaled
+ * with the sample's relaxation time).
  */
 static void
 model_y_step(const struct model *m, const struct gel_state *a,
@@ -274,7 +274,7 @@ model_y_step(const struct model *m, const struct gel_state *a,
 	const struct model_params	*p = &m->m_p;
 	const struct gel_const		*gc = &m->m_gc;
 	double				 x, oa[NS], ob[NS], om, e, tau;
-	int				 ia, s, t, side;
+	int				 ia, s, t;
 
 	tau = p->mp_y_drain_s * m->m_sample.ms_relax_time_s /
 	    p->mp_relax_time_s;
@@ -292,12 +292,10 @@ model_y_step(const struct model *m, const struct gel_state *a,
 				b->gs_ysp[ia][s] = fmin(1, a->gs_ysp[ia][s] +
 				    ob[s] - oa[s]);
 		}
-		for (side = 0; side < 2; side++) {
-			s = 2 * side;
-			om = 0.25 * (oa[s] + oa[s + 1] + ob[s] + ob[s + 1]);
-			b->gs_ydr[ia][side] = p->mp_y_drain * om +
-			    (a->gs_ydr[ia][side] - p->mp_y_drain * om) * e;
-		}
+		for (om = 0, s = 0; s < NS; s++)
+			om += 0.5 * (oa[s] + ob[s]) / NS;
+		b->gs_ydr[ia] = p->mp_y_drain * om +
+		    (a->gs_ydr[ia] - p->mp_y_drain * om) * e;
 	}
 }
 
@@ -472,16 +470,17 @@ model_segment(const struct model *m, int seg, double *pos_m, double *vel_m_s)
 }
 
 /*
- * What the light sheet sees of a side's two quadrants (values v0 of the
- * one it faces most, v1 of the other): mp_piv_face of v0.  0.5 (the sheet
- * along the split between them) is their mean, bit for bit as before.
+ * What the light sheet sees of the near field on one side, at azimuth
+ * th_q (in quadrants from segment 0's middle toward segment 1's): the two
+ * quadrants whose middles bracket it, weighted linearly by angle.
  */
 static double
-model_side(const struct model_params *p, double v0, double v1)
+model_side(const double q[NS], double th_q)
 {
-	if (p->mp_piv_face == 0.5)
-		return 0.5 * (v0 + v1);
-	return p->mp_piv_face * v0 + (1 - p->mp_piv_face) * v1;
+	double	k = floor(th_q), w = th_q - k;
+	int	k0 = (int)k & (NS - 1);
+
+	return (1 - w) * q[k0] + w * q[(k0 + 1) & (NS - 1)];
 }
 
 /*
@@ -489,8 +488,9 @@ model_side(const struct model_params *p, double v0, double v1)
  * near field at the probe surface to the bulk at R_n by the shear-lag
  * (logarithmic) profile, then to zero at the walls.  Y: the radial push of
  * the probe's volume, an incompressible cavity opening to the probe's
- * radius over the conical tip.  Rows 1-3 see quadrants 0 and 1, rows 4-6
- * quadrants 2 and 3.
+ * radius over the conical tip, less the share of the section's opening
+ * that lone quarter tips made (they wedge their own cut open), less the
+ * drained share.  Rows 1-3 lie at the sheet's azimuth, rows 4-6 opposite.
  */
 static void
 model_piv_state(const struct model *m, const struct gel_state *gs,
@@ -499,11 +499,12 @@ model_piv_state(const struct model *m, const struct gel_state *gs,
 {
 	const struct model_params	*p = &m->m_p;
 	const struct gel_const		*gc = &m->m_gc;
-	double				 q[NS], bb, x, r, qs, u, ac2, o;
+	double				 q[NS], bb, x, r, qs, u, ac2, o, sp;
 	double				 a = gc->gc_radius_m;
 	double				 rn = p->mp_near_radius_m;
 	double				 rw = p->mp_wall_radius_m;
-	int				 ia, row, side, k, s0, s;
+	double				 th = p->mp_piv_azimuth_deg / 90;
+	int				 ia, row, side, k, s;
 
 	for (ia = 0; ia < MODEL_PIV_AXIAL; ia++) {
 		x = p->mp_piv_x0_m + ia * p->mp_piv_dx_m;
@@ -514,17 +515,17 @@ model_piv_state(const struct model *m, const struct gel_state *gs,
 		 * of the incompressible tissue around it moves out by the
 		 * same area (r^2 - r0^2 = ac2), whichever quarter opened it.
 		 */
-		for (ac2 = 0, s = 0; s < NS; s++) {
+		for (ac2 = 0, sp = 0, s = 0; s < NS; s++) {
 			o = model_open(gc, gs->gs_p[s], x) * a;
 			ac2 += o * o / NS;
+			sp += gs->gs_ysp[ia][s] / NS;
 		}
 		for (row = 0; row < MODEL_PIV_ROWS; row++) {
 			side = row < MODEL_PIV_ROWS / 2 ? 0 : 1;
 			k = side == 0 ? MODEL_PIV_ROWS / 2 - 1 - row :
 			    row - MODEL_PIV_ROWS / 2;
 			r = a + p->mp_piv_gap_m + k * p->mp_piv_row_m;
-			s0 = 2 * side;
-			qs = model_side(p, q[s0], q[s0 + 1]);
+			qs = model_side(q, th + 2 * side);
 			if (r <= rn)
 				u = qs + (bb - qs) * m->m_piv_log[k][0] /
 				    m->m_piv_log[k][1];
@@ -535,8 +536,7 @@ model_piv_state(const struct model *m, const struct gel_state *gs,
 				u = gs->gs_ubox;
 			x_m[ia][row] = u;
 			y_m[ia][row] = (r - sqrt(fmax(0, r * r - ac2))) *
-			    (1 - p->mp_y_split * model_side(p, gs->gs_ysp[ia][s0],
-			    gs->gs_ysp[ia][s0 + 1])) * (1 - gs->gs_ydr[ia][side]);
+			    (1 - p->mp_y_split * sp) * (1 - gs->gs_ydr[ia]);
 		}
 	}
 }

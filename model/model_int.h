@@ -412,7 +412,7 @@ struct gel_state {
 	double	 gs_e_diss_j;		/* dissipated */
 	double	 gs_e_ind_j;		/* stored in the surface indentation */
 	/* The radial (Y) state at each PIV location and side (model.c). */
-	double	 gs_ydr[MODEL_PIV_AXIAL][2];	/* drained fraction */
+	double	 gs_ydr[MODEL_PIV_AXIAL];	/* drained fraction */
 	double	 gs_ysp[MODEL_PIV_AXIAL][MODEL_NSEG];	/* opened alone */
 	double	*gs_b;			/* [n] bulk axial displacement */
 	double	*gs_q;			/* [4n] near-field displacement */

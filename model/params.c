@@ -63,7 +63,7 @@ model_params_default(struct model_params *p)
 	p->mp_weak_inf = 0.224164;
 	p->mp_weak_m = 0.0124759;
 	p->mp_rate_exp = 0.532265;
-	p->mp_piv_face = 0.970874;
+	p->mp_piv_azimuth_deg = 2.62134;
 	p->mp_static_hold = 2.40505;
 	p->mp_rest_inf = 0.817699;
 	p->mp_rest_s = 4.75291;
@@ -126,7 +126,7 @@ static const struct params_range {
 	R(mp_weak_inf,		0.05,	1,	1),
 	R(mp_weak_m,		1e-4,	10,	1),
 	R(mp_rate_exp,		0.05,	1,	1),
-	R(mp_piv_face,		0.5,	1,	1),
+	R(mp_piv_azimuth_deg,	0,	360,	1),
 	R(mp_static_hold,	1,	3,	1),
 	R(mp_rest_inf,		0.05,	1,	1),
 	R(mp_rest_s,		0,	1e6,	0),

@@ -461,32 +461,39 @@ test_model_sensor_range(void **state)
 }
 
 /*
- * The light sheet's azimuth: with the sheet facing segment 0 (piv_face 1)
- * row 3 sees that segment's drag alone; along the split (0.5) half of it.
- * After all four have cut to 20 mm, segment 0 alone advances 5 mm: its
- * side's X at [1,3] grows more when the sheet faces it (by 0.17 mm with
- * the defaults), the other side's (row 4, segments 2 and 3 at rest) moves
- * far less (-0.03 mm: segment 2 alone instead of the mean of 2 and 3).
+ * The light sheet's azimuth: at a segment's middle (270 deg: segment 3)
+ * row 3 sees that segment's drag alone; at the split between it and
+ * segment 0 (315 deg) half of it, across the wrap from quadrant 3 to 0.
+ * After all four have cut to 20 mm, segment 3 alone advances 5 mm: its
+ * side's X at [1,3] grows more when the sheet faces it, the other side's
+ * (row 4, segments 1 and 2 at rest) moves far less.
  */
 static void
-test_model_piv_face(void **state)
+test_model_piv_azimuth(void **state)
 {
 	struct model_params	 p;
 	struct model		*m[2];
 	double			 x[2][MODEL_PIV_AXIAL][MODEL_PIV_ROWS];
 	double			 y[MODEL_PIV_AXIAL][MODEL_PIV_ROWS];
+	const char		*why;
 	int			 i, s;
 
 	(void)state;
+	model_params_default(&p);
+	p.mp_piv_azimuth_deg = -1;
+	assert_int_equal(model_params_check(&p, &why), -1);
+	assert_string_equal(why, "mp_piv_azimuth_deg");
+	p.mp_piv_azimuth_deg = 361;
+	assert_int_equal(model_params_check(&p, &why), -1);
 	for (i = 0; i < 2; i++) {
 		model_params_default(&p);
 		p.mp_piv_x0_m = 10e-3;
-		p.mp_piv_face = i == 0 ? 0.5 : 1.0;
+		p.mp_piv_azimuth_deg = i == 0 ? 315 : 270;
 		assert_non_null(m[i] = model_create(&p, TEST_SEED));
 		for (s = 0; s < MODEL_NSEG; s++)
 			assert_int_equal(model_move(m[i], s, 0.02, 1e-3), 0);
 		assert_int_equal(model_run(m[i], 20000, NULL), 0);
-		assert_int_equal(model_move(m[i], 0, 0.025, 1e-3), 0);
+		assert_int_equal(model_move(m[i], 3, 0.025, 1e-3), 0);
 		assert_int_equal(model_run(m[i], 5000, NULL), 0);
 		model_piv(m[i], x[i], y);
 	}
@@ -535,6 +542,40 @@ test_model_y_cavity(void **state)
 	assert_true(fabs(y[0][2] - (r - sqrt(r * r - a * a))) < 1e-9);
 	assert_true(fabs(y[4][3]) < 1e-12);
 	model_destroy(m);
+}
+
+/*
+ * Y's split and drainage are the section's: with segment 0 alone past the
+ * first location, both sides' Y lose y_split x a quarter (the share of the
+ * section a lone tip opened), whatever the sheet's azimuth.
+ */
+static void
+test_model_y_split(void **state)
+{
+	struct model_params	 p;
+	struct model		*m;
+	double			 x[MODEL_PIV_AXIAL][MODEL_PIV_ROWS];
+	double			 y[MODEL_PIV_AXIAL][MODEL_PIV_ROWS];
+	double			 a, r, y0;
+	int			 i;
+
+	(void)state;
+	for (i = 0; i < 2; i++) {
+		model_params_default(&p);
+		p.mp_piv_x0_m = 10e-3;
+		p.mp_y_drain = 0;
+		p.mp_piv_azimuth_deg = i == 0 ? 0 : 270;
+		a = 0.5 * p.mp_probe_diam_m;
+		r = a + p.mp_piv_gap_m;
+		y0 = (r - sqrt(r * r - 0.25 * a * a)) * (1 - 0.25 * p.mp_y_split);
+		assert_non_null(m = model_create(&p, TEST_SEED));
+		assert_int_equal(model_move(m, 0, 0.02, 1e-3), 0);
+		assert_int_equal(model_run(m, 20000, NULL), 0);
+		model_piv(m, x, y);
+		assert_true(fabs(y[0][2] - y0) < 1e-9);
+		assert_true(fabs(y[0][3] - y0) < 1e-9);
+		model_destroy(m);
+	}
 }
 
 /*
@@ -877,8 +918,9 @@ main(void)
 		cmocka_unit_test(test_model_energy_retraction),
 		cmocka_unit_test(test_model_deterministic_seed),
 		cmocka_unit_test(test_model_sensor_range),
-		cmocka_unit_test(test_model_piv_face),
+		cmocka_unit_test(test_model_piv_azimuth),
 		cmocka_unit_test(test_model_y_cavity),
+		cmocka_unit_test(test_model_y_split),
 		cmocka_unit_test(test_model_entry_layer),
 		cmocka_unit_test(test_model_static_hold),
 		cmocka_unit_test(test_model_rest_relaxation),

@@ -629,8 +629,8 @@ static const struct calib_free calib_free_stribeck[] = {
 	{ "circ_coupling",	0.1,	3.0 },
 	/* the quadrant's own field: its n = 2 and n = 1 modes' decay, a e^(1/n) */
 	{ "near_radius_m",	4.5e-3,	8.5e-3 },
-	/* the light sheet's azimuth: along a split (0.5) .. a segment's middle */
-	{ "piv_face",		0.5,	1.0 },
+	/* the light sheet's azimuth, deg (the paper does not state it) */
+	{ "piv_azimuth_deg",	1,	359 },
 	/* a stuck contact's threshold over the sliding law's F(0+) */
 	{ "static_hold",	1.0,	3.0 },
 	/* a resting segment's interface while the others slide */

@@ -5,7 +5,7 @@
 and slip (the Levenberg-Marquardt fit of `calibrate -s` stalls on them).
 
     model_search.py CALIBRATE START_ARGS_FILE [-S seed ...] [-F w] [-r rounds] [-H sd] [-g] [-R] [-A]
-                    [-O w] [-P w] [-x name ...] [-j workers]
+                    [-O w] [-P w] [-D w] [-x name ...] [-j workers]
 
 START_ARGS_FILE holds `-p name=value` words (the starting set).  Each round
 tries every free parameter up and down by its step, two trials at a time
@@ -18,7 +18,8 @@ tests/default_campaign.sh checks (the reductions against direct within
 the direct onset (7 +- 1 s) like a cell; the curve shapes' residuals of
 `calibrate` at a third of their weight.
 -P w weighs the X-rise-after-the-tip-passed residuals (the plateau
-shapes, [5,3] and [1,3]) w times (eighth pass).
+shapes, [5,3] and [1,3]) w times (eighth pass); -D w the X[5,3] drop in
+the hold's first 2 s (fifteenth pass).
 -A frees static friction ageing (fresh_hold, age_s; ninth pass).
 -F w counts the first -S seed's cost w times in the mean over the seeds
 (eleventh pass: several seeds fit the model's expectation, and the first,
@@ -46,7 +47,7 @@ FREE = {
     'y_drain': (0.02, 0.5), 'y_drain_s': (10, 600), 'y_split': (0.02, 0.6),
     'weak_inf': (0.1, 0.9), 'weak_m': (2e-3, 0.1),
     'bulk_area_m2': (1.2e-4, 6e-4), 'circ_coupling': (0.1, 3.0),
-    'near_radius_m': (4.5e-3, 8.5e-3), 'piv_face': (0.5, 1.0),
+    'near_radius_m': (4.5e-3, 8.5e-3), 'piv_azimuth_deg': (1, 359),
     # a stuck contact's threshold over the sliding law's F(0+) (README)
     'static_hold': (1.0, 3.0),
 }
@@ -59,6 +60,7 @@ AGE = {'fresh_hold': (0.02, 1.0), 'age_s': (0.5, 60)}
 MARGIN = 1.03
 ONSET_W = [1.0]	# -O: the weight of the onset-step shape residuals (x the shapes')
 RISE_W = [1.0]	# -P: the weight of the X-rise (plateau) shape residuals
+DROP_W = [1.0]	# -D: the weight of the X-drop (immediate relaxation) residuals
 HINGE = [0.75]	# -H: where a cell's heavy penalty starts, in SD
 CELLS = ['peak', 'work', 'X53 peak', 'X53 relax', 'X53 plateau']
 # The paper's values and SDs (Table I / II; r1 peak, work: 5% steps).
@@ -121,6 +123,7 @@ def search_cost(res):
     # pass); the first two are the rises, the seventh is the onset step.
     per = max(1, len(shapes) // 3)
     c += sum(s * s * (ONSET_W[0] if i % per == 6 else
+                      DROP_W[0] if i % per == 8 else
                       RISE_W[0] if i % per < 2 else 1)
              for i, s in enumerate(shapes)) / 3
     return c
@@ -144,6 +147,8 @@ def main():
             ONSET_W[0] = float(sys.argv[i + 1])
         elif sys.argv[i] == '-P':
             RISE_W[0] = float(sys.argv[i + 1])
+        elif sys.argv[i] == '-D':
+            DROP_W[0] = float(sys.argv[i + 1])
         elif sys.argv[i] == '-F':
             first_w = float(sys.argv[i + 1])
         elif sys.argv[i] == '-x':
