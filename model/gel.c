@@ -146,6 +146,7 @@ gel_state_reset(struct gel_state *gs, int n)
 	gs->gs_crack_m = 0;
 	gs->gs_punct_m = 0;
 	gs->gs_punctured = 0;
+	gs->gs_t_punct_s = 0;
 	gs->gs_nact = 0;
 	gs->gs_force_n = 0;
 	gs->gs_m_front = 0;
@@ -166,6 +167,7 @@ gel_state_copy(struct gel_state *dst, const struct gel_state *src, int n)
 	dst->gs_crack_m = src->gs_crack_m;
 	dst->gs_punct_m = src->gs_punct_m;
 	dst->gs_punctured = src->gs_punctured;
+	dst->gs_t_punct_s = src->gs_t_punct_s;
 	dst->gs_nact = src->gs_nact;
 	dst->gs_force_n = src->gs_force_n;
 	dst->gs_m_front = src->gs_m_front;
@@ -515,7 +517,7 @@ gel_step(const struct gel_const *gc, struct gel_work *w,
 	double			 kw, kf, ka, kr, kc, dp[NS], tool[NS];
 	double			 A[NS][NS], A0[NS][NS], r1[NS], r2[NS], c0, c1, x, len;
 	double			 hr[NS], hc[NS], v, req, fsum, e_in, ed;
-	double			 hw, hsum = 0, fb, ub, lraw;
+	double			 hw, hsum = 0, fb, ub, lraw, close;
 	int			 i, s, j, it, nact, changed, cs, imax, nstuck;
 	int			 tslice[NS], ifree[NS], nfree;
 	double			 twt[NS], rf[NS], reach[NS];
@@ -619,8 +621,16 @@ gel_step(const struct gel_const *gc, struct gel_work *w,
 	/*
 	 * Contact lengths; new contacts start stuck, dragged only by the
 	 * segment's travel since they began (the contact front moves with
-	 * the segment: at most their length).
+	 * the segment: at most their length).  In front of the puncture
+	 * depth (the dimple the indentation pressed in) the torn surface
+	 * closes onto the shaft over time: only the share close of it is in
+	 * contact, close0 at puncture rising towards all of it.
 	 */
+	b->gs_t_punct_s = a->gs_punctured ? a->gs_t_punct_s + dt : 0;
+	close = 1;
+	if (gc->gc_close0 < 1 && b->gs_punctured)
+		close = 1 - (1 - gc->gc_close0) *
+		    exp(-b->gs_t_punct_s / gc->gc_close_s);
 	for (s = 0; s < NS; s++) {	/* how far each segment's contact reaches */
 		reach[s] = p_new[s] - 0.5 * gc->gc_tip_m;
 		if (reach[s] > b->gs_crack_m)
@@ -635,6 +645,10 @@ gel_step(const struct gel_const *gc, struct gel_work *w,
 				    reach[s]);
 			w->gw_dpc[ix] = dp[s];
 			lraw = len;
+			if (close < 1 && len > 0 && i * h < b->gs_punct_m)
+				len -= (1 - close) * gel_overlap(i * h,
+				    (i + 1) * h, 0, reach[s] < b->gs_punct_m ?
+				    reach[s] : b->gs_punct_m);
 			/*
 			 * The layer by the front wall: all its friction
 			 * (levels, rate term, stuck threshold) x the

@@ -384,6 +384,8 @@ struct gel_const {
 	double	gc_box_m;		/* box length */
 	double	gc_cut_n;		/* per segment */
 	double	gc_cut_open_m;		/* crack opening length past puncture */
+	double	gc_close0;		/* share of the dimple's shaft in contact at puncture */
+	double	gc_close_s;		/* its closing time */
 	double	gc_indent_k;		/* per segment, N/m^2 */
 	double	gc_puncture_n;		/* whole probe */
 	double	gc_weak_inf;		/* friction left after long sliding */
@@ -402,6 +404,7 @@ struct gel_state {
 	double	 gs_crack_m;		/* deepest cut (0 before puncture) */
 	double	 gs_punct_m;		/* the crack's depth at puncture, m */
 	int	 gs_punctured;
+	double	 gs_t_punct_s;		/* time since the puncture */
 	int	 gs_nact;		/* slices whose quadrants have moved */
 	double	 gs_force_n;		/* box reaction on the sensor */
 	double	 gs_m_front;		/* front wall arm */

@@ -73,6 +73,8 @@ model_params_default(struct model_params *p)
 	p->mp_entry_m = 18.5e-3;
 	p->mp_fresh_hold = 0.217545;
 	p->mp_age_s = 4.19382;
+	p->mp_close0 = 1;
+	p->mp_close_s = 20;
 }
 
 /* One row per field: its offset, the open lower bound, the upper bound. */
@@ -136,6 +138,8 @@ static const struct params_range {
 	R(mp_entry_m,		0,	1,	1),
 	R(mp_fresh_hold,	0,	1,	1),
 	R(mp_age_s,		0,	1e6,	0),
+	R(mp_close0,		0,	1,	1),
+	R(mp_close_s,		0,	1e6,	0),
 #undef R
 };
 

@@ -690,6 +690,59 @@ test_model_crack_opening(void **state)
 }
 
 /*
+ * The torn surface closes onto the shaft in front of the puncture depth
+ * over close_s: a noise-free nominal sample, all four segments at 1 mm/s
+ * to 40 mm.  With the whole dimple in contact at once (close0 1, the law
+ * before it) the contacts the puncture brings on load the gel within a few
+ * mm, a knee: the largest rise over 3 mm after the onset is several times
+ * the mean rise per 3 mm to 40 mm; with the surface closing it is below
+ * 2x, and by 40 mm (long past close_s) the force is within 5% of the
+ * force without it.
+ */
+static void
+test_model_surface_closing(void **state)
+{
+	struct model_params	 p;
+	struct model		*m;
+	static double		 f[40000];
+	double			 knee[2], end[2], top;
+	int			 i, s, k, k0;
+
+	(void)state;
+	for (i = 0; i < 2; i++) {
+		test_params_nominal(&p);
+		if (i == 0)
+			p.mp_close0 = 1;
+		else if (p.mp_close0 >= 1) {
+			p.mp_close0 = 0.4;
+			p.mp_close_s = 20;
+		}
+		assert_non_null(m = model_create(&p, TEST_SEED));
+		assert_int_equal(model_new_sample(m, 0, NULL), 0);
+		for (s = 0; s < MODEL_NSEG; s++)
+			assert_int_equal(model_move(m, s, 0.040, 1e-3), 0);
+		for (k = 0; k < 40; k++)
+			assert_int_equal(model_run(m, 1000, f + 1000 * k), 0);
+		for (k0 = 0; k0 < 40000 && f[k0] < 0.02; k0++)
+			;
+		assert_true(k0 < 20000);
+		top = 0;
+		for (k = k0; k + 3000 < 40000; k++)
+			if (f[k + 3000] - f[k] > top)
+				top = f[k + 3000] - f[k];
+		knee[i] = top / ((f[39999] - f[k0]) * 3000 / (40000 - k0));
+		end[i] = f[39999];
+		model_destroy(m);
+	}
+	print_message("largest rise over 3 mm after the onset %.2fx the mean "
+	    "with the whole dimple at once, %.2fx closing; at 40 mm %.4f / "
+	    "%.4f N\n", knee[0], knee[1], end[0], end[1]);
+	assert_true(knee[0] > 2.5);
+	assert_true(knee[1] < 2.0);
+	assert_true(fabs(end[1] - end[0]) < 0.05 * end[0]);
+}
+
+/*
  * The layer by the front wall (entry_m) has its own friction level per
  * sample (cv_entry), all of it: a noise-free nominal sample but for that
  * layer (cv_entry 0.3), all four segments at 1 mm/s.  At 15 mm every
@@ -926,6 +979,7 @@ main(void)
 		cmocka_unit_test(test_model_rest_relaxation),
 		cmocka_unit_test(test_model_static_ageing),
 		cmocka_unit_test(test_model_crack_opening),
+		cmocka_unit_test(test_model_surface_closing),
 		cmocka_unit_test(test_model_move_kinematics),
 		cmocka_unit_test(test_model_direct_above_reciprocal),
 		cmocka_unit_test(test_model_params_check),
