@@ -72,7 +72,7 @@ struct model_params {
 	double	mp_weak_inf;		/* interface friction left after long sliding, 1, [C] */
 	double	mp_weak_m;		/* slid distance of that run-in, m, [C] */
 	double	mp_rate_exp;		/* friction's rate term ~ v^n (1: linear viscous), 1, [C] */
-	double	mp_piv_azimuth_deg;	/* the light sheet's rows 1-3 from segment 0's middle toward segment 1's, 0-360 deg, [S] */
+	double	mp_piv_azimuth_deg;	/* the light sheet's rows 1-3 from segment 0's middle toward segment 1's, 0-360 deg, [F] */
 	double	mp_close0;		/* share of the shaft in front of the puncture depth in contact at puncture (1: all, off), 1, [S] */
 	double	mp_close_s;		/* the torn surface's closing onto it, s, [S] */
 	double	mp_static_hold;		/* stuck contacts hold static_hold x F_brk (x grip); >= 1, [F] */

@@ -17,26 +17,26 @@ model_params_default(struct model_params *p)
 	p->mp_tip_len_m = 3.0e-3;
 	p->mp_box_len_m = 86.2e-3;
 	p->mp_slice_m = 2.0e-3;
-	p->mp_near_radius_m = 0.0073;
+	p->mp_near_radius_m = 0.00737337;
 	p->mp_wall_radius_m = 0.024;
-	p->mp_bulk_area_m2 = 0.000262;
+	p->mp_bulk_area_m2 = 0.000295404;
 
 	p->mp_shear_mod_pa = 870;
-	p->mp_g_inf = 0.64;
-	p->mp_relax_time_s = 90.551;
-	p->mp_circ_coupling = 0.673142;
+	p->mp_g_inf = 0.627327;
+	p->mp_relax_time_s = 96.8742;
+	p->mp_circ_coupling = 0.881792;
 
 	p->mp_coulomb_pa = 414.476;
 	p->mp_breakaway_pa = 485.59;
-	p->mp_viscous_pa_s_m = 336041;
-	p->mp_stribeck_m_s = 0.00352187;
+	p->mp_viscous_pa_s_m = 364029;
+	p->mp_stribeck_m_s = 0.00217366;
 	p->mp_stick_band_m_s = 1.0e-5;
 	p->mp_grip_inf = 1;
 	p->mp_grip_time_s = 86.755;
 
-	p->mp_cut_force_n = 0.00453849;
-	p->mp_indent_k_n_m2 = 780.502;
-	p->mp_puncture_n = 0.0192698;
+	p->mp_cut_force_n = 0.00515727;
+	p->mp_indent_k_n_m2 = 712.879;
+	p->mp_puncture_n = 0.0154354;
 
 	p->mp_cv_shear = 0.05;
 	p->mp_cv_relax = 0.05;
@@ -59,22 +59,22 @@ model_params_default(struct model_params *p)
 	p->mp_cv_indent = 0.20;
 	p->mp_y_drain = 0.33;
 	p->mp_y_drain_s = 74.9;
-	p->mp_y_split = 0.229;
+	p->mp_y_split = 0.45;
 	p->mp_weak_inf = 0.224164;
-	p->mp_weak_m = 0.0124759;
-	p->mp_rate_exp = 0.532265;
-	p->mp_piv_azimuth_deg = 2.62134;
-	p->mp_static_hold = 2.40505;
-	p->mp_rest_inf = 0.817699;
-	p->mp_rest_s = 4.75291;
+	p->mp_weak_m = 0.0124137;
+	p->mp_rate_exp = 0.549848;
+	p->mp_piv_azimuth_deg = 348.544;
+	p->mp_static_hold = 2.47829;
+	p->mp_rest_inf = 0.834218;
+	p->mp_rest_s = 4.05017;
 	p->mp_cv_fgrad = 0;
 	p->mp_cut_open_m = 3.0e-3;
 	p->mp_cv_entry = 0.13;
 	p->mp_entry_m = 18.5e-3;
-	p->mp_fresh_hold = 0.217545;
-	p->mp_age_s = 4.19382;
-	p->mp_close0 = 1;
-	p->mp_close_s = 20;
+	p->mp_fresh_hold = 0.148911;
+	p->mp_age_s = 5.15445;
+	p->mp_close0 = 0.475606;
+	p->mp_close_s = 37.087;
 }
 
 /* One row per field: its offset, the open lower bound, the upper bound. */

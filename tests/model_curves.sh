@@ -33,6 +33,5 @@ known: drop_r1_13
 known: onset_step_r4
 known: hold_similar
 known: corr_d
-known: onset_knee_d
-known: onset_knee_r4
+known: corr_r1
 known: onset_knee_r1

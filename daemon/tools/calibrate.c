@@ -639,12 +639,15 @@ static const struct calib_free calib_free_stribeck[] = {
 	/* static friction ageing: a just-stuck contact's share, its time */
 	{ "fresh_hold",		0.02,	1.0 },
 	{ "age_s",		0.5,	60 },
+	/* the torn surface closing onto the dimple's shaft: share, time */
+	{ "close0",		0.05,	1.0 },
+	{ "close_s",		2,	120 },
 };
 
 static const struct calib_free	*calib_free = calib_free_stribeck;
 static size_t			 calib_nfree = sizeof(calib_free_stribeck) /
 				    sizeof(calib_free_stribeck[0]);
-#define CALIB_NFREE_MAX	26
+#define CALIB_NFREE_MAX	28
 _Static_assert(sizeof(calib_free_stribeck) / sizeof(calib_free_stribeck[0]) <=
     CALIB_NFREE_MAX && sizeof(calib_free_old) / sizeof(calib_free_old[0]) <=
     CALIB_NFREE_MAX, "the fit's arrays hold CALIB_NFREE_MAX parameters");

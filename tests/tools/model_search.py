@@ -4,7 +4,7 @@
 `calibrate -e`, whose cost has steps where contacts switch between stick
 and slip (the Levenberg-Marquardt fit of `calibrate -s` stalls on them).
 
-    model_search.py CALIBRATE START_ARGS_FILE [-S seed ...] [-F w] [-r rounds] [-H sd] [-g] [-R] [-A]
+    model_search.py CALIBRATE START_ARGS_FILE [-S seed ...] [-F w] [-r rounds] [-H sd] [-g] [-R] [-A] [-C]
                     [-O w] [-P w] [-D w] [-x name ...] [-j workers]
 
 START_ARGS_FILE holds `-p name=value` words (the starting set).  Each round
@@ -20,7 +20,9 @@ the direct onset (7 +- 1 s) like a cell; the curve shapes' residuals of
 -P w weighs the X-rise-after-the-tip-passed residuals (the plateau
 shapes, [5,3] and [1,3]) w times (eighth pass); -D w the X[5,3] drop in
 the hold's first 2 s (fifteenth pass).
--A frees static friction ageing (fresh_hold, age_s; ninth pass).
+-A frees static friction ageing (fresh_hold, age_s; ninth pass), -C the
+torn surface closing onto the dimple's shaft (close0, close_s; fifteenth
+pass).
 -F w counts the first -S seed's cost w times in the mean over the seeds
 (eleventh pass: several seeds fit the model's expectation, and the first,
 1, is the samples `make run` records, which issue 14's table is read from).
@@ -57,6 +59,9 @@ GRIP = {'grip_inf': (0.5, 1.0), 'grip_time_s': (5, 300)}
 REST = {'rest_inf': (0.3, 1.0), 'rest_s': (1, 60)}
 # -A: static friction ageing (a just-stuck contact's threshold, its time)
 AGE = {'fresh_hold': (0.02, 1.0), 'age_s': (0.5, 60)}
+# -C: the torn surface closing onto the dimple's shaft (close0, close_s;
+# fifteenth pass)
+CLOSE = {'close0': (0.05, 1.0), 'close_s': (2, 120)}
 MARGIN = 1.03
 ONSET_W = [1.0]	# -O: the weight of the onset-step shape residuals (x the shapes')
 RISE_W = [1.0]	# -P: the weight of the X-rise (plateau) shape residuals
@@ -165,6 +170,9 @@ def main():
             i -= 1
         elif sys.argv[i] == '-A':
             FREE.update(AGE)
+            i -= 1
+        elif sys.argv[i] == '-C':
+            FREE.update(CLOSE)
             i -= 1
         i += 2
     seeds = seeds or [1]
