@@ -263,8 +263,8 @@ model_open(const struct gel_const *gc, double p_m, double x_m)
 
 /*
  * The radial (Y) state over a step from a to b (see model/README.md):
- * the part of each quarter's opening made while its side's partner had
- * opened less (a lone quarter tip wedges its own cut open), and the
+ * the part of each quarter's opening made while a neighbouring quarter
+ * had opened less (a lone quarter tip wedges its own cut open), and the
  * drained fraction of the cavity's radial push, relaxing towards
  * y_drain x the section's mean opening with the time y_drain_s (scaled
  * with the sample's relaxation time).
@@ -276,7 +276,7 @@ model_y_step(const struct model *m, const struct gel_state *a,
 	const struct model_params	*p = &m->m_p;
 	const struct gel_const		*gc = &m->m_gc;
 	double				 x, oa[NS], ob[NS], om, e, tau;
-	int				 ia, s, t;
+	int				 ia, s, t, u;
 
 	tau = p->mp_y_drain_s * m->m_sample.ms_relax_time_s /
 	    p->mp_relax_time_s;
@@ -288,7 +288,10 @@ model_y_step(const struct model *m, const struct gel_state *a,
 			ob[s] = model_open(gc, b->gs_p[s], x);
 		}
 		for (s = 0; s < NS; s++) {
-			t = s ^ 1;
+			t = (s + 1) & (NS - 1);	/* the lagging neighbour */
+			u = (s + NS - 1) & (NS - 1);
+			if (oa[u] + ob[u] < oa[t] + ob[t])
+				t = u;
 			if (ob[s] > oa[s] && 0.5 * (oa[t] + ob[t]) <
 			    0.5 * (oa[s] + ob[s]) - 1e-9)
 				b->gs_ysp[ia][s] = fmin(1, a->gs_ysp[ia][s] +

@@ -196,7 +196,7 @@ friction_slip_slope(const struct friction_law *fl, double v)
 	double	x = fabs(v) / fl->fl_stribeck_m_s, r, d;
 
 	friction_rate(fl, v, &r, &d);
-	if (x >= FRICTION_XMAX)
+	if (!(x < FRICTION_XMAX))	/* NaN too: no table index from it */
 		return d;
 	return (fl->fl_breakaway_n - fl->fl_coulomb_n) * friction_strb(fl, x) *
 	    (-2.0 * x / fl->fl_stribeck_m_s) + d;
@@ -414,7 +414,7 @@ struct gel_state {
 	double	 gs_e_act_j;		/* actuator work */
 	double	 gs_e_diss_j;		/* dissipated */
 	double	 gs_e_ind_j;		/* stored in the surface indentation */
-	/* The radial (Y) state at each PIV location and side (model.c). */
+	/* The radial (Y) state at each PIV location (model.c). */
 	double	 gs_ydr[MODEL_PIV_AXIAL];	/* drained fraction */
 	double	 gs_ysp[MODEL_PIV_AXIAL][MODEL_NSEG];	/* opened alone */
 	double	*gs_b;			/* [n] bulk axial displacement */

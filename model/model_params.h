@@ -72,9 +72,7 @@ struct model_params {
 	double	mp_weak_inf;		/* interface friction left after long sliding, 1, [C] */
 	double	mp_weak_m;		/* slid distance of that run-in, m, [C] */
 	double	mp_rate_exp;		/* friction's rate term ~ v^n (1: linear viscous), 1, [C] */
-	double	mp_piv_azimuth_deg;	/* the light sheet's rows 1-3 from segment 0's middle toward segment 1's, 0-360 deg, [F] */
-	double	mp_close0;		/* share of the shaft in front of the puncture depth in contact at puncture (1: all, off), 1, [S] */
-	double	mp_close_s;		/* the torn surface's closing onto it, s, [S] */
+	double	mp_piv_azimuth_deg;	/* the light sheet's rows 1-3 from segment 0's middle toward segment 1's, 0-360 deg, [C] */
 	double	mp_static_hold;		/* stuck contacts hold static_hold x F_brk (x grip); >= 1, [F] */
 	double	mp_rest_inf;		/* a resting segment's interface levels after long rest, 1 (1: off), [F] */
 	double	mp_rest_s;		/* their relaxation time at rest, s, [F] */
@@ -84,6 +82,8 @@ struct model_params {
 	double	mp_entry_m;		/* that layer's depth from the front wall, m, [P] III.C / [S] */
 	double	mp_fresh_hold;		/* a just-stuck contact's share of static_hold's excess over F_brk, ageing to 1 (1: off), [S] */
 	double	mp_age_s;		/* that ageing's time, s, [S] */
+	double	mp_close0;		/* share of the shaft in front of the puncture depth in contact at puncture (1: all, off), 1, [C] */
+	double	mp_close_s;		/* the torn surface's closing onto it, s, [C] */
 };
 
 /*

@@ -59,7 +59,7 @@ model_params_default(struct model_params *p)
 	p->mp_cv_indent = 0.20;
 	p->mp_y_drain = 0.33;
 	p->mp_y_drain_s = 74.9;
-	p->mp_y_split = 0.45;
+	p->mp_y_split = 0.30;
 	p->mp_weak_inf = 0.224164;
 	p->mp_weak_m = 0.0124137;
 	p->mp_rate_exp = 0.549848;

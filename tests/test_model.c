@@ -547,7 +547,10 @@ test_model_y_cavity(void **state)
 /*
  * Y's split and drainage are the section's: with segment 0 alone past the
  * first location, both sides' Y lose y_split x a quarter (the share of the
- * section a lone tip opened), whatever the sheet's azimuth.
+ * section a lone tip opened), whatever the sheet's azimuth.  Then segment
+ * 1 follows: its other neighbour, segment 2, lags, so it opens alone too
+ * (against its old side partner 0 alone it would not), and Y over the
+ * half-open section loses y_split x a half.
  */
 static void
 test_model_y_split(void **state)
@@ -572,6 +575,12 @@ test_model_y_split(void **state)
 		assert_int_equal(model_move(m, 0, 0.02, 1e-3), 0);
 		assert_int_equal(model_run(m, 20000, NULL), 0);
 		model_piv(m, x, y);
+		assert_true(fabs(y[0][2] - y0) < 1e-9);
+		assert_true(fabs(y[0][3] - y0) < 1e-9);
+		assert_int_equal(model_move(m, 1, 0.02, 1e-3), 0);
+		assert_int_equal(model_run(m, 20000, NULL), 0);
+		model_piv(m, x, y);
+		y0 = (r - sqrt(r * r - 0.5 * a * a)) * (1 - 0.5 * p.mp_y_split);
 		assert_true(fabs(y[0][2] - y0) < 1e-9);
 		assert_true(fabs(y[0][3] - y0) < 1e-9);
 		model_destroy(m);
@@ -695,9 +704,10 @@ test_model_crack_opening(void **state)
  * to 40 mm.  With the whole dimple in contact at once (close0 1, the law
  * before it) the contacts the puncture brings on load the gel within a few
  * mm, a knee: the largest rise over 3 mm after the onset is several times
- * the mean rise per 3 mm to 40 mm; with the surface closing it is below
- * 2x, and by 40 mm (long past close_s) the force is within 5% of the
- * force without it.
+ * the mean rise per 3 mm to 40 mm; with the surface closing (the
+ * defaults, or 0.4 over 20 s if they turn it off) it is below 2x, and by
+ * 40 mm the force is within 5% of the force without it: the closing
+ * shapes the onset, not the level.
  */
 static void
 test_model_surface_closing(void **state)

@@ -30,7 +30,8 @@ pass).
 above the creep the plateaus fail on); -j 1 runs one trial at a time (one
 heavy process on a shared machine; the default 2).
 Prints the best set as `-p` words after each round.  Every parameter
-stays inside its range (model/README.md) and 3% off either end.
+stays inside its range (model/README.md) and 3% off either end; an
+angle (the light sheet's azimuth) moves in degrees, modulo 360.
 """
 import concurrent.futures as cf
 import math
@@ -49,7 +50,7 @@ FREE = {
     'y_drain': (0.02, 0.5), 'y_drain_s': (10, 600), 'y_split': (0.02, 0.6),
     'weak_inf': (0.1, 0.9), 'weak_m': (2e-3, 0.1),
     'bulk_area_m2': (1.2e-4, 6e-4), 'circ_coupling': (0.1, 3.0),
-    'near_radius_m': (4.5e-3, 8.5e-3), 'piv_azimuth_deg': (1, 359),
+    'near_radius_m': (4.5e-3, 8.5e-3), 'piv_azimuth_deg': (0, 360),
     # a stuck contact's threshold over the sliding law's F(0+) (README)
     'static_hold': (1.0, 3.0),
 }
@@ -134,9 +135,23 @@ def search_cost(res):
     return c
 
 
+# An angle, searched in steps of degrees (100 x the step) and read modulo
+# 360, with no bound to keep off (fifteenth pass: the log step's 3% margin
+# had held the light sheet at 359 / 1.03 = 348.5 deg).
+ANGLES = {'piv_azimuth_deg'}
+
+
 def clamp(k, v):
+    if k in ANGLES:
+        return v % 360.0
     lo, hi = FREE[k]
     return min(max(v, lo * MARGIN), hi / MARGIN)
+
+
+def stepped(k, v, step):
+    if k in ANGLES:
+        return clamp(k, v + 100 * step)
+    return clamp(k, v * math.exp(step))
 
 
 def main():
@@ -211,7 +226,7 @@ def main():
                 trial = []
                 for sg in (1, -1):
                     q = dict(p)
-                    q[k] = clamp(k, p[k] * math.exp(sg * step[k]))
+                    q[k] = stepped(k, p[k], sg * step[k])
                     trial.append(q)
                 costs = list(ex.map(cost, trial))
                 j = min(range(2), key=lambda i: costs[i])
