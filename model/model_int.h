@@ -66,12 +66,26 @@ struct friction_pow {
 
 void	friction_pow_init(struct friction_pow *fp, double n);
 
+/*
+ * The cubic Hermite on cell i of a table of values v and slopes dv (times
+ * the cell width) at the cell ends, at s in [0, 1) across it: the
+ * interpolation of friction_pow() and friction_strb().
+ */
+static inline double
+friction_hermite(const double *v, const double *dv, int i, double s)
+{
+	double	s2 = s * s, s3 = s2 * s;
+
+	return (2 * s3 - 3 * s2 + 1) * v[i] + (s3 - 2 * s2 + s) * dv[i] +
+	    (3 * s2 - 2 * s3) * v[i + 1] + (s3 - s2) * dv[i + 1];
+}
+
 /* a^n for a > 0 through the table. */
 static inline double
 friction_pow(const struct friction_pow *fp, double a)
 {
 	uint64_t	b;
-	double		m, t, s, s2, s3;
+	double		m, t;
 	int		e, i;
 
 	/* frexp() inline: the biased exponent, the mantissa set to 2^-1. */
@@ -85,14 +99,8 @@ friction_pow(const struct friction_pow *fp, double a)
 	i = (int)t;
 	if (i >= FRICTION_POW_NM)
 		i = FRICTION_POW_NM - 1;
-	s = t - i;
-	s2 = s * s;
-	s3 = s2 * s;
 	return fp->fp_e[e + FRICTION_POW_E] *
-	    ((2 * s3 - 3 * s2 + 1) * fp->fp_m[i] +
-	    (s3 - 2 * s2 + s) * fp->fp_dm[i] +
-	    (3 * s2 - 2 * s3) * fp->fp_m[i + 1] +
-	    (s3 - s2) * fp->fp_dm[i + 1]);
+	    friction_hermite(fp->fp_m, fp->fp_dm, i, t - i);
 }
 
 /*
@@ -133,19 +141,14 @@ static inline double
 friction_strb(const struct friction_law *fl, double x)
 {
 	const struct friction_strb *fs = fl->fl_strb;
-	double	t, s, s2, s3;
+	double	t;
 	int	i;
 
 	if (fs == NULL)
 		return exp(-x * x);
 	t = x * (FRICTION_STRB_N / FRICTION_XMAX);
 	i = (int)t;
-	s = t - i;
-	s2 = s * s;
-	s3 = s2 * s;
-	return (2 * s3 - 3 * s2 + 1) * fs->fs_e[i] + (s3 - 2 * s2 + s) *
-	    fs->fs_de[i] + (3 * s2 - 2 * s3) * fs->fs_e[i + 1] + (s3 - s2) *
-	    fs->fs_de[i + 1];
+	return friction_hermite(fs->fs_e, fs->fs_de, i, t - i);
 }
 
 /*
