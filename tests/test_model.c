@@ -658,6 +658,26 @@ test_params_nominal(struct model_params *p)
 }
 
 /*
+ * Sample 0 of a model on p, its four segments sent to depth_m at 1 mm/s
+ * together: the force of the first n_s seconds at 1 kHz into f.
+ */
+static void
+test_direct_force(const struct model_params *p, double depth_m, double *f,
+    int n_s)
+{
+	struct model	*m;
+	int		 s, k;
+
+	assert_non_null(m = model_create(p, TEST_SEED));
+	assert_int_equal(model_new_sample(m, 0, NULL), 0);
+	for (s = 0; s < MODEL_NSEG; s++)
+		assert_int_equal(model_move(m, s, depth_m, 1e-3), 0);
+	for (k = 0; k < n_s; k++)
+		assert_int_equal(model_run(m, 1000, f + 1000 * k), 0);
+	model_destroy(m);
+}
+
+/*
  * The crack opens over cut_open_m past puncture: the cutting force takes
  * over from the surface's indentation gradually.  A noise-free nominal
  * sample, all four segments at 1 mm/s to 12 mm: with the crack at full
@@ -669,27 +689,20 @@ static void
 test_model_crack_opening(void **state)
 {
 	struct model_params	 p;
-	struct model		*m;
 	static double		 f[12000];
 	double			 rise[2], cut;
-	int			 i, s, k;
+	int			 i, k;
 
 	(void)state;
 	for (i = 0; i < 2; i++) {
 		test_params_nominal(&p);
 		if (i == 0)
 			p.mp_cut_open_m = 0;
-		assert_non_null(m = model_create(&p, TEST_SEED));
-		assert_int_equal(model_new_sample(m, 0, NULL), 0);
-		for (s = 0; s < MODEL_NSEG; s++)
-			assert_int_equal(model_move(m, s, 0.012, 1e-3), 0);
-		for (k = 0; k < 12; k++)
-			assert_int_equal(model_run(m, 1000, f + 1000 * k), 0);
+		test_direct_force(&p, 0.012, f, 12);
 		rise[i] = 0;
 		for (k = 100; k < 12000; k++)
 			if (f[k] - f[k - 100] > rise[i])
 				rise[i] = f[k] - f[k - 100];
-		model_destroy(m);
 	}
 	cut = MODEL_NSEG * p.mp_cut_force_n;
 	print_message("largest 100 ms rise %.4f N at once, %.4f N opening; "
@@ -713,10 +726,9 @@ static void
 test_model_surface_closing(void **state)
 {
 	struct model_params	 p;
-	struct model		*m;
 	static double		 f[40000];
 	double			 knee[2], end[2], top;
-	int			 i, s, k, k0;
+	int			 i, k, k0;
 
 	(void)state;
 	for (i = 0; i < 2; i++) {
@@ -727,12 +739,7 @@ test_model_surface_closing(void **state)
 			p.mp_close0 = 0.4;
 			p.mp_close_s = 20;
 		}
-		assert_non_null(m = model_create(&p, TEST_SEED));
-		assert_int_equal(model_new_sample(m, 0, NULL), 0);
-		for (s = 0; s < MODEL_NSEG; s++)
-			assert_int_equal(model_move(m, s, 0.040, 1e-3), 0);
-		for (k = 0; k < 40; k++)
-			assert_int_equal(model_run(m, 1000, f + 1000 * k), 0);
+		test_direct_force(&p, 0.040, f, 40);
 		for (k0 = 0; k0 < 40000 && f[k0] < 0.02; k0++)
 			;
 		assert_true(k0 < 20000);
@@ -742,7 +749,6 @@ test_model_surface_closing(void **state)
 				top = f[k + 3000] - f[k];
 		knee[i] = top / ((f[39999] - f[k0]) * 3000 / (40000 - k0));
 		end[i] = f[39999];
-		model_destroy(m);
 	}
 	print_message("largest rise over 3 mm after the onset %.2fx the mean "
 	    "with the whole dimple at once, %.2fx closing; at 40 mm %.4f / "
