@@ -143,6 +143,8 @@ gel_state_reset(struct gel_state *gs, int n)
 	memset(gs->gs_p, 0, sizeof(gs->gs_p));
 	memset(gs->gs_tool_f, 0, sizeof(gs->gs_tool_f));
 	memset(gs->gs_rest_s, 0, sizeof(gs->gs_rest_s));
+	memset(gs->gs_tip_n, 0, sizeof(gs->gs_tip_n));
+	memset(gs->gs_tip_r, 0, sizeof(gs->gs_tip_r));
 	gs->gs_crack_m = 0;
 	gs->gs_punct_m = 0;
 	gs->gs_punctured = 0;
@@ -164,6 +166,8 @@ gel_state_copy(struct gel_state *dst, const struct gel_state *src, int n)
 	memcpy(dst->gs_p, src->gs_p, sizeof(dst->gs_p));
 	memcpy(dst->gs_tool_f, src->gs_tool_f, sizeof(dst->gs_tool_f));
 	memcpy(dst->gs_rest_s, src->gs_rest_s, sizeof(dst->gs_rest_s));
+	memcpy(dst->gs_tip_n, src->gs_tip_n, sizeof(dst->gs_tip_n));
+	memcpy(dst->gs_tip_r, src->gs_tip_r, sizeof(dst->gs_tip_r));
 	dst->gs_crack_m = src->gs_crack_m;
 	dst->gs_punct_m = src->gs_punct_m;
 	dst->gs_punctured = src->gs_punctured;
@@ -336,6 +340,19 @@ gel_crack_width(const struct gel_const *gc, double punct_m, double x_m)
 	if (d <= 0)
 		return 0;
 	return d < l ? 0.5 * d * d / l : d - 0.5 * l;
+}
+
+/* The crack's width at the tip's depth x_m, a share of the full width. */
+static double
+gel_crack_share(const struct gel_const *gc, double punct_m, double x_m)
+{
+	double	d = x_m - punct_m, l = gc->gc_cut_open_m;
+
+	if (l <= 0)
+		return 1;
+	if (d <= 0)
+		return 0;
+	return d < l ? d / l : 1;
 }
 
 /* The parts of the law every contact shares (set once per step). */
@@ -555,6 +572,12 @@ gel_step(const struct gel_const *gc, struct gel_work *w,
 	 * surface breaks when the four together reach the puncture force.
 	 * After it, a tip advancing past the deepest cut pays the cutting
 	 * force on the tissue ahead of it, for the part of the step it cuts.
+	 * A tip that stops at the crack front keeps pressing the tissue it
+	 * had loaded to the fracture load: tip_hold of that load, relaxing
+	 * as the gel does (g_inf + (1 - g_inf) e^(-t/tau) with its time
+	 * t held, the exponential carried from step to step), until it moves back or cuts on.  The load is held as a
+	 * force, so its work on the gel the others drag (at most a few uJ
+	 * a trial) is booked as dissipation of the tip's contact.
 	 */
 	memset(w->gw_ext, 0, (size_t)n * NS * sizeof(double));
 	memset(w->gw_rh0_cut, 0, (size_t)n * sizeof(double));
@@ -589,13 +612,27 @@ gel_step(const struct gel_const *gc, struct gel_work *w,
 	} else {
 		for (s = 0; s < NS; s++) {
 			tool[s] = 0;
-			if (dp[s] <= 0 || p_new[s] <= a->gs_crack_m)
+			b->gs_tip_n[s] = 0;
+			b->gs_tip_r[s] = 1;
+			if (dp[s] > 0 && p_new[s] > a->gs_crack_m) {
+				x = a->gs_p[s] > a->gs_crack_m ? a->gs_p[s] :
+				    a->gs_crack_m;
+				tool[s] = gc->gc_cut_n * (gel_crack_width(gc,
+				    a->gs_punct_m, p_new[s]) -
+				    gel_crack_width(gc, a->gs_punct_m, x)) /
+				    dp[s];
+				b->gs_tip_n[s] = gc->gc_cut_n *
+				    gel_crack_share(gc, a->gs_punct_m,
+				    p_new[s]);
+			} else if (gc->gc_tip_hold > 0 && dp[s] == 0 &&
+			    a->gs_tip_n[s] > 0 && p_new[s] >= a->gs_crack_m) {
+				b->gs_tip_n[s] = a->gs_tip_n[s];
+				b->gs_tip_r[s] = a->gs_tip_r[s] * ks.ks_e;
+				tool[s] = gc->gc_tip_hold * a->gs_tip_n[s] *
+				    (gc->gc_g_inf + (1 - gc->gc_g_inf) *
+				    b->gs_tip_r[s]);
+			} else
 				continue;
-			x = a->gs_p[s] > a->gs_crack_m ? a->gs_p[s] :
-			    a->gs_crack_m;
-			tool[s] = gc->gc_cut_n * (gel_crack_width(gc,
-			    a->gs_punct_m, p_new[s]) - gel_crack_width(gc,
-			    a->gs_punct_m, x)) / dp[s];
 			/*
 			 * The crack opens the tissue ahead of the tip across
 			 * the probe's whole section: the cutting force loads

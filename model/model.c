@@ -148,6 +148,7 @@ model_gel_const(struct model *m)
 	gc->gc_cut_open_m = p->mp_cut_open_m;
 	gc->gc_close0 = p->mp_close0;
 	gc->gc_close_s = p->mp_close_s;
+	gc->gc_tip_hold = p->mp_tip_hold;
 	gc->gc_indent_k = p->mp_indent_k_n_m2 * sm->ms_indent_scale / NS;
 	gc->gc_puncture_n = p->mp_puncture_n * sm->ms_toughness_scale;
 	gc->gc_weak_inf = p->mp_weak_inf;

@@ -389,6 +389,7 @@ struct gel_const {
 	double	gc_cut_open_m;		/* crack opening length past puncture */
 	double	gc_close0;		/* share of the dimple's shaft in contact at puncture */
 	double	gc_close_s;		/* its closing time */
+	double	gc_tip_hold;		/* share of the cutting load a held tip keeps */
 	double	gc_indent_k;		/* per segment, N/m^2 */
 	double	gc_puncture_n;		/* whole probe */
 	double	gc_weak_inf;		/* friction left after long sliding */
@@ -414,6 +415,8 @@ struct gel_state {
 	double	 gs_ubox;		/* box travel off the sensor (<= 0) */
 	double	 gs_tool_f[MODEL_NSEG];	/* tip force (cut + indent) on tissue */
 	double	 gs_rest_s[MODEL_NSEG];	/* time each segment has rested */
+	double	 gs_tip_n[MODEL_NSEG];	/* cutting load when the tip stopped at the front, N */
+	double	 gs_tip_r[MODEL_NSEG];	/* e^(-t/tau), t the time it has been held there */
 	double	 gs_e_act_j;		/* actuator work */
 	double	 gs_e_diss_j;		/* dissipated */
 	double	 gs_e_ind_j;		/* stored in the surface indentation */

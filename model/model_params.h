@@ -84,6 +84,7 @@ struct model_params {
 	double	mp_age_s;		/* that ageing's time, s, [S] */
 	double	mp_close0;		/* share of the shaft in front of the puncture depth in contact at puncture (1: all, off), 1, [C] */
 	double	mp_close_s;		/* the torn surface's closing onto it, s, [C] */
+	double	mp_tip_hold;		/* share of its cutting load a tip held at the crack front keeps (0: none, off), 1, [S] */
 };
 
 /*

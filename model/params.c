@@ -75,6 +75,7 @@ model_params_default(struct model_params *p)
 	p->mp_age_s = 5.15445;
 	p->mp_close0 = 0.475606;
 	p->mp_close_s = 37.087;
+	p->mp_tip_hold = 0;
 }
 
 /* One row per field: its offset, the open lower bound, the upper bound. */
@@ -140,6 +141,7 @@ static const struct params_range {
 	R(mp_age_s,		0,	1e6,	0),
 	R(mp_close0,		0,	1,	1),
 	R(mp_close_s,		0,	1e6,	0),
+	R(mp_tip_hold,		0,	1,	1),
 #undef R
 };
 

@@ -712,6 +712,63 @@ test_model_crack_opening(void **state)
 }
 
 /*
+ * A tip held at the crack front keeps the load it had cut with
+ * (tip_hold): a noise-free nominal sample, the four segments to 20 mm at
+ * 1 mm/s (past the puncture, the crack at full width), then segment 0
+ * alone 5 mm on at 4 mm/s, segment 1 after it, segment 0 again.  With
+ * tip_hold 0 (the law before it) the cutting load vanishes the moment
+ * segment 0 stops and comes back at once when it moves on: the force
+ * while segment 1 moves lacks it, and segment 0's restart rises by more
+ * than its share of it within 100 ms.  With 1 the force while segment 1
+ * moves is higher by part of that load, the restart rises by less, and
+ * the books still balance within 1%.
+ */
+static void
+test_model_tip_hold(void **state)
+{
+	struct model_params	 p;
+	struct model		*m;
+	struct model_energy	 e;
+	static double		 f[26250];
+	double			 mid[2], rise[2], bal, cut;
+	int			 i, k, s;
+
+	(void)state;
+	for (i = 0; i < 2; i++) {
+		test_params_nominal(&p);
+		p.mp_tip_hold = i;
+		assert_non_null(m = model_create(&p, TEST_SEED));
+		assert_int_equal(model_new_sample(m, 0, NULL), 0);
+		for (s = 0; s < MODEL_NSEG; s++)
+			assert_int_equal(model_move(m, s, 0.020, 1e-3), 0);
+		assert_int_equal(model_run(m, 20000, f), 0);
+		assert_int_equal(model_move(m, 0, 0.025, 4e-3), 0);
+		assert_int_equal(model_run(m, 1250, f + 20000), 0);
+		assert_int_equal(model_move(m, 1, 0.025, 4e-3), 0);
+		assert_int_equal(model_run(m, 1250, f + 21250), 0);
+		assert_int_equal(model_move(m, 0, 0.030, 4e-3), 0);
+		assert_int_equal(model_run(m, 3750, f + 22500), 0);
+		mid[i] = f[22499];
+		rise[i] = 0;
+		for (k = 22500; k < 22800; k++)
+			if (f[k + 100] - f[k] > rise[i])
+				rise[i] = f[k + 100] - f[k];
+		model_energy(m, &e);
+		bal = e.me_actuator_work_j - e.me_dissipated_j - e.me_stored_j;
+		assert_true(fabs(bal) < 0.01 * e.me_actuator_work_j);
+		model_destroy(m);
+	}
+	cut = p.mp_cut_force_n;
+	print_message("segment 1's stroke ends at %.4f N (tip_hold 0) / %.4f "
+	    "N (1); segment 0's restart rises %.4f / %.4f N in 100 ms; "
+	    "cutting %.4f N\n", mid[0], mid[1], rise[0], rise[1], cut);
+	assert_true(mid[1] - mid[0] > 0.5 * cut);
+	assert_true(rise[0] - rise[1] > 0.5 * cut);
+	p.mp_tip_hold = 1.5;
+	assert_null(model_create(&p, TEST_SEED));
+}
+
+/*
  * The torn surface closes onto the shaft in front of the puncture depth
  * over close_s: a noise-free nominal sample, all four segments at 1 mm/s
  * to 40 mm.  With the whole dimple in contact at once (close0 1, the law
@@ -996,6 +1053,7 @@ main(void)
 		cmocka_unit_test(test_model_static_ageing),
 		cmocka_unit_test(test_model_crack_opening),
 		cmocka_unit_test(test_model_surface_closing),
+		cmocka_unit_test(test_model_tip_hold),
 		cmocka_unit_test(test_model_move_kinematics),
 		cmocka_unit_test(test_model_direct_above_reciprocal),
 		cmocka_unit_test(test_model_params_check),
