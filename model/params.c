@@ -75,7 +75,7 @@ model_params_default(struct model_params *p)
 	p->mp_age_s = 5.15445;
 	p->mp_close0 = 0.475606;
 	p->mp_close_s = 37.087;
-	p->mp_tip_hold = 0;
+	p->mp_tip_hold = 1;
 }
 
 /* One row per field: its offset, the open lower bound, the upper bound. */
