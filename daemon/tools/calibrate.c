@@ -568,12 +568,17 @@ calib_print(const struct calib_fig mean[CALIB_NMETH],
 
 /*
  * The fit.  Free parameters, each through a logistic transform of its
- * logarithm that keeps it inside its physical bounds.
+ * logarithm that keeps it inside its physical bounds; an angle (cf_deg)
+ * has no bounds: it moves CALIB_DEG_PER_U degrees per unit, modulo 360,
+ * so the fit can carry it across 0.
  */
 struct calib_free {
 	const char	*cf_name;
 	double		 cf_lo, cf_hi;	/* bounds */
+	int		 cf_deg;	/* an angle in degrees, periodic */
 };
+
+#define CALIB_DEG_PER_U	60.0
 
 /*
  * calibrate -o: the old structure's fit (the feasibility study's
@@ -581,22 +586,22 @@ struct calib_free {
  * original bounds, with the friction's rate exponent beside them.
  */
 static const struct calib_free calib_free_old[] = {
-	{ "shear_mod_pa",	100,	5000 },
-	{ "coulomb_pa",		10,	5000 },
-	{ "breakaway_pa",	10,	5000 },
-	{ "viscous_pa_s_m",	1e3,	1e7 },
-	{ "rate_exp",		0.2,	1.0 },	/* hydrogel: sub-linear in speed */
-	{ "g_inf",		0.05,	0.95 },
-	{ "relax_time_s",	1,	600 },
-	{ "grip_inf",		0.3,	1.0 },
-	{ "grip_time_s",	1,	300 },
-	{ "cut_force_n",	1e-3,	0.2 },
-	{ "bulk_area_m2",	1e-5,	1.76e-3 },	/* the box's section */
-	{ "wall_radius_m",	8e-3,	30e-3 },
-	{ "puncture_n",		1e-3,	0.2 },
-	{ "y_drain",		0.02,	0.5 },
-	{ "y_drain_s",		10,	600 },
-	{ "y_split",		0.02,	0.6 },
+	{ "shear_mod_pa",	100,	5000,	0 },
+	{ "coulomb_pa",		10,	5000,	0 },
+	{ "breakaway_pa",	10,	5000,	0 },
+	{ "viscous_pa_s_m",	1e3,	1e7,	0 },
+	{ "rate_exp",		0.2,	1.0,	0 },	/* hydrogel: sub-linear in speed */
+	{ "g_inf",		0.05,	0.95,	0 },
+	{ "relax_time_s",	1,	600,	0 },
+	{ "grip_inf",		0.3,	1.0,	0 },
+	{ "grip_time_s",	1,	300,	0 },
+	{ "cut_force_n",	1e-3,	0.2,	0 },
+	{ "bulk_area_m2",	1e-5,	1.76e-3,	0 },	/* the box's section */
+	{ "wall_radius_m",	8e-3,	30e-3,	0 },
+	{ "puncture_n",		1e-3,	0.2,	0 },
+	{ "y_drain",		0.02,	0.5,	0 },
+	{ "y_drain_s",		10,	600,	0 },
+	{ "y_split",		0.02,	0.6,	0 },
 };
 
 /*
@@ -607,41 +612,41 @@ static const struct calib_free calib_free_old[] = {
  * every bound a physical range model/README.md sources.
  */
 static const struct calib_free calib_free_stribeck[] = {
-	{ "shear_mod_pa",	300,	4000 },	/* 6% gelatin */
-	{ "coulomb_pa",		50,	2000 },
-	{ "static_ratio",	1.05,	3.0 },	/* breakaway / Coulomb */
-	{ "viscous_pa_s_m",	1e3,	1e6 },
-	{ "rate_exp",		0.2,	1.0 },	/* hydrogel: sub-linear in speed */
-	{ "stribeck_m_s",	5e-5,	2e-2 },	/* hydrogel friction transition */
-	{ "g_inf",		0.2,	0.97 },
-	{ "relax_time_s",	1,	300 },
-	{ "cut_force_n",	1e-3,	0.03 },	/* toughness 0.3-10 J/m^2 */
-	{ "wall_radius_m",	14.25e-3, 30.9e-3 },	/* the box's half-widths */
-	{ "puncture_n",		5e-3,	0.2 },
-	{ "indent_k_n_m2",	100,	5000 },
-	{ "y_drain",		0.02,	0.5 },
-	{ "y_drain_s",		10,	600 },
-	{ "y_split",		0.02,	0.6 },
-	{ "weak_inf",		0.1,	0.9 },
-	{ "weak_m",		2e-3,	0.1 },
+	{ "shear_mod_pa",	300,	4000,	0 },	/* 6% gelatin */
+	{ "coulomb_pa",		50,	2000,	0 },
+	{ "static_ratio",	1.05,	3.0,	0 },	/* breakaway / Coulomb */
+	{ "viscous_pa_s_m",	1e3,	1e6,	0 },
+	{ "rate_exp",		0.2,	1.0,	0 },	/* hydrogel: sub-linear in speed */
+	{ "stribeck_m_s",	5e-5,	2e-2,	0 },	/* hydrogel friction transition */
+	{ "g_inf",		0.2,	0.97,	0 },
+	{ "relax_time_s",	1,	300,	0 },
+	{ "cut_force_n",	1e-3,	0.03,	0 },	/* toughness 0.3-10 J/m^2 */
+	{ "wall_radius_m",	14.25e-3, 30.9e-3,	0 },	/* the box's half-widths */
+	{ "puncture_n",		5e-3,	0.2,	0 },
+	{ "indent_k_n_m2",	100,	5000,	0 },
+	{ "y_drain",		0.02,	0.5,	0 },
+	{ "y_drain_s",		10,	600,	0 },
+	{ "y_split",		0.02,	0.6,	0 },
+	{ "weak_inf",		0.1,	0.9,	0 },
+	{ "weak_m",		2e-3,	0.1,	0 },
 	/* the shear-lag profile's energy-consistent area (model/README.md) */
-	{ "bulk_area_m2",	1.2e-4,	6e-4 },
-	{ "circ_coupling",	0.1,	3.0 },
+	{ "bulk_area_m2",	1.2e-4,	6e-4,	0 },
+	{ "circ_coupling",	0.1,	3.0,	0 },
 	/* the quadrant's own field: its n = 2 and n = 1 modes' decay, a e^(1/n) */
-	{ "near_radius_m",	4.5e-3,	8.5e-3 },
+	{ "near_radius_m",	4.5e-3,	8.5e-3,	0 },
 	/* the light sheet's azimuth, deg (the paper does not state it) */
-	{ "piv_azimuth_deg",	1,	359 },
+	{ "piv_azimuth_deg",	0,	360,	1 },
 	/* a stuck contact's threshold over the sliding law's F(0+) */
-	{ "static_hold",	1.0,	3.0 },
+	{ "static_hold",	1.0,	3.0,	0 },
 	/* a resting segment's interface while the others slide */
-	{ "rest_inf",		0.3,	1.0 },
-	{ "rest_s",		1,	60 },
+	{ "rest_inf",		0.3,	1.0,	0 },
+	{ "rest_s",		1,	60,	0 },
 	/* static friction ageing: a just-stuck contact's share, its time */
-	{ "fresh_hold",		0.02,	1.0 },
-	{ "age_s",		0.5,	60 },
+	{ "fresh_hold",		0.02,	1.0,	0 },
+	{ "age_s",		0.5,	60,	0 },
 	/* the torn surface closing onto the dimple's shaft: share, time */
-	{ "close0",		0.05,	1.0 },
-	{ "close_s",		2,	120 },
+	{ "close0",		0.05,	1.0,	0 },
+	{ "close_s",		2,	120,	0 },
 };
 
 static const struct calib_free	*calib_free = calib_free_stribeck;
@@ -689,9 +694,15 @@ calib_to_params(const double *u, struct model_params *p)
 	double	v, lo, hi;
 
 	for (i = 0; i < calib_nfree; i++) {
-		lo = log(calib_free[i].cf_lo);
-		hi = log(calib_free[i].cf_hi);
-		v = exp(lo + (hi - lo) / (1.0 + exp(-u[i])));
+		if (calib_free[i].cf_deg) {
+			v = fmod(u[i] * CALIB_DEG_PER_U, 360.0);
+			if (v < 0)
+				v += 360.0;
+		} else {
+			lo = log(calib_free[i].cf_lo);
+			hi = log(calib_free[i].cf_hi);
+			v = exp(lo + (hi - lo) / (1.0 + exp(-u[i])));
+		}
 		calib_param_set(p, calib_free[i].cf_name, v);
 	}
 }
@@ -704,6 +715,10 @@ calib_from_params(const struct model_params *p, double *u)
 
 	for (i = 0; i < calib_nfree; i++) {
 		calib_param_get(p, calib_free[i].cf_name, &v);
+		if (calib_free[i].cf_deg) {
+			u[i] = v / CALIB_DEG_PER_U;
+			continue;
+		}
 		lo = log(calib_free[i].cf_lo);
 		hi = log(calib_free[i].cf_hi);
 		f = (log(v) - lo) / (hi - lo);
@@ -975,8 +990,9 @@ calib_print_params(const struct model_params *p)
 		calib_param_get(p, calib_free[i].cf_name, &v);
 		printf("  %-16s %-10.5g (range %g-%g)%s\n",
 		    calib_free[i].cf_name, v, calib_free[i].cf_lo,
-		    calib_free[i].cf_hi, v < calib_free[i].cf_lo * 1.02 ||
-		    v > calib_free[i].cf_hi / 1.02 ? "  AT A BOUND" : "");
+		    calib_free[i].cf_hi, !calib_free[i].cf_deg &&
+		    (v < calib_free[i].cf_lo * 1.02 ||
+		    v > calib_free[i].cf_hi / 1.02) ? "  AT A BOUND" : "");
 	}
 }
 
