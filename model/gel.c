@@ -154,6 +154,7 @@ gel_state_reset(struct gel_state *gs, int n)
 	gs->gs_m_front = 0;
 	gs->gs_ubox = 0;
 	gs->gs_e_act_j = gs->gs_e_diss_j = gs->gs_e_ind_j = 0;
+	gs->gs_e_held_j = 0;
 	memset(gs->gs_ydr, 0, sizeof(gs->gs_ydr));
 	memset(gs->gs_ysp, 0, sizeof(gs->gs_ysp));
 }
@@ -179,6 +180,7 @@ gel_state_copy(struct gel_state *dst, const struct gel_state *src, int n)
 	dst->gs_e_act_j = src->gs_e_act_j;
 	dst->gs_e_diss_j = src->gs_e_diss_j;
 	dst->gs_e_ind_j = src->gs_e_ind_j;
+	dst->gs_e_held_j = src->gs_e_held_j;
 	memcpy(dst->gs_ydr, src->gs_ydr, sizeof(dst->gs_ydr));
 	memcpy(dst->gs_ysp, src->gs_ysp, sizeof(dst->gs_ysp));
 	memcpy(dst->gs_b, src->gs_b, (size_t)n * sizeof(double));
@@ -574,10 +576,12 @@ gel_step(const struct gel_const *gc, struct gel_work *w,
 	 * force on the tissue ahead of it, for the part of the step it cuts.
 	 * A tip that stops at the crack front keeps pressing the tissue it
 	 * had loaded to the fracture load: tip_hold of that load, relaxing
-	 * as the gel does (g_inf + (1 - g_inf) e^(-t/tau) with its time
-	 * t held, the exponential carried from step to step), until it moves back or cuts on.  The load is held as a
-	 * force, so its work on the gel the others drag (at most a few uJ
-	 * a trial) is booked as dissipation of the tip's contact.
+	 * as the gel does (g_inf + (1 - g_inf) e^(-t/tau) with its time t
+	 * held, the exponential carried from step to step), until it moves
+	 * back or cuts on.  The load is held as a force, not a spring, so
+	 * the work it does on the gel the others drag comes from no
+	 * modelled store: it has a book of its own (gs_e_held_j; some 10 uJ
+	 * in a trial of the paper's plans).
 	 */
 	memset(w->gw_ext, 0, (size_t)n * NS * sizeof(double));
 	memset(w->gw_rh0_cut, 0, (size_t)n * sizeof(double));
@@ -1111,8 +1115,15 @@ gel_step(const struct gel_const *gc, struct gel_work *w,
 		b->gs_tool_f[s] = tool[s];
 		if (tslice[s] < 0)
 			continue;
-		/* Cutting: the work beyond the tissue's own motion is lost. */
 		i = tslice[s];
+		if (dp[s] == 0) {
+			/* A held tip: its load's work on the moving gel. */
+			b->gs_e_held_j += tool[s] * ((1 - twt[s]) *
+			    (b->gs_b[i] - a->gs_b[i]) + twt[s] *
+			    (b->gs_b[i + 1] - a->gs_b[i + 1]));
+			continue;
+		}
+		/* Cutting: the work beyond the tissue's own motion is lost. */
 		e_in += tool[s] * dp[s];
 		ed += tool[s] * (dp[s] - (1 - twt[s]) * (b->gs_b[i] -
 		    a->gs_b[i]) - twt[s] * (b->gs_b[i + 1] - a->gs_b[i + 1]));

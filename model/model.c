@@ -578,10 +578,12 @@ model_energy(const struct model *m, struct model_energy *e)
 	e->me_actuator_work_j = a->gs_e_act_j;
 	e->me_dissipated_j = a->gs_e_diss_j;
 	e->me_stored_j = sa;
+	e->me_held_j = a->gs_e_held_j;
 	if (fr <= 0)
 		return;
 	sb = gel_stored_j(&m->m_gc, b);
 	e->me_actuator_work_j += fr * (b->gs_e_act_j - a->gs_e_act_j);
 	e->me_dissipated_j += fr * (b->gs_e_diss_j - a->gs_e_diss_j);
 	e->me_stored_j += fr * (sb - sa);
+	e->me_held_j += fr * (b->gs_e_held_j - a->gs_e_held_j);
 }

@@ -48,12 +48,14 @@ struct model_sample {
 
 /*
  * Energy bookkeeping since the last model_new_sample() (J).
- * actuator = dissipated + stored, within the tolerance model/README.md states.
+ * actuator + held = dissipated + stored, within the tolerance
+ * model/README.md states.
  */
 struct model_energy {
 	double	me_actuator_work_j;	/* work done by the four actuators */
 	double	me_dissipated_j;	/* friction, cutting, viscous damping */
 	double	me_stored_j;		/* elastic energy now in the gel */
+	double	me_held_j;		/* work of the loads tips held at the crack front keep (tip_hold) */
 };
 
 /*

@@ -413,13 +413,14 @@ struct gel_state {
 	double	 gs_force_n;		/* box reaction on the sensor */
 	double	 gs_m_front;		/* front wall arm */
 	double	 gs_ubox;		/* box travel off the sensor (<= 0) */
-	double	 gs_tool_f[MODEL_NSEG];	/* tip force (cut + indent) on tissue */
+	double	 gs_tool_f[MODEL_NSEG];	/* tip force (cut, held or indent) on tissue */
 	double	 gs_rest_s[MODEL_NSEG];	/* time each segment has rested */
-	double	 gs_tip_n[MODEL_NSEG];	/* cutting load when the tip stopped at the front, N */
+	double	 gs_tip_n[MODEL_NSEG];	/* cutting load of a tip at the front (kept while held), N */
 	double	 gs_tip_r[MODEL_NSEG];	/* e^(-t/tau), t the time it has been held there */
 	double	 gs_e_act_j;		/* actuator work */
 	double	 gs_e_diss_j;		/* dissipated */
 	double	 gs_e_ind_j;		/* stored in the surface indentation */
+	double	 gs_e_held_j;		/* work of the held tip loads on the gel */
 	/* The radial (Y) state at each PIV location (model.c). */
 	double	 gs_ydr[MODEL_PIV_AXIAL];	/* drained fraction */
 	double	 gs_ysp[MODEL_PIV_AXIAL][MODEL_NSEG];	/* opened alone */

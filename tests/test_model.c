@@ -338,7 +338,8 @@ test_model_energy_balance(void **state)
 		assert_true(e.me_actuator_work_j > 1e-3);
 		assert_true(e.me_dissipated_j > 0);
 		assert_true(e.me_stored_j > 0);
-		bal = e.me_actuator_work_j - e.me_dissipated_j - e.me_stored_j;
+		bal = e.me_actuator_work_j + e.me_held_j - e.me_dissipated_j -
+		    e.me_stored_j;
 		/* model/README.md states 1% of the actuator work. */
 		assert_true(fabs(bal) < 0.01 * e.me_actuator_work_j);
 	}
@@ -386,7 +387,8 @@ test_model_energy_retraction(void **state)
 		/* Out of the gel and at rest: the box pushes nothing. */
 		assert_true(fmax < 0.02 * r.tr_peak_n);
 		model_energy(m, &e);
-		bal = e.me_actuator_work_j - e.me_dissipated_j - e.me_stored_j;
+		bal = e.me_actuator_work_j + e.me_held_j - e.me_dissipated_j -
+		    e.me_stored_j;
 		assert_true(fabs(bal) < 0.01 * e.me_actuator_work_j);
 	}
 	model_destroy(m);
@@ -720,8 +722,9 @@ test_model_crack_opening(void **state)
  * segment 0 stops and comes back at once when it moves on: the force
  * while segment 1 moves lacks it, and segment 0's restart rises by more
  * than its share of it within 100 ms.  With 1 the force while segment 1
- * moves is higher by part of that load, the restart rises by less, and
- * the books still balance within 1%.
+ * moves is higher by part of that load, the restart rises by less, the
+ * books still balance within 1%, and the held load's own book (its work
+ * on the gel segment 1 drags) is under 0.1% of the actuators' work.
  */
 static void
 test_model_tip_hold(void **state)
@@ -730,7 +733,7 @@ test_model_tip_hold(void **state)
 	struct model		*m;
 	struct model_energy	 e;
 	static double		 f[26250];
-	double			 mid[2], rise[2], bal, cut;
+	double			 mid[2], rise[2], held[2], bal, cut;
 	int			 i, k, s;
 
 	(void)state;
@@ -754,11 +757,17 @@ test_model_tip_hold(void **state)
 			if (f[k + 100] - f[k] > rise[i])
 				rise[i] = f[k + 100] - f[k];
 		model_energy(m, &e);
-		bal = e.me_actuator_work_j - e.me_dissipated_j - e.me_stored_j;
+		bal = e.me_actuator_work_j + e.me_held_j - e.me_dissipated_j -
+		    e.me_stored_j;
 		assert_true(fabs(bal) < 0.01 * e.me_actuator_work_j);
+		held[i] = e.me_held_j / e.me_actuator_work_j;
 		model_destroy(m);
 	}
 	cut = p.mp_cut_force_n;
+	print_message("the held load's work: %.2g / %.2g of the actuator's\n",
+	    held[0], held[1]);
+	assert_true(held[0] == 0);
+	assert_true(held[1] != 0 && fabs(held[1]) < 1e-3);
 	print_message("segment 1's stroke ends at %.4f N (tip_hold 0) / %.4f "
 	    "N (1); segment 0's restart rises %.4f / %.4f N in 100 ms; "
 	    "cutting %.4f N\n", mid[0], mid[1], rise[0], rise[1], cut);
@@ -897,7 +906,8 @@ test_model_rest_relaxation(void **state)
 			assert_int_equal(model_run(m, 1000, f), 0);
 		lone[i] = f[999];
 		model_energy(m, &e);
-		bal = e.me_actuator_work_j - e.me_dissipated_j - e.me_stored_j;
+		bal = e.me_actuator_work_j + e.me_held_j - e.me_dissipated_j -
+		    e.me_stored_j;
 		assert_true(fabs(bal) < 0.01 * e.me_actuator_work_j);
 		model_destroy(m);
 	}

@@ -574,7 +574,7 @@ calib_print(const struct calib_fig mean[CALIB_NMETH],
  */
 struct calib_free {
 	const char	*cf_name;
-	double		 cf_lo, cf_hi;	/* bounds */
+	double		 cf_lo, cf_hi;	/* bounds (an angle's: its printed range) */
 	int		 cf_deg;	/* an angle in degrees, periodic */
 };
 
@@ -988,9 +988,10 @@ calib_print_params(const struct model_params *p)
 	printf("fitted parameters (paste into model_params_default()):\n");
 	for (i = 0; i < calib_nfree; i++) {
 		calib_param_get(p, calib_free[i].cf_name, &v);
-		printf("  %-16s %-10.5g (range %g-%g)%s\n",
+		printf("  %-16s %-10.5g (range %g-%g%s)%s\n",
 		    calib_free[i].cf_name, v, calib_free[i].cf_lo,
-		    calib_free[i].cf_hi, !calib_free[i].cf_deg &&
+		    calib_free[i].cf_hi, calib_free[i].cf_deg ? ", periodic" :
+		    "", !calib_free[i].cf_deg &&
 		    (v < calib_free[i].cf_lo * 1.02 ||
 		    v > calib_free[i].cf_hi / 1.02) ? "  AT A BOUND" : "");
 	}
