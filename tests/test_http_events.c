@@ -153,6 +153,35 @@ sse_ids(const char *buf, long long *ids, int max)
 	return n;
 }
 
+/*
+ * What a stream looked like where its ids jumped (ids[i] is not ids[i-1]
+ * + 1): the ids around it and the raw bytes between the two events, so a
+ * failure says whether the server sent stale bytes or the feed moved.
+ */
+static void
+sse_print_jump(const struct sse_read *sr, const long long *ids, int n, int i)
+{
+	const char	*p = sr->sr_buf, *a = NULL, *b = NULL;
+	int		 k, j = 0;
+
+	print_message("ids around the jump (%d of %d):", i, n);
+	for (k = i - 4 < 0 ? 0 : i - 4; k < n && k <= i + 4; k++)
+		print_message(" %lld", ids[k]);
+	print_message("\n");
+	for (; (p = strstr(p, "\nid: ")) != NULL; p++, j++) {
+		if (j == i - 1)
+			a = p;
+		if (j == i + 1) {
+			b = p;
+			break;
+		}
+	}
+	if (a != NULL)
+		print_message("events %d and %d as they came: %.*s\n",
+		    i - 1, i, (int)(b != NULL ? b - a : (ptrdiff_t)strlen(a)),
+		    a);
+}
+
 static int
 setup(void **state)
 {
@@ -190,8 +219,11 @@ test_http_events_during_campaign(void **state)
 	assert_non_null(strstr(sr.sr_buf, "\"force_n\":"));
 	n = sse_ids(sr.sr_buf, ids, 4096);
 	assert_true(n >= 20);
-	for (i = 1; i < n; i++)
+	for (i = 1; i < n; i++) {
+		if (ids[i] != ids[i - 1] + 1)
+			sse_print_jump(&sr, ids, n, i);
 		assert_int_equal(ids[i], ids[i - 1] + 1);
+	}
 	free(sr.sr_buf);
 }
 
