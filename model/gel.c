@@ -1115,18 +1115,18 @@ gel_step(const struct gel_const *gc, struct gel_work *w,
 		b->gs_tool_f[s] = tool[s];
 		if (tslice[s] < 0)
 			continue;
+		/* The tissue's motion where the tip's load sits. */
 		i = tslice[s];
+		x = (1 - twt[s]) * (b->gs_b[i] - a->gs_b[i]) + twt[s] *
+		    (b->gs_b[i + 1] - a->gs_b[i + 1]);
 		if (dp[s] == 0) {
 			/* A held tip: its load's work on the moving gel. */
-			b->gs_e_held_j += tool[s] * ((1 - twt[s]) *
-			    (b->gs_b[i] - a->gs_b[i]) + twt[s] *
-			    (b->gs_b[i + 1] - a->gs_b[i + 1]));
+			b->gs_e_held_j += tool[s] * x;
 			continue;
 		}
 		/* Cutting: the work beyond the tissue's own motion is lost. */
 		e_in += tool[s] * dp[s];
-		ed += tool[s] * (dp[s] - (1 - twt[s]) * (b->gs_b[i] -
-		    a->gs_b[i]) - twt[s] * (b->gs_b[i + 1] - a->gs_b[i + 1]));
+		ed += tool[s] * (dp[s] - x);
 	}
 	b->gs_e_act_j += e_in;
 	b->gs_e_diss_j += ed;
