@@ -7,6 +7,7 @@
  * bounded generously (SSE_WAIT_S) so a busy machine does not fail it.
  * resources: dds 43; http 18143
  */
+#include <limits.h>
 #include <poll.h>
 #include <setjmp.h>
 #include <stdarg.h>
@@ -40,12 +41,36 @@ struct sse_read {
 	int	 sr_stopped;	/* ended by sr_stop_fd, not by the server */
 };
 
+/*
+ * The ids of the whole events in a stream, in order (into ids unless it
+ * is NULL); returns how many.  Only events up to the last blank line
+ * count: the client ends a stream at whatever byte its last read ended
+ * on, which can be inside an event -- even inside an id ("id: 3" of
+ * "id: 337", read as 3).
+ */
+static int
+sse_ids(const char *buf, long long *ids, int max)
+{
+	const char	*p, *end = NULL;
+	int		 n = 0;
+
+	for (p = buf; (p = strstr(p, "\n\n")) != NULL; p++)
+		end = p;
+	if (end == NULL)
+		return 0;
+	for (p = buf; (p = strstr(p, "\nid: ")) != NULL && p < end && n < max;
+	    p++, n++)
+		if (ids != NULL)
+			ids[n] = strtoll(p + 5, NULL, 10);
+	return n;
+}
+
 static size_t
 sse_cb(char *ptr, size_t size, size_t nmemb, void *arg)
 {
 	struct sse_read	*sr = arg;
 	size_t		 n = size * nmemb;
-	char		*nb, *p;
+	char		*nb;
 
 	if ((nb = realloc(sr->sr_buf, sr->sr_len + n + 1)) == NULL)
 		return 0;
@@ -53,9 +78,7 @@ sse_cb(char *ptr, size_t size, size_t nmemb, void *arg)
 	sr->sr_len += n;
 	nb[sr->sr_len] = '\0';
 	sr->sr_buf = nb;
-	sr->sr_events = 0;
-	for (p = nb; (p = strstr(p, "\nid: ")) != NULL; p++)
-		sr->sr_events++;
+	sr->sr_events = sse_ids(nb, NULL, INT_MAX);
 	if (sr->sr_ready_fd >= 0 && !sr->sr_said_ready &&
 	    strstr(nb, "event: hello") != NULL) {
 		sr->sr_said_ready = 1;
@@ -141,17 +164,6 @@ sse_get(long long last, int want, long secs, struct sse_read *sr)
 	sse_get_fds(last, want, secs, -1, -1, sr);
 }
 
-/* The ids in a stream, in order. */
-static int
-sse_ids(const char *buf, long long *ids, int max)
-{
-	const char	*p;
-	int		 n = 0;
-
-	for (p = buf; (p = strstr(p, "\nid: ")) != NULL && n < max; p++)
-		ids[n++] = strtoll(p + 5, NULL, 10);
-	return n;
-}
 
 /*
  * What a stream looked like where its ids jumped (ids[i] is not ids[i-1]
