@@ -317,6 +317,19 @@ test_model_convergence_stuck_threshold(void **state)
 	test_converges(&p);
 }
 
+/*
+ * The books balance: actuator + held = dissipated + stored, within the 1%
+ * of the actuator work model/README.md states.
+ */
+static void
+test_assert_balanced(const struct model_energy *e)
+{
+	double	bal = e->me_actuator_work_j + e->me_held_j -
+		    e->me_dissipated_j - e->me_stored_j;
+
+	assert_true(fabs(bal) < 0.01 * e->me_actuator_work_j);
+}
+
 static void
 test_model_energy_balance(void **state)
 {
@@ -327,7 +340,6 @@ test_model_energy_balance(void **state)
 	struct model_energy	e;
 	struct test_run		r;
 	struct model		*m;
-	double			bal;
 	int			i;
 
 	(void)state;
@@ -338,10 +350,7 @@ test_model_energy_balance(void **state)
 		assert_true(e.me_actuator_work_j > 1e-3);
 		assert_true(e.me_dissipated_j > 0);
 		assert_true(e.me_stored_j > 0);
-		bal = e.me_actuator_work_j + e.me_held_j - e.me_dissipated_j -
-		    e.me_stored_j;
-		/* model/README.md states 1% of the actuator work. */
-		assert_true(fabs(bal) < 0.01 * e.me_actuator_work_j);
+		test_assert_balanced(&e);
 	}
 	/* A new sample zeroes the books. */
 	(void)model_new_sample(m, 1, NULL);
@@ -366,7 +375,7 @@ test_model_energy_retraction(void **state)
 	struct model_energy	e;
 	struct test_run		r;
 	struct model		*m;
-	double			f[1000], bal, fmax;
+	double			f[1000], fmax;
 	int			i, s, k;
 
 	(void)state;
@@ -387,9 +396,7 @@ test_model_energy_retraction(void **state)
 		/* Out of the gel and at rest: the box pushes nothing. */
 		assert_true(fmax < 0.02 * r.tr_peak_n);
 		model_energy(m, &e);
-		bal = e.me_actuator_work_j + e.me_held_j - e.me_dissipated_j -
-		    e.me_stored_j;
-		assert_true(fabs(bal) < 0.01 * e.me_actuator_work_j);
+		test_assert_balanced(&e);
 	}
 	model_destroy(m);
 }
@@ -733,7 +740,7 @@ test_model_tip_hold(void **state)
 	struct model		*m;
 	struct model_energy	 e;
 	static double		 f[26250];
-	double			 mid[2], rise[2], held[2], bal, cut;
+	double			 mid[2], rise[2], held[2], cut;
 	int			 i, k, s;
 
 	(void)state;
@@ -757,9 +764,7 @@ test_model_tip_hold(void **state)
 			if (f[k + 100] - f[k] > rise[i])
 				rise[i] = f[k + 100] - f[k];
 		model_energy(m, &e);
-		bal = e.me_actuator_work_j + e.me_held_j - e.me_dissipated_j -
-		    e.me_stored_j;
-		assert_true(fabs(bal) < 0.01 * e.me_actuator_work_j);
+		test_assert_balanced(&e);
 		held[i] = e.me_held_j / e.me_actuator_work_j;
 		model_destroy(m);
 	}
@@ -892,7 +897,7 @@ test_model_rest_relaxation(void **state)
 	struct model_params	 p;
 	struct model		*m;
 	struct model_energy	 e;
-	double			 f[1000], hold[2], lone[2], bal;
+	double			 f[1000], hold[2], lone[2];
 	int			 i, k;
 
 	(void)state;
@@ -906,9 +911,7 @@ test_model_rest_relaxation(void **state)
 			assert_int_equal(model_run(m, 1000, f), 0);
 		lone[i] = f[999];
 		model_energy(m, &e);
-		bal = e.me_actuator_work_j + e.me_held_j - e.me_dissipated_j -
-		    e.me_stored_j;
-		assert_true(fabs(bal) < 0.01 * e.me_actuator_work_j);
+		test_assert_balanced(&e);
 		model_destroy(m);
 	}
 	assert_true(hold[0] > 0.05);
