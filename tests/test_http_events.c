@@ -164,7 +164,6 @@ sse_get(long long last, int want, long secs, struct sse_read *sr)
 	sse_get_fds(last, want, secs, -1, -1, sr);
 }
 
-
 /*
  * What a stream looked like where its ids jumped (ids[i] is not ids[i-1]
  * + 1): the ids around it and the raw bytes between the two events, so a
