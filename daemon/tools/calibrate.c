@@ -106,6 +106,7 @@ struct calib_fig {
 	double	cf_step;		/* largest 100 ms rise near onset / peak */
 	double	cf_hold;		/* force hold end / insertion end */
 	double	cf_drop53;		/* X[5,3] drop in 2 s / drop in the hold */
+	double	cf_drop13;		/* X[1,3]'s, the same */
 	double	cf_knee;		/* largest rise over 3 mm after onset / mean */
 };
 
@@ -273,6 +274,7 @@ calib_shapes(const struct calib_rec *r, size_t win, int64_t onset_ns,
 	fig->cf_rise53 = fig->cf_rise13 = fig->cf_grad = NAN;
 	fig->cf_d53 = fig->cf_d13 = fig->cf_ycomp = fig->cf_yrel = NAN;
 	fig->cf_step = fig->cf_hold = fig->cf_drop53 = fig->cf_knee = NAN;
+	fig->cf_drop13 = NAN;
 	while (i0 < r->cr_nd && r->cr_dt[i0] < r->cr_t0)
 		i0++;
 	ni = i0;
@@ -315,6 +317,9 @@ calib_shapes(const struct calib_rec *r, size_t win, int64_t onset_ns,
 	x0 = r->cr_x[ni];
 	x1 = r->cr_x[r->cr_nd - 1];
 	fig->cf_drop53 = (x0 - r->cr_x[ni + 20]) / fmax(1e-9, x0 - x1);
+	x0 = r->cr_xr[0][ni];
+	x1 = r->cr_xr[0][r->cr_nd - 1];
+	fig->cf_drop13 = (x0 - r->cr_xr[0][ni + 20]) / fmax(1e-9, x0 - x1);
 
 	/* Y[5,3]: the compression level and the hold's relaxation. */
 	m = -INFINITY;
@@ -497,6 +502,7 @@ calib_campaign(const struct model_params *p, int nrep,
 		offsetof(struct calib_fig, cf_hold),
 		offsetof(struct calib_fig, cf_drop53),
 		offsetof(struct calib_fig, cf_knee),
+		offsetof(struct calib_fig, cf_drop13),
 	};
 	size_t			 o;
 
@@ -550,17 +556,18 @@ calib_print(const struct calib_fig mean[CALIB_NMETH],
 		    t->ct_xpl, t->ct_xpl_sd);
 	}
 	printf("shapes: X rise after the tip passed [5,3] / [1,3]; [5,3] peak /"
-	    " max [1..4,3]; deformation s [5,3] / [1,3]; X[5,3] drop in 2 s /"
-	    " in the hold; Y[5,3] compression mm, hold end / insertion end;"
+	    " max [1..4,3]; deformation s [5,3] / [1,3]; X[5,3] / [1,3] drop in"
+	    " 2 s / in the hold; Y[5,3] compression mm, hold end / insertion end;"
 	    " force 100 ms step near onset / peak; force hold end / insertion"
 	    " end; largest force rise over 3 mm after the onset / the mean\n");
 	for (k = 0; k < CALIB_NMETH; k++)
 		printf("  %-16s rise %+.2f / %+.2f  grad %.3f  deform %.1f / "
-		    "%.1f  drop %.2f  Y %.3f / %.3f  step %.4f  hold %.2f  "
+		    "%.1f  drop %.2f / %.2f  Y %.3f / %.3f  step %.4f  hold %.2f  "
 		    "knee %.2f\n",
 		    calib_targets[k].ct_name, mean[k].cf_rise53,
 		    mean[k].cf_rise13, mean[k].cf_grad, mean[k].cf_d53,
-		    mean[k].cf_d13, mean[k].cf_drop53, mean[k].cf_ycomp,
+		    mean[k].cf_d13, mean[k].cf_drop53, mean[k].cf_drop13,
+		    mean[k].cf_ycomp,
 		    mean[k].cf_yrel, mean[k].cf_step, mean[k].cf_hold,
 		    mean[k].cf_knee);
 }
@@ -657,7 +664,7 @@ _Static_assert(sizeof(calib_free_stribeck) / sizeof(calib_free_stribeck[0]) <=
     CALIB_NFREE_MAX && sizeof(calib_free_old) / sizeof(calib_free_old[0]) <=
     CALIB_NFREE_MAX, "the fit's arrays hold CALIB_NFREE_MAX parameters");
 
-#define CALIB_NSHAPE	30
+#define CALIB_NSHAPE	33
 /* Shapes weigh a third of a table cell, unless -w says otherwise. */
 static double			 calib_shape_w = 3.0;
 /* The fit's samples per method: 1 the nominal one, else the mean (-m). */
@@ -774,6 +781,7 @@ calib_residuals(const struct calib_fig mean[CALIB_NMETH], double *r)
 		r[j++] = (mean[k].cf_hold - m) / 0.05 / calib_shape_w;
 		HINGE(0.6 - mean[k].cf_drop53, 0.1);	/* immediate drop */
 		HINGE(mean[k].cf_knee - 1.8, 0.5);	/* no knee */
+		HINGE(0.6 - mean[k].cf_drop13, 0.1);	/* [1,3] drops too */
 	}
 #undef HINGE
 }
@@ -781,7 +789,7 @@ calib_residuals(const struct calib_fig mean[CALIB_NMETH], double *r)
 static const char *calib_shape_name[CALIB_NSHAPE / CALIB_NMETH] = {
 	"rise [5,3]", "rise [1,3]", "gradient", "deform [5,3]>[1,3]",
 	"Y level", "Y relaxes", "onset step", "hold vs mean", "X drop 2 s",
-	"onset knee",
+	"onset knee", "X drop 2 s [1,3]",
 };
 
 /* Residuals of a parameter vector on the nominal sample; NAN-safe. */

@@ -5,7 +5,7 @@
 and slip (the Levenberg-Marquardt fit of `calibrate -s` stalls on them).
 
     model_search.py CALIBRATE START_ARGS_FILE [-S seed ...] [-F w] [-r rounds] [-H sd] [-g] [-R] [-A] [-C]
-                    [-O w] [-P w] [-D w] [-x name ...] [-j workers]
+                    [-O w] [-P w] [-D w] [-K w] [-x name ...] [-j workers]
 
 START_ARGS_FILE holds `-p name=value` words (the starting set).  Each round
 tries every free parameter up and down by its step, two trials at a time
@@ -18,8 +18,9 @@ tests/default_campaign.sh checks (the reductions against direct within
 the direct onset (7 +- 1 s) like a cell; the curve shapes' residuals of
 `calibrate` at a third of their weight.
 -P w weighs the X-rise-after-the-tip-passed residuals (the plateau
-shapes, [5,3] and [1,3]) w times (eighth pass); -D w the X[5,3] drop in
-the hold's first 2 s (fifteenth pass).
+shapes, [5,3] and [1,3]) w times (eighth pass); -D w the X drops in the
+hold's first 2 s (fifteenth pass: [5,3]; eighteenth: [1,3] too).
+-K w weighs every shape residual w times (eighteenth pass).
 -A frees static friction ageing (fresh_hold, age_s; ninth pass), -C the
 torn surface closing onto the dimple's shaft (close0, close_s; fifteenth
 pass).
@@ -67,6 +68,7 @@ MARGIN = 1.03
 ONSET_W = [1.0]	# -O: the weight of the onset-step shape residuals (x the shapes')
 RISE_W = [1.0]	# -P: the weight of the X-rise (plateau) shape residuals
 DROP_W = [1.0]	# -D: the weight of the X-drop (immediate relaxation) residuals
+SHAPE_W = [1.0]	# -K: every shape residual's weight (x a third of a cell's)
 HINGE = [0.75]	# -H: where a cell's heavy penalty starts, in SD
 CELLS = ['peak', 'work', 'X53 peak', 'X53 relax', 'X53 plateau']
 # The paper's values and SDs (Table I / II; r1 peak, work: 5% steps).
@@ -126,12 +128,13 @@ def search_cost(res):
     c += less(val[2][4], val[1][4]) + less(val[1][4], val[0][4])
     c += less(val[1][3], val[0][3]) + less(val[0][3], val[2][3])
     # calibrate's shapes, the same number per method (ten since the tenth
-    # pass); the first two are the rises, the seventh is the onset step.
+    # pass, eleven since the eighteenth); the first two are the rises, the
+    # seventh the onset step, the ninth and eleventh the X drops.
     per = max(1, len(shapes) // 3)
     c += sum(s * s * (ONSET_W[0] if i % per == 6 else
-                      DROP_W[0] if i % per == 8 else
+                      DROP_W[0] if i % per in (8, 10) else
                       RISE_W[0] if i % per < 2 else 1)
-             for i, s in enumerate(shapes)) / 3
+             for i, s in enumerate(shapes)) * SHAPE_W[0] / 3
     return c
 
 
@@ -169,6 +172,8 @@ def main():
             RISE_W[0] = float(sys.argv[i + 1])
         elif sys.argv[i] == '-D':
             DROP_W[0] = float(sys.argv[i + 1])
+        elif sys.argv[i] == '-K':
+            SHAPE_W[0] = float(sys.argv[i + 1])
         elif sys.argv[i] == '-F':
             first_w = float(sys.argv[i + 1])
         elif sys.argv[i] == '-x':
