@@ -5,7 +5,7 @@
 and slip (the Levenberg-Marquardt fit of `calibrate -s` stalls on them).
 
     model_search.py CALIBRATE START_ARGS_FILE [-S seed ...] [-F w] [-r rounds] [-H sd] [-g] [-R] [-A] [-C]
-                    [-O w] [-P w] [-D w] [-K w] [-x name ...] [-j workers]
+                    [-O w] [-P w] [-D w] [-G w] [-K w] [-x name ...] [-j workers]
 
 START_ARGS_FILE holds `-p name=value` words (the starting set).  Each round
 tries every free parameter up and down by its step, two trials at a time
@@ -20,7 +20,8 @@ the direct onset (7 +- 1 s) like a cell; the curve shapes' residuals of
 -P w weighs the X-rise-after-the-tip-passed residuals (the plateau
 shapes, [5,3] and [1,3]) w times (eighth pass); -D w the X drops in the
 hold's first 2 s (fifteenth pass: [5,3]; eighteenth: [1,3] too).
--K w weighs every shape residual w times (eighteenth pass).
+-G w weighs the axial gradient's ([5,3] the largest of row 3), -K w every
+shape residual w times (eighteenth pass).
 -A frees static friction ageing (fresh_hold, age_s; ninth pass), -C the
 torn surface closing onto the dimple's shaft (close0, close_s; fifteenth
 pass).
@@ -68,6 +69,7 @@ MARGIN = 1.03
 ONSET_W = [1.0]	# -O: the weight of the onset-step shape residuals (x the shapes')
 RISE_W = [1.0]	# -P: the weight of the X-rise (plateau) shape residuals
 DROP_W = [1.0]	# -D: the weight of the X-drop (immediate relaxation) residuals
+GRAD_W = [1.0]	# -G: the weight of the [5,3]-largest (axial gradient) residuals
 SHAPE_W = [1.0]	# -K: every shape residual's weight (x a third of a cell's)
 HINGE = [0.75]	# -H: where a cell's heavy penalty starts, in SD
 CELLS = ['peak', 'work', 'X53 peak', 'X53 relax', 'X53 plateau']
@@ -133,6 +135,7 @@ def search_cost(res):
     per = max(1, len(shapes) // 3)
     c += sum(s * s * (ONSET_W[0] if i % per == 6 else
                       DROP_W[0] if i % per in (8, 10) else
+                      GRAD_W[0] if i % per == 2 else
                       RISE_W[0] if i % per < 2 else 1)
              for i, s in enumerate(shapes)) * SHAPE_W[0] / 3
     return c
@@ -172,6 +175,8 @@ def main():
             RISE_W[0] = float(sys.argv[i + 1])
         elif sys.argv[i] == '-D':
             DROP_W[0] = float(sys.argv[i + 1])
+        elif sys.argv[i] == '-G':
+            GRAD_W[0] = float(sys.argv[i + 1])
         elif sys.argv[i] == '-K':
             SHAPE_W[0] = float(sys.argv[i + 1])
         elif sys.argv[i] == '-F':
