@@ -161,6 +161,9 @@ def stepped(k, v, step):
 
 
 def main():
+    if len(sys.argv) < 3 or sys.argv[1] in ('-h', '--help'):
+        sys.stderr.write(__doc__)
+        sys.exit(2)
     cal, start = sys.argv[1], sys.argv[2]
     seeds, rounds, i = [], 12, 3
     pinned, workers, first_w = set(), 2, 1.0
