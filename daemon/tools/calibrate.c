@@ -258,6 +258,17 @@ calib_force_bins(const struct calib_rec *r, int64_t lo_ns, int64_t hi_ns,
 }
 
 /*
+ * A displacement series' drop in the hold's first 2 s (20 samples of
+ * 100 ms after the insertion's end, ni) over its whole drop in the hold
+ * (to the last sample, nd - 1).
+ */
+static double
+calib_drop(const double *x, size_t ni, size_t nd)
+{
+	return (x[ni] - x[ni + 20]) / fmax(1e-9, x[ni] - x[nd - 1]);
+}
+
+/*
  * The shape figures of one trial (the definitions of
  * tests/tools/model_curves.py, on one trial instead of a method's mean).
  */
@@ -267,7 +278,7 @@ calib_shapes(const struct calib_rec *r, size_t win, int64_t onset_ns,
 {
 	static double	xs[CALIB_MAXMS / 50];
 	size_t		i, i0 = 0, ni, k10, k95, kp, a;
-	double		pk[MODEL_PIV_AXIAL], d[MODEL_PIV_AXIAL], m, s, x0, x1;
+	double		pk[MODEL_PIV_AXIAL], d[MODEL_PIV_AXIAL], m, s;
 	double		f0, f1, fa, fb;
 	size_t		n0, n1;
 
@@ -314,12 +325,8 @@ calib_shapes(const struct calib_rec *r, size_t win, int64_t onset_ns,
 	fig->cf_grad = pk[MODEL_PIV_AXIAL - 1] / m;
 	fig->cf_d53 = d[MODEL_PIV_AXIAL - 1];
 	fig->cf_d13 = d[0];
-	x0 = r->cr_x[ni];
-	x1 = r->cr_x[r->cr_nd - 1];
-	fig->cf_drop53 = (x0 - r->cr_x[ni + 20]) / fmax(1e-9, x0 - x1);
-	x0 = r->cr_xr[0][ni];
-	x1 = r->cr_xr[0][r->cr_nd - 1];
-	fig->cf_drop13 = (x0 - r->cr_xr[0][ni + 20]) / fmax(1e-9, x0 - x1);
+	fig->cf_drop53 = calib_drop(r->cr_x, ni, r->cr_nd);
+	fig->cf_drop13 = calib_drop(r->cr_xr[0], ni, r->cr_nd);
 
 	/* Y[5,3]: the compression level and the hold's relaxation. */
 	m = -INFINITY;
