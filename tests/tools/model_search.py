@@ -72,6 +72,10 @@ DROP_W = [1.0]	# -D: the weight of the X-drop (immediate relaxation) residuals
 GRAD_W = [1.0]	# -G: the weight of the [5,3]-largest (axial gradient) residuals
 SHAPE_W = [1.0]	# -K: every shape residual's weight (x a third of a cell's)
 HINGE = [0.75]	# -H: where a cell's heavy penalty starts, in SD
+# calibrate's shape residuals by name, and the weight each takes
+SHAPE_WEIGHT = {'rise [5,3]': RISE_W, 'rise [1,3]': RISE_W,
+                'gradient': GRAD_W, 'onset step': ONSET_W,
+                'X drop 2 s': DROP_W, 'X drop 2 s [1,3]': DROP_W}
 CELLS = ['peak', 'work', 'X53 peak', 'X53 relax', 'X53 plateau']
 # The paper's values and SDs (Table I / II; r1 peak, work: 5% steps).
 PAPER = [[(0.69, 0.04), (25.23, 0.73), (3.68, 0.28), (1.78, 0.13), (3.63, 0.25)],
@@ -100,7 +104,11 @@ def run(cal, fixed, p, seed):
         elif re.search(r' peak [-+]\d.*X53 plateau', line):
             z.append([float(x) for x in re.findall(r'[-+]\d+\.\d+', line)])
         elif 'rise [5,3]' in line and ';' in line:
-            shapes += [float(x) for x in re.findall(r'[-+]\d+\.\d+', line)]
+            # "rise [5,3] -0.01; rise [1,3] -0.03; ...": (name, residual)
+            for part in line[line.index('rise [5,3]'):].split(';'):
+                if part.strip():
+                    name, v = part.strip().rsplit(' ', 1)
+                    shapes.append((name, float(v)))
     if len(z) != 3 or onset is None:
         return None
     return z, shapes, onset
@@ -129,15 +137,9 @@ def search_cost(res):
     c += less(val[2][2], val[1][2]) + less(val[1][2], val[0][2])
     c += less(val[2][4], val[1][4]) + less(val[1][4], val[0][4])
     c += less(val[1][3], val[0][3]) + less(val[0][3], val[2][3])
-    # calibrate's shapes, the same number per method (ten since the tenth
-    # pass, eleven since the eighteenth); the first two are the rises, the
-    # seventh the onset step, the ninth and eleventh the X drops.
-    per = max(1, len(shapes) // 3)
-    c += sum(s * s * (ONSET_W[0] if i % per == 6 else
-                      DROP_W[0] if i % per in (8, 10) else
-                      GRAD_W[0] if i % per == 2 else
-                      RISE_W[0] if i % per < 2 else 1)
-             for i, s in enumerate(shapes)) * SHAPE_W[0] / 3
+    # calibrate's shapes, by the names it prints them with.
+    c += sum(s * s * SHAPE_WEIGHT.get(name, [1.0])[0]
+             for name, s in shapes) * SHAPE_W[0] / 3
     return c
 
 
