@@ -4,7 +4,7 @@
 `calibrate -e`, whose cost has steps where contacts switch between stick
 and slip (the Levenberg-Marquardt fit of `calibrate -s` stalls on them).
 
-    model_search.py CALIBRATE START_ARGS_FILE [-S seed ...] [-F w] [-r rounds] [-H sd] [-g] [-R] [-A] [-C]
+    model_search.py CALIBRATE START_ARGS_FILE [-S seed ...] [-F w] [-T sd] [-r rounds] [-H sd] [-g] [-R] [-A] [-C]
                     [-O w] [-P w] [-D w] [-G w] [-K w] [-x name ...] [-j workers]
 
 START_ARGS_FILE holds `-p name=value` words (the starting set).  Each round
@@ -27,7 +27,10 @@ torn surface closing onto the dimple's shaft (close0, close_s; fifteenth
 pass).
 -F w counts the first -S seed's cost w times in the mean over the seeds
 (eleventh pass: several seeds fit the model's expectation, and the first,
-1, is the samples `make run` records, which issue 14's table is read from).
+1, is the samples `make run` records, which issue 14's table is read from);
+-T sd starts the first seed's heavy penalty at sd instead of -H's (nineteenth
+pass: hold the recorded campaign's cells inside one SD while the other
+seeds' cells weigh as plain squares, with -H 3, say).
 -x holds a parameter at its starting value (sixth pass: g_inf pinned
 above the creep the plateaus fail on); -j 1 runs one trial at a time (one
 heavy process on a shared machine; the default 2).
@@ -114,19 +117,20 @@ def run(cal, fixed, p, seed):
     return z, shapes, onset
 
 
-def search_cost(res):
+def search_cost(res, hinge=None):
     if res is None:
         return 1e9
     z, shapes, onset = res
+    hinge = HINGE[0] if hinge is None else hinge
     # The direct onset, 7 +- 1 s (the paper, III.B), like a cell.
-    c = onset * onset + 40 * max(0, abs(onset) - HINGE[0]) ** 2
+    c = onset * onset + 40 * max(0, abs(onset) - hinge) ** 2
     val = [[PAPER[k][j][0] + z[k][j] * PAPER[k][j][1] for j in range(5)]
            for k in range(3)]
     for k in range(3):
         for j in range(5):
             a = abs(z[k][j]) * (0.5 if k == 2 and j < 2 else 1)
             w = 2 if j < 2 else 1
-            c += w * a * a + 40 * max(0, a - HINGE[0]) ** 2
+            c += w * a * a + 40 * max(0, a - hinge) ** 2
     # tests/default_campaign.sh: reductions within 10 points (margin 2).
     for k, j, paper in ((1, 0, -19), (1, 1, -22), (2, 0, -46), (2, 1, -49)):
         red = 100 * (val[k][j] / val[0][j] - 1)
@@ -168,7 +172,7 @@ def main():
         sys.exit(2)
     cal, start = sys.argv[1], sys.argv[2]
     seeds, rounds, i = [], 12, 3
-    pinned, workers, first_w = set(), 2, 1.0
+    pinned, workers, first_w, first_hinge = set(), 2, 1.0, None
     while i < len(sys.argv):
         if sys.argv[i] == '-S':
             seeds.append(int(sys.argv[i + 1]))
@@ -192,6 +196,8 @@ def main():
             workers = int(sys.argv[i + 1])
         elif sys.argv[i] == '-H':
             HINGE[0] = float(sys.argv[i + 1])
+        elif sys.argv[i] == '-T':
+            first_hinge = float(sys.argv[i + 1])
         elif sys.argv[i] == '-g':
             FREE.update(GRIP)
             i -= 1
@@ -227,8 +233,9 @@ def main():
 
     def cost(q):
         w = [first_w] + [1.0] * (len(seeds) - 1)
-        return sum(wi * search_cost(run(cal, fixed, q, s))
-                   for wi, s in zip(w, seeds)) / sum(w)
+        h = [first_hinge] + [None] * (len(seeds) - 1)
+        return sum(wi * search_cost(run(cal, fixed, q, s), hi)
+                   for wi, hi, s in zip(w, h, seeds)) / sum(w)
 
     best = cost(p)
     print('start cost %.3f' % best, flush=True)
