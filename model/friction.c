@@ -27,39 +27,59 @@ friction_holds(const struct friction_law *fl, double grip, double force_n)
 }
 
 /*
- * The table of friction_pow() for the exponent n: m^n and its slope (times
- * the cell width) at the FRICTION_POW_NM + 1 cell ends of [0.5, 1], and
- * 2^(n e) for every tabulated binary exponent e.
+ * One cell's cubic Hermite through v0, v1 with slopes (times the cell
+ * width) dv0, dv1 at its ends, as the coefficients of 1, s, s^2, s^3.
+ */
+void
+friction_hermite_cell(double c[4], double v0, double dv0, double v1,
+    double dv1)
+{
+	c[0] = v0;
+	c[1] = dv0;
+	c[2] = 3 * (v1 - v0) - 2 * dv0 - dv1;
+	c[3] = 2 * (v0 - v1) + dv0 + dv1;
+}
+
+/*
+ * The table of friction_pow() for the exponent n: the cubic Hermite of
+ * every one of the FRICTION_POW_NM cells of [0.5, 1] through m^n and its
+ * slope (times the cell width) at the cell's ends, and 2^(n e) for every
+ * tabulated binary exponent e.
  */
 void
 friction_pow_init(struct friction_pow *fp, double n)
 {
-	double	h = 0.5 / FRICTION_POW_NM, m;
+	double	h = 0.5 / FRICTION_POW_NM, m0, m1;
 	int	i;
 
 	fp->fp_n = n;
-	for (i = 0; i <= FRICTION_POW_NM; i++) {
-		m = 0.5 + i * h;
-		fp->fp_m[i] = pow(m, n);
-		fp->fp_dm[i] = h * n * pow(m, n - 1);
+	for (i = 0; i < FRICTION_POW_NM; i++) {
+		m0 = 0.5 + i * h;
+		m1 = 0.5 + (i + 1) * h;
+		friction_hermite_cell(fp->fp_c[i], pow(m0, n),
+		    h * n * pow(m0, n - 1), pow(m1, n), h * n * pow(m1, n - 1));
 	}
 	for (i = -FRICTION_POW_E; i <= FRICTION_POW_E; i++)
 		fp->fp_e[i + FRICTION_POW_E] = pow(2.0, n * i);
 }
 
 /*
- * The table of friction_strb(): exp(-x^2) and its slope (times the cell
- * width) at the FRICTION_STRB_N + 1 cell ends of [0, FRICTION_XMAX].
+ * The table of friction_strb(): the cubic Hermite of every one of the
+ * FRICTION_STRB_N cells of [0, FRICTION_XMAX) through exp(-x^2) and its
+ * slope (times the cell width) at the cell's ends.
  */
 void
 friction_strb_init(struct friction_strb *fs)
 {
-	double	h = FRICTION_XMAX / FRICTION_STRB_N, x;
+	double	h = FRICTION_XMAX / FRICTION_STRB_N, x0, x1, e0, e1;
 	int	i;
 
-	for (i = 0; i <= FRICTION_STRB_N; i++) {
-		x = i * h;
-		fs->fs_e[i] = exp(-x * x);
-		fs->fs_de[i] = -2 * x * h * fs->fs_e[i];
+	for (i = 0; i < FRICTION_STRB_N; i++) {
+		x0 = i * h;
+		x1 = (i + 1) * h;
+		e0 = exp(-x0 * x0);
+		e1 = exp(-x1 * x1);
+		friction_hermite_cell(fs->fs_c[i], e0, -2 * x0 * h * e0, e1,
+		    -2 * x1 * h * e1);
 	}
 }

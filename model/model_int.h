@@ -59,26 +59,30 @@ double	rng_lognormal1(struct rng *r, double cv);	/* mean 1, CV cv */
 #define FRICTION_POW_E	64	/* 2^-64 .. 2^64 tabulated */
 struct friction_pow {
 	double	fp_n;
-	double	fp_m[FRICTION_POW_NM + 1];	/* m^n at the cell ends */
-	double	fp_dm[FRICTION_POW_NM + 1];	/* h n m^(n-1) there */
+	/* per cell, the cubic Hermite through m^n and h n m^(n-1) at its
+	 * ends, as its four coefficients in s (friction_hermite()) */
+	double	fp_c[FRICTION_POW_NM][4];
 	double	fp_e[2 * FRICTION_POW_E + 1];	/* 2^(n e), e = -64..64 */
 };
 
 void	friction_pow_init(struct friction_pow *fp, double n);
 
 /*
- * The cubic Hermite on cell i of a table of values v and slopes dv (times
- * the cell width) at the cell ends, at s in [0, 1) across it: the
- * interpolation of friction_pow() and friction_strb().
+ * The cubic Hermite of a table cell at s in [0, 1) across it, from the
+ * cell's four coefficients (friction_hermite_cell(): its values and slopes,
+ * times the cell width, at its ends) in Horner's form: three multiplies
+ * and three adds (the basis-function form took 14 operations, 9% of the
+ * model's instructions).  The interpolation of friction_pow() and
+ * friction_strb().
  */
 static inline double
-friction_hermite(const double *v, const double *dv, int i, double s)
+friction_hermite(const double c[4], double s)
 {
-	double	s2 = s * s, s3 = s2 * s;
-
-	return (2 * s3 - 3 * s2 + 1) * v[i] + (s3 - 2 * s2 + s) * dv[i] +
-	    (3 * s2 - 2 * s3) * v[i + 1] + (s3 - s2) * dv[i + 1];
+	return ((c[3] * s + c[2]) * s + c[1]) * s + c[0];
 }
+
+void	friction_hermite_cell(double c[4], double v0, double dv0, double v1,
+	    double dv1);
 
 /* a^n for a > 0 through the table. */
 static inline double
@@ -100,7 +104,7 @@ friction_pow(const struct friction_pow *fp, double a)
 	if (i >= FRICTION_POW_NM)
 		i = FRICTION_POW_NM - 1;
 	return fp->fp_e[e + FRICTION_POW_E] *
-	    friction_hermite(fp->fp_m, fp->fp_dm, i, t - i);
+	    friction_hermite(fp->fp_c[i], t - i);
 }
 
 /*
@@ -113,8 +117,9 @@ friction_pow(const struct friction_pow *fp, double a)
 #define FRICTION_STRB_N	1024
 
 struct friction_strb {
-	double	fs_e[FRICTION_STRB_N + 1];	/* exp(-x^2) at the cell ends */
-	double	fs_de[FRICTION_STRB_N + 1];	/* its slope x the cell width */
+	/* per cell, the cubic Hermite through exp(-x^2) and its slope (x the
+	 * cell width) at its ends, as four coefficients (friction_hermite()) */
+	double	fs_c[FRICTION_STRB_N][4];
 };
 
 void	friction_strb_init(struct friction_strb *fs);
@@ -148,7 +153,7 @@ friction_strb(const struct friction_law *fl, double x)
 		return exp(-x * x);
 	t = x * (FRICTION_STRB_N / FRICTION_XMAX);
 	i = (int)t;
-	return friction_hermite(fs->fs_e, fs->fs_de, i, t - i);
+	return friction_hermite(fs->fs_c[i], t - i);
 }
 
 /*
