@@ -2,7 +2,8 @@
  * params.c -- the simulator's calibrated default parameters and their
  * range check.  model/README.md lists every value with its unit and source
  * and how the fitted ones were found (tests/tools/model_search.py over
- * daemon/tools/calibrate.c, seeds 1 and 7); `calibrate -e` evaluates them.
+ * daemon/tools/calibrate.c, seeds 1, 7, 2 and 4; three of them set by hand
+ * on tests/model_curves.sh over eleven seeds); `calibrate -e` evaluates them.
  */
 #include <math.h>
 #include <stddef.h>
@@ -18,25 +19,25 @@ model_params_default(struct model_params *p)
 	p->mp_box_len_m = 86.2e-3;
 	p->mp_slice_m = 2.0e-3;
 	p->mp_near_radius_m = 0.00737337;
-	p->mp_wall_radius_m = 0.024;
-	p->mp_bulk_area_m2 = 0.000295404;
+	p->mp_wall_radius_m = 0.0232181;
+	p->mp_bulk_area_m2 = 0.000307652;
 
 	p->mp_shear_mod_pa = 870;
-	p->mp_g_inf = 0.627327;
-	p->mp_relax_time_s = 96.8742;
-	p->mp_circ_coupling = 0.881792;
+	p->mp_g_inf = 0.575;
+	p->mp_relax_time_s = 106.131;
+	p->mp_circ_coupling = 0.758966;
 
 	p->mp_coulomb_pa = 414.476;
 	p->mp_breakaway_pa = 485.59;
 	p->mp_viscous_pa_s_m = 364029;
-	p->mp_stribeck_m_s = 0.00217366;
+	p->mp_stribeck_m_s = 0.00127584;
 	p->mp_stick_band_m_s = 1.0e-5;
 	p->mp_grip_inf = 1;
 	p->mp_grip_time_s = 86.755;
 
-	p->mp_cut_force_n = 0.00515727;
-	p->mp_indent_k_n_m2 = 712.879;
-	p->mp_puncture_n = 0.0154354;
+	p->mp_cut_force_n = 0.00562534;
+	p->mp_indent_k_n_m2 = 784.904;
+	p->mp_puncture_n = 0.0162726;
 
 	p->mp_cv_shear = 0.05;
 	p->mp_cv_relax = 0.05;
@@ -60,21 +61,21 @@ model_params_default(struct model_params *p)
 	p->mp_y_drain = 0.33;
 	p->mp_y_drain_s = 74.9;
 	p->mp_y_split = 0.30;
-	p->mp_weak_inf = 0.224164;
-	p->mp_weak_m = 0.0124137;
-	p->mp_rate_exp = 0.549848;
-	p->mp_piv_azimuth_deg = 348.544;
-	p->mp_static_hold = 2.47829;
-	p->mp_rest_inf = 0.834218;
-	p->mp_rest_s = 4.05017;
+	p->mp_weak_inf = 0.240418;
+	p->mp_weak_m = 0.0125385;
+	p->mp_rate_exp = 0.591192;
+	p->mp_piv_azimuth_deg = 325;
+	p->mp_static_hold = 2.45363;
+	p->mp_rest_inf = 0.832656;
+	p->mp_rest_s = 2.42376;
 	p->mp_cv_fgrad = 0;
 	p->mp_cut_open_m = 3.0e-3;
 	p->mp_cv_entry = 0.13;
 	p->mp_entry_m = 18.5e-3;
-	p->mp_fresh_hold = 0.148911;
-	p->mp_age_s = 5.15445;
-	p->mp_close0 = 0.475606;
-	p->mp_close_s = 37.087;
+	p->mp_fresh_hold = 0.197275;
+	p->mp_age_s = 5.85537;
+	p->mp_close0 = 0.55;
+	p->mp_close_s = 100;
 	p->mp_tip_hold = 1;
 }
 

@@ -27,9 +27,6 @@ grep -q "<polyline" "$T/curves.svg" || fail "empty plot"
 echo "model curves: ok (plot: $T/curves.svg)"
 exit 0
 # The known failures (one line each, read by the sed above):
-known: drop_r4_53
-known: drop_r4_13
-known: drop_r1_13
 known: onset_step_r4
 known: hold_similar
 known: corr_d
