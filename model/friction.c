@@ -49,15 +49,20 @@ friction_hermite_cell(double c[4], double v0, double dv0, double v1,
 void
 friction_pow_init(struct friction_pow *fp, double n)
 {
-	double	h = 0.5 / FRICTION_POW_NM, m0, m1;
+	double	h = 0.5 / FRICTION_POW_NM, m, v0, dv0, v1, dv1;
 	int	i;
 
 	fp->fp_n = n;
+	v0 = pow(0.5, n);
+	dv0 = h * n * pow(0.5, n - 1);
 	for (i = 0; i < FRICTION_POW_NM; i++) {
-		m0 = 0.5 + i * h;
-		m1 = 0.5 + (i + 1) * h;
-		friction_hermite_cell(fp->fp_c[i], pow(m0, n),
-		    h * n * pow(m0, n - 1), pow(m1, n), h * n * pow(m1, n - 1));
+		/* each cell end once: a cell starts where the last one ended */
+		m = 0.5 + (i + 1) * h;
+		v1 = pow(m, n);
+		dv1 = h * n * pow(m, n - 1);
+		friction_hermite_cell(fp->fp_c[i], v0, dv0, v1, dv1);
+		v0 = v1;
+		dv0 = dv1;
 	}
 	for (i = -FRICTION_POW_E; i <= FRICTION_POW_E; i++)
 		fp->fp_e[i + FRICTION_POW_E] = pow(2.0, n * i);
@@ -71,15 +76,18 @@ friction_pow_init(struct friction_pow *fp, double n)
 void
 friction_strb_init(struct friction_strb *fs)
 {
-	double	h = FRICTION_XMAX / FRICTION_STRB_N, x0, x1, e0, e1;
+	double	h = FRICTION_XMAX / FRICTION_STRB_N, x, e0, de0, e1, de1;
 	int	i;
 
+	e0 = 1;		/* exp(-0^2) */
+	de0 = 0;
 	for (i = 0; i < FRICTION_STRB_N; i++) {
-		x0 = i * h;
-		x1 = (i + 1) * h;
-		e0 = exp(-x0 * x0);
-		e1 = exp(-x1 * x1);
-		friction_hermite_cell(fs->fs_c[i], e0, -2 * x0 * h * e0, e1,
-		    -2 * x1 * h * e1);
+		/* each cell end once: a cell starts where the last one ended */
+		x = (i + 1) * h;
+		e1 = exp(-x * x);
+		de1 = -2 * x * h * e1;
+		friction_hermite_cell(fs->fs_c[i], e0, de0, e1, de1);
+		e0 = e1;
+		de0 = de1;
 	}
 }
