@@ -744,6 +744,20 @@ calib_from_params(const struct model_params *p, double *u)
 	}
 }
 
+/*
+ * A plateau's residual: the X rise after the tip passed (a fraction) on a
+ * scale of 0.5, plus a hinge from 8% on a scale of 2%, so that a fit sees
+ * the check's 10% limit (tests/tools/model_curves.py) before it reaches it.
+ */
+static double
+calib_rise_res(double rise)
+{
+	double	a = fabs(rise) - 0.08;
+
+	return (rise / 0.50 + (a > 0 ? copysign(a / 0.02, rise) : 0)) /
+	    calib_shape_w;
+}
+
 /* Weighted residuals of the mean figures: (model - paper) / SD. */
 static void
 calib_residuals(const struct calib_fig mean[CALIB_NMETH], double *r)
@@ -775,8 +789,8 @@ calib_residuals(const struct calib_fig mean[CALIB_NMETH], double *r)
 		double	m = (mean[0].cf_hold + mean[1].cf_hold +
 		    mean[2].cf_hold) / 3;
 
-		r[j++] = mean[k].cf_rise53 / 0.50 / calib_shape_w;	/* plateau */
-		r[j++] = mean[k].cf_rise13 / 0.50 / calib_shape_w;
+		r[j++] = calib_rise_res(mean[k].cf_rise53);	/* plateau */
+		r[j++] = calib_rise_res(mean[k].cf_rise13);
 		HINGE(1.02 - mean[k].cf_grad, 0.05);	/* [5,3] largest */
 		HINGE(mean[k].cf_d13 - mean[k].cf_d53 + 1, 10.0);
 		if (k == 0)				/* Y either side of 1.5 */
