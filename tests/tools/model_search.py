@@ -5,7 +5,7 @@
 and slip (the Levenberg-Marquardt fit of `calibrate -s` stalls on them).
 
     model_search.py CALIBRATE START_ARGS_FILE [-S seed ...] [-F w] [-T sd] [-r rounds] [-H sd] [-g] [-R] [-A] [-C]
-                    [-O w] [-P w] [-D w] [-G w] [-K w] [-x name ...] [-j workers]
+                    [-O w] [-P w] [-D w] [-G w] [-K w] [-N w] [-W w] [-B] [-x name ...] [-j workers]
 
 START_ARGS_FILE holds `-p name=value` words (the starting set).  Each round
 tries every free parameter up and down by its step, two trials at a time
@@ -21,7 +21,11 @@ the direct onset (7 +- 1 s) like a cell; the curve shapes' residuals of
 shapes, [5,3] and [1,3]) w times (eighth pass); -D w the X drops in the
 hold's first 2 s (fifteenth pass: [5,3]; eighteenth: [1,3] too).
 -G w weighs the axial gradient's ([5,3] the largest of row 3), -K w every
-shape residual w times (eighteenth pass).
+shape residual w times (eighteenth pass), -N w the onset knee's (the
+largest force rise over 3 mm after the onset against the mean; twentieth
+pass), -W w the hold ratios' (each method's hold end / insertion end
+against their mean; twentieth pass); -B frees the re-stick speed
+(`stick_band_m_s`).
 -A frees static friction ageing (fresh_hold, age_s; ninth pass), -C the
 torn surface closing onto the dimple's shaft (close0, close_s; fifteenth
 pass).
@@ -63,6 +67,8 @@ FREE = {
 GRIP = {'grip_inf': (0.5, 1.0), 'grip_time_s': (5, 300)}
 # -R: a resting segment's interface relaxing (rest_inf, rest_s) freed too
 REST = {'rest_inf': (0.3, 1.0), 'rest_s': (1, 60)}
+# -B: the re-stick speed (a contact sticks when its slip falls below it)
+BAND = {'stick_band_m_s': (2e-6, 2e-3)}
 # -A: static friction ageing (a just-stuck contact's threshold, its time)
 AGE = {'fresh_hold': (0.02, 1.0), 'age_s': (0.5, 60)}
 # -C: the torn surface closing onto the dimple's shaft (close0, close_s;
@@ -74,11 +80,14 @@ RISE_W = [1.0]	# -P: the weight of the X-rise (plateau) shape residuals
 DROP_W = [1.0]	# -D: the weight of the X-drop (immediate relaxation) residuals
 GRAD_W = [1.0]	# -G: the weight of the [5,3]-largest (axial gradient) residuals
 SHAPE_W = [1.0]	# -K: every shape residual's weight (x a third of a cell's)
+KNEE_W = [1.0]	# -N: the weight of the onset-knee (steady rise) residuals
+HOLD_W = [1.0]	# -W: the weight of the hold-ratio (similar relaxation) residuals
 HINGE = [0.75]	# -H: where a cell's heavy penalty starts, in SD
 # calibrate's shape residuals by name, and the weight each takes
 SHAPE_WEIGHT = {'rise [5,3]': RISE_W, 'rise [1,3]': RISE_W,
                 'gradient': GRAD_W, 'onset step': ONSET_W,
-                'X drop 2 s': DROP_W, 'X drop 2 s [1,3]': DROP_W}
+                'X drop 2 s': DROP_W, 'X drop 2 s [1,3]': DROP_W,
+                'onset knee': KNEE_W, 'hold vs mean': HOLD_W}
 CELLS = ['peak', 'work', 'X53 peak', 'X53 relax', 'X53 plateau']
 # The paper's values and SDs (Table I / II; r1 peak, work: 5% steps).
 PAPER = [[(0.69, 0.04), (25.23, 0.73), (3.68, 0.28), (1.78, 0.13), (3.63, 0.25)],
@@ -188,6 +197,13 @@ def main():
             GRAD_W[0] = float(sys.argv[i + 1])
         elif sys.argv[i] == '-K':
             SHAPE_W[0] = float(sys.argv[i + 1])
+        elif sys.argv[i] == '-N':
+            KNEE_W[0] = float(sys.argv[i + 1])
+        elif sys.argv[i] == '-W':
+            HOLD_W[0] = float(sys.argv[i + 1])
+        elif sys.argv[i] == '-B':
+            FREE.update(BAND)
+            i -= 1
         elif sys.argv[i] == '-F':
             first_w = float(sys.argv[i + 1])
         elif sys.argv[i] == '-x':
@@ -227,6 +243,10 @@ def main():
         else:
             fixed += ['-p', w]
     p['static_ratio'] /= p['coulomb_pa']
+    for k in sorted(set(FREE) - set(p) - pinned):
+        sys.stderr.write('model_search: %s is not in %s: held at the '
+                         'model\'s default (give it a value to free it)\n'
+                         % (k, start))
     for k in p:
         p[k] = clamp(k, p[k])
     step = {k: 0.08 for k in p}
