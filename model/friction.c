@@ -30,7 +30,7 @@ friction_holds(const struct friction_law *fl, double grip, double force_n)
  * One cell's cubic Hermite through v0, v1 with slopes (times the cell
  * width) dv0, dv1 at its ends, as the coefficients of 1, s, s^2, s^3.
  */
-void
+static void
 friction_hermite_cell(double c[4], double v0, double dv0, double v1,
     double dv1)
 {

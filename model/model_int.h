@@ -69,10 +69,10 @@ void	friction_pow_init(struct friction_pow *fp, double n);
 
 /*
  * The cubic Hermite of a table cell at s in [0, 1) across it, from the
- * cell's four coefficients (friction_hermite_cell(): its values and slopes,
- * times the cell width, at its ends) in Horner's form: three multiplies
- * and three adds (the basis-function form took 14 operations, 9% of the
- * model's instructions).  The interpolation of friction_pow() and
+ * cell's four coefficients (friction.c's friction_hermite_cell(): its
+ * values and slopes, times the cell width, at its ends) in Horner's form:
+ * three multiplies and three adds (the basis-function form took 14
+ * operations, 9% of the model's instructions).  The interpolation of friction_pow() and
  * friction_strb().
  */
 static inline double
@@ -80,9 +80,6 @@ friction_hermite(const double c[4], double s)
 {
 	return ((c[3] * s + c[2]) * s + c[1]) * s + c[0];
 }
-
-void	friction_hermite_cell(double c[4], double v0, double dv0, double v1,
-	    double dv1);
 
 /* a^n for a > 0 through the table. */
 static inline double
