@@ -4,7 +4,8 @@
  *
  *   calibrate          fit (weighted least squares over the table cells,
  *                      the onset and the paper's curve shapes), print the
- *                      fitted set, the table, the shapes and every residual;
+ *                      fitted set, the table, the shapes, the hold's
+ *                      compliance and every residual;
  *                      the defaults' structure (a Stribeck law, run-in,
  *                      resting interfaces that relax, model/README.md);
  *                      -s says the same (it was the option for it)
@@ -105,6 +106,8 @@ struct calib_fig {
 	double	cf_yrel;		/* Y[5,3] hold end / insertion end */
 	double	cf_step;		/* largest 100 ms rise near onset / peak */
 	double	cf_hold;		/* force hold end / insertion end */
+	double	cf_hold_n;		/* force at the hold's end, N */
+	double	cf_xper;		/* X[5,3] relax / cf_hold_n, mm/N */
 	double	cf_drop53;		/* X[5,3] drop in 2 s / drop in the hold */
 	double	cf_drop13;		/* X[1,3]'s, the same */
 	double	cf_knee;		/* largest rise over 3 mm after onset / mean */
@@ -285,7 +288,7 @@ calib_shapes(const struct calib_rec *r, size_t win, int64_t onset_ns,
 	fig->cf_rise53 = fig->cf_rise13 = fig->cf_grad = NAN;
 	fig->cf_d53 = fig->cf_d13 = fig->cf_ycomp = fig->cf_yrel = NAN;
 	fig->cf_step = fig->cf_hold = fig->cf_drop53 = fig->cf_knee = NAN;
-	fig->cf_drop13 = NAN;
+	fig->cf_drop13 = fig->cf_hold_n = NAN;
 	while (i0 < r->cr_nd && r->cr_dt[i0] < r->cr_t0)
 		i0++;
 	ni = i0;
@@ -396,6 +399,7 @@ calib_shapes(const struct calib_rec *r, size_t win, int64_t onset_ns,
 	fa = n0 ? f0 / (double)n0 : NAN;
 	fb = n1 ? f1 / (double)n1 : NAN;
 	fig->cf_hold = fb / fa;
+	fig->cf_hold_n = fb;
 }
 
 /* One trial on sample index, driven as the simulator node drives it. */
@@ -478,6 +482,7 @@ calib_trial(struct model *m, const struct plan_spec *ps, uint32_t index,
 	calib_shapes(r, ps->ps_method == PLAN_DIRECT ? 10 :
 	    (ps->ps_speed_mm_s > 2 ? 50 : 200), ar.ar_deform_end_ns,
 	    ar.ar_peak_force_n, fig);
+	fig->cf_xper = fig->cf_xrel / fig->cf_hold_n;
 	return 0;
 }
 
@@ -510,6 +515,7 @@ calib_campaign(const struct model_params *p, int nrep,
 		offsetof(struct calib_fig, cf_drop53),
 		offsetof(struct calib_fig, cf_knee),
 		offsetof(struct calib_fig, cf_drop13),
+		offsetof(struct calib_fig, cf_xper),
 	};
 	size_t			 o;
 
@@ -536,6 +542,46 @@ done:
 	model_destroy(m);
 	calib_rec_free(&r);
 	return rc;
+}
+
+/*
+ * The hold's compliance (twenty-first pass, model/README.md): X[5,3]'s
+ * relaxation displacement per newton the sensor reads at the hold's end.
+ * With H the hold ratio, P the end force (the tables: the peak) and X
+ * the relax displacement,
+ * C_1mm / C_direct = (X_1mm / X_d) (H_d P_d) / (H_1mm P_1mm).  The hold
+ * ratios within CALIB_HOLD_SPREAD of each other (model_curves'
+ * hold_similar) put H_1mm <= H_d + CALIB_HOLD_SPREAD, so with Table I/II's
+ * cells a model's 1 mm/s hold must be at least `need` times as compliant
+ * as its direct hold: at the tables' means, and at the corners of their
+ * one-SD boxes (the 1 mm/s peak, which has no SD, within
+ * CALIB_R1_PEAK_TOL) that favour it most.  H_d is the model's own.
+ */
+#define CALIB_HOLD_SPREAD	0.15
+#define CALIB_R1_PEAK_TOL	0.10
+
+static void
+calib_print_compliance(const struct calib_fig mean[CALIB_NMETH])
+{
+	const struct calib_target	*d = &calib_targets[0];
+	const struct calib_target	*r = &calib_targets[CALIB_NMETH - 1];
+	double				 h = mean[0].cf_hold;
+	double				 q = h / (h + CALIB_HOLD_SPREAD);
+	double				 need_mean, need_edge;
+
+	need_mean = d->ct_peak * r->ct_xrel /
+	    (r->ct_peak * d->ct_xrel) * q;
+	need_edge = (d->ct_peak - d->ct_peak_sd) *
+	    (r->ct_xrel - r->ct_xrel_sd) / (r->ct_peak *
+	    (1 + CALIB_R1_PEAK_TOL) * (d->ct_xrel + d->ct_xrel_sd)) * q;
+	printf("hold compliance: X53 relax / force at the hold's end, mm/N: "
+	    "%s %.2f, %s %.2f, %s %.2f; %s / %s %.2f (similar holds need "
+	    ">= %.2f at the tables' means, >= %.2f at their one-SD edges)\n",
+	    calib_targets[0].ct_name, mean[0].cf_xper,
+	    calib_targets[1].ct_name, mean[1].cf_xper,
+	    r->ct_name, mean[CALIB_NMETH - 1].cf_xper, r->ct_name, d->ct_name,
+	    mean[CALIB_NMETH - 1].cf_xper / mean[0].cf_xper, need_mean,
+	    need_edge);
 }
 
 static void
@@ -577,6 +623,7 @@ calib_print(const struct calib_fig mean[CALIB_NMETH],
 		    mean[k].cf_ycomp,
 		    mean[k].cf_yrel, mean[k].cf_step, mean[k].cf_hold,
 		    mean[k].cf_knee);
+	calib_print_compliance(mean);
 }
 
 
