@@ -72,8 +72,8 @@ void	friction_pow_init(struct friction_pow *fp, double n);
  * cell's four coefficients (friction.c's friction_hermite_cell(): its
  * values and slopes, times the cell width, at its ends) in Horner's form:
  * three multiplies and three adds (the basis-function form took 14
- * operations, 9% of the model's instructions).  The interpolation of friction_pow() and
- * friction_strb().
+ * operations, 9% of the model's instructions).  The interpolation of
+ * friction_pow() and friction_strb().
  */
 static inline double
 friction_hermite(const double c[4], double s)

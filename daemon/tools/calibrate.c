@@ -577,7 +577,7 @@ calib_print_compliance(const struct calib_fig mean[CALIB_NMETH])
 	printf("hold compliance: X53 relax / force at the hold's end, mm/N: "
 	    "%s %.2f, %s %.2f, %s %.2f; %s / %s %.2f (similar holds need "
 	    ">= %.2f at the tables' means, >= %.2f at their one-SD edges)\n",
-	    calib_targets[0].ct_name, mean[0].cf_xper,
+	    d->ct_name, mean[0].cf_xper,
 	    calib_targets[1].ct_name, mean[1].cf_xper,
 	    r->ct_name, mean[CALIB_NMETH - 1].cf_xper, r->ct_name, d->ct_name,
 	    mean[CALIB_NMETH - 1].cf_xper / mean[0].cf_xper, need_mean,
