@@ -545,7 +545,7 @@ done:
 }
 
 /*
- * The hold's compliance (twenty-first pass, model/README.md): X[5,3]'s
+ * The hold's compliance (model/PASSES.md, Twenty-first pass): X[5,3]'s
  * relaxation displacement per newton the sensor reads at the hold's end.
  * With H the hold ratio, P the end force (the tables: the peak) and X
  * the relax displacement,
