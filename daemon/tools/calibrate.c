@@ -14,6 +14,9 @@
  *   calibrate -e       evaluate the defaults: the campaign's table vs the
  *                      paper (quick)
  *   calibrate -t       time one direct trial (speed figure)
+ *   calibrate -d m     print a trial's series of method m (0 direct,
+ *                      1 reciprocal 4 mm/s, 2 reciprocal 1 mm/s)
+ *   -n n               evaluate n samples per method (1..6, default 6)
  *   -m n               fit the mean of n samples per method, with their
  *                      spread (default: the one nominal sample, no spread)
  *   -w w               the shapes' weight divisor (default 3: a third of
