@@ -342,6 +342,36 @@ api POST "/campaigns/$(campaign_id)/resume" >/dev/null
 finishes 6
 intact
 
+# --- a database locked when the next campaign loads: the load is tried again ---
+# The first load (the rig just seen) fails "database is locked"; once the
+# lock is gone a campaign submitted runs.  Before, the failed load was never
+# asked again: idle until restarted, a submitted campaign never ran.
+scenario locked_load
+start_daemon
+mkfifo "$T/locked_load/fifo"
+sqlite3 "$DB" <"$T/locked_load/fifo" >"$T/locked_load/lock.out" 2>&1 &
+locker=$!; pids="$pids $locker"
+exec 9>"$T/locked_load/fifo"
+printf '.timeout 20000\nBEGIN EXCLUSIVE;\nSELECT 42;\n' >&9
+_end=$(( $(date +%s) + 30 ))
+until grep -q 42 "$T/locked_load/lock.out"; do
+	[ "$(date +%s)" -gt $_end ] && fail "the test's lock was not taken in 30 s"
+	sleep $POLL
+done
+start_sim SIM --seed 10 --pace 5 9>&-	# not a writer of the fifo: sqlite3 sees its end
+_end=$(( $(date +%s) + 60 ))
+until grep -q "load the next campaign: database is locked" "$T/probed.log"; do
+	[ "$(date +%s)" -gt $_end ] && fail "no failed load while the database was locked"
+	sleep $POLL
+done
+printf 'COMMIT;\n.quit\n' >&9
+exec 9>&-
+wait "$locker" || true
+api POST /campaigns "$SHORT" >/dev/null
+[ "$CODE" = 201 ] || fail "submit after the lock: $CODE"
+finishes 2
+intact
+
 # --- a lock-step rig stalled while idle comes back by itself ------------------
 # (grant.c (5)): its liveliness lapses while no trial runs; with nothing
 # to write it would stay "lost", every trial faulted and every resume refused.

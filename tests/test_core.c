@@ -4,6 +4,7 @@
  * campaign tables against an expectation written here from the diagrams
  * in core.h, and drives whole trials by events, reading the effects.
  */
+#include <math.h>
 #include <setjmp.h>
 #include <stdarg.h>
 #include <stddef.h>
@@ -912,6 +913,208 @@ test_abort_withdraws_sample(void **state)
 	tc_free(c);
 }
 
+/*
+ * Into the insertion: a campaign of one trial (reciprocal when recip),
+ * tared; tc_advance()'s rig completes moves at once, so it may be holding.
+ */
+static void
+tc_inserting(struct core *c, struct tc_rig *r, int recip)
+{
+	struct core_campaign_ev	ev;
+
+	memset(&ev, 0, sizeof(ev));
+	ev.ce_id = 7;
+	campaign_spec_default(&ev.ce_spec);
+	ev.ce_spec.cs_nmethods = 1;
+	ev.ce_spec.cs_repeats = 1;
+	ev.ce_spec.cs_depth_mm = 20;
+	ev.ce_spec.cs_hold_s = 10;
+	if (recip)
+		ev.ce_spec.cs_methods[0] = ev.ce_spec.cs_methods[1];
+	else
+		ev.ce_spec.cs_methods[0].cm_speed_mm_s = 5;
+	ev.ce_status = VOCAB_CAMPAIGN_RUNNING;
+	c->co_loading = 1;
+	core_on_campaign(c, &ev);
+	tc_sample(c, 0, "s1", 0);
+	tc_advance(c, r, CORE_TARE_NS + 300000000);
+	assert_true(c->co_trial.tr_state == CORE_T_INSERT ||
+	    c->co_trial.tr_state == CORE_T_HOLD);
+	assert_int_equal(c->co_camp.cp_state, CORE_C_RUNNING);
+}
+
+/* The trial ended faulted; the next turn pauses the campaign for why. */
+static void
+tc_faulted(struct core *c, struct tc_rig *r, const char *why)
+{
+	assert_true(tc_has(c, CORE_FX_TRIAL_FINISH, "faulted"));
+	tc_report(c, r, r->t_ns);
+	assert_int_equal(c->co_camp.cp_state, CORE_C_PAUSED);
+	assert_non_null(strstr(c->co_camp.cp_reason, why));
+}
+
+/* A position that is not a number: unknown, so inside; the trial faults. */
+static void
+test_nan_position(void **state)
+{
+	struct core		*c = tc_new();
+	struct tc_rig		 r = { 0 };
+	struct core_state_ev	 st;
+	char			 d[256];
+
+	(void)state;
+	c->co_rig_hardware = 1;
+	memset(&st, 0, sizeof(st));
+	st.te_pos_mm[1] = NAN;
+	core_on_state(c, &st);
+	assert_int_equal(tc_confirm(c, "N1", 0, d, sizeof(d)), CORE_R_CONFLICT);
+	assert_non_null(strstr(d, "not at the surface"));
+	st.te_pos_mm[1] = 0;
+	core_on_state(c, &st);
+	assert_int_equal(tc_confirm(c, "N1", 0, d, sizeof(d)), CORE_R_ACCEPTED);
+	tc_free(c);
+
+	c = tc_new();
+	tc_inserting(c, &r, 0);
+	memset(&st, 0, sizeof(st));
+	st.te_t_ns = r.t_ns + 1000000;
+	memcpy(st.te_pos_mm, r.pos, sizeof(st.te_pos_mm));
+	st.te_vel_mm_s[2] = NAN;
+	core_on_state(c, &st);
+	tc_faulted(c, &r, "is not known");
+	tc_free(c);
+}
+
+/* Force samples whose numbers came before are still read by the interlock. */
+static void
+test_duplicate_force(void **state)
+{
+	struct core	*c = tc_new();
+	struct tc_rig	 r = { 0 };
+	int		 k;
+
+	(void)state;
+	tc_inserting(c, &r, 0);
+	/* the rig's counter restarts: numbers seen before, 9 N */
+	for (k = 0; k < 5; k++)
+		core_on_force(c, (uint64_t)k, r.t_ns + (k + 1) * 1000000, 9.0,
+		    0, 1);
+	assert_true(c->co_latched);
+	assert_int_equal(core_state(c), VOCAB_STATE_SAFETY_STOP);
+	tc_free(c);
+
+	/* a long run of them at a low force: nothing recordable, a fault */
+	c = tc_new();
+	memset(&r, 0, sizeof(r));
+	tc_inserting(c, &r, 0);
+	for (k = 0; k < CORE_DUP_RUN - 1; k++)
+		core_on_force(c, (uint64_t)k, r.t_ns + (k + 1) * 1000000, 0.1,
+		    0, 1);
+	assert_int_equal(c->co_camp.cp_state, CORE_C_RUNNING);
+	core_on_force(c, 0, r.t_ns + (k + 1) * 1000000, 0.1, 0, 1);
+	tc_faulted(c, &r, "seen before");
+	tc_free(c);
+}
+
+/*
+ * A segment that reads -0.02 mm at rest (within the surface's tolerance):
+ * the first stroke does not count as leading by more than a stroke.
+ */
+static void
+test_lead_from_surface(void **state)
+{
+	struct core		*c = tc_new();
+	struct tc_rig		 r = { 0 };
+
+	(void)state;
+	r.pos[1] = -0.02;
+	core_on_state(c, &(struct core_state_ev){ .te_pos_mm = { 0, -0.02,
+	    0, 0 } });
+	core_effects_clear(c);
+	tc_inserting(c, &r, 1);		/* no interlock fault on the way */
+	assert_true(r.pos[0] > 4.9);		/* the strokes ran */
+	tc_free(c);
+}
+
+/* Rig time that goes back: said once; a second or more faults the trial. */
+static void
+test_state_time_backwards(void **state)
+{
+	struct core		*c = tc_new();
+	struct tc_rig		 r = { 0 };
+	struct core_state_ev	 st;
+
+	(void)state;
+	tc_inserting(c, &r, 0);
+	memset(&st, 0, sizeof(st));
+	memcpy(st.te_pos_mm, r.pos, sizeof(st.te_pos_mm));
+	memcpy(st.te_completed, r.done, sizeof(st.te_completed));
+	st.te_t_ns = r.t_ns - 150000000;		/* 150 ms back */
+	core_on_state(c, &st);
+	assert_true(tc_has(c, CORE_FX_EVENT, "time_backwards"));
+	assert_int_equal(c->co_camp.cp_state, CORE_C_RUNNING);
+	core_effects_clear(c);
+	st.te_t_ns = r.t_ns - 2000000000;		/* 2 s back */
+	core_on_state(c, &st);
+	assert_false(tc_has(c, CORE_FX_EVENT, "time_backwards"));  /* once */
+	tc_faulted(c, &r, "went back");
+	tc_free(c);
+}
+
+/* A rig slower than the 10 mm/s retraction: it retracts at its top speed. */
+static void
+test_slow_rig(void **state)
+{
+	struct core_limits	 lim = { 88.2, 10.0, 5.0 };
+	struct campaign_spec	 cs;
+	struct core		*c;
+	char			 why[160];
+
+	(void)state;
+	campaign_spec_default(&cs);
+	assert_int_equal(core_plan_fits(&lim, &cs, why, sizeof(why)), 0);
+	lim.cl_speed_mm_s = 3.0;		/* below the 4 mm/s strokes */
+	assert_int_equal(core_plan_fits(&lim, &cs, why, sizeof(why)), -1);
+	assert_non_null(strstr(why, "4.0 mm/s is above the rig's 3.0"));
+	c = tc_new();
+	assert_true(core_retract_mm_s(c) == CORE_RETRACT_MM_S);
+	assert_true(core_retract_budget_ns(c) == CORE_RETRACT_BUDGET_NS);
+	c->co_limits.cl_speed_mm_s = 5.0;
+	assert_true(core_retract_mm_s(c) == 5.0);
+	assert_true(core_retract_budget_ns(c) == 2 * CORE_RETRACT_BUDGET_NS);
+	tc_free(c);
+}
+
+/* A load the database refused is asked again a second (monotonic) on. */
+static void
+test_load_retried(void **state)
+{
+	struct core	*c = tc_new();
+	struct tc_rig	 r = { 0 };
+	char		 why[200], act[200];
+
+	(void)state;
+	tc_report(c, &r, 0);		/* the first turn asks for a campaign */
+	assert_true(c->co_loading);
+	core_on_store_failed(c, "database x.db: load the next campaign: "
+	    "database is locked");
+	assert_false(c->co_loading);
+	core_effects_clear(c);
+	core_reason(c, why, sizeof(why), act, sizeof(act));
+	assert_non_null(strstr(why, "database is locked"));
+	assert_non_null(strstr(act, "tried again"));
+	r.t_ns = 500000000;
+	tc_report(c, &r, r.t_ns);
+	assert_int_equal(tc_count(c, CORE_FX_LOAD_CAMPAIGN), 0);
+	r.t_ns = 1000000000;
+	tc_report(c, &r, r.t_ns);
+	assert_int_equal(tc_count(c, CORE_FX_LOAD_CAMPAIGN), 1);
+	core_on_campaign(c, NULL);		/* it answered: nothing queued */
+	core_reason(c, why, sizeof(why), act, sizeof(act));
+	assert_string_equal(why, "no campaign queued");
+	tc_free(c);
+}
+
 int
 main(void)
 {
@@ -932,6 +1135,12 @@ main(void)
 		cmocka_unit_test(test_force_never_back),
 		cmocka_unit_test(test_abort_withdraws_sample),
 		cmocka_unit_test(test_force_wait_skips_stall),
+		cmocka_unit_test(test_nan_position),
+		cmocka_unit_test(test_duplicate_force),
+		cmocka_unit_test(test_lead_from_surface),
+		cmocka_unit_test(test_state_time_backwards),
+		cmocka_unit_test(test_slow_rig),
+		cmocka_unit_test(test_load_retried),
 	};
 
 	return cmocka_run_group_tests(tests, NULL, NULL);

@@ -217,8 +217,9 @@ core_inside(const struct core *c, int *seg)
 {
 	int	s;
 
+	/* A position that is not a number is not known: inside. */
 	for (s = 0; s < CORE_NSEG; s++)
-		if (fabs(c->co_pos_mm[s]) > VOCAB_SURFACE_MM) {
+		if (!(fabs(c->co_pos_mm[s]) <= VOCAB_SURFACE_MM)) {
 			*seg = s;
 			return 1;
 		}
@@ -300,7 +301,7 @@ core_guard_surface(struct core *c)
 		return 1;
 	}
 	if (!done && c->co_complete_ns - c->co_retract_t0_ns >
-	    CORE_RETRACT_BUDGET_NS && c->co_retract_failed[0] == '\0') {
+	    core_retract_budget_ns(c) && c->co_retract_failed[0] == '\0') {
 		snprintf(why, sizeof(why), "the rig cannot retract: segment %d "
 		    "still at %.2f mm %.0f s after CMD_RETRACT", seg,
 		    c->co_pos_mm[seg], (double)(c->co_complete_ns -
@@ -367,6 +368,8 @@ core_on_rig_seen(struct core *c, int64_t t_ns, int hardware)
 	c->co_rig_seen = 1;
 	c->co_rig_hardware = hardware;
 	c->co_complete_ns = t_ns;
+	c->co_state_max_ns = t_ns;	/* a new incarnation's clock */
+	c->co_back_told = 0;
 	if (c->co_rig_alive == 0)
 		c->co_rig_alive = 1;
 }
@@ -433,6 +436,63 @@ core_on_status(struct core *c, const struct core_status_ev *ev)
 void
 core_on_state(struct core *c, const struct core_state_ev *ev)
 {
+	char	why[200];
+	int	s;
+
+	/*
+	 * Rig time that goes back (contract R20): the daemon's time only
+	 * moves forward, so every budget and the hold stop until the rig's
+	 * clock is past where it was.  Said once a rig incarnation (a bad
+	 * clock would say it at every state); far back, the trial faults.
+	 */
+	if (c->co_state_seen && ev->te_t_ns < c->co_state_max_ns) {
+		int64_t	back = c->co_state_max_ns - ev->te_t_ns;
+
+		snprintf(why, sizeof(why), "rig time went back %.3f s: a state "
+		    "at %.3f s after one at %.3f s (contract R20; or the rig "
+		    "restarted)", (double)back * 1e-9, (double)ev->te_t_ns *
+		    1e-9, (double)c->co_state_max_ns * 1e-9);
+		if (!c->co_back_told) {
+			c->co_back_told = 1;
+			core_log(c, 1, "rig: %s", why);
+			core_event(c, c->co_complete_ns,
+			    VOCAB_EV_TIME_BACKWARDS, why);
+		}
+		if (back >= CORE_BACK_FAULT_NS && core_trial_active(c) &&
+		    c->co_trial.tr_state != CORE_T_LOADING)
+			core_trial_fault(c, c->co_complete_ns, why);
+	} else
+		c->co_state_max_ns = ev->te_t_ns;
+
+	/*
+	 * A position or speed that is not a number (a failed encoder): where
+	 * the probe is is not known.  The segment counts as inside (nothing
+	 * starts, a sample is refused, the probe is retracted), a running
+	 * trial faults, and nothing of the state is recorded.
+	 */
+	for (s = 0; s < CORE_NSEG; s++)
+		if (!isfinite(ev->te_pos_mm[s]) ||
+		    !isfinite(ev->te_vel_mm_s[s]))
+			break;
+	if (s < CORE_NSEG) {
+		snprintf(why, sizeof(why), "the rig reported segment %d at "
+		    "%g mm, %g mm/s: where the probe is is not known", s,
+		    ev->te_pos_mm[s], ev->te_vel_mm_s[s]);
+		if (!c->co_pos_unknown)
+			core_log(c, 1, "rig: %s", why);
+		c->co_pos_unknown = 1;
+		for (s = 0; s < CORE_NSEG; s++)
+			c->co_pos_mm[s] = isfinite(ev->te_pos_mm[s]) ?
+			    ev->te_pos_mm[s] : NAN;
+		c->co_state_seen = 1;
+		if (core_trial_active(c) &&
+		    c->co_trial.tr_state != CORE_T_LOADING)
+			core_trial_fault(c, c->co_complete_ns, why);
+		return;
+	}
+	if (c->co_pos_unknown)
+		core_log(c, 0, "rig: every segment's position is known again");
+	c->co_pos_unknown = 0;
 	memcpy(c->co_pos_mm, ev->te_pos_mm, sizeof(c->co_pos_mm));
 	memcpy(c->co_done_id, ev->te_completed, sizeof(c->co_done_id));
 	c->co_state_seen = 1;
@@ -551,6 +611,16 @@ core_on_store_failed(struct core *c, const char *why)
 
 	core_log(c, 1, "%s; motion stopped", why);
 	snprintf(c->co_error, sizeof(c->co_error), "%s", why);
+	/*
+	 * A load that failed (the database locked, say) answered nothing:
+	 * ask again a second on (the host's time: the database is the
+	 * host's, and an idle lock-step rig's clock stands still), or at the
+	 * next submission, or no campaign ever runs.
+	 */
+	if (c->co_loading) {
+		c->co_loading = 0;
+		c->co_load_retry_ns = c->co_mono_ns + CORE_LOAD_RETRY_NS;
+	}
 	(void)core_rig_plain(c, CORE_FX_STOP_ALL);
 	if (core_trial_active(c))
 		core_trial_fault(c, c->co_complete_ns, why);
@@ -668,6 +738,8 @@ core_on_campaign(struct core *c, const struct core_campaign_ev *ev)
 	int			 i;
 
 	c->co_loading = 0;
+	if (c->co_camp.cp_id == 0)
+		c->co_error[0] = '\0';	/* the database answered a load */
 	if (ev == NULL) {
 		c->co_queue_empty = 1;
 		return;
@@ -707,6 +779,7 @@ void
 core_on_wake(struct core *c)
 {
 	c->co_queue_empty = 0;
+	c->co_load_retry_ns = 0;	/* a submission: ask now */
 	if (c->co_camp.cp_id == 0 && !core_trial_active(c))
 		core_step(c);
 }
@@ -862,7 +935,7 @@ cmd_sample(struct core *c, const struct core_cmd *cmd, char *d, size_t dl)
 		return CORE_R_SAMPLE_USED;
 	}
 	for (s = 0; s < CORE_NSEG; s++)
-		if (fabs(c->co_pos_mm[s]) > VOCAB_SURFACE_MM) {
+		if (!(fabs(c->co_pos_mm[s]) <= VOCAB_SURFACE_MM)) {
 			snprintf(d, dl, "the probe is not at the surface (segment "
 			    "%d at %.2f mm): retract it first", s,
 			    c->co_pos_mm[s]);
@@ -964,11 +1037,11 @@ core_plan_fits(const struct core_limits *lim, const struct campaign_spec *cs,
 			    ps.ps_stroke_mm, lim->cl_lead_mm);
 			return -1;
 		}
-		if (lim->cl_speed_mm_s > 0 && fmax(ps.ps_speed_mm_s,
-		    CORE_RETRACT_MM_S) > lim->cl_speed_mm_s + 1e-9) {
-			snprintf(why, len, "method %d: speed %.1f mm/s (or the "
-			    "%.0f mm/s retraction) is above the rig's %.1f "
-			    "mm/s", m + 1, ps.ps_speed_mm_s, CORE_RETRACT_MM_S,
+		/* (the retraction runs at the rig's top speed if lower) */
+		if (lim->cl_speed_mm_s > 0 && ps.ps_speed_mm_s >
+		    lim->cl_speed_mm_s + 1e-9) {
+			snprintf(why, len, "method %d: speed %.1f mm/s is above "
+			    "the rig's %.1f mm/s", m + 1, ps.ps_speed_mm_s,
 			    lim->cl_speed_mm_s);
 			return -1;
 		}
@@ -1093,7 +1166,13 @@ core_reason(const struct core *c, char *r, size_t rl, char *a, size_t al)
 		}
 		snprintf(r, rl, "%s", c->co_error[0] ? c->co_error :
 		    "no campaign queued");
-		snprintf(a, al, "submit a campaign (probectl campaign submit)");
+		if (c->co_error[0] != '\0' && !c->co_queue_empty)
+			snprintf(a, al, "the next campaign's load is tried "
+			    "again every second: free the database (another "
+			    "process holding a write lock?)");
+		else
+			snprintf(a, al, "submit a campaign (probectl campaign "
+			    "submit)");
 		break;
 	default:
 		break;
@@ -1133,13 +1212,34 @@ core_may_run_ahead(const struct core *c, int64_t horizon_ns)
 
 /* Rig seconds one trial of method m takes: tare, insert, hold, retract. */
 static double
-core_trial_s(const struct campaign_spec *cs, int m)
+core_trial_s(const struct core *c, const struct campaign_spec *cs, int m)
 {
 	struct plan_spec	ps;
 
 	campaign_plan(cs, m, &ps);
 	return (double)CORE_TARE_NS * 1e-9 + plan_duration_s(&ps) +
-	    cs->cs_hold_s + cs->cs_depth_mm / CORE_RETRACT_MM_S;
+	    cs->cs_hold_s + cs->cs_depth_mm / core_retract_mm_s(c);
+}
+
+/*
+ * The speed a trial retracts at (contract, CMD_RETRACT): 10 mm/s, or the
+ * rig's top speed if lower.  core_retract_budget_ns() is the rig time
+ * CMD_RETRACT may take from the deepest travel at it (20 s at 10 mm/s,
+ * longer in proportion at a slower one).
+ */
+double
+core_retract_mm_s(const struct core *c)
+{
+	double	lim = c->co_limits.cl_speed_mm_s;
+
+	return lim > 0 && lim < CORE_RETRACT_MM_S ? lim : CORE_RETRACT_MM_S;
+}
+
+int64_t
+core_retract_budget_ns(const struct core *c)
+{
+	return (int64_t)((double)CORE_RETRACT_BUDGET_NS * CORE_RETRACT_MM_S /
+	    core_retract_mm_s(c));
 }
 
 void
@@ -1159,10 +1259,10 @@ core_eta(const struct core *c, double *eta_s, double *trial_frac)
 		if (active && t->tr_method_idx == m)
 			n--;
 		if (n > 0)
-			left += n * core_trial_s(&cp->cp_spec, m);
+			left += n * core_trial_s(c, &cp->cp_spec, m);
 	}
 	if (active) {
-		dur = core_trial_s(&cp->cp_spec, t->tr_method_idx);
+		dur = core_trial_s(c, &cp->cp_spec, t->tr_method_idx);
 		el = t->tr_state > CORE_T_LOADING ? (double)(c->co_complete_ns -
 		    t->tr_t_start_ns) * 1e-9 : 0;
 		if (el > dur)

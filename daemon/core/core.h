@@ -47,8 +47,11 @@
 #define CORE_TARE_MAX_N		1.0		/* a plausible baseline at rest */
 #define CORE_AT_TARGET_MM	0.05		/* a move reached its target */
 #define CORE_NAN_RUN		10		/* non-finite readings in a row: blind */
+#define CORE_DUP_RUN		100		/* duplicates in a row: the counter went back */
 #define CORE_STATE_NS		INT64_C(100000000)	/* states recorded at 10 Hz */
 #define CORE_PREFLIGHT_RETRY_NS	INT64_C(1000000000)	/* monotonic */
+#define CORE_LOAD_RETRY_NS	INT64_C(1000000000)	/* monotonic: a failed load again */
+#define CORE_BACK_FAULT_NS	INT64_C(1000000000)	/* a state this far back faults the trial */
 #define CORE_FORCE_WAIT_NS	INT64_C(10000000000)	/* monotonic: a confirmed sample waits for force */
 /*
  * A trial's last data from a hardware rig: a batch written up to 1 s after
@@ -389,6 +392,8 @@ struct core_trial {
 	char			 tr_preflight[160];	/* what the check found */
 	int64_t			 tr_preflight_mono_ns;
 	int			 tr_nan_run;
+	int			 tr_dup_run;		/* duplicates in a row */
+	double			 tr_retract_mm_s;	/* its retraction's speed */
 	uint64_t		 tr_state_done[CORE_NSEG];
 	int64_t			 tr_state_rec_ns;
 	struct interlock	 tr_il;
@@ -438,6 +443,9 @@ struct core {
 	double			 co_pos_mm[CORE_NSEG];
 	uint64_t		 co_done_id[CORE_NSEG];	/* completed, per segment */
 	int			 co_state_seen;		/* a state of this rig came */
+	int			 co_pos_unknown;	/* the last state had a NaN */
+	int64_t			 co_state_max_ns;	/* the newest state's rig time */
+	int			 co_back_told;		/* a state went back: said */
 	struct core_limits	 co_limits;		/* as the rig states them */
 	/* the probe left inside by a stop: retracted before anything else */
 	uint64_t		 co_retract_cmd;	/* outstanding CMD_RETRACT */
@@ -475,6 +483,7 @@ struct core {
 	char			 co_pending_props[1024];
 	int			 co_queue_empty;	/* no unfinished campaign */
 	int			 co_loading;		/* LOAD_CAMPAIGN is out */
+	int64_t			 co_load_retry_ns;	/* a failed load: not before (monotonic) */
 	int			 co_stalled;		/* the daemon stalled: no verdicts */
 	int			 co_failed;		/* a campaign did not complete */
 	struct core_campaign	 co_camp;

@@ -411,7 +411,8 @@ ca_next(struct core *c, enum core_camp_state to)
 static enum core_camp_state
 ca_want(struct core *c, enum core_camp_state to)
 {
-	if (!c->co_loading && !c->co_queue_empty) {
+	if (!c->co_loading && !c->co_queue_empty &&
+	    c->co_mono_ns >= c->co_load_retry_ns) {
 		c->co_loading = 1;
 		(void)core_fx_add(c, CORE_FX_LOAD_CAMPAIGN);
 	}

@@ -33,6 +33,8 @@ void	core_trial_free(struct core_trial *t);	/* and frees it */
 int	core_trial_fsm(struct core *c, enum core_trial_event ev, int64_t t_ns);
 int	core_trial_start(struct core *c, int seq);
 void	core_trial_fault(struct core *c, int64_t t_ns, const char *reason);
+double	core_retract_mm_s(const struct core *c);
+int64_t	core_retract_budget_ns(const struct core *c);
 void	core_trial_flush(struct core *c);
 void	core_trial_tick(struct core *c, int advanced);
 int	core_trial_may_run_ahead(const struct core *c, int64_t horizon_ns);

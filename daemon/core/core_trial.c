@@ -209,7 +209,7 @@ trial_move_completed(const struct core_trial *t, int i, const uint64_t done[4],
 			return 0;
 	for (s = 0; s < PLAN_NSEG; s++)
 		if ((mv.pm_seg == PLAN_ALL || mv.pm_seg == s) &&
-		    fabs(pos_mm[s] - mv.pm_target_mm) > CORE_AT_TARGET_MM) {
+		    !(fabs(pos_mm[s] - mv.pm_target_mm) <= CORE_AT_TARGET_MM)) {
 			*short_seg = s;
 			return -1;
 		}
@@ -229,6 +229,24 @@ trial_move_s(const struct core_trial *t, int i)
 }
 
 /*
+ * The commanded positions the interlock checks a trial's moves against,
+ * from the measured ones (never from stale setpoints): a segment at the
+ * surface (within its tolerance either side) is at the plan's start, 0,
+ * so that a reading of -0.02 mm does not make the first stroke lead by
+ * more than a stroke.  A position not known stays so (NaN: refused).
+ */
+static void
+trial_cmd_from_measured(struct core *c)
+{
+	struct core_trial	*t = &c->co_trial;
+	int			 s;
+
+	for (s = 0; s < CORE_NSEG; s++)
+		t->tr_cmd_mm[s] = fabs(c->co_pos_mm[s]) <= VOCAB_SURFACE_MM ?
+		    0 : c->co_pos_mm[s];
+}
+
+/*
  * Queue moves up to the look-ahead, see (3): at least CORE_LOOKAHEAD
  * ahead of the running one, and as many as CORE_AHEAD_S of rig time
  * needs, so that the rig never waits for its next move between two of
@@ -245,6 +263,8 @@ trial_send_moves(struct core *c)
 	int			 s, i;
 
 	want_s = c->co_rig_hardware ? CORE_AHEAD_S : CORE_AHEAD_LOCKSTEP_S;
+	if (t->tr_sent == 0)
+		trial_cmd_from_measured(c);	/* where the insertion starts */
 	for (i = t->tr_done; i < t->tr_sent; i++)
 		ahead_s += trial_move_s(t, i);
 	while (t->tr_sent < t->tr_nmoves &&
@@ -417,7 +437,8 @@ act_retract(struct core *c, int64_t t_ns)
 	t->tr_t_retract_ns = t_ns;
 	trial_phase(c, VOCAB_PHASE_RETRACT, t_ns);
 	/* Outward, from wherever the segments are: always allowed. */
-	t->tr_retract_cmd = core_rig_move(c, PLAN_ALL, 0.0, CORE_RETRACT_MM_S,
+	t->tr_retract_mm_s = core_retract_mm_s(c);
+	t->tr_retract_cmd = core_rig_move(c, PLAN_ALL, 0.0, t->tr_retract_mm_s,
 	    0);
 	for (s = 0; s < CORE_NSEG; s++)
 		t->tr_cmd_mm[s] = 0;
@@ -752,8 +773,7 @@ core_trial_start(struct core *c, int seq)
 	t->tr_method_idx = row->ctr_method_idx;
 	campaign_plan(&cp->cp_spec, row->ctr_method_idx, &t->tr_plan);
 	t->tr_hold_s = cp->cp_spec.cs_hold_s;
-	/* Never from stale setpoints: start from the measured positions. */
-	memcpy(t->tr_cmd_mm, c->co_pos_mm, sizeof(t->tr_cmd_mm));
+	trial_cmd_from_measured(c);
 	t->tr_il.il_force_limit_n = c->co_cfg.cf_force_limit_n;
 	t->tr_il.il_depth_mm = t->tr_plan.ps_depth_mm;
 	t->tr_il.il_stroke_mm = t->tr_plan.ps_method == PLAN_RECIPROCAL ?
@@ -934,6 +954,20 @@ trial_end_data(struct core *c, int64_t t_ns, unsigned int need)
 	return 1;
 }
 
+/* The force interlock on one tared reading: over the limit, a safety stop. */
+static void
+trial_force_limit(struct core *c, double tared, int64_t t_ns)
+{
+	struct core_trial	*t = &c->co_trial;
+
+	if (!interlock_over_force(&t->tr_il, tared))
+		return;
+	snprintf(t->tr_reason, sizeof(t->tr_reason), "force %.3f N above the "
+	    "%.3f N limit at %.3f s", tared, t->tr_il.il_force_limit_n,
+	    (double)t_ns * 1e-9);
+	(void)core_trial_fsm(c, CORE_TE_SAFETY, t_ns);
+}
+
 void
 core_on_force(struct core *c, uint64_t seq, int64_t t_ns, double force_n,
     int64_t rx_ns, int64_t src)
@@ -954,9 +988,29 @@ core_on_force(struct core *c, uint64_t seq, int64_t t_ns, double force_n,
 	k = interlock_classify(first, t->tr_last_seq, t->tr_last_t_ns, seq,
 	    t_ns, force_n);
 	if (k == INTERLOCK_S_DUPLICATE) {
+		/*
+		 * Not recorded (its number came before), but the force is
+		 * read all the same: a counter that restarted must not blind
+		 * the interlock.  A long run of them is a counter that went
+		 * back, and nothing of the trial would be recorded: a fault.
+		 */
 		trial_note(c, k, seq, t_ns, force_n);
+		if ((t->tr_state == CORE_T_INSERT || t->tr_state ==
+		    CORE_T_HOLD) && t_ns > t->tr_t_insert_ns)
+			trial_force_limit(c, force_n - t->tr_tare_n_value, t_ns);
+		if (++t->tr_dup_run == CORE_DUP_RUN &&
+		    t->tr_state != CORE_T_DONE) {
+			char	why[160];
+
+			snprintf(why, sizeof(why), "force samples: %d in a "
+			    "row with sequence numbers seen before (the rig's "
+			    "counter went back?): none can be recorded",
+			    CORE_DUP_RUN);
+			core_trial_fault(c, t_ns, why);
+		}
 		return;
 	}
+	t->tr_dup_run = 0;
 	if (k == INTERLOCK_S_GAP) {
 		trial_note(c, k, seq, t_ns, force_n);
 		trial_add_gap(t, t->tr_last_seq + 1, seq - 1);
@@ -1021,13 +1075,7 @@ core_on_force(struct core *c, uint64_t seq, int64_t t_ns, double force_n,
 	    t_ns > t->tr_t_insert_ns) {
 		tared = force_n - t->tr_tare_n_value;
 		(void)series_add(&t->tr_force, t_ns, tared);
-		if (interlock_over_force(&t->tr_il, tared)) {
-			snprintf(t->tr_reason, sizeof(t->tr_reason),
-			    "force %.3f N above the %.3f N limit at %.3f s",
-			    tared, t->tr_il.il_force_limit_n, (double)t_ns *
-			    1e-9);
-			(void)core_trial_fsm(c, CORE_TE_SAFETY, t_ns);
-		}
+		trial_force_limit(c, tared, t_ns);
 	}
 }
 
@@ -1132,7 +1180,7 @@ core_trial_on_state(struct core *c, const struct core_state_ev *ev)
 		for (s = 0; s < CORE_NSEG; s++) {
 			if (ev->te_completed[s] < t->tr_retract_cmd)
 				all = 0;
-			if (fabs(pos_mm[s]) > VOCAB_SURFACE_MM)
+			if (!(fabs(pos_mm[s]) <= VOCAB_SURFACE_MM))
 				out = 0;
 		}
 		if (all && out)
@@ -1223,7 +1271,8 @@ trial_move_budget_ns(const struct core_trial *t)
 
 	if (t->tr_state == CORE_T_RETRACT) {
 		d = t->tr_plan.ps_depth_mm + INTERLOCK_MARGIN_MM;
-		return (int64_t)(1.5e9 * d / CORE_RETRACT_MM_S) + 1000000000;
+		return (int64_t)(1.5e9 * d / (t->tr_retract_mm_s > 0 ?
+		    t->tr_retract_mm_s : CORE_RETRACT_MM_S)) + 1000000000;
 	}
 	if (plan_move(&t->tr_plan, t->tr_done, &mv) == -1)
 		return INT64_MAX / 2;
@@ -1261,7 +1310,7 @@ core_trial_preflight(const struct core *c, char *why, size_t whylen)
 		    c->co_cfg.cf_min_free_mb);
 	else {
 		for (s = 0; s < CORE_NSEG; s++)
-			if (fabs(c->co_pos_mm[s]) > VOCAB_SURFACE_MM) {
+			if (!(fabs(c->co_pos_mm[s]) <= VOCAB_SURFACE_MM)) {
 				snprintf(why, whylen, "probe not at the surface: "
 				    "segment %d at %.2f mm", s, c->co_pos_mm[s]);
 				return -1;

@@ -29,8 +29,14 @@ interlock_move_ok(const struct interlock *il, const double cmd_mm[4], int seg,
 		snprintf(why, whylen, "no segment %d", seg);
 		return -1;
 	}
-	for (s = 0; s < 4; s++)
+	for (s = 0; s < 4; s++) {
 		pos[s] = seg == -1 || seg == s ? target_mm : cmd_mm[s];
+		if (!isfinite(pos[s])) {
+			snprintf(why, whylen, "segment %d's position is not "
+			    "known (%g mm)", s, pos[s]);
+			return -1;
+		}
+	}
 	if (il->il_stroke_mm > 0) {
 		lo = hi = pos[0];
 		for (s = 1; s < 4; s++) {
