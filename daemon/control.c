@@ -335,7 +335,7 @@ control_sample_doc(struct probed *pd, const char *doc, struct core_cmd *cc,
 	json_t		*root = NULL, *v;
 	const char	*k, *const *p;
 	char		*props = NULL, status[16];
-	int		 rc = -1;
+	int		 i, rc = -1;
 
 	if (doc == NULL ||
 	    (root = json_loads(doc, JSON_REJECT_DUPLICATES, &je)) == NULL ||
@@ -378,6 +378,23 @@ control_sample_doc(struct probed *pd, const char *doc, struct core_cmd *cc,
 	snprintf(cc->cc_sample_props, sizeof(cc->cc_sample_props), "%s", props);
 	cc->cc_sample_known = store_sample_exists(pd->pd_store, cc->cc_sample_id,
 	    status) != 0;
+	/*
+	 * Nor one confirmed for a rig of the lab, or in its trial, and not
+	 * yet in the store (a sample is recorded when its trial starts).
+	 */
+	for (i = 0; !cc->cc_sample_known && i < pd->pd_nrigs; i++) {
+		const struct core	*co = pd->pd_rigs[i].pr_core;
+
+		if (strcmp(co->co_pending_sample, cc->cc_sample_id) == 0 ||
+		    (core_trial_active(co) && strcmp(co->co_trial.tr_sample_id,
+		    cc->cc_sample_id) == 0)) {
+			control_reply(r, 409, "sample_used", "sample %s is "
+			    "confirmed for rig %s already (or in its trial): a "
+			    "sample is never used twice", cc->cc_sample_id,
+			    lab_rig_name(&pd->pd_rigs[i]));
+			goto done;
+		}
+	}
 	rc = 0;
 done:
 	free(props);

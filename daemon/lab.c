@@ -95,7 +95,8 @@ lab_close_rig(struct probed_rig *pr)
 {
 	simnode_close(pr->pr_sim);
 	rig_close(pr->pr_rig);
-	core_free(pr->pr_core);
+	if (pr->pr_core != NULL)
+		core_free(pr->pr_core);
 	free(pr->pr_core);
 	free(pr->pr_link.lk_trial_ids);
 	timeline_close(pr->pr_timeline);
@@ -122,7 +123,15 @@ lab_discover(struct probed *pd, int64_t mono_ns)
 		snprintf(pd->pd_cfg.pc_rig_ids[pd->pd_nrigs],
 		    sizeof(pd->pd_cfg.pc_rig_ids[0]), "%.32s", ids[k]);
 		if (lab_open_rig(pd, ids[k]) == -1) {
-			log_warnx("lab: cannot open rig \"%s\"", ids[k]);
+			/* Not half a rig: the loop would use its NULL link. */
+			struct probed_rig *pr = &pd->pd_rigs[--pd->pd_nrigs];
+
+			log_warnx("lab: cannot open rig \"%s\" (tried again "
+			    "at the next scan)", ids[k]);
+			if (atomic_load(&pd->pd_wake) == pr->pr_rig)
+				atomic_store(&pd->pd_wake, NULL);
+			lab_close_rig(pr);
+			memset(pr, 0, sizeof(*pr));
 			continue;
 		}
 		status_set_rigs(&pd->pd_status, pd->pd_nrigs);

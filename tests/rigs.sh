@@ -6,7 +6,8 @@
 # kill -9 of the daemon, the rig's watchdog -- ends with the probe at the
 # surface before the next trial; a sample confirmed with the probe inside
 # is refused; a SIGSTOP of the daemon is recorded as the daemon's stall; a
-# stalled rig comes back; two rigs with one id are refused.
+# stalled rig comes back; two rigs with one id are refused; in a lab a
+# sample confirmed for one rig is refused for another.
 # resources: dds 181; http 18641
 set -eu
 . "$(dirname "$0")/lib.sh"
@@ -132,4 +133,24 @@ echo "== two rigs with one id"
 start_sim SIM2 --hardware-like --seed 22
 wait_status 30 'two rigs publish as'
 kill "$SIM2"
+
+echo "== a lab: one sample id is confirmed for one rig only"
+# (a sample is stored when its trial starts; until then the id is only
+# pending on its rig, and another rig must not take it too)
+kill -TERM "$DAEMON"; wait "$DAEMON" 2>/dev/null || true
+start_sim SLA --hardware-like --rig la --seed 31
+start_sim SLB --hardware-like --rig lb --seed 32
+start_daemon_any --rig la,lb
+_end=$(( $(date +%s) + 60 ))
+until [ "$(curl -s "http://127.0.0.1:$PORT/rigs" | grep -o '"kind":"hardware"' | wc -l)" = 2 ]; do
+	[ "$(date +%s)" -gt $_end ] && fail "the two rigs were not seen in 60 s"
+	sleep $POLL
+done
+api POST "/samples?rig=la" "{\"id\":\"L-$$-1\"}" > "$T/la.out"
+case $CODE in 201|202) ;; *) fail "rig la: $CODE $(cat "$T/la.out")" ;; esac
+api POST "/samples?rig=lb" "{\"id\":\"L-$$-1\"}" > "$T/lb.out"
+[ "$CODE" = 409 ] && grep -q sample_used "$T/lb.out" ||
+	fail "the same sample confirmed for a second rig: $CODE $(cat "$T/lb.out")"
+api POST "/samples?rig=lb" "{\"id\":\"L-$$-2\"}" > "$T/lb.out"
+case $CODE in 201|202) ;; *) fail "rig lb, a new sample: $CODE $(cat "$T/lb.out")" ;; esac
 echo "rigs: ok"
