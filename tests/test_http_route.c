@@ -2,7 +2,9 @@
  * test_http_route.c -- the pure request-line checks of daemon/http/http_route.c
  * that issue 12 added: http_target_ok() (no control byte in a raw target,
  * raw or percent-encoded) and http_query_unknown() (an argument the route
- * does not take).  Table-driven; each case has an id.
+ * does not take).  Table-driven; each case has an id.  And the JSON
+ * string writer of http_reply.c: escapes, bytes that are not UTF-8, what
+ * does not fit (refused, or cut with "..." for a display text).
  */
 #include <setjmp.h>
 #include <stdarg.h>
@@ -69,12 +71,51 @@ test_http_route_query_unknown(void **state)
 	assert_null(http_query_unknown(&hq, "limit,offset"));	/* query-1.6: last in list */
 }
 
+static void
+test_http_json_quote(void **state)
+{
+	static const struct {
+		const char	*id, *in, *out;
+	} c[] = {
+		{ "json-1.1", "a\"b\\c\x01", "\"a\\\"b\\\\c\\u0001\"" },
+		{ "json-1.2", "caf\xc3\xa9", "\"caf\xc3\xa9\"" },	/* UTF-8 kept */
+		{ "json-1.3", "x\xffy", "\"x\\ufffdy\"" },		/* not UTF-8 */
+		{ "json-1.4", "\xc0\xaf", "\"\\ufffd\\ufffd\"" },	/* overlong */
+		{ "json-1.5", "\xed\xa0\x80", "\"\\ufffd\\ufffd\\ufffd\"" }, /* surrogate */
+		{ "json-1.6", "\xe2\x82", "\"\\ufffd\\ufffd\"" },	/* cut short */
+	};
+	char	buf[64], big[420], in[200];
+	size_t	i;
+	int	n;
+
+	(void)state;
+	for (i = 0; i < sizeof(c) / sizeof(c[0]); i++) {
+		n = http_json_str(buf, sizeof(buf), c[i].in);
+		if (n != (int)strlen(c[i].out) || strcmp(buf, c[i].out) != 0)
+			fail_msg("%s: %s", c[i].id, buf);
+	}
+	/* json-2.1: what does not fit fails; json-2.2: a display text cuts */
+	assert_int_equal(http_json_str(buf, 8, "abcdefgh"), -1);
+	assert_int_equal(http_json_text(buf, 10, "abcdefghijkl"), 9);
+	assert_string_equal(buf, "\"abcd...\"");
+	assert_int_equal(http_json_text(buf, 10, "abcdefg"), 9);
+	assert_string_equal(buf, "\"abcdefg\"");			/* json-2.3 */
+	/* json-2.4: a fault text of control bytes (6x escaped) still fits */
+	memset(in, 0x01, sizeof(in) - 1);
+	in[sizeof(in) - 1] = '\0';
+	n = http_json_text(big, sizeof(big), in);
+	assert_true(n > 0 && (size_t)n < sizeof(big));
+	assert_string_equal(big + n - 4, "...\"");
+	assert_int_equal(strncmp(big, "\"\\u0001\\u0001", 13), 0);
+}
+
 int
 main(void)
 {
 	const struct CMUnitTest tests[] = {
 		cmocka_unit_test(test_http_route_target_ok),
 		cmocka_unit_test(test_http_route_query_unknown),
+		cmocka_unit_test(test_http_json_quote),
 	};
 
 	return cmocka_run_group_tests(tests, NULL, NULL);

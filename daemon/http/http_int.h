@@ -225,10 +225,13 @@ json_t	*http_rows_json(struct query *q, enum query_id id,
 	    const struct query_arg *args, int nargs);
 
 /*
- * Append s to buf as a JSON string literal (quoted, escaped).
+ * Write s to buf as a JSON string literal (quoted, escaped; bytes that are
+ * not UTF-8 as U+FFFD).
  * @retval the bytes written, or -1 when it does not fit in len
  */
 int	http_json_str(char *buf, size_t len, const char *s);
+/* The same for a display text: what does not fit ends in "...". */
+int	http_json_text(char *buf, size_t len, const char *s);
 
 /* A growing text buffer for built replies (metrics, SVG). */
 struct http_buf {

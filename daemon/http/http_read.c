@@ -121,16 +121,16 @@ http_status_rigs(const struct status_snap *rigs, int n, char *out, size_t len)
 	out[k++] = '[';
 	for (i = 0; i < n; i++) {
 		r = &rigs[i];
-		if (http_json_str(id, sizeof(id), r->ss_rig_id) == -1 ||
-		    http_json_str(kind, sizeof(kind), r->ss_rig_kind) == -1 ||
-		    http_json_str(st, sizeof(st), r->ss_state) == -1 ||
-		    http_json_str(why, sizeof(why), r->ss_reason) == -1 ||
-		    http_json_str(next, sizeof(next), r->ss_action) == -1 ||
-		    http_json_str(meth, sizeof(meth), r->ss_method) == -1 ||
-		    http_json_str(ph, sizeof(ph), r->ss_trial_id != 0 ?
+		if (http_json_text(id, sizeof(id), r->ss_rig_id) == -1 ||
+		    http_json_text(kind, sizeof(kind), r->ss_rig_kind) == -1 ||
+		    http_json_text(st, sizeof(st), r->ss_state) == -1 ||
+		    http_json_text(why, sizeof(why), r->ss_reason) == -1 ||
+		    http_json_text(next, sizeof(next), r->ss_action) == -1 ||
+		    http_json_text(meth, sizeof(meth), r->ss_method) == -1 ||
+		    http_json_text(ph, sizeof(ph), r->ss_trial_id != 0 ?
 		    r->ss_phase : "") == -1 ||
-		    http_json_str(smp, sizeof(smp), r->ss_sample_id) == -1 ||
-		    http_json_str(err, sizeof(err), r->ss_error) == -1)
+		    http_json_text(smp, sizeof(smp), r->ss_sample_id) == -1 ||
+		    http_json_text(err, sizeof(err), r->ss_error) == -1)
 			return -1;
 		http_num(force, sizeof(force), r->ss_last_force_n, 6);
 		http_num(probe, sizeof(probe), r->ss_probe_mm, 6);
@@ -221,16 +221,16 @@ http_get_status(struct http_req *rq, struct MHD_Connection *c)
 	http_last_campaign(h, s.ss_version, last, sizeof(last));
 	snprintf(camp, sizeof(camp), "null");
 	if (s.ss_campaign_id != 0 &&
-	    http_json_str(e1, sizeof(e1), s.ss_campaign_name) != -1 &&
-	    http_json_str(e2, sizeof(e2), s.ss_campaign_status) != -1)
+	    http_json_text(e1, sizeof(e1), s.ss_campaign_name) != -1 &&
+	    http_json_text(e2, sizeof(e2), s.ss_campaign_status) != -1)
 		snprintf(camp, sizeof(camp), "{\"id\":%" PRId64 ",\"name\":%s,"
 		    "\"status\":%s}", s.ss_campaign_id, e1, e2);
 	snprintf(trial, sizeof(trial), "null");
 	http_num(tp, sizeof(tp), s.ss_trial_progress, 4);
 	if (s.ss_trial_id != 0 &&
-	    http_json_str(e3, sizeof(e3), s.ss_method) != -1 &&
-	    http_json_str(e4, sizeof(e4), s.ss_sample_id) != -1 &&
-	    http_json_str(e5, sizeof(e5), s.ss_phase) != -1)
+	    http_json_text(e3, sizeof(e3), s.ss_method) != -1 &&
+	    http_json_text(e4, sizeof(e4), s.ss_sample_id) != -1 &&
+	    http_json_text(e5, sizeof(e5), s.ss_phase) != -1)
 		snprintf(trial, sizeof(trial), "{\"id\":%" PRId64 ",\"seq\":%d,"
 		    "\"method\":%s,\"speed_mm_s\":%.6g,\"stroke_mm\":%.6g,"
 		    "\"phase\":%s,\"sample_id\":%s,\"progress\":%s}",
@@ -251,15 +251,15 @@ http_get_status(struct http_req *rq, struct MHD_Connection *c)
 		snprintf(pace, sizeof(pace), "null");
 	http_num(force, sizeof(force), s.ss_last_force_n, 6);
 	http_num(probe, sizeof(probe), s.ss_probe_mm, 6);
-	if (http_json_str(e6, sizeof(e6), s.ss_state) == -1 ||
-	    http_json_str(e1, sizeof(e1), s.ss_rig_id) == -1 ||
-	    http_json_str(e7, sizeof(e7), s.ss_rig_kind) == -1 ||
+	if (http_json_text(e6, sizeof(e6), s.ss_state) == -1 ||
+	    http_json_text(e1, sizeof(e1), s.ss_rig_id) == -1 ||
+	    http_json_text(e7, sizeof(e7), s.ss_rig_kind) == -1 ||
 	    (s.ss_error[0] == '\0' ? snprintf(e8, sizeof(e8), "null") :
-	    http_json_str(e8, sizeof(e8), s.ss_error)) == -1 ||
-	    http_json_str(e5, sizeof(e5), s.ss_trial_id != 0 ? s.ss_phase :
+	    http_json_text(e8, sizeof(e8), s.ss_error)) == -1 ||
+	    http_json_text(e5, sizeof(e5), s.ss_trial_id != 0 ? s.ss_phase :
 	    "") == -1 ||
-	    http_json_str(why, sizeof(why), s.ss_reason) == -1 ||
-	    http_json_str(next, sizeof(next), s.ss_action) == -1)
+	    http_json_text(why, sizeof(why), s.ss_reason) == -1 ||
+	    http_json_text(next, sizeof(next), s.ss_action) == -1)
 		return http_reply_error(rq, c, 500, "internal", "status");
 	n = snprintf(body, sizeof(body), "{\"version\":\"" PROBED_VERSION "\","
 	    "\"state\":%s,\"pausing\":%s,\"reason\":%s,\"next_action\":%s,"

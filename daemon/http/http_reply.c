@@ -179,33 +179,100 @@ fail:
 	return NULL;
 }
 
-int
-http_json_str(char *buf, size_t len, const char *s)
+/*
+ * The length of the UTF-8 sequence at p, or 0 when it is not one (a stray
+ * continuation byte, an overlong or surrogate form, a sequence cut short).
+ */
+static size_t
+http_utf8_len(const unsigned char *p)
+{
+	size_t		n, k;
+	unsigned int	cp;
+
+	if (p[0] < 0x80)
+		return 1;
+	if (p[0] >= 0xc2 && p[0] <= 0xdf)
+		n = 2, cp = p[0] & 0x1f;
+	else if (p[0] >= 0xe0 && p[0] <= 0xef)
+		n = 3, cp = p[0] & 0x0f;
+	else if (p[0] >= 0xf0 && p[0] <= 0xf4)
+		n = 4, cp = p[0] & 0x07;
+	else
+		return 0;
+	for (k = 1; k < n; k++) {
+		if ((p[k] & 0xc0) != 0x80)
+			return 0;
+		cp = cp << 6 | (p[k] & 0x3f);
+	}
+	if ((n == 3 && (cp < 0x800 || (cp >= 0xd800 && cp <= 0xdfff))) ||
+	    (n == 4 && (cp < 0x10000 || cp > 0x10ffff)))
+		return 0;
+	return n;
+}
+
+/*
+ * s as a JSON string literal in buf: quotes and backslashes escaped,
+ * control characters as \u00XX, bytes that are not UTF-8 as U+FFFD.
+ * What does not fit fails (-1), or with cut, ends in "..." (a display
+ * text: a rig's fault text may hold anything).
+ */
+static int
+http_json_quote(char *buf, size_t len, const char *s, int cut)
 {
 	static const char	 hex[] = "0123456789abcdef";
 	const unsigned char	*p;
-	size_t			 o = 0;
+	size_t			 o = 0, n, k, safe;
+	char			 esc[8];
 
-#define PUT(ch) do { if (o + 1 >= len) return -1; buf[o++] = (ch); } while (0)
-	PUT('"');
-	for (p = (const unsigned char *)s; *p != '\0'; p++) {
-		if (*p == '"' || *p == '\\') {
-			PUT('\\');
-			PUT((char)*p);
+	if (len < 6)
+		return -1;
+	buf[o++] = '"';
+	safe = o;		/* the last place "...", the quote and NUL fit */
+	for (p = (const unsigned char *)s; *p != '\0'; p += n) {
+		if ((n = http_utf8_len(p)) == 0) {
+			memcpy(esc, "\\ufffd", 6);
+			k = 6;
+			n = 1;
+		} else if (*p == '"' || *p == '\\') {
+			esc[0] = '\\';
+			esc[1] = (char)*p;
+			k = 2;
 		} else if (*p < 0x20) {
-			PUT('\\');
-			PUT('u');
-			PUT('0');
-			PUT('0');
-			PUT(hex[*p >> 4]);
-			PUT(hex[*p & 15]);
-		} else
-			PUT((char)*p);
+			memcpy(esc, "\\u00", 4);
+			esc[4] = hex[*p >> 4];
+			esc[5] = hex[*p & 15];
+			k = 6;
+		} else {
+			memcpy(esc, p, n);
+			k = n;
+		}
+		if (o + k + 2 > len) {		/* the piece, the quote, NUL */
+			if (!cut)
+				return -1;
+			memcpy(buf + safe, "...", 3);
+			o = safe + 3;
+			break;
+		}
+		memcpy(buf + o, esc, k);
+		o += k;
+		if (o + 5 <= len)
+			safe = o;
 	}
-	PUT('"');
-#undef PUT
+	buf[o++] = '"';
 	buf[o] = '\0';
 	return (int)o;
+}
+
+int
+http_json_str(char *buf, size_t len, const char *s)
+{
+	return http_json_quote(buf, len, s, 0);
+}
+
+int
+http_json_text(char *buf, size_t len, const char *s)
+{
+	return http_json_quote(buf, len, s, 1);
 }
 
 int

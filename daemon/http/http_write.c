@@ -354,13 +354,14 @@ http_post_samples(struct http_req *rq, struct MHD_Connection *c)
 	if (http_actor(c, cmd.pcmd_actor) == -1)
 		return http_reply_error(rq, c, MHD_HTTP_BAD_REQUEST,
 		    "bad_request", "X-Operator: printable, under 64 bytes");
+	/* The rig first: nothing is parsed (and held) for a bad one. */
+	if (http_rig_arg(c, cmd.pcmd_rig) == -1)
+		return http_reply_error(rq, c, MHD_HTTP_BAD_REQUEST,
+		    "bad_request", "rig: a rig id, 1..32 characters");
 	if ((rc = http_sample_parse(rq, &cmd.pcmd_spec, err,
 	    sizeof(err))) != 0)
 		return http_reply_error(rq, c, (unsigned int)rc, rc == 422 ?
 		    "out_of_range" : "bad_request", err);
-	if (http_rig_arg(c, cmd.pcmd_rig) == -1)
-		return http_reply_error(rq, c, MHD_HTTP_BAD_REQUEST,
-		    "bad_request", "rig: a rig id, 1..32 characters");
 	cmd.pcmd_type = PROBED_CMD_SAMPLE;
 	return http_call(rq, c, &cmd, "sample");
 }
