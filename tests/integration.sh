@@ -119,7 +119,8 @@ for tid, want in db.execute("SELECT id, sha256 FROM trials"):
         f.update(struct.pack(">QQd", seq, t & (2**64 - 1), v))
     for row in db.execute(f"SELECT seq, t_ns, {cols} FROM displacement_fields"
                           " WHERE trial_id = ? ORDER BY seq", (tid,)):
-        d.update(struct.pack(">QQ60d", row[0], row[1] & (2**64 - 1), *row[2:]))
+        d.update(struct.pack(">QQ60d", row[0], row[1] & (2**64 - 1),
+                             *(float("nan") if v is None else v for v in row[2:])))
     got = hashlib.sha256((f.hexdigest() + d.hexdigest()).encode()).hexdigest()
     if got != want:
         sys.exit(f"trial {tid}: {got} != {want}")

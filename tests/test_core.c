@@ -336,6 +336,7 @@ struct tc_rig {
 	double		force_n;
 	int64_t		disp_row_ns;	/* the last field recorded */
 	struct core_trial_result end;	/* tc_advance(): the last trial's */
+	char		end_status[16];	/* and how it ended */
 };
 
 /* The rig's state now, then the loop's tick with time complete there. */
@@ -374,8 +375,11 @@ tc_advance(struct core *c, struct tc_rig *r, int64_t until_ns)
 		fx = core_effects(c, &n);
 		for (i = 0; i < n; i++)
 			if (fx[i].fx_kind == CORE_FX_TRIAL_FINISH &&
-			    fx[i].fx_result != NULL)
+			    fx[i].fx_result != NULL) {
 				r->end = *fx[i].fx_result;
+				snprintf(r->end_status, sizeof(r->end_status),
+				    "%s", fx[i].fx_text);
+			}
 			else if (fx[i].fx_kind == CORE_FX_MOVE)
 				for (s = 0; s < 4; s++)
 					if (fx[i].fx_seg == PLAN_ALL ||
@@ -1115,6 +1119,107 @@ test_load_retried(void **state)
 	tc_free(c);
 }
 
+/*
+ * A pre-flight wait records nothing (it may last hours; a full disk is one
+ * of its causes), and what it did not record is not expected either: the
+ * trial that goes on after it is complete.
+ */
+static void
+test_preflight_records_nothing(void **state)
+{
+	struct core	*c = tc_new();
+	struct tc_rig	 r = { 0 };
+	struct core_cmd	 cmd;
+	char		 d[256];
+	int64_t		 n0;
+
+	(void)state;
+	c->co_rig_hardware = 1;
+	tc_campaign(c, 2, VOCAB_CAMPAIGN_RUNNING);
+	tc_sample(c, 0, "p1", 0);
+	r.force_n = 2.0;			/* a tare no sensor at rest reads */
+	tc_advance(c, &r, CORE_TARE_NS + 50000000);
+	assert_int_equal(c->co_trial.tr_state, CORE_T_PREFLIGHT);
+	n0 = c->co_trial.tr_nforce;
+	tc_advance(c, &r, r.t_ns + 5000000000);	/* 5 s waiting, at 1 kHz */
+	assert_true(c->co_trial.tr_state == CORE_T_PREFLIGHT ||
+	    c->co_trial.tr_state == CORE_T_TARE);
+	assert_true(c->co_trial.tr_nforce - n0 < 1000);	/* retares only */
+	r.force_n = 0.0;			/* fixed: it goes on */
+	tc_advance(c, &r, r.t_ns + 10000000000);
+	assert_int_equal(c->co_camp.cp_end, VOCAB_CAMPAIGN_COMPLETED);
+	assert_true(r.end.cr_complete);
+	/* 2.2 s recorded (tare, insertion, hold, retraction), not the 5 s */
+	assert_true(r.end.cr_expected > 0 && r.end.cr_expected < 4000);
+	assert_true(r.end.cr_n_force >= r.end.cr_expected);
+	tc_free(c);
+
+	/* an abort during the wait retracts (recorded), and ends aborted */
+	c = tc_new();
+	memset(&r, 0, sizeof(r));
+	c->co_rig_hardware = 1;
+	tc_campaign(c, 2, VOCAB_CAMPAIGN_RUNNING);
+	tc_sample(c, 0, "p2", 0);
+	r.force_n = 2.0;
+	tc_advance(c, &r, CORE_TARE_NS + 2000000000);
+	assert_int_equal(c->co_trial.tr_state, CORE_T_PREFLIGHT);
+	memset(&cmd, 0, sizeof(cmd));
+	cmd.cc_kind = CORE_CMD_ABORT;
+	cmd.cc_campaign = 7;
+	assert_int_equal(core_command(c, &cmd, d, sizeof(d)), CORE_R_ACCEPTED);
+	tc_advance(c, &r, r.t_ns + 5000000000);
+	assert_int_equal(c->co_camp.cp_end, VOCAB_CAMPAIGN_ABORTED);
+	assert_string_equal(r.end_status, "aborted");
+	tc_free(c);
+}
+
+/*
+ * The displacement digest is over what the table holds: a point not
+ * tracked (NaN, stored as NULL) hashes the same whatever its NaN's bits,
+ * and a field whose seq is not above the last one is not recorded.
+ */
+static void
+test_disp_digest(void **state)
+{
+	static const uint64_t	 nan_bits[2] = {
+		UINT64_C(0x7ff8000000000000), UINT64_C(0xfff4000000000001)
+	};
+	char			 sha[2][65];
+	int			 k;
+
+	(void)state;
+	for (k = 0; k < 2; k++) {
+		struct core	*c = tc_new();
+		struct tc_rig	 r = { 0 };
+		struct core_disp df;
+		double		 v;
+
+		tc_inserting(c, &r, 0);
+		memset(&df, 0, sizeof(df));
+		df.cd_seq = 1;
+		df.cd_t_ns = r.t_ns;
+		memcpy(&v, &nan_bits[k], sizeof(v));
+		df.cd_x_mm[3] = v;
+		df.cd_y_mm[0] = 1.5;
+		core_effects_clear(c);
+		core_on_disp(c, &df);
+		assert_int_equal(tc_count(c, CORE_FX_DISP_ROW), 1);
+		if (k == 1) {		/* sent twice, and a counter gone back */
+			df.cd_y_mm[0] = 2.5;
+			core_on_disp(c, &df);
+			df.cd_seq = 0;
+			core_on_disp(c, &df);
+			assert_int_equal(tc_count(c, CORE_FX_DISP_ROW), 1);
+		}
+		tc_advance(c, &r, r.t_ns + 15000000000);
+		assert_int_equal(c->co_camp.cp_end, VOCAB_CAMPAIGN_COMPLETED);
+		snprintf(sha[k], sizeof(sha[k]), "%s", r.end.cr_sha256);
+		assert_int_equal(strlen(sha[k]), 64);
+		tc_free(c);
+	}
+	assert_string_equal(sha[0], sha[1]);
+}
+
 int
 main(void)
 {
@@ -1141,6 +1246,8 @@ main(void)
 		cmocka_unit_test(test_state_time_backwards),
 		cmocka_unit_test(test_slow_rig),
 		cmocka_unit_test(test_load_retried),
+		cmocka_unit_test(test_preflight_records_nothing),
+		cmocka_unit_test(test_disp_digest),
 	};
 
 	return cmocka_run_group_tests(tests, NULL, NULL);

@@ -1116,7 +1116,8 @@ core_reason(const struct core *c, char *r, size_t rl, char *a, size_t al)
 	case VOCAB_STATE_PREFLIGHT_FAILED:
 		snprintf(r, rl, "pre-flight: %s", c->co_trial.tr_preflight);
 		snprintf(a, al, "fix what the check names: it is checked again "
-		    "every second, and the trial tares afresh once it passes");
+		    "every second (nothing is recorded meanwhile), and the "
+		    "trial tares afresh once it passes");
 		break;
 	case VOCAB_STATE_PAUSED:
 		if (c->co_duplicate[0] != '\0') {

@@ -383,6 +383,15 @@ struct core_trial {
 	int64_t			 tr_tare_n;
 	double			 tr_tare_n_value;
 	int			 tr_recording;
+	/*
+	 * A pre-flight wait records nothing (it may last hours, and a full
+	 * disk is one of its causes): when it began (0: not waiting), the
+	 * rig time spent so in earlier waits, and that the next force sample
+	 * starts the count afresh (no gap for what was not recorded).
+	 */
+	int64_t			 tr_pf_t0_ns;
+	int64_t			 tr_paused_ns;
+	int			 tr_resync;
 	int64_t			 tr_nforce;
 	struct core_series	 tr_force, tr_probe, tr_x53;
 	enum vocab_trial_status	 tr_end_status;	/* RUNNING: not ending yet */
@@ -393,6 +402,9 @@ struct core_trial {
 	int64_t			 tr_preflight_mono_ns;
 	int			 tr_nan_run;
 	int			 tr_dup_run;		/* duplicates in a row */
+	int64_t			 tr_ndisp;		/* displacement fields recorded */
+	uint64_t		 tr_last_disp_seq;	/* the last one's */
+	int			 tr_disp_refused;	/* not above it: not recorded */
 	double			 tr_retract_mm_s;	/* its retraction's speed */
 	uint64_t		 tr_state_done[CORE_NSEG];
 	int64_t			 tr_state_rec_ns;

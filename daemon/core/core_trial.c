@@ -360,12 +360,30 @@ act_tare(struct core *c, int64_t t_ns)
 	return 0;
 }
 
+/*
+ * The end of a pre-flight wait (the check passes, or an abort retracts):
+ * recording again from t_ns, the wait counted as not expected.
+ */
+static void
+trial_resume_recording(struct core_trial *t, int64_t t_ns)
+{
+	if (t->tr_pf_t0_ns == 0)
+		return;
+	if (t_ns > t->tr_pf_t0_ns)
+		t->tr_paused_ns += t_ns - t->tr_pf_t0_ns;
+	t->tr_pf_t0_ns = 0;
+	t->tr_recording = 1;
+	t->tr_resync = 1;
+}
+
 static int
 act_preflight_fail(struct core *c, int64_t t_ns)
 {
 	struct core_trial	*t = &c->co_trial;
 
 	t->tr_preflight_mono_ns = c->co_mono_ns;
+	t->tr_recording = 0;		/* until it passes: nothing stored */
+	t->tr_pf_t0_ns = t_ns;
 	core_event(c, t_ns, VOCAB_EV_PREFLIGHT_FAILED, t->tr_preflight);
 	core_log(c, 1, "campaign %" PRId64 " trial %d: pre-flight check "
 	    "failed: %s; waiting", c->co_camp.cp_id, t->tr_seq + 1,
@@ -385,10 +403,12 @@ act_retare(struct core *c, int64_t t_ns)
 	t->tr_tare_n = 0;
 	t->tr_tare_sum = 0;
 	/*
-	 * A new tare window; the trial's start stays where its recording
-	 * began, so expected and recorded samples count the same span.
+	 * A new tare window, and recording again.  The trial's start stays
+	 * where its recording began; the wait, not recorded, is not expected
+	 * either (trial_verdict()).
 	 */
 	t->tr_tare_t0_ns = t_ns;
+	trial_resume_recording(t, t_ns);
 	trial_phase(c, VOCAB_PHASE_TARE, t_ns);
 	return 0;
 }
@@ -435,6 +455,7 @@ act_retract(struct core *c, int64_t t_ns)
 	int			 s;
 
 	t->tr_t_retract_ns = t_ns;
+	trial_resume_recording(t, t_ns);	/* from a pre-flight wait */
 	trial_phase(c, VOCAB_PHASE_RETRACT, t_ns);
 	/* Outward, from wherever the segments are: always allowed. */
 	t->tr_retract_mm_s = core_retract_mm_s(c);
@@ -471,10 +492,13 @@ trial_verdict(struct core_trial *t, struct core_trial_result *res)
 	char		 hf[65], hd[65];
 	size_t		 n = 0;
 	int		 i;
+	int64_t		 span = t->tr_t_end_ns - t->tr_t_start_ns - t->tr_paused_ns;
 
-	if (t->tr_t_end_ns > t->tr_t_start_ns)
-		res->cr_expected = (t->tr_t_end_ns - t->tr_t_start_ns) /
-		    (1000000000 / 1000);
+	/* (a pre-flight wait it ended in was not recorded either) */
+	if (t->tr_pf_t0_ns != 0 && t->tr_t_end_ns > t->tr_pf_t0_ns)
+		span -= t->tr_t_end_ns - t->tr_pf_t0_ns;
+	if (span > 0)
+		res->cr_expected = span / (1000000000 / 1000);
 	if (res->cr_expected > t->tr_nforce)
 		t->tr_flags |= CORE_F_INCOMPLETE;
 	res->cr_complete = res->cr_expected > 0 &&
@@ -974,8 +998,9 @@ core_on_force(struct core *c, uint64_t seq, int64_t t_ns, double force_n,
 {
 	struct core_trial	*t = &c->co_trial;
 	enum interlock_sample	 k;
-	int			 first = t->tr_nforce == 0 && t->tr_ngaps == 0 &&
-				    t->tr_nevents[INTERLOCK_S_NAN] == 0;
+	int			 first = (t->tr_nforce == 0 && t->tr_ngaps == 0 &&
+				    t->tr_nevents[INTERLOCK_S_NAN] == 0) ||
+				    (t->tr_resync && seq > t->tr_last_seq);
 	double			 tared;
 
 	c->co_last_force_t_ns = t_ns;
@@ -1027,6 +1052,7 @@ core_on_force(struct core *c, uint64_t seq, int64_t t_ns, double force_n,
 			if (!first && seq > t->tr_last_seq + 1)
 				trial_add_gap(t, t->tr_last_seq + 1, seq - 1);
 			trial_add_gap(t, seq, seq);
+			t->tr_resync = 0;
 			t->tr_last_seq = seq;
 			t->tr_last_t_ns = t_ns;
 		}
@@ -1039,6 +1065,7 @@ core_on_force(struct core *c, uint64_t seq, int64_t t_ns, double force_n,
 		return;
 	}
 	t->tr_nan_run = 0;
+	t->tr_resync = 0;
 	t->tr_last_seq = seq;
 	t->tr_last_t_ns = t_ns;
 	if (t->tr_nrows == CORE_ROWS || (t->tr_nrows > 0 &&
@@ -1092,6 +1119,20 @@ core_on_disp(struct core *c, const struct core_disp *d)
 		return;
 	if (!t->tr_recording || d->cd_t_ns <= t->tr_t_start_ns)
 		return;
+	/*
+	 * A field whose seq is not above the last one recorded (sent twice,
+	 * or a counter gone back) is not recorded: the table keeps one row
+	 * per seq, and the digest is over what the table holds, in seq order.
+	 */
+	if (t->tr_ndisp > 0 && d->cd_seq <= t->tr_last_disp_seq) {
+		if (t->tr_disp_refused++ == 0)
+			core_log(c, 1, "campaign %" PRId64 " trial %d: a "
+			    "displacement field with seq %" PRIu64 " after %"
+			    PRIu64 ": not recorded (said once a trial)",
+			    c->co_camp.cp_id, t->tr_seq + 1, d->cd_seq,
+			    t->tr_last_disp_seq);
+		return;
+	}
 	if (c->co_ndisp == c->co_dispcap) {
 		size_t		 n = c->co_dispcap ? c->co_dispcap * 2 : 16;
 		struct core_disp *r;
@@ -1111,12 +1152,17 @@ core_on_disp(struct core *c, const struct core_disp *d)
 		return;
 	fx->fx_at = c->co_ndisp;
 	fx->fx_disp = &c->co_disp[c->co_ndisp++];
+	t->tr_ndisp++;
+	t->tr_last_disp_seq = d->cd_seq;
 	trial_hash_u64(&t->tr_sha_disp, d->cd_seq);
 	trial_hash_u64(&t->tr_sha_disp, (uint64_t)d->cd_t_ns);
+	/* (a point not tracked, NaN, is stored as NULL: hashed as one NaN) */
 	for (i = 0; i < CORE_NGRID; i++)
-		trial_hash_double(&t->tr_sha_disp, d->cd_x_mm[i]);
+		trial_hash_double(&t->tr_sha_disp, isnan(d->cd_x_mm[i]) ? NAN :
+		    d->cd_x_mm[i]);
 	for (i = 0; i < CORE_NGRID; i++)
-		trial_hash_double(&t->tr_sha_disp, d->cd_y_mm[i]);
+		trial_hash_double(&t->tr_sha_disp, isnan(d->cd_y_mm[i]) ? NAN :
+		    d->cd_y_mm[i]);
 	/* [5,3]: axial 5, row 3, row-major [axial][row]. */
 	if (t->tr_state == CORE_T_INSERT || t->tr_state == CORE_T_HOLD)
 		(void)series_add(&t->tr_x53, d->cd_t_ns, d->cd_x_mm[4 * 6 + 2]);
