@@ -136,7 +136,8 @@ control_load(struct probed_rig *pr)
 	int			 rc, st, unbound, split;
 
 	memset(&cr, 0, sizeof(cr));
-	if (loop_tx(pd) == -1)
+	/* (a status the store refused first: the queue must not read it old) */
+	if (loop_status_flush(pr) == -1 || loop_tx(pd) == -1)
 		return -1;
 	for (;;) {
 		if ((rc = store_campaign_next(pd->pd_store, lab_bound(pr), &id,

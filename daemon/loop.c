@@ -206,6 +206,60 @@ loop_fx_store(struct probed_rig *pr, const struct core_fx *fx)
 
 static int	loop_commit_now;
 
+/*
+ * A campaign status the store refused (another process holds the write
+ * lock) is kept, not lost: a restart must never find a campaign that
+ * paused or ended 'running', and the next load must not read it so.  The
+ * newest status of a campaign replaces an older one still kept.
+ */
+static void
+loop_status_keep(struct probed_rig *pr, const struct core_fx *fx)
+{
+	struct probed_link	*lk = &pr->pr_link;
+	int			 i;
+
+	for (i = 0; i < lk->lk_nstatus_pend; i++)
+		if (lk->lk_status_pend[i].fx_campaign == fx->fx_campaign)
+			break;
+	if (i == PROBED_STATUS_PEND_MAX) {
+		log_warnx("store: campaign %" PRId64 "'s status '%s' was "
+		    "never written (the database refused it)",
+		    lk->lk_status_pend[0].fx_campaign,
+		    lk->lk_status_pend[0].fx_text);
+		memmove(lk->lk_status_pend, lk->lk_status_pend + 1,
+		    (size_t)--lk->lk_nstatus_pend * sizeof(*fx));
+		i = lk->lk_nstatus_pend;
+	}
+	lk->lk_status_pend[i] = *fx;
+	lk->lk_status_pend[i].fx_result = NULL;
+	lk->lk_status_pend[i].fx_rows = NULL;
+	lk->lk_status_pend[i].fx_disp = NULL;
+	if (i == lk->lk_nstatus_pend)
+		lk->lk_nstatus_pend++;
+}
+
+int
+loop_status_flush(struct probed_rig *pr)
+{
+	struct probed		*pd = pr->pr_pd;
+	struct probed_link	*lk = &pr->pr_link;
+	const struct core_fx	*fx;
+
+	while (lk->lk_nstatus_pend > 0) {
+		fx = &lk->lk_status_pend[0];
+		if (loop_tx(pd) == -1)
+			return -1;
+		if (record_fx(pd, fx, 0, lab_rig_name(pr), lab_bound(pr)) ==
+		    -1) {
+			loop_write_failed(pd, "campaign status");
+			return -1;
+		}
+		memmove(lk->lk_status_pend, lk->lk_status_pend + 1,
+		    (size_t)--lk->lk_nstatus_pend * sizeof(*fx));
+	}
+	return 0;
+}
+
 void
 loop_effects(struct probed_rig *pr)
 {
@@ -231,8 +285,8 @@ loop_effects(struct probed_rig *pr)
 			if (pd->pd_lab && fx->fx_reason[0] != '\0' &&
 			    strcmp(fx->fx_text, "paused") == 0)
 				pr->pr_halted = 1;
-			if (loop_tx(pd) == 0)
-				loop_fx_store(pr, fx);
+			loop_status_keep(pr, fx);	/* written now, or later */
+			(void)loop_status_flush(pr);
 			break;
 		case CORE_FX_CAMPAIGN_END:
 			if (pd->pd_nran < PROBED_MAX_RAN)
@@ -1182,6 +1236,12 @@ loop_advance(struct probed_rig *pr, struct core_tick *tk)
 	tk->tk_last_rx_mono_ns = lk->lk_last_rx_mono;
 	tk->tk_grant_mono_ns = lk->lk_grant_mono;
 	tk->tk_stalled = tk->tk_mono_ns < lk->lk_stall_until;
+	/* a campaign status the store refused: again once a second */
+	if (lk->lk_nstatus_pend > 0 && tk->tk_mono_ns >=
+	    lk->lk_status_retry_mono) {
+		lk->lk_status_retry_mono = tk->tk_mono_ns + INT64_C(1000000000);
+		(void)loop_status_flush(pr);
+	}
 	core_on_tick(pr->pr_core, tk);
 	loop_effects(pr);
 }

@@ -27,6 +27,11 @@ void	loop_effects(struct probed_rig *pr);
 
 /* Open the writer's transaction (lazily).  @retval 0 / -1 (noted) */
 int	loop_tx(struct probed *pd);
+/*
+ * Write the campaign statuses of pr the store refused before (loop.c).
+ * @retval 0 none is left, -1 the store refuses still
+ */
+int	loop_status_flush(struct probed_rig *pr);
 
 /* The store's id of the core's current trial, or 0. */
 int64_t	loop_trial_id(const struct probed_rig *pr);

@@ -36,6 +36,7 @@
  * more keeps the oldest and the newest.
  */
 #define PROBED_PEND_MAX		16
+#define PROBED_STATUS_PEND_MAX	4	/* campaign statuses kept (loop.c) */
 #define PROBED_MAX_RIGS		STATUS_MAX_RIGS		/* rigs one daemon drives */
 
 struct rig;
@@ -174,6 +175,14 @@ struct probed_link {
 	int64_t		 lk_other_mono;		/* ... last heard (mono) */
 	int64_t		 lk_stall_until;	/* a stall's grace ends (mono) */
 	double		 lk_pace;		/* rig s per wall s; -1 unknown */
+	/*
+	 * Campaign statuses the store refused (locked): written before
+	 * anything else of this rig's, and before its next load, so that a
+	 * restart never finds a paused or ended campaign 'running'.
+	 */
+	struct core_fx	 lk_status_pend[PROBED_STATUS_PEND_MAX];
+	int		 lk_nstatus_pend;
+	int64_t		 lk_status_retry_mono;	/* tried again from (mono) */
 	/* the store's ids of the current campaign's trials, by seq */
 	int64_t		 lk_camp_id;
 	int64_t		*lk_trial_ids;

@@ -337,6 +337,9 @@ if grep -q "database is locked" "$T/probed.log"; then
 	grep -q "database $DB" "$T/probed.log" || fail "the error does not name the file"
 fi
 wait "$locker" || true
+# The pause, refused while the file was locked, is written once it is free
+# (before, it was lost: a restart then ran the campaign as 'running').
+wait_for 30 "SELECT status FROM campaigns WHERE id = $(campaign_id)" paused
 api POST "/campaigns/$(campaign_id)/resume" >/dev/null
 [ "$CODE" = 200 ] || fail "resume after the lock: $CODE"
 finishes 6
