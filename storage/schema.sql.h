@@ -139,7 +139,7 @@ static const char *const schema_migrations[] = {
 	/*
 	 * 5: the sample tables without foreign keys (a parent lookup per row
 	 * was a third of an insert).  Their integrity is checked instead
-	 * (store_orphans(): at open, at every trial's end, in the tests), and
+	 * (store_orphans(): at open, and in the tests), and
 	 * a trigger keeps ON DELETE CASCADE's effect for a deleted trial.
 	 * Same columns, in the same order, same keys.
 	 */
