@@ -69,21 +69,29 @@ tc_count(const struct core *c, enum core_fx_kind k)
 	return m;
 }
 
-/* Load a campaign of one direct trial (depth mm) into c. */
+/* A campaign (id 7) of one direct trial at 5 mm/s to depth mm, a 1 s hold. */
+static void
+tc_campaign_ev(struct core_campaign_ev *ev, double depth_mm,
+    enum vocab_campaign_status st)
+{
+	memset(ev, 0, sizeof(*ev));
+	ev->ce_id = 7;
+	campaign_spec_default(&ev->ce_spec);
+	ev->ce_spec.cs_nmethods = 1;
+	ev->ce_spec.cs_repeats = 1;
+	ev->ce_spec.cs_depth_mm = depth_mm;
+	ev->ce_spec.cs_hold_s = 1;
+	ev->ce_spec.cs_methods[0].cm_speed_mm_s = 5;
+	ev->ce_status = st;
+}
+
+/* Load that campaign into c. */
 static void
 tc_campaign(struct core *c, double depth_mm, enum vocab_campaign_status st)
 {
 	struct core_campaign_ev	ev;
 
-	memset(&ev, 0, sizeof(ev));
-	ev.ce_id = 7;
-	campaign_spec_default(&ev.ce_spec);
-	ev.ce_spec.cs_nmethods = 1;
-	ev.ce_spec.cs_repeats = 1;
-	ev.ce_spec.cs_depth_mm = depth_mm;
-	ev.ce_spec.cs_hold_s = 1;
-	ev.ce_spec.cs_methods[0].cm_speed_mm_s = 5;
-	ev.ce_status = st;
+	tc_campaign_ev(&ev, depth_mm, st);
 	c->co_loading = 1;
 	core_on_campaign(c, &ev);
 }
@@ -926,18 +934,10 @@ tc_inserting(struct core *c, struct tc_rig *r, int recip)
 {
 	struct core_campaign_ev	ev;
 
-	memset(&ev, 0, sizeof(ev));
-	ev.ce_id = 7;
-	campaign_spec_default(&ev.ce_spec);
-	ev.ce_spec.cs_nmethods = 1;
-	ev.ce_spec.cs_repeats = 1;
-	ev.ce_spec.cs_depth_mm = 20;
+	tc_campaign_ev(&ev, 20, VOCAB_CAMPAIGN_RUNNING);
 	ev.ce_spec.cs_hold_s = 10;
 	if (recip)
 		ev.ce_spec.cs_methods[0] = ev.ce_spec.cs_methods[1];
-	else
-		ev.ce_spec.cs_methods[0].cm_speed_mm_s = 5;
-	ev.ce_status = VOCAB_CAMPAIGN_RUNNING;
 	c->co_loading = 1;
 	core_on_campaign(c, &ev);
 	tc_sample(c, 0, "s1", 0);
@@ -1119,6 +1119,18 @@ test_load_retried(void **state)
 	tc_free(c);
 }
 
+/* A hardware rig's trial on sample id, waiting in pre-flight (a 2 N tare). */
+static void
+tc_preflight_waiting(struct core *c, struct tc_rig *r, const char *id)
+{
+	c->co_rig_hardware = 1;
+	tc_campaign(c, 2, VOCAB_CAMPAIGN_RUNNING);
+	tc_sample(c, 0, id, 0);
+	r->force_n = 2.0;			/* a tare no sensor at rest reads */
+	tc_advance(c, r, CORE_TARE_NS + 50000000);
+	assert_int_equal(c->co_trial.tr_state, CORE_T_PREFLIGHT);
+}
+
 /*
  * A pre-flight wait records nothing (it may last hours; a full disk is one
  * of its causes), and what it did not record is not expected either: the
@@ -1134,12 +1146,7 @@ test_preflight_records_nothing(void **state)
 	int64_t		 n0;
 
 	(void)state;
-	c->co_rig_hardware = 1;
-	tc_campaign(c, 2, VOCAB_CAMPAIGN_RUNNING);
-	tc_sample(c, 0, "p1", 0);
-	r.force_n = 2.0;			/* a tare no sensor at rest reads */
-	tc_advance(c, &r, CORE_TARE_NS + 50000000);
-	assert_int_equal(c->co_trial.tr_state, CORE_T_PREFLIGHT);
+	tc_preflight_waiting(c, &r, "p1");
 	n0 = c->co_trial.tr_nforce;
 	tc_advance(c, &r, r.t_ns + 5000000000);	/* 5 s waiting, at 1 kHz */
 	assert_true(c->co_trial.tr_state == CORE_T_PREFLIGHT ||
@@ -1157,12 +1164,7 @@ test_preflight_records_nothing(void **state)
 	/* an abort during the wait retracts (recorded), and ends aborted */
 	c = tc_new();
 	memset(&r, 0, sizeof(r));
-	c->co_rig_hardware = 1;
-	tc_campaign(c, 2, VOCAB_CAMPAIGN_RUNNING);
-	tc_sample(c, 0, "p2", 0);
-	r.force_n = 2.0;
-	tc_advance(c, &r, CORE_TARE_NS + 2000000000);
-	assert_int_equal(c->co_trial.tr_state, CORE_T_PREFLIGHT);
+	tc_preflight_waiting(c, &r, "p2");
 	memset(&cmd, 0, sizeof(cmd));
 	cmd.cc_kind = CORE_CMD_ABORT;
 	cmd.cc_campaign = 7;

@@ -211,15 +211,20 @@ core_in_motion(const struct core *c)
 	return s == CORE_T_INSERT || s == CORE_T_HOLD || s == CORE_T_RETRACT;
 }
 
-/* Is a segment away from the surface?  *seg says which. */
-static int
+int
+core_at_surface(double pos_mm)
+{
+	/* A position that is not a number is not known: not there. */
+	return fabs(pos_mm) <= VOCAB_SURFACE_MM;
+}
+
+int
 core_inside(const struct core *c, int *seg)
 {
 	int	s;
 
-	/* A position that is not a number is not known: inside. */
 	for (s = 0; s < CORE_NSEG; s++)
-		if (!(fabs(c->co_pos_mm[s]) <= VOCAB_SURFACE_MM)) {
+		if (!core_at_surface(c->co_pos_mm[s])) {
 			*seg = s;
 			return 1;
 		}
@@ -934,13 +939,11 @@ cmd_sample(struct core *c, const struct core_cmd *cmd, char *d, size_t dl)
 		    "is never used twice");
 		return CORE_R_SAMPLE_USED;
 	}
-	for (s = 0; s < CORE_NSEG; s++)
-		if (!(fabs(c->co_pos_mm[s]) <= VOCAB_SURFACE_MM)) {
-			snprintf(d, dl, "the probe is not at the surface (segment "
-			    "%d at %.2f mm): retract it first", s,
-			    c->co_pos_mm[s]);
-			return CORE_R_CONFLICT;
-		}
+	if (core_inside(c, &s)) {
+		snprintf(d, dl, "the probe is not at the surface (segment %d "
+		    "at %.2f mm): retract it first", s, c->co_pos_mm[s]);
+		return CORE_R_CONFLICT;
+	}
 	snprintf(c->co_pending_sample, sizeof(c->co_pending_sample), "%s",
 	    cmd->cc_sample_id);
 	snprintf(c->co_pending_props, sizeof(c->co_pending_props), "%s",

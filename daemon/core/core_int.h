@@ -34,6 +34,10 @@ int	core_trial_fsm(struct core *c, enum core_trial_event ev, int64_t t_ns);
 int	core_trial_start(struct core *c, int seq);
 void	core_trial_fault(struct core *c, int64_t t_ns, const char *reason);
 double	core_retract_mm_s(const struct core *c);
+/* Within the surface's tolerance (NaN: not known, so not). */
+int	core_at_surface(double pos_mm);
+/* Is a segment away from the surface?  *seg says which. */
+int	core_inside(const struct core *c, int *seg);
 int64_t	core_retract_budget_ns(const struct core *c);
 void	core_trial_flush(struct core *c);
 void	core_trial_tick(struct core *c, int advanced);

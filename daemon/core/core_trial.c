@@ -242,8 +242,8 @@ trial_cmd_from_measured(struct core *c)
 	int			 s;
 
 	for (s = 0; s < CORE_NSEG; s++)
-		t->tr_cmd_mm[s] = fabs(c->co_pos_mm[s]) <= VOCAB_SURFACE_MM ?
-		    0 : c->co_pos_mm[s];
+		t->tr_cmd_mm[s] = core_at_surface(c->co_pos_mm[s]) ? 0 :
+		    c->co_pos_mm[s];
 }
 
 /*
@@ -797,7 +797,6 @@ core_trial_start(struct core *c, int seq)
 	t->tr_method_idx = row->ctr_method_idx;
 	campaign_plan(&cp->cp_spec, row->ctr_method_idx, &t->tr_plan);
 	t->tr_hold_s = cp->cp_spec.cs_hold_s;
-	trial_cmd_from_measured(c);
 	t->tr_il.il_force_limit_n = c->co_cfg.cf_force_limit_n;
 	t->tr_il.il_depth_mm = t->tr_plan.ps_depth_mm;
 	t->tr_il.il_stroke_mm = t->tr_plan.ps_method == PLAN_RECIPROCAL ?
@@ -839,6 +838,9 @@ trial_hash_double(struct sha256 *h, double d)
 {
 	uint64_t	v;
 
+	/* any NaN as the one the table's NULL reads back as */
+	if (isnan(d))
+		d = NAN;
 	memcpy(&v, &d, sizeof(v));
 	trial_hash_u64(h, v);
 }
@@ -978,6 +980,14 @@ trial_end_data(struct core *c, int64_t t_ns, unsigned int need)
 	return 1;
 }
 
+/* Does a force reading at t_ns count against the limit (tared)? */
+static int
+trial_limited(const struct core_trial *t, int64_t t_ns)
+{
+	return (t->tr_state == CORE_T_INSERT || t->tr_state == CORE_T_HOLD) &&
+	    t_ns > t->tr_t_insert_ns;
+}
+
 /* The force interlock on one tared reading: over the limit, a safety stop. */
 static void
 trial_force_limit(struct core *c, double tared, int64_t t_ns)
@@ -1020,8 +1030,7 @@ core_on_force(struct core *c, uint64_t seq, int64_t t_ns, double force_n,
 		 * back, and nothing of the trial would be recorded: a fault.
 		 */
 		trial_note(c, k, seq, t_ns, force_n);
-		if ((t->tr_state == CORE_T_INSERT || t->tr_state ==
-		    CORE_T_HOLD) && t_ns > t->tr_t_insert_ns)
+		if (trial_limited(t, t_ns))
 			trial_force_limit(c, force_n - t->tr_tare_n_value, t_ns);
 		if (++t->tr_dup_run == CORE_DUP_RUN &&
 		    t->tr_state != CORE_T_DONE) {
@@ -1098,8 +1107,7 @@ core_on_force(struct core *c, uint64_t seq, int64_t t_ns, double force_n,
 			trial_tare_end(c, t_ns);
 		return;
 	}
-	if ((t->tr_state == CORE_T_INSERT || t->tr_state == CORE_T_HOLD) &&
-	    t_ns > t->tr_t_insert_ns) {
+	if (trial_limited(t, t_ns)) {
 		tared = force_n - t->tr_tare_n_value;
 		(void)series_add(&t->tr_force, t_ns, tared);
 		trial_force_limit(c, tared, t_ns);
@@ -1156,13 +1164,10 @@ core_on_disp(struct core *c, const struct core_disp *d)
 	t->tr_last_disp_seq = d->cd_seq;
 	trial_hash_u64(&t->tr_sha_disp, d->cd_seq);
 	trial_hash_u64(&t->tr_sha_disp, (uint64_t)d->cd_t_ns);
-	/* (a point not tracked, NaN, is stored as NULL: hashed as one NaN) */
 	for (i = 0; i < CORE_NGRID; i++)
-		trial_hash_double(&t->tr_sha_disp, isnan(d->cd_x_mm[i]) ? NAN :
-		    d->cd_x_mm[i]);
+		trial_hash_double(&t->tr_sha_disp, d->cd_x_mm[i]);
 	for (i = 0; i < CORE_NGRID; i++)
-		trial_hash_double(&t->tr_sha_disp, isnan(d->cd_y_mm[i]) ? NAN :
-		    d->cd_y_mm[i]);
+		trial_hash_double(&t->tr_sha_disp, d->cd_y_mm[i]);
 	/* [5,3]: axial 5, row 3, row-major [axial][row]. */
 	if (t->tr_state == CORE_T_INSERT || t->tr_state == CORE_T_HOLD)
 		(void)series_add(&t->tr_x53, d->cd_t_ns, d->cd_x_mm[4 * 6 + 2]);
@@ -1226,7 +1231,7 @@ core_trial_on_state(struct core *c, const struct core_state_ev *ev)
 		for (s = 0; s < CORE_NSEG; s++) {
 			if (ev->te_completed[s] < t->tr_retract_cmd)
 				all = 0;
-			if (!(fabs(pos_mm[s]) <= VOCAB_SURFACE_MM))
+			if (!core_at_surface(pos_mm[s]))
 				out = 0;
 		}
 		if (all && out)
@@ -1355,12 +1360,11 @@ core_trial_preflight(const struct core *c, char *why, size_t whylen)
 		    "%.0f MiB, %.0f MiB needed", c->co_free_mb,
 		    c->co_cfg.cf_min_free_mb);
 	else {
-		for (s = 0; s < CORE_NSEG; s++)
-			if (!(fabs(c->co_pos_mm[s]) <= VOCAB_SURFACE_MM)) {
-				snprintf(why, whylen, "probe not at the surface: "
-				    "segment %d at %.2f mm", s, c->co_pos_mm[s]);
-				return -1;
-			}
+		if (core_inside(c, &s)) {
+			snprintf(why, whylen, "probe not at the surface: "
+			    "segment %d at %.2f mm", s, c->co_pos_mm[s]);
+			return -1;
+		}
 		why[0] = '\0';
 		return 0;
 	}
