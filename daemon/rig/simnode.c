@@ -58,6 +58,9 @@ SIMNODE_SAME_FAULT(DUP);
 SIMNODE_SAME_FAULT(BACKWARDS);
 SIMNODE_SAME_FAULT(NOSTART);
 SIMNODE_SAME_FAULT(LATESTART);
+SIMNODE_SAME_FAULT(NANPOS);
+SIMNODE_SAME_FAULT(CLOCKBACK);
+SIMNODE_SAME_FAULT(SEQRESET);
 SIMNODE_SAME_FAULT(N);
 _Static_assert(SIMNODE_MAX_FAULTS == SIMRIG_MAX_FAULTS, "fault list size");
 _Static_assert(probe_NSEG == SIMRIG_NSEG && probe_PIV_AXIAL ==
@@ -66,7 +69,7 @@ _Static_assert(probe_NSEG == SIMRIG_NSEG && probe_PIV_AXIAL ==
 
 const char *const simnode_fault_names[SIMNODE_F_N] = {
 	"none", "dropout", "silent", "stuck", "spike", "nan", "gap", "dup",
-	"backwards", "nostart", "latestart"
+	"backwards", "nostart", "latestart", "nanpos", "clockback", "seqreset"
 };
 
 struct simnode {
@@ -124,6 +127,8 @@ simnode_parse_fault(struct simnode_config *sc, const char *s, char *err,
 		return -1;
 	}
 	f.sf_kind = (enum simnode_fault_kind)k;
+	if (f.sf_kind == SIMNODE_F_CLOCKBACK)
+		f.sf_arg = 2;	/* s, when no ARG says */
 	if (at != NULL) {
 		errno = 0;
 		f.sf_at_s = strtod(at + 1, &end);
@@ -144,8 +149,14 @@ simnode_parse_fault(struct simnode_config *sc, const char *s, char *err,
 		snprintf(err, errlen, "--fault: %s needs @SECONDS", kind);
 		return -1;
 	}
-	if (f.sf_kind == SIMNODE_F_STUCK && (f.sf_arg < 0 || f.sf_arg > 3)) {
-		snprintf(err, errlen, "--fault: stuck needs a segment 0..3");
+	if ((f.sf_kind == SIMNODE_F_STUCK || f.sf_kind == SIMNODE_F_NANPOS) &&
+	    (f.sf_arg < 0 || f.sf_arg > 3 || f.sf_arg != (int)f.sf_arg)) {
+		snprintf(err, errlen, "--fault: %s needs a segment 0..3", kind);
+		return -1;
+	}
+	if (f.sf_kind == SIMNODE_F_CLOCKBACK && !(f.sf_arg > 0 &&
+	    f.sf_arg <= 3600)) {
+		snprintf(err, errlen, "--fault: clockback needs 0 < s <= 3600");
 		return -1;
 	}
 	if (sc->sc_nfaults == SIMNODE_MAX_FAULTS) {

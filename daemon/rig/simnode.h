@@ -24,6 +24,9 @@ enum simnode_fault_kind {
 	SIMNODE_F_BACKWARDS,	/* one force sample's time goes back 5 ms */
 	SIMNODE_F_NOSTART,	/* never publish force at all */
 	SIMNODE_F_LATESTART,	/* no force until S s after the first heartbeat */
+	SIMNODE_F_NANPOS,	/* segment ARG's position is NaN for 1 s */
+	SIMNODE_F_CLOCKBACK,	/* the rig's clock steps back ARG s (default 2) */
+	SIMNODE_F_SEQRESET,	/* the force counter starts again at 0 */
 	SIMNODE_F_N
 };
 

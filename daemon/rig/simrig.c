@@ -71,7 +71,7 @@
 
 static const char *const simrig_fault_names[SIMRIG_F_N] = {
 	"none", "dropout", "silent", "stuck", "spike", "nan", "gap", "dup",
-	"backwards", "nostart", "latestart"
+	"backwards", "nostart", "latestart", "nanpos", "clockback", "seqreset"
 };
 
 const char *const simrig_break_names[SIMRIG_B_N] = {
@@ -141,6 +141,9 @@ struct simrig {
 	int64_t			 rg_hb0_ns;		/* rig time of the first heartbeat; -1 */
 	int			 rg_fired[SIMRIG_MAX_FAULTS];
 	int			 rg_stuck_seg;		/* -1: none */
+	int			 rg_nanpos_seg;		/* -1: none */
+	int64_t			 rg_nanpos_end_ns;	/* its position NaN until */
+	int64_t			 rg_back_ns;		/* clock published this far back */
 	int			 rg_silent;
 	int			 rg_gone;
 };
@@ -188,6 +191,21 @@ simrig_force_late(struct simrig *r)
 	return late;
 }
 
+/*
+ * clockback@S:ARG: from S on the rig's clock reads ARG s less than its
+ * model's time, in every time stamp it publishes (a bridge whose clock
+ * was set back, by NTP or by hand).  The fault decisions and the model
+ * run on rg_now_ns as before.
+ */
+static void
+simrig_stamp_back(struct simrig *r, uint32_t n)
+{
+	uint32_t	i;
+
+	for (i = 0; i < n && r->rg_back_ns != 0; i++)
+		r->rg_batch[i].fs_t_ns -= r->rg_back_ns;
+}
+
 static int
 simrig_flush_force(struct simrig *r, const struct simrig_sink *sk)
 {
@@ -204,6 +222,7 @@ simrig_flush_force(struct simrig *r, const struct simrig_sink *sk)
 		return 0;	/* the stream that never starts */
 	if (simrig_force_late(r))
 		return 0;
+	simrig_stamp_back(r, n);
 	return sk->sk_force(sk->sk_arg, r->rg_batch, n);
 }
 
@@ -216,7 +235,7 @@ simrig_publish_disp(struct simrig *r, const struct simrig_sink *sk)
 	int			 a, i;
 
 	memset(&df, 0, sizeof(df));
-	df.df_t_ns = r->rg_now_ns;
+	df.df_t_ns = r->rg_now_ns - r->rg_back_ns;
 	df.df_seq = r->rg_disp_seq;
 	model_piv(r->rg_model, x, y);
 	for (a = 0; a < MODEL_PIV_AXIAL; a++)
@@ -237,7 +256,7 @@ simrig_get_state(const struct simrig *r, struct simrig_state *ss)
 	int	s, moving;
 
 	memset(ss, 0, sizeof(*ss));
-	ss->ss_t_ns = r->rg_now_ns;
+	ss->ss_t_ns = r->rg_now_ns - r->rg_back_ns;
 	for (s = 0; s < SIMRIG_NSEG; s++) {
 		moving = model_segment(r->rg_model, s, &pos_m, &vel_m_s);
 		ss->ss_position_mm[s] = pos_m * 1e3;
@@ -251,6 +270,11 @@ simrig_get_state(const struct simrig *r, struct simrig_state *ss)
 		/* (7): a bridge that never fills the field */
 		ss->ss_completed[s] = r->rg_cfg.cf_breaks & SIMRIG_B_COMPLETED ?
 		    0 : r->rg_completed[s];
+	}
+	/* nanpos@S:SEG: an encoder that reads nothing for a second */
+	if (r->rg_nanpos_seg >= 0 && r->rg_now_ns < r->rg_nanpos_end_ns) {
+		ss->ss_position_mm[r->rg_nanpos_seg] = NAN;
+		ss->ss_velocity_mm_s[r->rg_nanpos_seg] = NAN;
 	}
 	ss->ss_last_cmd_id = r->rg_last_cmd_id;
 	ss->ss_session = r->rg_session;
@@ -285,7 +309,7 @@ simrig_get_status(const struct simrig *r, struct simrig_status *st)
 {
 	memset(st, 0, sizeof(*st));
 	st->st_hardware = r->rg_cfg.cf_hardware_like != 0;
-	st->st_t_ns = r->rg_now_ns;
+	st->st_t_ns = r->rg_now_ns - r->rg_back_ns;
 	st->st_sample_loaded = r->rg_sample_loaded;
 	snprintf(st->st_sample_id, sizeof(st->st_sample_id), "%s",
 	    r->rg_sample_id);
@@ -757,7 +781,10 @@ simrig_fault_due(const struct simrig *r, int i, int64_t t_ns)
 	    t_ns >= r->rg_first_move_ns + (int64_t)(f->fl_at_s * 1e9);
 }
 
-/* Time-triggered faults: dropout, silence, a stuck segment. */
+/*
+ * Time-triggered faults: dropout, silence, a stuck segment, a position
+ * that reads NaN, the clock set back, the force counter restarted.
+ */
 static void
 simrig_faults_now(struct simrig *r)
 {
@@ -775,6 +802,23 @@ simrig_faults_now(struct simrig *r)
 		case SIMRIG_F_SILENT:
 			log_warnx("simnode: fault: silent from now on");
 			r->rg_silent = 1;
+			break;
+		case SIMRIG_F_NANPOS:
+			r->rg_nanpos_seg = (int)r->rg_cfg.cf_faults[i].fl_arg;
+			r->rg_nanpos_end_ns = r->rg_now_ns + SIM_STATUS_NS;
+			log_warnx("simnode: fault: segment %d's position reads "
+			    "NaN for 1 s", r->rg_nanpos_seg);
+			break;
+		case SIMRIG_F_CLOCKBACK:
+			r->rg_back_ns += (int64_t)(r->rg_cfg.cf_faults[i].fl_arg *
+			    1e9);
+			log_warnx("simnode: fault: the clock steps back %.3f s",
+			    r->rg_cfg.cf_faults[i].fl_arg);
+			break;
+		case SIMRIG_F_SEQRESET:
+			log_warnx("simnode: fault: the force counter starts "
+			    "again at 0 (it was at %" PRIu64 ")", r->rg_force_seq);
+			r->rg_force_seq = 0;
 			break;
 		case SIMRIG_F_STUCK:
 			r->rg_stuck_seg = (int)r->rg_cfg.cf_faults[i].fl_arg;
@@ -1056,6 +1100,7 @@ simrig_create(struct simrig **out, const struct simrig_config *cfg,
 	r->rg_cfg = *cfg;
 	r->rg_first_move_ns = -1;
 	r->rg_stuck_seg = -1;
+	r->rg_nanpos_seg = -1;
 	r->rg_incarnation = incarnation;
 	if ((r->rg_model = model_create(NULL, cfg->cf_seed)) == NULL)
 		goto fail;

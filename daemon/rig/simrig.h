@@ -143,6 +143,9 @@ enum simrig_fault_kind {
 	SIMRIG_F_BACKWARDS,	/* one force sample's time goes back 5 ms */
 	SIMRIG_F_NOSTART,	/* never publish force at all */
 	SIMRIG_F_LATESTART,	/* no force until S s after the first heartbeat */
+	SIMRIG_F_NANPOS,	/* segment arg's position is NaN for 1 s */
+	SIMRIG_F_CLOCKBACK,	/* the rig's clock steps back arg s (default 2) */
+	SIMRIG_F_SEQRESET,	/* the force counter starts again at 0 */
 	SIMRIG_F_N
 };
 
