@@ -505,6 +505,25 @@ loop_on_state(void *arg, const probe_SegmentState *s)
 			lk->lk_disp_next = s->disp_seq_next;
 	}
 	/*
+	 * A free-running rig's clock set back by a second or more (R20; a
+	 * bridge whose clock was reset or stepped): a new clock, not a
+	 * late state.  Time would otherwise stand still, and every timer
+	 * with it, for as long as the step; it goes on from the new clock
+	 * (what the core makes of it: core_on_rig_clock()).  The states
+	 * waiting for their data are the old clock's.
+	 */
+	if (lk->lk_rig_seen && lk->lk_rig_hardware &&
+	    s->t_ns <= lk->lk_state_max_ns - CORE_BACK_FAULT_NS) {
+		core_on_rig_clock(pr->pr_core, s->t_ns);
+		loop_effects(pr);
+		lk->lk_npend = 0;
+		lk->lk_lag_told = 0;
+		lk->lk_complete_ns = lk->lk_granted_ns = s->t_ns;
+		lk->lk_state_max_ns = s->t_ns;
+	}
+	if (s->t_ns > lk->lk_state_max_ns)
+		lk->lk_state_max_ns = s->t_ns;
+	/*
 	 * (1): this state completes time only once its data is in.  Each
 	 * waits on its own: data that lag their states by more than the
 	 * state period (R21 allows 1 s) still complete the older ones.
@@ -645,6 +664,7 @@ loop_on_status(void *arg, const probe_RigStatus *s, const struct rig_src *rsrc)
 		lk->lk_rig_seen = 1;
 		lk->lk_nudge_mono = loop_mono_ns();
 		lk->lk_complete_ns = lk->lk_granted_ns = s->t_ns;
+		lk->lk_state_max_ns = s->t_ns;
 		lk->lk_npend = 0;
 		core_on_rig_seen(pr->pr_core, s->t_ns,
 		    s->kind == probe_RIG_HARDWARE);

@@ -134,6 +134,7 @@ struct probed_link {
 	uint64_t	 lk_incarnation;	/* RigStatus.incarnation */
 	int64_t		 lk_complete_ns;	/* all data up to here is in */
 	int64_t		 lk_granted_ns;		/* granted up to here */
+	int64_t		 lk_state_max_ns;	/* the newest state's rig time */
 	int64_t		 lk_granted_prev_ns;	/* the grant before (grant.c (2)) */
 	struct grant_cmd lk_held[GRANT_HELD_MAX];	/* grant.c (3) */
 	int		 lk_nheld;

@@ -157,3 +157,31 @@ inserting() {
 		resume_lapse ${2:-} || sleep $POLL
 	done
 }
+
+# hw_sample: offer a new sample to the trial that waits for one (a
+# hardware rig's samples are the operator's to confirm); $CODE says
+# whether it was taken.
+nsample=0
+hw_sample() {
+	nsample=$((nsample + 1))
+	api POST /samples "{\"id\":\"S-$$-$nsample\"}" >/dev/null
+}
+camp_status() { q "SELECT status FROM campaigns WHERE id = $1"; }
+
+# hw_run_campaign ID SECONDS: confirm samples (and resume a pause) until
+# campaign ID completes, on a hardware rig; fail if it fails or aborts.
+hw_run_campaign() {
+	_end=$(( $(date +%s) + $2 ))
+	until [ "$(camp_status "$1")" = completed ]; do
+		[ "$(date +%s)" -gt $_end ] && fail "campaign $1 not completed in \
+$2 s: $(camp_status "$1"), $(q "SELECT group_concat(id || ' ' || status || ' ' ||
+		    coalesce(reason, ''), '; ') FROM trials WHERE campaign_id = $1")"
+		case $(camp_status "$1") in
+		paused) api POST "/campaigns/$1/resume" >/dev/null ;;
+		failed|aborted) fail "campaign $1: $(camp_status "$1")" ;;
+		esac
+		# a sample only for a trial waiting for one (none left over)
+		status | grep -q '"phase":"loading"' && hw_sample
+		sleep 0.3
+	done
+}

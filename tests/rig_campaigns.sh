@@ -29,29 +29,6 @@ METHODS='{"name":"methods","methods":[{"method":"direct","speed_mm_s":2},
     "depth_mm":8,"repeats":1,"hold_s":1,"retry_limit":12}'
 STALL='{"name":"stall","methods":[{"method":"direct","speed_mm_s":2}],
     "depth_mm":8,"repeats":2,"hold_s":1,"retry_limit":12}'
-n=0
-sample() {	# offer a new sample; $CODE says whether it was taken
-	n=$((n + 1))
-	api POST /samples "{\"id\":\"C-$$-$n\"}" >/dev/null
-}
-camp() { q "SELECT status FROM campaigns WHERE id = $1"; }
-
-# run_campaign ID SECONDS: confirm samples (and resume) until it completes
-run_campaign() {
-	_end=$(( $(date +%s) + $2 ))
-	until [ "$(camp "$1")" = completed ]; do
-		[ "$(date +%s)" -gt $_end ] && fail "campaign $1 not completed in \
-$2 s: $(camp "$1"), $(q "SELECT group_concat(id || ' ' || status || ' ' ||
-		    coalesce(reason, ''), '; ') FROM trials WHERE campaign_id = $1")"
-		case $(camp "$1") in
-		paused) api POST "/campaigns/$1/resume" >/dev/null ;;
-		failed|aborted) fail "campaign $1: $(camp "$1")" ;;
-		esac
-		# a sample only for a trial waiting for one (none left over)
-		status | grep -q '"phase":"loading"' && sample
-		sleep 0.3
-	done
-}
 
 # consistent ID: every completed trial of campaign ID complete, its counts
 # and times agreeing with each other and with its rows
@@ -82,7 +59,7 @@ daemon0=$DAEMON
 echo "== the paper's three methods, states at 10 Hz of rig time"
 api POST /campaigns "$METHODS" >/dev/null
 [ "$CODE" = 201 ] || fail "submit: $CODE"
-run_campaign 1 240
+hw_run_campaign 1 240
 [ "$(q "SELECT count(*) FROM events WHERE kind = 'preflight_failed'")" = 0 ] ||
 	fail "pre-flight failures: $(q "SELECT group_concat(detail, '; ') FROM
 	    events WHERE kind = 'preflight_failed'")"
@@ -116,7 +93,7 @@ for try in 1 2 3; do
 	_end=$(( $(date +%s) + 60 ))
 	until status | grep -q '"phase":"loading"'; do
 		[ "$(date +%s)" -gt $_end ] && fail "no trial waits for a sample"
-		[ "$(camp 2)" = paused ] && api POST /campaigns/2/resume >/dev/null
+		[ "$(camp_status 2)" = paused ] && api POST /campaigns/2/resume >/dev/null
 		sleep 0.1
 	done
 	last=$(q "SELECT coalesce(max(id), 0) FROM trials WHERE t_insert_ns
@@ -129,8 +106,8 @@ for try in 1 2 3; do
 	until [ "$(q "SELECT count(*) FROM trials WHERE id > $last AND
 	    t_insert_ns IS NOT NULL")" -gt 0 ]; do
 		[ "$(date +%s)" -gt $_end ] && fail "no trial began after the stall"
-		[ "$(camp 2)" = paused ] && api POST /campaigns/2/resume >/dev/null
-		status | grep -q '"phase":"loading"' && sample
+		[ "$(camp_status 2)" = paused ] && api POST /campaigns/2/resume >/dev/null
+		status | grep -q '"phase":"loading"' && hw_sample
 		sleep 0.1
 	done
 	first=$(q "SELECT min(id) FROM trials WHERE id > $last AND
@@ -151,11 +128,11 @@ done
 _end=$(( $(date +%s) + 60 ))
 until status | grep -q '"phase":"insert"'; do
 	[ "$(date +%s)" -gt $_end ] && fail "no second trial: $(status)"
-	status | grep -q '"phase":"loading"' && sample
+	status | grep -q '"phase":"loading"' && hw_sample
 	sleep 0.1
 done
 kill -STOP "$SIM"; sleep 5; kill -CONT "$SIM"
-run_campaign 2 240
+hw_run_campaign 2 240
 running "$daemon0" && [ "$DAEMON" = "$daemon0" ] || fail "probed was restarted"
 stuck=$(q "SELECT group_concat(id || ': ' || reason, '; ') FROM trials WHERE
     status != 'completed' AND (reason LIKE '%stuck%' OR
@@ -184,7 +161,7 @@ until tail -n +$((mark + 1)) "$T/probed.log" | grep -Eq "rig, clock at 1[0-9]{9}
 done
 api POST /campaigns "$STALL" >/dev/null
 [ "$CODE" = 201 ] || fail "submit: $CODE"
-run_campaign 3 240
+hw_run_campaign 3 240
 [ "$(q "SELECT count(*) FROM trials WHERE campaign_id = 3 AND
     status = 'completed'")" = 2 ] || fail "campaign 3: not 2 completed trials"
 consistent 3
@@ -198,7 +175,7 @@ kill "$SIM"; wait "$SIM" 2>/dev/null || true
 start_sim SIM --hardware-like --pace 4 --break overcount --seed 34
 api POST /campaigns "$STALL" >/dev/null
 [ "$CODE" = 201 ] || fail "submit: $CODE"
-run_campaign 4 240
+hw_run_campaign 4 240
 [ "$(q "SELECT count(*) FROM events WHERE kind = 'force_gap' AND
     detail LIKE '%contract R21%'")" -gt 0 ] ||
 	fail "no event says the rig's states count data that never came"

@@ -1061,7 +1061,43 @@ test_state_time_backwards(void **state)
 	st.te_t_ns = r.t_ns - 2000000000;		/* 2 s back */
 	core_on_state(c, &st);
 	assert_false(tc_has(c, CORE_FX_EVENT, "time_backwards"));  /* once */
+	/* a new clock from there: the next trial would not fault at once */
+	assert_int_equal(c->co_state_max_ns, r.t_ns - 2000000000);
 	tc_faulted(c, &r, "went back");
+	tc_free(c);
+}
+
+/*
+ * A free-running rig's clock set back 3 s (the link saw it): the trial
+ * faults, and time goes on from the new clock, a retract's budget with it;
+ * the states that follow on that clock are not "back" any more.
+ */
+static void
+test_rig_clock_set_back(void **state)
+{
+	struct core		*c = tc_new();
+	struct tc_rig		 r = { 0 };
+	struct core_state_ev	 st;
+	int64_t			 t_new;
+
+	(void)state;
+	c->co_rig_hardware = 1;
+	tc_inserting(c, &r, 0);
+	t_new = r.t_ns - 3000000000;
+	core_on_rig_clock(c, t_new);
+	assert_true(tc_has(c, CORE_FX_EVENT, "time_backwards"));
+	assert_int_equal(c->co_complete_ns, t_new);
+	assert_int_equal(c->co_state_max_ns, t_new);
+	r.t_ns = t_new;			/* the rig reports on its new clock */
+	tc_faulted(c, &r, "set back");
+	core_effects_clear(c);
+	memset(&st, 0, sizeof(st));
+	memcpy(st.te_pos_mm, r.pos, sizeof(st.te_pos_mm));
+	memcpy(st.te_completed, r.done, sizeof(st.te_completed));
+	st.te_t_ns = t_new + 100000000;
+	core_on_state(c, &st);
+	assert_false(tc_has(c, CORE_FX_EVENT, "time_backwards"));
+	assert_int_equal(c->co_state_max_ns, t_new + 100000000);
 	tc_free(c);
 }
 
@@ -1246,6 +1282,7 @@ main(void)
 		cmocka_unit_test(test_duplicate_force),
 		cmocka_unit_test(test_lead_from_surface),
 		cmocka_unit_test(test_state_time_backwards),
+		cmocka_unit_test(test_rig_clock_set_back),
 		cmocka_unit_test(test_slow_rig),
 		cmocka_unit_test(test_load_retried),
 		cmocka_unit_test(test_preflight_records_nothing),

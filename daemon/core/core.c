@@ -380,6 +380,34 @@ core_on_rig_seen(struct core *c, int64_t t_ns, int hardware)
 }
 
 void
+core_on_rig_clock(struct core *c, int64_t t_ns)
+{
+	char	why[240];
+	int64_t	delta = t_ns - c->co_complete_ns;
+
+	snprintf(why, sizeof(why), "rig time went back %.3f s: a state at "
+	    "%.3f s after one at %.3f s (contract R20): the rig's clock was "
+	    "set back; time goes on from its new clock",
+	    (double)(c->co_state_max_ns - t_ns) * 1e-9, (double)t_ns * 1e-9,
+	    (double)c->co_state_max_ns * 1e-9);
+	core_log(c, 1, "rig: %s", why);
+	core_event(c, c->co_complete_ns, VOCAB_EV_TIME_BACKWARDS, why);
+	/* Its records would be on two clocks. */
+	if (core_trial_active(c) && c->co_trial.tr_state != CORE_T_LOADING)
+		core_trial_fault(c, c->co_complete_ns, why);
+	c->co_complete_ns = c->co_state_max_ns = t_ns;
+	/* A retract under way: its budget counts on, on the new clock. */
+	if (c->co_retract_cmd != 0) {
+		c->co_retract_t0_ns += delta;
+		c->co_retract_seen_ns += delta;
+	}
+	if (c->co_last_force_t_ns > t_ns)
+		c->co_last_force_t_ns = t_ns;
+	if (c->co_last_disp_t_ns > t_ns)
+		c->co_last_disp_t_ns = t_ns;
+}
+
+void
 core_on_rig_restart(struct core *c)
 {
 	core_log(c, 1, "rig: a new incarnation of the rig (it restarted)");
@@ -466,6 +494,13 @@ core_on_state(struct core *c, const struct core_state_ev *ev)
 		if (back >= CORE_BACK_FAULT_NS && core_trial_active(c) &&
 		    c->co_trial.tr_state != CORE_T_LOADING)
 			core_trial_fault(c, c->co_complete_ns, why);
+		/*
+		 * Far back, a new clock from here (a free-running rig's link
+		 * has said so already: core_on_rig_clock()): every trial
+		 * until the old one is caught up would fault at once.
+		 */
+		if (back >= CORE_BACK_FAULT_NS)
+			c->co_state_max_ns = ev->te_t_ns;
 	} else
 		c->co_state_max_ns = ev->te_t_ns;
 

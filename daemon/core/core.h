@@ -550,6 +550,12 @@ void	core_on_rig_restart(struct core *c);
 /* The first RigStatus of a rig: its clock. */
 void	core_on_rig_seen(struct core *c, int64_t t_ns, int hardware);
 /*
+ * A free-running rig's clock went back CORE_BACK_FAULT_NS or more, to t_ns
+ * (its next state's time): the trial faults, and the daemon's time goes on
+ * from the new clock.  The link re-bases its own time with it.
+ */
+void	core_on_rig_clock(struct core *c, int64_t t_ns);
+/*
  * Two rigs publish under this rig's id (why names both writers): stop,
  * fault the trial, pause, and refuse to resume until one of them is gone
  * (core_on_duplicate_rig(c, NULL)).

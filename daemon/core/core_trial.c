@@ -123,9 +123,18 @@ series_reserve(struct core_series *s, size_t n)
 	return 0;
 }
 
+/*
+ * One point more for the analysis, which needs every series on one clock
+ * (analysis.h: sorted by time).  A point stamped before the last one (a
+ * rig clock set back, contract R20) is recorded as it came, and flagged,
+ * but not analysed: until the rig's clock is past where it was, the
+ * series waits, as the daemon's own time does.
+ */
 static int
 series_add(struct core_series *s, int64_t t_ns, double v)
 {
+	if (s->cs_n > 0 && t_ns < s->cs_t_ns[s->cs_n - 1])
+		return 0;
 	if (s->cs_n == s->cs_cap &&
 	    series_reserve(s, s->cs_cap ? s->cs_cap * 2 : 4096) == -1)
 		return -1;
@@ -619,10 +628,17 @@ act_finish(struct core *c, int64_t t_ns)
 		    "relaxation");
 	core_event(c, t->tr_t_end_ns, VOCAB_EV_TRIAL_END,
 	    vocab_trial_status_names[status]);
-	core_log(c, 0, "campaign %" PRId64 " trial %d: %s, %" PRId64 " force "
-	    "samples, peak %.3f N, work %.2f mJ", c->co_camp.cp_id,
-	    t->tr_seq + 1, vocab_trial_status_names[status], t->tr_nforce,
-	    res->cr_peak_force_n, res->cr_work_mj);
+	if (isfinite(res->cr_peak_force_n) && isfinite(res->cr_work_mj))
+		core_log(c, 0, "campaign %" PRId64 " trial %d: %s, %" PRId64
+		    " force samples, peak %.3f N, work %.2f mJ",
+		    c->co_camp.cp_id, t->tr_seq + 1,
+		    vocab_trial_status_names[status], t->tr_nforce,
+		    res->cr_peak_force_n, res->cr_work_mj);
+	else	/* ended before its insertion did: no figures */
+		core_log(c, 0, "campaign %" PRId64 " trial %d: %s, %" PRId64
+		    " force samples, no peak or work", c->co_camp.cp_id,
+		    t->tr_seq + 1, vocab_trial_status_names[status],
+		    t->tr_nforce);
 	return 0;
 }
 
