@@ -1222,6 +1222,69 @@ test_disp_digest(void **state)
 	assert_string_equal(sha[0], sha[1]);
 }
 
+/*
+ * A refused write leaves the core's copy of the campaign in doubt (here the
+ * row of trial seq 1 never reached the store, or was rolled back): the
+ * resume lets go of it and asks for it again, and the campaign goes on
+ * from the store's rows (core.c (4)): the next trial is the store's next
+ * seq, never one past a hole.
+ */
+static void
+test_resume_reloads_after_store_failure(void **state)
+{
+	static const struct core_trial_row stored[1] = {
+		{ .ctr_seq = 0, .ctr_method_idx = 0,
+		  .ctr_status = VOCAB_TRIAL_FAULTED },
+	};
+	struct core		*c = tc_new();
+	struct tc_rig		 r = { 0 };
+	struct core_campaign_ev	 ev;
+	struct core_cmd		 cmd;
+	const struct core_fx	*fx;
+	char			 d[256];
+	size_t			 i, n;
+
+	(void)state;
+	tc_campaign_ev(&ev, 10, VOCAB_CAMPAIGN_RUNNING);
+	ev.ce_spec.cs_repeats = 2;
+	c->co_loading = 1;
+	core_on_campaign(c, &ev);
+	assert_int_equal(c->co_camp.cp_ntrials, 2);
+	assert_int_equal(c->co_trial.tr_seq, 0);
+	core_on_store_failed(c, "database x.db: commit: disk full");
+	assert_int_equal(c->co_camp.cp_state, CORE_C_PAUSED);
+	tc_report(c, &r, 1);		/* the faulted trial is counted */
+	core_effects_clear(c);
+	memset(&cmd, 0, sizeof(cmd));
+	cmd.cc_kind = CORE_CMD_RESUME;
+	cmd.cc_campaign = 7;
+	assert_int_equal(core_command(c, &cmd, d, sizeof(d)), CORE_R_DONE);
+	/* the end the store could not take ends now; the rest is the store's */
+	assert_true(tc_has(c, CORE_FX_TRIAL_FAIL_RUNNING, "faulted"));
+	assert_true(tc_has(c, CORE_FX_CAMPAIGN_STATUS, "running"));
+	assert_int_equal(tc_count(c, CORE_FX_LOAD_CAMPAIGN), 1);
+	assert_int_equal(tc_count(c, CORE_FX_TRIAL_INSERT), 0);
+	assert_int_equal(c->co_camp.cp_id, 0);	/* nothing believed meanwhile */
+	assert_int_equal(c->co_camp.cp_ntrials, 0);
+	assert_true(c->co_loading);
+	assert_int_equal(c->co_error[0], '\0');
+	core_effects_clear(c);
+	/* the store has seq 0 only: seq 1 is scheduled again, then started */
+	ev.ce_trials = stored;
+	ev.ce_ntrials = 1;
+	core_on_campaign(c, &ev);
+	assert_int_equal(c->co_camp.cp_state, CORE_C_RUNNING);
+	fx = core_effects(c, &n);
+	for (i = 0; i < n && fx[i].fx_kind != CORE_FX_TRIAL_INSERT; i++)
+		;
+	assert_true(i < n);
+	assert_int_equal(fx[i].fx_seq, 1);
+	assert_int_equal(c->co_camp.cp_ntrials, 3);	/* seq 1, 2: owed */
+	assert_int_equal(c->co_trial.tr_seq, 1);
+	assert_int_equal(c->co_trial.tr_state, CORE_T_LOADING);
+	tc_free(c);
+}
+
 int
 main(void)
 {
@@ -1250,6 +1313,7 @@ main(void)
 		cmocka_unit_test(test_load_retried),
 		cmocka_unit_test(test_preflight_records_nothing),
 		cmocka_unit_test(test_disp_digest),
+		cmocka_unit_test(test_resume_reloads_after_store_failure),
 	};
 
 	return cmocka_run_group_tests(tests, NULL, NULL);

@@ -14,6 +14,11 @@
  *     failed: the pre-flight check refuses it, and resume is refused.
  * (3) Every stop ends with the probe out of the tissue: see
  *     core_guard_surface().
+ * (4) After a refused write the core's copy of the campaign may hold what
+ *     the store lacks (a trial row never written or rolled back, a trial's
+ *     end lost): the resume loads the campaign again from the store
+ *     (core_camp_reload()), so the store is the truth again before
+ *     anything more is scheduled, exactly as after a restart.
  */
 #include <inttypes.h>
 #include <math.h>
@@ -865,24 +870,33 @@ cmd_campaign(struct core *c, const struct core_cmd *cmd, char *d, size_t dl)
 			return CORE_R_RIG_UNAVAILABLE;
 		}
 		if (c->co_error[0] != '\0') {
-			/* A trial whose end could not be written ends now. */
-			struct core_fx *fx = core_fx_add(c,
-			    CORE_FX_TRIAL_FAIL_RUNNING);
+			/*
+			 * (4): a write was refused since the campaign was
+			 * loaded.  A trial whose end could not be written
+			 * ends now; then the campaign is read again from
+			 * the store, as a restart would.
+			 */
+			struct core_fx *fx;
 
-			if (fx != NULL) {
+			if (active) {	/* a store failure faulted it: never */
+				snprintf(d, dl, "a trial is still ending; "
+				    "resume once it has");
+				return CORE_R_CONFLICT;
+			}
+			if ((fx = core_fx_add(c, CORE_FX_TRIAL_FAIL_RUNNING)) !=
+			    NULL) {
 				fx->fx_campaign = cp->cp_id;
 				snprintf(fx->fx_text, sizeof(fx->fx_text), "%s",
 				    vocab_trial_status_names[VOCAB_TRIAL_FAULTED]);
 				snprintf(fx->fx_reason, sizeof(fx->fx_reason),
 				    "%s", c->co_error);
 			}
-			for (int i = 0; i < cp->cp_ntrials; i++)
-				if (cp->cp_trials[i].ctr_status ==
-				    VOCAB_TRIAL_RUNNING && (!active ||
-				    i != c->co_trial.tr_seq))
-					cp->cp_trials[i].ctr_status =
-					    VOCAB_TRIAL_FAULTED;
 			c->co_error[0] = '\0';
+			(void)core_camp_fsm(c, CORE_CE_RESUME);
+			core_camp_reload(c);
+			snprintf(d, dl, "resumed; its trials are read again "
+			    "from the database (a write was refused)");
+			return CORE_R_DONE;
 		}
 		(void)core_camp_fsm(c, CORE_CE_RESUME);
 		snprintf(d, dl, "resumed");

@@ -184,7 +184,9 @@ enum core_fx_kind {
 	CORE_FX_LATCH_SET,	/* a safety stop: fx_reason, trial fx_seq */
 	CORE_FX_LATCH_ACK,	/* acknowledged by fx_text */
 	/* to the loop */
-	CORE_FX_LOAD_CAMPAIGN,	/* no campaign: load the next (core_on_campaign) */
+	CORE_FX_LOAD_CAMPAIGN,	/* no campaign: load the next (core_on_campaign);
+				   fx_campaign: the one let go after a refused
+				   write, to be read again (else 0) */
 	CORE_FX_COMMIT,		/* commit now (a change of state) */
 	CORE_FX_LOG,		/* fx_level: 0 info, 1 warning, 2 debug; fx_reason */
 	CORE_FX_N
@@ -555,7 +557,11 @@ void	core_on_rig_seen(struct core *c, int64_t t_ns, int hardware);
  * (core_on_duplicate_rig(c, NULL)).
  */
 void	core_on_duplicate_rig(struct core *c, const char *why);
-/* The store refused a write: stop, fault, pause. */
+/*
+ * The store refused a write: stop, fault, pause.  The resume then reads the
+ * campaign again from the store (core.c (4)): what the core held of it may
+ * be more than the store has.
+ */
 void	core_on_store_failed(struct core *c, const char *why);
 /* Answer to CORE_FX_LOAD_CAMPAIGN: a campaign, or none (ev NULL). */
 void	core_on_campaign(struct core *c, const struct core_campaign_ev *ev);

@@ -14,6 +14,9 @@
  * (2) A trial that did not complete does not count: a replacement on a new
  *     sample is scheduled for its method, up to the campaign's retry limit.
  * (3) A latched safety stop pauses the campaign, in the store at once.
+ * (4) Where (1) cannot hold (the store refused a write: a trial row or a
+ *     trial's end may be missing), the campaign is loaded again from the
+ *     store before it goes on (core_camp_reload(), on the resume).
  */
 #include <inttypes.h>
 #include <stdio.h>
@@ -472,6 +475,28 @@ core_camp_fsm(struct core *c, enum core_camp_event ev)
 		core_log(c, 1, "core: campaign invariant broken in %s",
 		    core_camp_state_names[to]);
 	return 0;
+}
+
+/* (4): forget the campaign, not ended, and load it again. */
+void
+core_camp_reload(struct core *c)
+{
+	struct core_campaign	*cp = &c->co_camp;
+	struct core_fx		*fx;
+	int64_t			 id = cp->cp_id;
+
+	core_log(c, 0, "campaign %" PRId64 ": a write was refused since it "
+	    "was loaded: reading its trials again from the database", id);
+	free(cp->cp_trials);
+	memset(cp, 0, sizeof(*cp));
+	/* a trial the failure ended is in the store's rows, not ours */
+	if (c->co_trial.tr_state == CORE_T_DONE)
+		core_trial_reset(&c->co_trial);
+	c->co_queue_empty = 0;
+	c->co_load_retry_ns = 0;
+	c->co_loading = 1;
+	if ((fx = core_fx_add(c, CORE_FX_LOAD_CAMPAIGN)) != NULL)
+		fx->fx_campaign = id;
 }
 
 /* --- safety ------------------------------------------------------------ */

@@ -49,6 +49,11 @@ int	core_trial_preflight(const struct core *c, char *why, size_t len);
 
 /* The campaign machine (core_campaign.c). */
 int	core_camp_fsm(struct core *c, enum core_camp_event ev);
+/*
+ * Let go of the campaign without ending it and ask the adapter to load
+ * it again (CORE_FX_LOAD_CAMPAIGN): its trial rows as the store has them.
+ */
+void	core_camp_reload(struct core *c);
 /* Latch a safety stop (idempotent) and pause the campaign. */
 void	core_latch(struct core *c, const char *reason);
 
