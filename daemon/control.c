@@ -90,6 +90,7 @@ struct control_rows {
 	struct core_trial_row	*cr_rows;
 	int64_t			*cr_ids;
 	int			 cr_n, cr_cap;
+	int			 cr_hole;	/* seq read where cr_n was due */
 };
 
 static int
@@ -99,8 +100,10 @@ control_row(void *arg, int64_t id, int seq, int method_idx,
 	struct control_rows	*cr = arg;
 	int			 st;
 
-	if (seq != cr->cr_n)
+	if (seq != cr->cr_n) {
+		cr->cr_hole = seq;
 		return -1;	/* seqs are 0.. without holes */
+	}
 	if (cr->cr_n == cr->cr_cap) {
 		int			 n = cr->cr_cap ? cr->cr_cap * 2 : 64;
 		struct core_trial_row	*r;
@@ -189,9 +192,16 @@ control_load(struct probed_rig *pr)
 	    (ev.ce_interrupted = store_trial_mark_interrupted(pd->pd_store,
 	    id)) == -1)
 		return -1;
+	cr.cr_hole = -1;
 	if (store_trial_list(pd->pd_store, id, control_row, &cr) == -1) {
-		log_warnx("campaign %" PRId64 ": cannot read its trials: %s", id,
-		    store_errmsg(pd->pd_store));
+		if (cr.cr_hole >= 0)
+			loop_write_refused(pd, "campaign %" PRId64 ": trial seq "
+			    "%d is missing (the next row is seq %d): the "
+			    "campaign cannot be carried on", id, cr.cr_n,
+			    cr.cr_hole);
+		else
+			log_warnx("campaign %" PRId64 ": cannot read its "
+			    "trials: %s", id, store_errmsg(pd->pd_store));
 		free(cr.cr_rows);
 		free(cr.cr_ids);
 		return -1;
@@ -199,7 +209,7 @@ control_load(struct probed_rig *pr)
 	free(lk->lk_trial_ids);
 	lk->lk_camp_id = id;
 	lk->lk_trial_ids = cr.cr_ids;
-	lk->lk_ntrial_ids = cr.cr_n;
+	lk->lk_ntrial_ids = lk->lk_ntrial_committed = cr.cr_n;
 	ev.ce_trials = cr.cr_rows;
 	ev.ce_ntrials = cr.cr_n;
 	core_on_campaign(pr->pr_core, &ev);

@@ -31,11 +31,20 @@
  *     the silence watch counts from the end of the stall, and what DDS
  *     reported meanwhile (a missed deadline, a lapsed lease) is judged
  *     only after LOOP_STALL_GRACE_NS, on evidence about the rig.
+ * (6) The store's trial ids (struct probed_link) are those the store has:
+ *     a trial is inserted only right after the last one it has (a trial
+ *     row that could not be written leaves no hole behind it), the ids a
+ *     failed COMMIT rolled back are forgotten at once (SQLite may hand
+ *     them out again), and a trial's record for which no row exists is
+ *     refused as a failed write, never attached to a missing or wrong
+ *     trial.  The core, paused by the failure, reads the campaign again
+ *     on the resume (core.c (4)).
  */
 #include <sys/statvfs.h>
 
 #include <inttypes.h>
 #include <math.h>
+#include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -120,6 +129,22 @@ loop_write_failed(struct probed *pd, const char *what)
 	pd->pd_store_failed = 1;
 }
 
+void
+loop_write_refused(struct probed *pd, const char *fmt, ...)
+{
+	char	why[sizeof(pd->pd_store_errmsg)];
+	va_list	ap;
+
+	va_start(ap, fmt);
+	vsnprintf(why, sizeof(why), fmt, ap);
+	va_end(ap);
+	log_warnx("store: %s", why);
+	if (!pd->pd_store_failed)
+		snprintf(pd->pd_store_errmsg, sizeof(pd->pd_store_errmsg), "%s",
+		    why);
+	pd->pd_store_failed = 1;
+}
+
 int
 loop_tx(struct probed *pd)
 {
@@ -158,6 +183,15 @@ loop_fx_trial_insert(struct probed_rig *pr, const struct core_fx *fx)
 	struct store_trial	 tr;
 	int64_t			*ids;
 
+	/* (6): right after the last trial the store has, or not at all */
+	if (fx->fx_campaign != lk->lk_camp_id ||
+	    fx->fx_seq != lk->lk_ntrial_ids) {
+		loop_write_refused(pd, "trial %d of campaign %" PRId64 " not "
+		    "scheduled: the database has %d of its trials",
+		    fx->fx_seq + 1, fx->fx_campaign, fx->fx_campaign ==
+		    lk->lk_camp_id ? lk->lk_ntrial_ids : 0);
+		return;
+	}
 	if (loop_tx(pd) == -1)	/* the new id is needed now */
 		return;
 	memset(&tr, 0, sizeof(tr));
@@ -170,24 +204,53 @@ loop_fx_trial_insert(struct probed_rig *pr, const struct core_fx *fx)
 	tr.st_stroke_mm = fx->fx_plan.ps_stroke_mm;
 	tr.st_depth_mm = fx->fx_plan.ps_depth_mm;
 	tr.st_hold_s = fx->fx_hold_s;
+	if ((ids = realloc(lk->lk_trial_ids, (size_t)(fx->fx_seq + 1) *
+	    sizeof(*ids))) == NULL) {
+		loop_write_refused(pd, "trial %d of campaign %" PRId64 " not "
+		    "scheduled: out of memory", fx->fx_seq + 1, fx->fx_campaign);
+		return;
+	}
+	lk->lk_trial_ids = ids;
 	if (store_trial_insert(pd->pd_store, &tr) == -1) {
 		loop_write_failed(pd, "schedule a trial");
 		return;
 	}
-	if (lk->lk_camp_id != fx->fx_campaign) {
-		lk->lk_camp_id = fx->fx_campaign;
-		lk->lk_ntrial_ids = 0;
-	}
-	if (fx->fx_seq != lk->lk_ntrial_ids)
-		log_warnx("store: trial seq %d scheduled out of order", fx->fx_seq);
-	if ((ids = realloc(lk->lk_trial_ids, (size_t)(fx->fx_seq + 1) *
-	    sizeof(*ids))) == NULL) {
-		loop_write_failed(pd, "out of memory");
-		return;
-	}
-	lk->lk_trial_ids = ids;
 	ids[fx->fx_seq] = tr.st_id;
 	lk->lk_ntrial_ids = fx->fx_seq + 1;
+}
+
+/*
+ * (6): rig data and phases of a trial are recorded only onto its row;
+ * its end without one is said and dropped (the trial is not the store's).
+ * @retval 1 fx names a trial the store has no row for
+ */
+static int
+loop_fx_rowless(struct probed_rig *pr, const struct core_fx *fx,
+    int64_t trial)
+{
+	struct probed	*pd = pr->pr_pd;
+
+	if (trial != 0 || fx->fx_seq < 0)
+		return 0;
+	switch (fx->fx_kind) {
+	case CORE_FX_TRIAL_FINISH:
+		log_warnx("store: trial %d of campaign %" PRId64 " (%s) has no "
+		    "row in the database: its end is not recorded",
+		    fx->fx_seq + 1, fx->fx_campaign, fx->fx_text);
+		return 1;
+	case CORE_FX_TRIAL_START:
+	case CORE_FX_TRIAL_TARE:
+	case CORE_FX_TRIAL_PHASE:
+	case CORE_FX_FORCE_ROWS:
+	case CORE_FX_DISP_ROW:
+	case CORE_FX_STATE_ROW:
+		loop_write_refused(pd, "trial %d of campaign %" PRId64 " has no "
+		    "row in the database: its data are not recorded",
+		    fx->fx_seq + 1, fx->fx_campaign);
+		return 1;
+	default:
+		return 0;
+	}
 }
 
 /* One store effect: handed to the writer, or written now (record.h). */
@@ -199,6 +262,8 @@ loop_fx_store(struct probed_rig *pr, const struct core_fx *fx)
 
 	if (fx->fx_kind == CORE_FX_TRIAL_INSERT)
 		loop_fx_trial_insert(pr, fx);
+	else if (loop_fx_rowless(pr, fx, trial))
+		return;
 	else if (record_fx(pd, fx, trial, lab_rig_name(pr), lab_bound(pr)) == -1)
 		loop_write_failed(pd, fx->fx_kind == CORE_FX_EVENT ? fx->fx_text :
 		    "record");
@@ -962,6 +1027,30 @@ loop_store_failed(struct probed *pd, const char *what)
 }
 
 /*
+ * (6): the loop's transaction committed (the trial ids it inserted are
+ * the store's now) or was rolled back (they are forgotten).
+ */
+static void
+loop_ids_settle(struct probed *pd, int committed)
+{
+	struct probed_link	*lk;
+	int			 i;
+
+	for (i = 0; i < pd->pd_nrigs; i++) {
+		lk = &pd->pd_rigs[i].pr_link;
+		if (committed)
+			lk->lk_ntrial_committed = lk->lk_ntrial_ids;
+		else if (lk->lk_ntrial_ids > lk->lk_ntrial_committed) {
+			log_warnx("store: campaign %" PRId64 ": trials %d to %d "
+			    "were rolled back with the transaction that "
+			    "scheduled them", lk->lk_camp_id,
+			    lk->lk_ntrial_committed + 1, lk->lk_ntrial_ids);
+			lk->lk_ntrial_ids = lk->lk_ntrial_committed;
+		}
+	}
+}
+
+/*
  * (3): commit once the transaction is old enough, or now when forced.
  * @retval 0 committed or nothing due, -1 a write or the commit failed
  */
@@ -978,9 +1067,11 @@ loop_commit(struct probed *pd, int force)
 	if (pd->pd_dirty) {
 		pd->pd_dirty = 0;
 		if (store_commit(pd->pd_store) == -1) {
+			loop_ids_settle(pd, 0);		/* (6), first */
 			loop_store_failed(pd, "commit");
 			rc = -1;
-		}
+		} else
+			loop_ids_settle(pd, 1);
 	}
 	/* The rows of this turn to the writer; its failures since the last. */
 	if (record_submit(pd, force) > 0) {

@@ -33,6 +33,15 @@ int	loop_tx(struct probed *pd);
  */
 int	loop_status_flush(struct probed_rig *pr);
 
+/*
+ * A write refused without an SQLite error (a trial row missing, out of
+ * memory): log why (printf-style) and keep it as the store's failure,
+ * handled as any failed write at the end of the turn (the first reason
+ * of a turn is kept).
+ */
+void	loop_write_refused(struct probed *pd, const char *fmt, ...)
+	    __attribute__((format(printf, 2, 3)));
+
 /* The store's id of the core's current trial, or 0. */
 int64_t	loop_trial_id(const struct probed_rig *pr);
 

@@ -183,10 +183,15 @@ struct probed_link {
 	struct core_fx	 lk_status_pend[PROBED_STATUS_PEND_MAX];
 	int		 lk_nstatus_pend;
 	int64_t		 lk_status_retry_mono;	/* tried again from (mono) */
-	/* the store's ids of the current campaign's trials, by seq */
+	/*
+	 * The store's ids of the current campaign's trials, by seq; the
+	 * first lk_ntrial_committed are committed, the rest are in the
+	 * loop's open transaction (loop.c (6)).
+	 */
 	int64_t		 lk_camp_id;
 	int64_t		*lk_trial_ids;
 	int		 lk_ntrial_ids;
+	int		 lk_ntrial_committed;
 };
 
 struct core;
