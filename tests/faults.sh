@@ -5,7 +5,7 @@
 # segment, SIGTERM, a locked and an unusable database, an idle rig's lapse.
 # After each: no crash, the database intact, nothing recorded lost, the
 # campaign ends with the right number of valid trials.
-# resources: dds 110-125 130; http 18341-18356
+# resources: dds 110-127 130; http 18341-18358
 set -eu
 . "$(dirname "$0")/lib.sh"
 DOMAIN=110
@@ -373,6 +373,100 @@ wait "$locker" || true
 api POST /campaigns "$SHORT" >/dev/null
 [ "$CODE" = 201 ] || fail "submit after the lock: $CODE"
 finishes 2
+intact
+
+# --- a database locked as the next trial is scheduled: after the resume and
+# after a restart the store and the daemon agree ------------------------------
+# A lock faults trial 1 deep in the gel; the campaign is resumed while the
+# probe is on its way out, and locked again before it is out: the row of
+# the replacement trial scheduled at the surface is refused.  Before, the
+# daemon kept believing in that trial: the next resume scheduled one more
+# past it (a hole in the seqs: a restart refused to carry the campaign on),
+# and ran the missing one with its rows on trial id 0 (a restart refused
+# the file).  Now the resume reads the campaign again from the database.
+scenario locked_schedule
+printf '%s' '{"name":"faults","methods":[{"method":"direct","speed_mm_s":20}],
+    "depth_mm":80,"repeats":2,"hold_s":6}' > "$T/deep.json"
+cat > "$T/locker.py" <<'PY'
+import sqlite3, sys
+db = sqlite3.connect(sys.argv[1], timeout=60, isolation_level=None)
+for line in sys.stdin:
+    if line.strip() == "lock":
+        db.execute("BEGIN IMMEDIATE"); print("locked", flush=True)
+    elif line.strip() == "unlock":
+        db.execute("COMMIT"); print("unlocked", flush=True)
+PY
+LD="$T/locked_schedule"
+mkfifo "$LD/fifo"
+python3 "$T/locker.py" "$DB" <"$LD/fifo" >"$LD/lock.out" 2>&1 &
+locker=$!; pids="$pids $locker"
+exec 9>"$LD/fifo"
+# lock / unlock: the outside connection takes or lets go of the write
+# lock, and says so (it may wait while the writer holds a transaction).
+locker() {
+	_n=$(grep -c "^$1ed" "$LD/lock.out" || true)
+	echo "$1" >&9
+	_end=$(( $(date +%s) + 60 ))
+	until [ "$(grep -c "^$1ed" "$LD/lock.out" || true)" -gt "$_n" ]; do
+		[ "$(date +%s)" -gt $_end ] && fail "the test's $1 did not happen in 60 s: $(cat "$LD/lock.out")"
+		sleep 0.05
+	done
+}
+start_sim SIM --seed 8 --pace 1 9>&-
+start_daemon --campaign "$T/deep.json" 9>&-
+C=$(campaign_id)
+wait_status 60 '"phase":"hold"'
+locker lock
+wait_status 60 '"state":"paused"'
+locker unlock
+# resumed: once the writer has committed what the lock held back
+resumed() {
+	_end=$(( $(date +%s) + 30 ))
+	until api POST "/campaigns/$C/resume" >"$T/resume.out"; [ "$CODE" = 200 ]; do
+		[ "$(date +%s)" -gt $_end ] && fail "resume after the lock: $CODE $(cat "$T/resume.out")"
+		sleep $POLL
+	done
+}
+# resumed while the probe is still on its way out (80 mm at 10 mm/s)
+resumed
+mark=$(wc -l <"$T/probed.log")
+locker lock
+tail -n +$((mark + 1)) "$T/probed.log" | grep -q "the probe is at the surface" &&
+	echo "   (the probe was out before the second lock: the schedule was not refused)"
+wait_status 60 '"state":"paused"'
+locker unlock
+wait_for 30 "SELECT status FROM campaigns WHERE id = $C" paused
+n0=$(q "SELECT count(*) FROM force_samples")
+resumed
+# seqs: no hole
+holes() { q "SELECT count(*) != coalesce(max(seq) + 1, 0) FROM trials WHERE campaign_id = $C"; }
+# rows that name no trial (storage/README.md's query) and events that do
+orphans() { q "SELECT (SELECT count(*) FROM force_samples f WHERE NOT EXISTS
+    (SELECT 1 FROM trials t WHERE t.id = f.trial_id)) + (SELECT count(*) FROM
+    displacement_fields f WHERE NOT EXISTS (SELECT 1 FROM trials t WHERE
+    t.id = f.trial_id)) + (SELECT count(*) FROM segment_states f WHERE NOT
+    EXISTS (SELECT 1 FROM trials t WHERE t.id = f.trial_id)) + (SELECT count(*)
+    FROM events e WHERE e.trial_id IS NOT NULL AND NOT EXISTS (SELECT 1 FROM
+    trials t WHERE t.id = e.trial_id))"; }
+# the trial running now records onto its own row, the one /status names
+inserting 60
+wait_for 60 "SELECT count(*) > $n0 FROM force_samples"
+[ "$(holes)" = 0 ] || fail "a hole in the trial seqs after the resume: $(q "SELECT seq, status FROM trials")"
+[ "$(orphans)" = 0 ] || fail "rows of a trial the database lacks after the resume"
+running=$(q "SELECT id FROM trials WHERE status = 'running'")
+status | grep -q "\"trial\":{\"id\":$running," ||
+	fail "/status names another trial than the running row $running: $(status)"
+# and a restart carries the same campaign on from the database
+kill -TERM "$DAEMON"; exits_with 0 30 "$DAEMON"
+start_daemon 9>&-
+exec 9>&-
+finishes 2
+[ "$(holes)" = 0 ] || fail "a hole in the trial seqs after the restart: $(q "SELECT seq, status FROM trials")"
+[ "$(orphans)" = 0 ] || fail "rows of a trial the database lacks after the restart"
+[ "$(q "SELECT count(*) FROM trials t WHERE status = 'completed' AND n_force !=
+    (SELECT count(*) FROM force_samples f WHERE f.trial_id = t.id)")" = 0 ] ||
+	fail "a completed trial's n_force is not its rows"
+echo "   $(q "SELECT group_concat(seq || ':' || status, ' ') FROM trials WHERE campaign_id = $C")"
 intact
 
 # --- a lock-step rig stalled while idle comes back by itself ------------------
