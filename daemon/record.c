@@ -155,6 +155,7 @@ record_finish(struct store *st, const struct core_fx *fx, int64_t trial)
 	if (cr != NULL) {
 		memset(&res, 0, sizeof(res));
 		res.tr_n_force = cr->cr_n_force;
+		res.tr_n_disp = cr->cr_n_disp;
 		res.tr_peak_force_n = cr->cr_peak_force_n;
 		res.tr_work_mj = cr->cr_work_mj;
 		res.tr_x53_peak_mm = cr->cr_x53_peak_mm;

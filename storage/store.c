@@ -31,6 +31,12 @@
  * (8) Errors keep SQLite's words, with a full disk called "disk full";
  *     a failed COMMIT is rolled back only if SQLite has not done so
  *     itself, so the message is the cause and not "cannot rollback".
+ * (9) A trial's end says what the store holds of it: store_trial_finish()
+ *     counts its force and displacement rows, and if the recorder counted
+ *     more (a write that failed was rolled back), n_force is the store's
+ *     count, the trial is not complete, its flags add rows_lost, and it
+ *     has no digest (the digest covers rows that are not there).  The
+ *     count walks the primary key: some 10 ms for a 300,000-row trial.
  */
 #include <errno.h>
 #include <math.h>
@@ -66,6 +72,7 @@ enum store_stmt {
 	SQL_TRIAL_PHASE,
 	SQL_TRIAL_TARE,
 	SQL_TRIAL_FINISH,
+	SQL_TRIAL_ROWS,
 	SQL_SOURCE_INSERT,
 	SQL_SOURCE_GET,
 	SQL_FORCE,
@@ -182,6 +189,9 @@ static const char *const store_sql[SQL_N] = {
 	    " x53_relax_mm = ?9, x53_plateau_mm = ?10, t_cut_ns = ?11,"
 	    " t_relax_ns = ?12, expected_samples = ?13, complete = ?14,"
 	    " gaps = ?15, sha256 = ?16, flags = ?17 WHERE id = ?1",
+	[SQL_TRIAL_ROWS] =
+	    "SELECT (SELECT count(*) FROM force_samples WHERE trial_id = ?1),"
+	    " (SELECT count(*) FROM displacement_fields WHERE trial_id = ?1)",
 	[SQL_SOURCE_INSERT] =
 	    "INSERT INTO sources (rig_id, writer) VALUES (?1, ?2)"
 	    " ON CONFLICT (rig_id, writer) DO NOTHING",
@@ -1122,12 +1132,62 @@ store_trial_tare(struct store *st, int64_t trial_id, double tare_n)
 	return store_exec_stmt(s);
 }
 
+/*
+ * (9): the rows of trial_id the store holds (its carried force rows
+ * written first).  @retval 0 / -1
+ */
+static int
+store_trial_rows(struct store *st, int64_t trial_id, int64_t *nforce,
+    int64_t *ndisp)
+{
+	sqlite3_stmt	*s;
+	int		 rc;
+
+	if (st->fn > 0 && st->f_trial == trial_id && store_force_flush(st) == -1)
+		return -1;
+	s = store_stmt(st, SQL_TRIAL_ROWS);
+	sqlite3_bind_int64(s, 1, trial_id);
+	if ((rc = sqlite3_step(s)) != SQLITE_ROW) {
+		sqlite3_reset(s);
+		return -1;
+	}
+	*nforce = sqlite3_column_int64(s, 0);
+	*ndisp = sqlite3_column_int64(s, 1);
+	sqlite3_reset(s);
+	return 0;
+}
+
 int
 store_trial_finish(struct store *st, int64_t trial_id, const char *status,
-    const char *reason, int64_t t_end_ns, const struct store_trial_result *r)
+    const char *reason, int64_t t_end_ns, const struct store_trial_result *rr)
 {
-	sqlite3_stmt	*s = store_stmt(st, SQL_TRIAL_FINISH);
+	sqlite3_stmt			*s;
+	struct store_trial_result	 lost;
+	const struct store_trial_result	*r = rr;
+	int64_t				 nf, nd;
+	size_t				 n;
 
+	/*
+	 * (9): fewer rows than the recorder counted (a write that failed
+	 * and was rolled back, storage/writer.c (3)): the end says what
+	 * the store holds, not what was sent.
+	 */
+	if (r != NULL) {
+		if (store_trial_rows(st, trial_id, &nf, &nd) == -1)
+			return -1;
+		if (nf < r->tr_n_force || nd < r->tr_n_disp) {
+			lost = *r;
+			lost.tr_n_force = nf;
+			lost.tr_n_disp = nd;
+			lost.tr_complete = 0;
+			lost.tr_sha256[0] = '\0';
+			n = strlen(lost.tr_flags);
+			snprintf(lost.tr_flags + n, sizeof(lost.tr_flags) - n,
+			    "%srows_lost", n ? "," : "");
+			r = &lost;
+		}
+	}
+	s = store_stmt(st, SQL_TRIAL_FINISH);
 	st->ckpt_due = 1;
 	sqlite3_bind_int64(s, 1, trial_id);
 	store_bind_text(s, 2, status);

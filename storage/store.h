@@ -22,6 +22,7 @@ struct store;
 /* What a finished trial's analysis found (NAN where none). */
 struct store_trial_result {
 	int64_t	tr_n_force;		/* force samples recorded */
+	int64_t	tr_n_disp;		/* displacement fields recorded */
 	double	tr_peak_force_n;
 	double	tr_work_mj;
 	double	tr_x53_peak_mm;

@@ -4,7 +4,7 @@
  * series read-back, the audit log, read-only connections; force rows
  * through the multi-row INSERTs whatever the batches (the carried
  * remainder); the orphan check that stands in for the sample tables'
- * foreign keys (schema 5).
+ * foreign keys (schema 5); a trial's end that says what the store holds.
  */
 #include <math.h>
 #include <setjmp.h>
@@ -439,6 +439,79 @@ test_store_migrates_4_to_6(void **state)
 	    " pragma_integrity_check WHERE integrity_check = 'ok'"), 1);
 }
 
+/* A trial's end with `claimed` force rows counted by the recorder. */
+static void
+finish_claiming(struct store *st, int64_t tid, int64_t claimed)
+{
+	struct store_trial_result	res;
+
+	memset(&res, 0, sizeof(res));
+	res.tr_n_force = claimed;
+	res.tr_n_disp = 1;
+	res.tr_peak_force_n = 0.5;
+	res.tr_work_mj = res.tr_x53_peak_mm = res.tr_x53_relax_mm = NAN;
+	res.tr_x53_plateau_mm = NAN;
+	res.tr_cut_start_ns = res.tr_relax_start_ns = -1;
+	res.tr_expected = 300;
+	res.tr_complete = 1;
+	snprintf(res.tr_gaps, sizeof(res.tr_gaps), "[]");
+	snprintf(res.tr_sha256, sizeof(res.tr_sha256), "%064d", 7);
+	assert_int_equal(store_trial_finish(st, tid, "completed", NULL, 900,
+	    &res), 0);
+}
+
+/*
+ * store.c (9): a trial's end says what the store holds.  Its rows all
+ * there (a remainder still carried is written first): the recorder's
+ * figures stand.  Fewer (a write that was rolled back): the store's count,
+ * not complete, rows_lost, no digest.
+ */
+static void
+test_store_finish_says_what_it_holds(void **state)
+{
+	struct fixture			*f = *state;
+	struct store			*st = NULL;
+	struct store_force_row		 rows[300];
+	double				 x[STORE_NGRID], y[STORE_NGRID];
+	char				 err[STORE_ERR_LEN], sql[200];
+	int64_t				 cid, tid, tid2, src;
+	size_t				 i;
+
+	assert_int_equal(store_open(&st, f->path, err), 0);
+	assert_int_equal(store_begin(st), 0);
+	cid = store_campaign_insert(st, "c", "op", "{}");
+	tid = add_trial(st, cid, 0, "direct");
+	tid2 = add_trial(st, cid, 1, "direct");
+	src = store_source(st, "sim0", "0102");
+	for (i = 0; i < 300; i++) {
+		rows[i].fr_seq = i;
+		rows[i].fr_t_ns = (int64_t)i * 1000000;
+		rows[i].fr_force_n = 0.001 * (double)i;
+		rows[i].fr_rx_ns = 0;
+	}
+	memset(x, 0, sizeof(x));
+	memset(y, 0, sizeof(y));
+	/* 300 rows: 256 written, 44 carried until the end counts them */
+	assert_int_equal(store_force_rows(st, tid, src, rows, 300), 300);
+	assert_int_equal(store_displacement(st, tid, 0, 200, x, y, 0, src), 0);
+	finish_claiming(st, tid, 300);
+	/* the other trial's last 20 rows lost with a rolled-back batch */
+	assert_int_equal(store_force_rows(st, tid2, src, rows, 280), 280);
+	assert_int_equal(store_displacement(st, tid2, 0, 200, x, y, 0, src), 0);
+	finish_claiming(st, tid2, 300);
+	assert_int_equal(store_commit(st), 0);
+	store_close(st);
+
+	snprintf(sql, sizeof(sql), "SELECT n_force = 300 AND complete = 1 AND "
+	    "sha256 IS NOT NULL AND flags IS NULL FROM trials WHERE id = %lld",
+	    (long long)tid);
+	assert_int_equal(raw_count(f->path, sql), 1);
+	snprintf(sql, sizeof(sql), "SELECT n_force = 280 AND complete = 0 AND "
+	    "sha256 IS NULL AND flags = 'rows_lost' FROM trials WHERE id = "
+	    "%lld", (long long)tid2);
+	assert_int_equal(raw_count(f->path, sql), 1);
+}
+
 int
 main(void)
 {
@@ -456,6 +529,8 @@ main(void)
 		    setup, teardown),
 		cmocka_unit_test_setup_teardown(test_store_interrupted_and_delete,
 		    setup, teardown),
+		cmocka_unit_test_setup_teardown(
+		    test_store_finish_says_what_it_holds, setup, teardown),
 	};
 
 	return cmocka_run_group_tests(tests, NULL, NULL);

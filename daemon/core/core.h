@@ -220,6 +220,7 @@ struct core_trial_row {
 /* What a finished trial's analysis and verdict say (see storage/README.md). */
 struct core_trial_result {
 	int64_t	cr_n_force;
+	int64_t	cr_n_disp;
 	double	cr_peak_force_n;
 	double	cr_work_mj;
 	double	cr_x53_peak_mm;

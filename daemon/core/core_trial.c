@@ -539,6 +539,7 @@ trial_analyse(struct core_trial *t, struct core_trial_result *res)
 
 	memset(res, 0, sizeof(*res));
 	res->cr_n_force = t->tr_nforce;
+	res->cr_n_disp = t->tr_ndisp;
 	res->cr_peak_force_n = res->cr_work_mj = NAN;
 	res->cr_x53_peak_mm = res->cr_x53_relax_mm = NAN;
 	res->cr_x53_plateau_mm = NAN;
