@@ -112,7 +112,9 @@ static const char *const store_sql[SQL_N] = {
 	[SQL_CAMPAIGN_INSERT] =
 	    "INSERT INTO campaigns (name, operator, spec) VALUES (?1, ?2, ?3)",
 	[SQL_CAMPAIGN_STATUS] =
-	    "UPDATE campaigns SET status = ?2, reason = coalesce(?3, reason),"
+	    "UPDATE campaigns SET status = ?2, reason = CASE WHEN ?3 IS NOT NULL"
+	    " THEN ?3 WHEN ?2 = 'running' AND status = 'paused' THEN NULL"
+	    " ELSE reason END,"
 	    " ended_at = CASE WHEN ?2 IN ('completed','failed','stopped',"
 	    "'aborted') THEN " NOW " ELSE ended_at END WHERE id = ?1",
 	[SQL_CAMPAIGN_STARTED] =

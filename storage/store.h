@@ -156,6 +156,9 @@ int64_t	store_campaign_insert(struct store *st, const char *name,
 /*
  * Set a campaign's status (queued, running, paused, completed, failed,
  * stopped, aborted) and, for an ending status, its reason and end time.
+ * A NULL reason keeps the one it has, except that a paused campaign
+ * running again without one has none (why it paused is over; the events
+ * keep it).
  * @retval 0 / -1
  */
 int	store_campaign_status(struct store *st, int64_t id, const char *status,

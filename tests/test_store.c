@@ -439,6 +439,37 @@ test_store_migrates_4_to_6(void **state)
 	    " pragma_integrity_check WHERE integrity_check = 'ok'"), 1);
 }
 
+/*
+ * A campaign's reason: a paused one running again without a reason has
+ * none; a reason given is taken; a pause without one keeps what it has.
+ */
+static void
+test_store_campaign_reason(void **state)
+{
+	struct fixture	*f = *state;
+	struct store	*st;
+	char		 err[STORE_ERR_LEN], sql[120];
+	int64_t		 c1;
+
+	assert_int_equal(store_open(&st, f->path, err), 0);
+	assert_int_equal(store_begin(st), 0);
+	c1 = store_campaign_insert(st, "a", NULL, "{}");
+	assert_int_equal(store_campaign_status(st, c1, "paused", "rig lost"), 0);
+	assert_int_equal(store_campaign_status(st, c1, "running", NULL), 0);
+	assert_int_equal(store_commit(st), 0);
+	snprintf(sql, sizeof(sql), "SELECT reason IS NULL FROM campaigns "
+	    "WHERE id = %lld", (long long)c1);
+	assert_int_equal(raw_count(f->path, sql), 1);
+	assert_int_equal(store_begin(st), 0);
+	assert_int_equal(store_campaign_status(st, c1, "running", "split"), 0);
+	assert_int_equal(store_campaign_status(st, c1, "paused", NULL), 0);
+	assert_int_equal(store_commit(st), 0);
+	snprintf(sql, sizeof(sql), "SELECT reason = 'split' FROM campaigns "
+	    "WHERE id = %lld", (long long)c1);
+	assert_int_equal(raw_count(f->path, sql), 1);
+	store_close(st);
+}
+
 /* A trial's end with `claimed` force rows counted by the recorder. */
 static void
 finish_claiming(struct store *st, int64_t tid, int64_t claimed)
@@ -531,6 +562,8 @@ main(void)
 		    setup, teardown),
 		cmocka_unit_test_setup_teardown(
 		    test_store_finish_says_what_it_holds, setup, teardown),
+		cmocka_unit_test_setup_teardown(test_store_campaign_reason,
+		    setup, teardown),
 	};
 
 	return cmocka_run_group_tests(tests, NULL, NULL);
