@@ -11,7 +11,10 @@
 #    faults, says why, the probe comes out;
 # 4. a rig slower than the contract's 10 mm/s retract speed
 #    (--max-speed 5): an abort in mid-insertion retracts at the rig's own
-#    top speed, and nothing is refused.
+#    top speed, and nothing is refused;
+# 5. the database locked for 6 s by an outside connection in mid-insertion:
+#    the probe comes out in one retraction, which the failures of the
+#    turns that follow do not stop.
 # After each fault the campaign goes on with a new sample and completes
 # (the faulted trial is replaced), its completed trials consistent.
 # resources: dds 216; http 18650
@@ -31,6 +34,7 @@ LONG='{"name":"long","methods":[{"method":"direct","speed_mm_s":2}],
 # and wait until the daemon has taken its new incarnation
 new_rig() {
 	mark=$(wc -l < "$T/probed.log")
+	mark0=$(cat "$T/probesim.log" 2>/dev/null | wc -l)
 	[ -n "${SIM:-}" ] && { kill "$SIM"; wait "$SIM" 2>/dev/null || true; }
 	start_sim SIM --hardware-like "$@"
 	_end=$(( $(date +%s) + 60 ))
@@ -78,6 +82,18 @@ on_rig() {
 	new_rig --pace 2 "$@"
 	api POST /campaigns "$_spec" >/dev/null
 	[ "$CODE" = 201 ] || fail "submit: $CODE"
+}
+
+# deeper_than ID MM: confirm a sample, and wait until campaign ID's probe
+# is deeper than MM
+deeper_than() {
+	_end=$(( $(date +%s) + 120 ))
+	until [ "$(q "SELECT count(*) FROM segment_states s JOIN trials t ON
+	    t.id = s.trial_id WHERE t.campaign_id = $1 AND s.pos_0_mm > $2")" -gt 0 ]; do
+		[ "$(date +%s)" -gt $_end ] && fail "the probe did not reach $2 mm"
+		status | grep -q '"phase":"loading"' && hw_sample
+		sleep $POLL
+	done
 }
 
 SIM=
@@ -128,13 +144,7 @@ done_one 4
 
 echo "== a rig slower than 10 mm/s: an abort retracts at its top speed"
 on_rig "$LONG" --seed 45 --max-speed 5
-_end=$(( $(date +%s) + 120 ))
-until [ "$(q "SELECT count(*) FROM segment_states s JOIN trials t ON
-    t.id = s.trial_id WHERE t.campaign_id = 5 AND s.pos_0_mm > 10")" -gt 0 ]; do
-	[ "$(date +%s)" -gt $_end ] && fail "the probe did not reach 10 mm"
-	status | grep -q '"phase":"loading"' && hw_sample
-	sleep $POLL
-done
+deeper_than 5 10
 api POST /campaigns/5/abort >/dev/null
 [ "$CODE" = 202 ] || fail "abort: $CODE"
 wait_for 60 "SELECT status FROM campaigns WHERE id = 5" aborted
@@ -150,6 +160,31 @@ grep -q "refuse" "$T/probesim.log" && fail "the rig refused a command: \
 $(grep refuse "$T/probesim.log" | head -n 3)"
 [ "$(q "SELECT count(*) FROM events WHERE trial_id = $t5 AND
     kind = 'fault'")" = 0 ] || fail "the abort's retract faulted"
+echo "== the database locked for 6 s in mid-insertion: one retract, not stopped"
+# A database that stays locked fails every turn: the retraction the first
+# failure starts must not be stopped by the next ones.
+on_rig "$LONG" --seed 46 --verbose
+simlog=$mark0
+deeper_than 6 20
+python3 -c 'import sqlite3, sys, time
+c = sqlite3.connect(sys.argv[1], timeout=30, isolation_level=None)
+c.execute("BEGIN IMMEDIATE"); time.sleep(6); c.execute("COMMIT")' "$DB" &
+locker=$!; pids="$pids $locker"
+wait "$locker" || fail "the test's lock"
+wait_for 60 "SELECT status FROM campaigns WHERE id = 6" paused
+cmds=$(tail -n +$((simlog + 1)) "$T/probesim.log" | sed -n 's/.*simnode: command [0-9]*: //p' |
+    sed -n '/retract/,$p' | tr '\n' ',')
+case $cmds in
+retract,) ;;
+*) fail "the rig's commands from the retract on: $cmds (want one retract)" ;;
+esac
+_f=$(q "SELECT max(id) FROM events WHERE kind = 'retract' AND detail LIKE
+    'the probe was left inside%'")
+[ "$(q "SELECT count(*) FROM events WHERE id > ${_f:-0} AND kind = 'retract' AND
+    detail LIKE '%at the surface%'")" = 1 ] || fail "the probe not said out"
+[ "$(q "SELECT count(*) FROM events WHERE kind = 'retract_failed'")" = 0 ] ||
+	fail "a retract failed: $(q "SELECT detail FROM events WHERE kind = 'retract_failed'")"
+hw_run_campaign 6 180
 kill -0 "$DAEMON" || fail "probed died"
 [ "$(q "PRAGMA integrity_check")" = ok ] || fail "integrity_check"
 echo "rig_faults: ok"

@@ -1101,6 +1101,35 @@ test_rig_clock_set_back(void **state)
 	tc_free(c);
 }
 
+/*
+ * A database that stays locked fails every turn: handled once.  Above all
+ * the retraction that the first failure started is not stopped by the
+ * next ones (a stop-all each turn stopped it again and again).
+ */
+static void
+test_store_failure_once(void **state)
+{
+	struct core	*c = tc_new();
+	struct tc_rig	 r = { 0 };
+
+	(void)state;
+	tc_inserting(c, &r, 0);
+	core_on_store_failed(c, "database x: locked");
+	assert_true(tc_count(c, CORE_FX_STOP_ALL) >= 1);	/* and the fault's */
+	assert_true(tc_has(c, CORE_FX_TRIAL_FINISH, "faulted"));
+	tc_report(c, &r, r.t_ns);		/* the guard: out of the gel */
+	assert_int_equal(tc_count(c, CORE_FX_RETRACT), 1);
+	assert_int_equal(c->co_camp.cp_state, CORE_C_PAUSED);
+	core_effects_clear(c);
+	core_on_store_failed(c, "database x: locked");
+	core_on_store_failed(c, "database x: locked");
+	assert_int_equal(tc_count(c, CORE_FX_STOP_ALL), 0);
+	assert_int_equal(tc_count(c, CORE_FX_CAMPAIGN_STATUS), 0);
+	assert_int_equal(tc_count(c, CORE_FX_LOG), 0);
+	assert_true(c->co_retract_cmd != 0);
+	tc_free(c);
+}
+
 /* A rig slower than the 10 mm/s retraction: it retracts at its top speed. */
 static void
 test_slow_rig(void **state)
@@ -1346,6 +1375,7 @@ main(void)
 		cmocka_unit_test(test_lead_from_surface),
 		cmocka_unit_test(test_state_time_backwards),
 		cmocka_unit_test(test_rig_clock_set_back),
+		cmocka_unit_test(test_store_failure_once),
 		cmocka_unit_test(test_slow_rig),
 		cmocka_unit_test(test_load_retried),
 		cmocka_unit_test(test_preflight_records_nothing),

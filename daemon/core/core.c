@@ -653,8 +653,16 @@ void
 core_on_store_failed(struct core *c, const char *why)
 {
 	struct core_campaign	*cp = &c->co_camp;
+	int			 again = c->co_error[0] != '\0';
 
-	core_log(c, 1, "%s; motion stopped", why);
+	/*
+	 * A database that stays locked fails every turn until it is free:
+	 * the failure is handled once.  Above all a retraction under way
+	 * (the way out, (3)) is not stopped: a stop-all at every failure
+	 * stopped it again and again, and the guard sent it again.
+	 */
+	if (!again)
+		core_log(c, 1, "%s; motion stopped", why);
 	snprintf(c->co_error, sizeof(c->co_error), "%s", why);
 	/*
 	 * A load that failed (the database locked, say) answered nothing:
@@ -666,10 +674,11 @@ core_on_store_failed(struct core *c, const char *why)
 		c->co_loading = 0;
 		c->co_load_retry_ns = c->co_mono_ns + CORE_LOAD_RETRY_NS;
 	}
-	(void)core_rig_plain(c, CORE_FX_STOP_ALL);
+	if (c->co_retract_cmd == 0 && (!again || core_in_motion(c)))
+		(void)core_rig_plain(c, CORE_FX_STOP_ALL);
 	if (core_trial_active(c))
 		core_trial_fault(c, c->co_complete_ns, why);
-	if (cp->cp_id != 0) {
+	if (cp->cp_id != 0 && (!again || cp->cp_state != CORE_C_PAUSED)) {
 		snprintf(cp->cp_reason, sizeof(cp->cp_reason), "%.150s", why);
 		(void)core_camp_fsm(c, CORE_CE_HALT);
 	}
