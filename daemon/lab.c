@@ -26,6 +26,11 @@
  *     the other rigs one by one, each as a child for that rig and method;
  *     its own share ends "stopped" (handed over).  With no other rig clear
  *     the share stays paused on its rig, resumed there.
+ * (5) (3) is written when the last child ends; a database that refused it
+ *     then (locked, full, the transaction rolled back) must not leave the
+ *     parent running for good: at start-up and after every child's end
+ *     the loop sums up, once a second until the store takes it, every
+ *     parent whose children all ended (lab_settle()).
  */
 #include <inttypes.h>
 #include <stdatomic.h>
@@ -259,18 +264,21 @@ lab_split(struct probed_rig *asker, int64_t id, const struct campaign_spec *cs)
 	return 1;
 }
 
-void
-lab_campaign_ended(struct probed *pd, int64_t id)
+/*
+ * Sum parent up if all its children ended.
+ * @retval 0 done or not yet due, -1 the store refused
+ */
+static int
+lab_parent_end(struct probed *pd, int64_t parent)
 {
 	struct store_children	sc;
 	const char		*st;
 	char			 why[160];
-	int64_t			 parent;
 
-	if ((parent = store_campaign_parent(pd->pd_store, id)) <= 0 ||
-	    store_campaign_children(pd->pd_store, parent, &sc) == -1 ||
-	    sc.sc_live > 0)
-		return;
+	if (store_campaign_children(pd->pd_store, parent, &sc) == -1)
+		return -1;
+	if (sc.sc_n == 0 || sc.sc_live > 0)
+		return 0;
 	st = sc.sc_completed > 0 && sc.sc_completed + sc.sc_handed == sc.sc_n ?
 	    "completed" : sc.sc_aborted > 0 ? "aborted" : sc.sc_stopped > 0 ?
 	    "stopped" : "failed";
@@ -283,11 +291,35 @@ lab_campaign_ended(struct probed *pd, int64_t id)
 	if (store_campaign_status(pd->pd_store, parent, st, why) == -1) {
 		log_warnx("campaign %" PRId64 ": cannot record its end: %s",
 		    parent, store_errmsg(pd->pd_store));
-		return;
+		return -1;
 	}
 	log_info("campaign %" PRId64 " %s: %s", parent, st, why);
 	if (pd->pd_nran < PROBED_MAX_RAN)
 		pd->pd_ran[pd->pd_nran++] = parent;
+	return 0;
+}
+
+void
+lab_campaign_ended(struct probed *pd, int64_t id)
+{
+	int64_t	parent;
+
+	if ((parent = store_campaign_parent(pd->pd_store, id)) > 0)
+		(void)lab_parent_end(pd, parent);
+}
+
+int
+lab_settle(struct probed *pd)
+{
+	int64_t	ids[16];
+	int	i, n;
+
+	if ((n = store_campaign_unsettled(pd->pd_store, ids, 16)) == -1)
+		return -1;
+	for (i = 0; i < n; i++)
+		if (lab_parent_end(pd, ids[i]) == -1)
+			return -1;
+	return 0;
 }
 
 /* Queue n trials of method m of share `from` for rig `to`.  @retval 0 / -1 */

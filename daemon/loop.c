@@ -358,6 +358,7 @@ loop_effects(struct probed_rig *pr)
 				pd->pd_ran[pd->pd_nran++] = fx->fx_campaign;
 			if (pd->pd_lab && loop_tx(pd) == 0)
 				lab_campaign_ended(pd, fx->fx_campaign);
+			pd->pd_lab_settle = pd->pd_lab;	/* lab.c (5) */
 			break;
 		case CORE_FX_LOAD_CAMPAIGN:
 			if (control_load(pr) == -1)
@@ -1117,6 +1118,13 @@ loop_watch_db(struct probed *pd)
 	if (pd->pd_naudit_backlog > 0 && now >= pd->pd_audit_retry_mono &&
 	    control_audit_flush(pd) == -1)
 		pd->pd_audit_retry_mono = now + LOOP_DB_CHECK_NS;
+	/* lab.c (5): a split campaign's end the store refused, again */
+	if (pd->pd_lab_settle && !pd->pd_db_lost && now >= pd->pd_settle_mono) {
+		if (loop_tx(pd) == 0 && lab_settle(pd) == 0)
+			pd->pd_lab_settle = 0;
+		else
+			pd->pd_settle_mono = now + LOOP_DB_CHECK_NS;
+	}
 	if (pd->pd_db_lost || pd->pd_dbfile == NULL ||
 	    now - pd->pd_db_check_mono < LOOP_DB_CHECK_NS)
 		return;

@@ -421,6 +421,7 @@ main(int argc, char **argv)
 	cf.cf_min_free_mb = pd->pd_cfg.pc_min_free_mb;
 	cf.cf_lease_ns = (int64_t)(pd->pd_cfg.pc_lease_s * 1e9);
 	pd->pd_lab = pd->pd_cfg.pc_nrigs > 1 || pd->pd_cfg.pc_discover;
+	pd->pd_lab_settle = pd->pd_lab;	/* lab.c (5): at start-up too */
 	if ((pd->pd_rigs = calloc(pd->pd_cfg.pc_discover ? PROBED_MAX_RIGS :
 	    (size_t)pd->pd_cfg.pc_nrigs, sizeof(*pd->pd_rigs))) == NULL) {
 		log_warnx("out of memory");

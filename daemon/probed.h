@@ -262,6 +262,8 @@ struct probed {
 	struct probed_rig	*pd_rigs;		/* PROBED_MAX_RIGS when discovering */
 	int			 pd_nrigs;
 	int			 pd_lab;	/* a lab: several rigs, or --rig '*' */
+	int			 pd_lab_settle;	/* lab.c (5): due */
+	int64_t			 pd_settle_mono;	/* ... not before (monotonic ns) */
 	struct rig_scan		*pd_scan;	/* --rig '*': finds the rigs */
 	int64_t			 pd_scan_mono;	/* monotonic ns of the last scan */
 	struct core_config	*pd_core_cfg;	/* each new rig's core's */

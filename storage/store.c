@@ -90,6 +90,7 @@ enum store_stmt {
 	SQL_CAMPAIGN_CHILD,
 	SQL_CAMPAIGN_PARENT,
 	SQL_CAMPAIGN_CHILDREN,
+	SQL_CAMPAIGN_UNSETTLED,
 	SQL_CAMPAIGN_BIND,
 	SQL_N
 };
@@ -140,6 +141,12 @@ static const char *const store_sql[SQL_N] = {
 	    " total(status = 'stopped' AND reason NOT LIKE '%handed over%'),"
 	    " total(status = 'stopped' AND reason LIKE '%handed over%')"
 	    " FROM campaigns WHERE parent_id = ?1",
+	[SQL_CAMPAIGN_UNSETTLED] =
+	    "SELECT p.id FROM campaigns p WHERE p.status IN ('queued','running',"
+	    "'paused') AND EXISTS (SELECT 1 FROM campaigns c WHERE c.parent_id ="
+	    " p.id) AND NOT EXISTS (SELECT 1 FROM campaigns c WHERE c.parent_id"
+	    " = p.id AND c.status IN ('queued','running','paused'))"
+	    " ORDER BY p.id LIMIT ?1",
 	[SQL_CAMPAIGN_GET_STATUS] = "SELECT status FROM campaigns WHERE id = ?1",
 	[SQL_CAMPAIGN_DELETE] =
 	    "DELETE FROM campaigns WHERE id = ?1 AND status = 'queued'",
@@ -931,6 +938,19 @@ store_campaign_children(struct store *st, int64_t parent,
 	}
 	sqlite3_reset(s);
 	return rc == SQLITE_ROW ? 0 : -1;
+}
+
+int
+store_campaign_unsettled(struct store *st, int64_t *ids, int max)
+{
+	sqlite3_stmt	*s = store_stmt(st, SQL_CAMPAIGN_UNSETTLED);
+	int		 rc, n = 0;
+
+	sqlite3_bind_int(s, 1, max);
+	while ((rc = sqlite3_step(s)) == SQLITE_ROW && n < max)
+		ids[n++] = sqlite3_column_int64(s, 0);
+	sqlite3_reset(s);
+	return rc == SQLITE_DONE || rc == SQLITE_ROW ? n : -1;
 }
 
 int

@@ -212,6 +212,13 @@ int	store_campaign_children(struct store *st, int64_t parent,
 	    struct store_children *out);
 
 /*
+ * Split campaigns not ended whose children all have: their end was not
+ * recorded (a write refused when the last child ended).  Up to max ids.
+ * @retval how many, or -1
+ */
+int	store_campaign_unsettled(struct store *st, int64_t *ids, int max);
+
+/*
  * A campaign's status.
  * @retval 1 found (status filled, 16 bytes)
  * @retval 0 no such campaign

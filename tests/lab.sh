@@ -14,6 +14,9 @@
 #     the parent aborted.
 #  4. --rig '*' finds every rig on the domain (by its partition) and
 #     splits a campaign over the rigs it found.
+#  5. A split campaign whose end the database did not take (left running
+#     with every share ended, as a refused write leaves it) is summed up
+#     when probed starts again (lab.c (5)).
 # Every wait is for a condition, with a generous bound.  A rig whose
 # liveliness lapses on a loaded host (a lease of 250 ms of wall time, lib.sh
 # resume_lapse) faults its trial, and the lab hands its share over (lab.c
@@ -261,3 +264,18 @@ else
 		fail "a share handed over without a lapse: $(q "SELECT id, name, rig_id, status FROM campaigns")"
 fi
 echo "ok: --rig '*' found rigs x1 and x2 and split the campaign over them"
+
+# --- 5: a parent left running with every share ended is summed up --------------
+kill "$DAEMON"; wait "$DAEMON" 2>/dev/null || true
+q "UPDATE campaigns SET status = 'running', reason = NULL, ended_at = NULL
+    WHERE id = $id"
+start_daemon_any --rig '*'
+_end=$(( $(date +%s) + 60 ))
+until [ "$(q "SELECT status FROM campaigns WHERE id = $id")" = completed ]; do
+	[ "$(date +%s)" -gt $_end ] && fail "campaign $id not summed up in 60 s: \
+$(q "SELECT status || ' ' || coalesce(reason, '') FROM campaigns WHERE id = $id")"
+	sleep $POLL
+done
+q "SELECT reason FROM campaigns WHERE id = $id" | grep -q "shares completed" ||
+	fail "campaign $id: no reason counting its shares"
+echo "ok: a parent left running with its shares ended is summed up at start-up"
