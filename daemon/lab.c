@@ -26,11 +26,11 @@
  *     the other rigs one by one, each as a child for that rig and method;
  *     its own share ends "stopped" (handed over).  With no other rig clear
  *     the share stays paused on its rig, resumed there.
- * (5) (3) is written when the last child ends; a database that refused it
- *     then (locked, full, the transaction rolled back) must not leave the
- *     parent running for good: at start-up and after every child's end
- *     the loop sums up, once a second until the store takes it, every
- *     parent whose children all ended (lab_settle()).
+ * (5) (3) is one query, not a note taken when the last child ends: after
+ *     every child's end (in the same turn) and at start-up the loop sums
+ *     up every parent whose children all ended (lab_settle()), and once a
+ *     second again while the store refuses it (locked, full, the
+ *     transaction rolled back), so no parent stays running for good.
  */
 #include <inttypes.h>
 #include <stdatomic.h>
@@ -297,15 +297,6 @@ lab_parent_end(struct probed *pd, int64_t parent)
 	if (pd->pd_nran < PROBED_MAX_RAN)
 		pd->pd_ran[pd->pd_nran++] = parent;
 	return 0;
-}
-
-void
-lab_campaign_ended(struct probed *pd, int64_t id)
-{
-	int64_t	parent;
-
-	if ((parent = store_campaign_parent(pd->pd_store, id)) > 0)
-		(void)lab_parent_end(pd, parent);
 }
 
 int

@@ -55,12 +55,10 @@ int	lab_split(struct probed_rig *asker, int64_t id,
  */
 void	lab_handover(struct probed_rig *pr);
 
-/* Campaign id ended: if it is a child, sum its parent up once all ended. */
-void	lab_campaign_ended(struct probed *pd, int64_t id);
-
 /*
  * Sum up every split campaign whose children all ended but whose own end
- * is not recorded (the write of it refused, or rolled back: lab.c (5)).
+ * is not recorded (lab.c (3), (5)): after a share's end, at start-up, and
+ * again while the store refuses it.
  * @retval 0 / -1 (the store refused; try again later)
  */
 int	lab_settle(struct probed *pd);

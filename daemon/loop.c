@@ -356,9 +356,8 @@ loop_effects(struct probed_rig *pr)
 		case CORE_FX_CAMPAIGN_END:
 			if (pd->pd_nran < PROBED_MAX_RAN)
 				pd->pd_ran[pd->pd_nran++] = fx->fx_campaign;
-			if (pd->pd_lab && loop_tx(pd) == 0)
-				lab_campaign_ended(pd, fx->fx_campaign);
-			pd->pd_lab_settle = pd->pd_lab;	/* lab.c (5) */
+			/* a share's end: its parent's (lab.c (3), (5)) */
+			pd->pd_lab_settle = pd->pd_lab;
 			break;
 		case CORE_FX_LOAD_CAMPAIGN:
 			if (control_load(pr) == -1)
@@ -553,6 +552,15 @@ loop_on_liveliness(void *arg, unsigned int alive)
 	loop_effects(pr);
 }
 
+/* The link's time starts at rig time t_ns: a rig seen, or a new clock. */
+static void
+loop_clock_at(struct probed_link *lk, int64_t t_ns)
+{
+	lk->lk_complete_ns = lk->lk_granted_ns = t_ns;
+	lk->lk_state_max_ns = t_ns;
+	lk->lk_npend = 0;
+}
+
 static void
 loop_on_state(void *arg, const probe_SegmentState *s)
 {
@@ -582,10 +590,8 @@ loop_on_state(void *arg, const probe_SegmentState *s)
 	    s->t_ns <= lk->lk_state_max_ns - CORE_BACK_FAULT_NS) {
 		core_on_rig_clock(pr->pr_core, s->t_ns);
 		loop_effects(pr);
-		lk->lk_npend = 0;
+		loop_clock_at(lk, s->t_ns);
 		lk->lk_lag_told = 0;
-		lk->lk_complete_ns = lk->lk_granted_ns = s->t_ns;
-		lk->lk_state_max_ns = s->t_ns;
 	}
 	if (s->t_ns > lk->lk_state_max_ns)
 		lk->lk_state_max_ns = s->t_ns;
@@ -729,9 +735,7 @@ loop_on_status(void *arg, const probe_RigStatus *s, const struct rig_src *rsrc)
 	if (!lk->lk_rig_seen) {
 		lk->lk_rig_seen = 1;
 		lk->lk_nudge_mono = loop_mono_ns();
-		lk->lk_complete_ns = lk->lk_granted_ns = s->t_ns;
-		lk->lk_state_max_ns = s->t_ns;
-		lk->lk_npend = 0;
+		loop_clock_at(lk, s->t_ns);
 		core_on_rig_seen(pr->pr_core, s->t_ns,
 		    s->kind == probe_RIG_HARDWARE);
 		log_info("rig: %s rig, clock at %.3f s",

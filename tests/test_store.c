@@ -439,6 +439,17 @@ test_store_migrates_4_to_6(void **state)
 	    " pragma_integrity_check WHERE integrity_check = 'ok'"), 1);
 }
 
+/* Does campaign id's row meet the SQL condition cond (1 / 0)? */
+static int64_t
+campaign_holds(const char *path, int64_t id, const char *cond)
+{
+	char	sql[200];
+
+	snprintf(sql, sizeof(sql), "SELECT %s FROM campaigns WHERE id = %lld",
+	    cond, (long long)id);
+	return raw_count(path, sql);
+}
+
 /*
  * A campaign's reason: a paused one running again without a reason has
  * none; a reason given is taken; a pause without one keeps what it has.
@@ -448,7 +459,7 @@ test_store_campaign_reason(void **state)
 {
 	struct fixture	*f = *state;
 	struct store	*st;
-	char		 err[STORE_ERR_LEN], sql[120];
+	char		 err[STORE_ERR_LEN];
 	int64_t		 c1;
 
 	assert_int_equal(store_open(&st, f->path, err), 0);
@@ -457,16 +468,12 @@ test_store_campaign_reason(void **state)
 	assert_int_equal(store_campaign_status(st, c1, "paused", "rig lost"), 0);
 	assert_int_equal(store_campaign_status(st, c1, "running", NULL), 0);
 	assert_int_equal(store_commit(st), 0);
-	snprintf(sql, sizeof(sql), "SELECT reason IS NULL FROM campaigns "
-	    "WHERE id = %lld", (long long)c1);
-	assert_int_equal(raw_count(f->path, sql), 1);
+	assert_int_equal(campaign_holds(f->path, c1, "reason IS NULL"), 1);
 	assert_int_equal(store_begin(st), 0);
 	assert_int_equal(store_campaign_status(st, c1, "running", "split"), 0);
 	assert_int_equal(store_campaign_status(st, c1, "paused", NULL), 0);
 	assert_int_equal(store_commit(st), 0);
-	snprintf(sql, sizeof(sql), "SELECT reason = 'split' FROM campaigns "
-	    "WHERE id = %lld", (long long)c1);
-	assert_int_equal(raw_count(f->path, sql), 1);
+	assert_int_equal(campaign_holds(f->path, c1, "reason = 'split'"), 1);
 	store_close(st);
 }
 

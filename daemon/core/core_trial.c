@@ -576,6 +576,7 @@ act_finish(struct core *c, int64_t t_ns)
 	struct core_trial_result *res = &t->tr_result;
 	struct core_fx		*fx;
 	enum vocab_trial_status	 status;
+	char			 figs[64];
 
 	if (t->tr_end_status == VOCAB_TRIAL_RUNNING)
 		t->tr_end_status = VOCAB_TRIAL_COMPLETED;
@@ -630,16 +631,13 @@ act_finish(struct core *c, int64_t t_ns)
 	core_event(c, t->tr_t_end_ns, VOCAB_EV_TRIAL_END,
 	    vocab_trial_status_names[status]);
 	if (isfinite(res->cr_peak_force_n) && isfinite(res->cr_work_mj))
-		core_log(c, 0, "campaign %" PRId64 " trial %d: %s, %" PRId64
-		    " force samples, peak %.3f N, work %.2f mJ",
-		    c->co_camp.cp_id, t->tr_seq + 1,
-		    vocab_trial_status_names[status], t->tr_nforce,
+		snprintf(figs, sizeof(figs), "peak %.3f N, work %.2f mJ",
 		    res->cr_peak_force_n, res->cr_work_mj);
-	else	/* ended before its insertion did: no figures */
-		core_log(c, 0, "campaign %" PRId64 " trial %d: %s, %" PRId64
-		    " force samples, no peak or work", c->co_camp.cp_id,
-		    t->tr_seq + 1, vocab_trial_status_names[status],
-		    t->tr_nforce);
+	else	/* ended before its insertion did */
+		snprintf(figs, sizeof(figs), "no peak or work");
+	core_log(c, 0, "campaign %" PRId64 " trial %d: %s, %" PRId64 " force "
+	    "samples, %s", c->co_camp.cp_id, t->tr_seq + 1,
+	    vocab_trial_status_names[status], t->tr_nforce, figs);
 	return 0;
 }
 
